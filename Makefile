@@ -1,0 +1,42 @@
+# SeaVis co-simulation. `make report` sets everything up and runs the headline
+# scenario; `make test` sets up and runs the test suite (what CI runs).
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+PY     := $(BIN)/python
+FMU_NAMES := Environment ROTV Sensors Servos LQR PID
+FMU_FILES := $(FMU_NAMES:%=fmus/%.fmu)
+CORE_SOURCES := $(wildcard components/seavis_core/*.py components/seavis_core/data/*) components/slaves/seavis_slavekit.py components/build_fmus.py
+
+.PHONY: setup fmus ssp report paper test benchmark clean
+
+setup: $(VENV)/.installed
+
+$(VENV)/.installed: pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+	$(BIN)/pip install --quiet -e '.[test]'
+	touch $@
+
+fmus: $(FMU_FILES) ssp
+
+fmus/%.fmu: $(VENV)/.installed $(CORE_SOURCES) components/slaves/seavis_*_fmu.py
+	$(PY) components/build_fmus.py --dest fmus $*
+
+ssp: $(FMU_FILES)
+	$(PY) -m orchestrator build-ssp
+
+report: fmus
+	$(PY) -m orchestrator run ssp/ledges.ssp
+
+paper: fmus
+	$(PY) -m orchestrator paper
+
+test: fmus
+	$(PY) -m pytest
+
+benchmark: fmus
+	$(PY) benchmarks/run_benchmarks.py
+
+clean:
+	rm -rf fmus ssp/*.ssp reports build

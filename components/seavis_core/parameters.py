@@ -1,0 +1,19 @@
+"""Declaring model parameters once: value, SI unit and description together.
+
+Each core's parameter dataclass uses :func:`param` for its fields; the FMU
+slaves iterate :func:`parameter_specs` to declare every parameter with its unit
+and description, so that nothing is listed twice.
+"""
+
+from dataclasses import field, fields
+
+
+def param(default, unit, description):
+    """A dataclass field carrying its SI ``unit`` and ``description``."""
+    return field(default=default, metadata={"unit": unit, "description": description})
+
+
+def parameter_specs(parameters_class):
+    """Yield ``(name, default, unit, description)`` for every field of a parameter dataclass."""
+    for f in fields(parameters_class):
+        yield f.name, f.default, f.metadata.get("unit", "1"), f.metadata.get("description", f.name)

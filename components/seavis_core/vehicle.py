@@ -1,0 +1,269 @@
+"""SeaVis ROTV dynamics: heave, roll and pitch of a towed winged body (paper §III-A).
+
+The model is Fossen's body-frame equation of motion (paper Eq. 1) reduced to the
+three active degrees of freedom ν_a = [w, p, q] (heave, roll, pitch rates):
+
+    M_total ν̇_a = F_CRB + F_CA − D(ν) ν + τ_lift + τ_cable + n
+
+with the vehicle towed at the flow speed U along its body x axis (surge, sway
+and yaw are constrained: u = U, v = r = 0). Every term below is named after the
+paper's equation it implements; `docs/MODEL.md` lists each one and every place
+where this code deviates from the printed formula, with the reason.
+
+Sign conventions (NED, body frame x forward, y starboard, z down):
+
+* z is depth (positive down), w the body-frame heave velocity (positive down);
+* θ positive nose up, φ positive starboard down;
+* a section's lift L is positive *up* (towards −z); it acts on the heave
+  equation as −L, on roll as −y·(−L) and on pitch as +x·L;
+* a flap deflection u is positive trailing edge up: it enters the section's
+  effective angle of attack as β = α − u (paper Eqs. β_l, β_r, β_t), so a
+  positive deflection reduces that section's lift;
+* α = atan2(w, U) is the body-frame angle of attack. The paper writes θ for
+  it, which is the same angle on a level flight path (ż = 0 ⇔ w = U tan θ);
+  off a level path only α is physically right, and with θ the printed model
+  is open-loop unstable (see docs/MODEL.md, deviation D1).
+
+Everything here is SI (rad, m, s). The paper's lift law C_L = α/8 takes α in
+degrees; it is converted once, in :data:`LIFT_SLOPE_PER_RAD`.
+"""
+
+import math
+from dataclasses import dataclass, fields
+
+from .parameters import param
+from .errors import ParameterError, require_finite, require_non_negative, require_positive
+from .units import RAD_TO_DEG
+
+#: Paper Eq. (Lift_coefficient): C_L = α/8 with α in degrees, i.e. (180/π)/8 per radian.
+LIFT_SLOPE_PER_RAD = RAD_TO_DEG / 8.0
+
+#: Names of the integrated states, in the order of :attr:`VehicleModel.state`.
+STATE_NAMES = ("x", "z", "w", "phi", "p", "theta", "q")
+
+
+@dataclass
+class VehicleParameters:
+    """Physical parameters of the SeaVis ROTV (defaults: shared/reference/README.md).
+
+    Attributes are SI: kg, kg*m^2, kg/m^3, m^2, m, N*s/m, N*m*s/rad,
+    N*s^2/m^2, N*m*s^2/rad^2.
+    """
+
+    mass: float = param(29.3, "kg", "m, vehicle mass")
+    added_mass_heave: float = param(87.0, "kg", "Z_wdot, heave added mass (positive number)")
+    added_inertia_roll: float = param(2.3, "kg.m2", "K_pdot, roll added inertia")
+    added_inertia_pitch: float = param(12.0, "kg.m2", "M_qdot, pitch added inertia")
+    inertia_roll: float = param(8.0, "kg.m2", "I_x, roll moment of inertia")
+    inertia_pitch: float = param(19.0, "kg.m2", "I_y, pitch moment of inertia")
+    inertia_xy: float = param(-0.059, "kg.m2", "I_xy, product of inertia")
+    inertia_xz: float = param(0.25, "kg.m2", "I_xz, product of inertia")
+    inertia_yz: float = param(0.01255, "kg.m2", "I_yz, product of inertia")
+    water_density: float = param(997.0, "kg/m3", "rho, water density")
+    area_wing_inner: float = param(0.0051, "m2", "S1, fixed inner wing section area (one per wing)")
+    area_flap: float = param(0.0945, "m2", "S2, forward flap section area (each flap)")
+    area_wing_outer: float = param(0.0693, "m2", "S3, fixed outer wing section area (one per wing)")
+    area_tail: float = param(0.044, "m2", "S4, tail elevator area (each half)")
+    arm_wing_inner: float = param(0.14, "m", "d1, longitudinal arm of S1 from the centre of mass, forward positive")
+    arm_flap: float = param(0.04, "m", "d2, longitudinal arm of the forward flaps")
+    arm_wing_outer: float = param(-0.1, "m", "d3, longitudinal arm of S3")
+    arm_tail: float = param(-0.512, "m", "d4, longitudinal arm of the tail")
+    flap_lateral_arm: float = param(0.288, "m", "r1, lateral arm of each forward flap centre")
+    damping_heave: float = param(4.0, "N.s/m", "Z_w, linear heave damping")
+    damping_roll: float = param(3.0, "N.m.s/rad", "K_p, linear roll damping")
+    damping_pitch: float = param(4.0, "N.m.s/rad", "M_q, linear pitch damping")
+    damping_heave_quadratic: float = param(1.0, "N.s2/m2", "Z_w|w|, quadratic heave damping")
+    damping_roll_quadratic: float = param(1.0, "N.m.s2/rad2", "K_p|p|, quadratic roll damping")
+    damping_pitch_quadratic: float = param(1.0, "N.m.s2/rad2", "M_q|q|, quadratic pitch damping")
+    drag_area: float = param(1.99 * 0.000657, "m2", "C_D*A, drag coefficient times frontal area")
+    cable_arm: float = param(0.5, "m", "l_cable, centre of mass to tow point (our choice, see docs/MODEL.md)")
+
+    _POSITIVE = ("mass", "inertia_roll", "inertia_pitch", "water_density")
+    _NON_NEGATIVE = (
+        "added_mass_heave", "added_inertia_roll", "added_inertia_pitch",
+        "area_wing_inner", "area_flap", "area_wing_outer", "area_tail",
+        "damping_heave", "damping_roll", "damping_pitch",
+        "damping_heave_quadratic", "damping_roll_quadratic", "damping_pitch_quadratic",
+        "drag_area", "cable_arm", "flap_lateral_arm",
+    )
+
+    def validate(self):
+        """Raise :class:`~seavis_core.errors.ParameterError` naming the first bad value."""
+        for field in fields(self):
+            require_finite(field.name, getattr(self, field.name))
+        for name in self._POSITIVE:
+            require_positive(name, getattr(self, name))
+        for name in self._NON_NEGATIVE:
+            require_non_negative(name, getattr(self, name))
+        roll_inertia = self.inertia_roll + self.added_inertia_roll
+        pitch_inertia = self.inertia_pitch + self.added_inertia_pitch
+        if roll_inertia * pitch_inertia <= self.inertia_xy ** 2:
+            raise ParameterError("inertia_xy", "makes the roll/pitch inertia matrix singular or indefinite")
+        return self
+
+
+class VehicleModel:
+    """Nonlinear 3-DOF ROTV model integrated with fixed-step RK4.
+
+    Parameters
+    ----------
+    params : VehicleParameters
+        Physical parameters (validated on construction).
+    substeps : int
+        RK4 sub-steps per :meth:`step` call (≥ 1).
+    depth0, theta0 : float
+        Initial depth [m] and pitch [rad]; all rates start at zero.
+    x0 : float
+        Initial along-track position [m].
+
+    Attributes
+    ----------
+    state : list of float
+        ``[x, z, w, phi, p, theta, q]`` in m, m, m/s, rad, rad/s, rad, rad/s.
+    inputs : list of float
+        ``[U, delta_port, delta_stbd, delta_tail, F_heave, M_roll, M_pitch]``
+        in m/s, rad, rad, rad, N, N*m, N*m; held constant during a step.
+    """
+
+    def __init__(self, params=None, substeps=1, x0=0.0, depth0=0.0, theta0=0.0, phi0=0.0):
+        self.params = (params or VehicleParameters()).validate()
+        if int(substeps) != substeps or substeps < 1:
+            raise ParameterError("substeps", f"must be a whole number >= 1, got {substeps!r}")
+        self.substeps = int(substeps)
+        self.state = [float(x0), float(depth0), 0.0, float(phi0), 0.0, float(theta0), 0.0]
+        self.inputs = [0.0] * 7
+        self._precompute()
+
+    def _precompute(self):
+        """Constant coefficients, so that :meth:`derivatives` is scalar arithmetic only."""
+        P = self.params
+        half_rho_cl = 0.5 * P.water_density * LIFT_SLOPE_PER_RAD
+        # Lift per unit U^2 and per radian of effective angle, summed over the
+        # sections that share an angle: two fixed inner and two outer wing
+        # sections (θ), one flap per side (β_l, β_r), two tail halves (β_t).
+        self._k_wing = half_rho_cl * 2.0 * (P.area_wing_inner + P.area_wing_outer)
+        self._k_wing_pitch = half_rho_cl * 2.0 * (
+            P.area_wing_inner * P.arm_wing_inner + P.area_wing_outer * P.arm_wing_outer)
+        self._k_flap = half_rho_cl * P.area_flap
+        self._k_tail = half_rho_cl * 2.0 * P.area_tail
+        self._half_rho_cda = 0.5 * P.water_density * P.drag_area
+        # Paper Eq. (Total_mass) restricted to [w, p, q]: heave decoupled, roll/pitch coupled by I_xy.
+        self._inv_heave_mass = 1.0 / (P.mass + P.added_mass_heave)
+        a = P.inertia_roll + P.added_inertia_roll
+        d = P.inertia_pitch + P.added_inertia_pitch
+        b = -P.inertia_xy
+        det = a * d - b * b
+        self._inv_rp = (d / det, -b / det, a / det)  # symmetric 2x2 inverse (11, 12, 22)
+
+    # -- physics -------------------------------------------------------------
+    def generalised_forces(self, w, phi, p, theta, q, U, delta_port, delta_stbd, delta_tail,
+                           F_heave=0.0, M_roll=0.0, M_pitch=0.0):
+        """Heave force, roll and pitch moments [N, N*m, N*m] on the active DOFs.
+
+        Returns a dict of the named terms, each a ``(heave, roll, pitch)`` triple,
+        for inspection and tests; :meth:`derivatives` sums the same terms.
+        """
+        P = self.params
+        U2 = U * U
+        # Section lifts, positive up (paper Eq. Lift_force with C_L = α/8 in degrees).
+        alpha = math.atan2(w, U)              # angle of attack; = θ on a level path (deviation D1)
+        beta_l = alpha - delta_port           # paper β_l = θ − u1
+        beta_r = alpha - delta_stbd           # paper β_r = θ − u2
+        beta_t = alpha - delta_tail           # paper β_t = θ − u3
+        lift_wing = self._k_wing * U2 * alpha
+        lift_port = self._k_flap * U2 * beta_l
+        lift_stbd = self._k_flap * U2 * beta_r
+        lift_tail = self._k_tail * U2 * beta_t
+        tau_lift = (
+            -(lift_wing + lift_port + lift_stbd + lift_tail),                  # τ_heave lift terms
+            P.flap_lateral_arm * (lift_port - lift_stbd),                      # τ_roll
+            self._k_wing_pitch * U2 * alpha
+            + P.arm_flap * (lift_port + lift_stbd) + P.arm_tail * lift_tail,   # τ_pitch lift terms
+        )
+        # Paper Eq. (Damping matrix): linear plus quadratic, opposing the motion.
+        tau_damping = (
+            -(P.damping_heave + P.damping_heave_quadratic * abs(w)) * w,
+            -(P.damping_roll + P.damping_roll_quadratic * abs(p)) * p,
+            -(P.damping_pitch + P.damping_pitch_quadratic * abs(q)) * q,
+        )
+        # Rigid-body Coriolis −C_RB(ν)ν for ν = [U, 0, w, p, q, 0] (paper Eq. Reduced_force_Coriolis_RB,
+        # derived again: heave m·U·q from m(ẇ − Uq) = Z, roll/pitch −ω × (I ω)).
+        inertia_xz_yz = P.inertia_xz * p + P.inertia_yz * q
+        tau_coriolis_rb = (
+            P.mass * U * q,
+            q * inertia_xz_yz,
+            -p * inertia_xz_yz,
+        )
+        # Added-mass Coriolis F_CA (paper Eq. Force_Coriolis_A): the Munk moment Z_ẇ·w·U in pitch.
+        tau_coriolis_added = (0.0, 0.0, P.added_mass_heave * w * U)
+        # Paper Eqs. (Restoring moment, drag equation): M_cable = −F_drag·sin θ·l_cable, restoring.
+        tau_cable = (0.0, 0.0, -self._half_rho_cda * U2 * math.sin(theta) * P.cable_arm)
+        disturbance = (F_heave, M_roll, M_pitch)
+        return {
+            "lift": tau_lift,
+            "damping": tau_damping,
+            "coriolis_rigid_body": tau_coriolis_rb,
+            "coriolis_added_mass": tau_coriolis_added,
+            "cable": tau_cable,
+            "disturbance": disturbance,
+        }
+
+    def derivatives(self, state, inputs):
+        """Time derivative of ``state`` for the held ``inputs`` (see class attributes).
+
+        Returns
+        -------
+        tuple of float
+            ``(ẋ, ż, ẇ, φ̇, ṗ, θ̇, q̇)`` and, last, the body-frame heave
+            acceleration ``a_z = ẇ − U q`` felt by an IMU [m/s^2].
+        """
+        _, _, w, phi, p, theta, q = state
+        U = inputs[0]
+        terms = self.generalised_forces(w, phi, p, theta, q, *inputs)
+        heave = roll = pitch = 0.0
+        for term_heave, term_roll, term_pitch in terms.values():
+            heave += term_heave
+            roll += term_roll
+            pitch += term_pitch
+        # M_total ν̇ = Σ τ  (paper Eq. 1 with Eq. Total_mass).
+        w_dot = heave * self._inv_heave_mass
+        i11, i12, i22 = self._inv_rp
+        p_dot = i11 * roll + i12 * pitch
+        q_dot = i12 * roll + i22 * pitch
+        # Kinematics η̇ = J(η)ν for ν = [U, 0, w, p, q, 0] (Fossen), NED, z down.
+        sin_theta, cos_theta = math.sin(theta), math.cos(theta)
+        sin_phi, cos_phi = math.sin(phi), math.cos(phi)
+        x_dot = U * cos_theta + w * cos_phi * sin_theta
+        z_dot = -U * sin_theta + w * cos_phi * cos_theta
+        phi_dot = p + q * sin_phi * math.tan(theta)
+        theta_dot = q * cos_phi
+        a_z = w_dot - U * q
+        return x_dot, z_dot, w_dot, phi_dot, p_dot, theta_dot, q_dot, a_z
+
+    # -- integration ---------------------------------------------------------
+    def step(self, dt):
+        """Advance :attr:`state` by ``dt`` seconds with RK4 sub-steps, inputs held."""
+        h = dt / self.substeps
+        inputs = self.inputs
+        s = self.state
+        for _ in range(self.substeps):
+            k1 = self.derivatives(s, inputs)
+            k2 = self.derivatives([s[i] + 0.5 * h * k1[i] for i in range(7)], inputs)
+            k3 = self.derivatives([s[i] + 0.5 * h * k2[i] for i in range(7)], inputs)
+            k4 = self.derivatives([s[i] + h * k3[i] for i in range(7)], inputs)
+            s = [s[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]) for i in range(7)]
+        self.state = s
+        return s
+
+    def outputs(self):
+        """Derived outputs at the current state: ``(z_dot, a_z)`` [m/s, m/s^2]."""
+        d = self.derivatives(self.state, self.inputs)
+        return d[1], d[7]
+
+    def kinetic_energy(self):
+        """½ ν_aᵀ M_total ν_a [J] of the active DOFs (rigid body plus added mass)."""
+        P = self.params
+        _, _, w, _, p, _, q = self.state
+        a = P.inertia_roll + P.added_inertia_roll
+        d = P.inertia_pitch + P.added_inertia_pitch
+        return 0.5 * ((P.mass + P.added_mass_heave) * w * w + a * p * p + d * q * q - 2.0 * P.inertia_xy * p * q)

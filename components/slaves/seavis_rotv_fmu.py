@@ -1,0 +1,70 @@
+"""ROTV FMU: the SeaVis 3-DOF (heave, roll, pitch) dynamics, ICD instance ``vehicle``."""
+
+from seavis_slavekit import SeaVisSlave
+
+from seavis_core.errors import ParameterError
+from seavis_core.parameters import parameter_specs
+from seavis_core.vehicle import VehicleModel, VehicleParameters
+
+INPUTS = (
+    ("delta_port", "rad", "actual port flap deflection u1, trailing edge up positive"),
+    ("delta_stbd", "rad", "actual starboard flap deflection u2, trailing edge up positive"),
+    ("delta_tail", "rad", "actual tail elevator deflection u3, trailing edge up positive"),
+    ("U", "m/s", "flow speed along the body x axis (tow speed)"),
+    ("F_heave", "N", "disturbance heave force, positive down"),
+    ("M_roll", "N.m", "disturbance roll moment, positive starboard down"),
+    ("M_pitch", "N.m", "disturbance pitch moment, positive nose up"),
+)
+OUTPUTS = (
+    ("x", "m", "along-track position"),
+    ("z", "m", "depth of the centre of mass, positive down"),
+    ("z_dot", "m/s", "depth rate"),
+    ("w", "m/s", "body-frame heave velocity"),
+    ("phi", "rad", "roll angle, positive starboard down"),
+    ("theta", "rad", "pitch angle, positive nose up"),
+    ("p", "rad/s", "roll rate"),
+    ("q", "rad/s", "pitch rate"),
+    ("a_z", "m/s2", "body-frame heave acceleration felt by an IMU (gravity excluded)"),
+)
+
+
+class ROTV(SeaVisSlave):
+    """SeaVis remotely operated towed vehicle: nonlinear heave/roll/pitch model (RK4)."""
+
+    description = "SeaVis ROTV 3-DOF dynamics (heave, roll, pitch), paper Sec. III-A; fixed-step RK4"
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        for name, default, unit, description in parameter_specs(VehicleParameters):
+            self.add_parameter(name, unit, description, default)
+        self.add_parameter("rk4_substeps", "1", "RK4 sub-steps per communication step (whole number >= 1)", 1.0)
+        self.add_parameter("x0", "m", "initial along-track position", 5.0)
+        self.add_parameter("z0", "m", "initial depth", 28.84)
+        for name, unit, description in INPUTS:
+            self.add_input(name, unit, description)
+        for name, unit, description in OUTPUTS:
+            self.add_output(name, unit, description)
+        self.x, self.z = self.x0, self.z0
+        self.model = None
+
+    def build_core(self):
+        params = VehicleParameters(**{name: getattr(self, name) for name, *_ in parameter_specs(VehicleParameters)})
+        substeps = self.rk4_substeps
+        if int(substeps) != substeps or substeps < 1:
+            raise ParameterError("rk4_substeps", f"must be a whole number >= 1, got {substeps!r}")
+        self.model = VehicleModel(params, substeps=int(substeps), x0=self.x0, depth0=self.z0)
+        self._publish()
+
+    def _publish(self):
+        state = self.model.state
+        self.x, self.z, self.w, self.phi, self.p, self.theta, self.q = state
+        self.model.inputs = [self.U, self.delta_port, self.delta_stbd, self.delta_tail,
+                             self.F_heave, self.M_roll, self.M_pitch]
+        self.z_dot, self.a_z = self.model.outputs()
+
+    def do_step(self, current_time, step_size):
+        self.model.inputs = [self.U, self.delta_port, self.delta_stbd, self.delta_tail,
+                             self.F_heave, self.M_roll, self.M_pitch]
+        self.model.step(step_size)
+        self._publish()
+        return True
