@@ -1,0 +1,167 @@
+"""Command line: ``python -m orchestrator COMMAND …`` (also installed as ``seavis``).
+
+Exit status: 0 success; 1 a run failed (results up to the failure are kept);
+2 bad input (one line per problem: file, element, what to do); 130 Ctrl-C;
+143 SIGTERM.
+"""
+
+import argparse
+import sys
+from pathlib import Path
+
+from .errors import InputError, Problem, SeaVisError
+
+EXIT_OK, EXIT_RUN_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_TERMINATED = 0, 1, 2, 130, 143
+
+
+def _parser():
+    parser = argparse.ArgumentParser(
+        prog="python -m orchestrator",
+        description="SeaVis co-simulation master: run SSP systems of FMUs, compare runs, build SSPs.")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    run = sub.add_parser("run", help="run a system (.ssp archive, .ssd file or unpacked folder)",
+                         description="Run a system with the fixed-step multi-rate master and write "
+                                     "results.csv, run.json, metrics.json and report.html.")
+    run.add_argument("system", help="an .ssp archive, a SystemStructure.ssd file or an unpacked SSP folder")
+    run.add_argument("--out", help="results folder (default: reports/<system name>/)")
+    run.add_argument("--param", action="append", default=[], metavar="INSTANCE.NAME=VALUE",
+                     help="override a parameter, e.g. --param environment.disturbance_sigma=0.4 (repeatable)")
+    run.add_argument("--stop-time", type=float, help="stop time [s] (default: the SSD's DefaultExperiment)")
+    run.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
+    run.add_argument("--no-report", action="store_true", help="write results.csv and run.json only")
+
+    compare = sub.add_parser("compare", help="one report setting several results folders side by side")
+    compare.add_argument("folders", nargs="+", help="results folders written by `run`")
+    compare.add_argument("--out", default="reports/compare", help="output folder (default: reports/compare)")
+
+    build = sub.add_parser("build-ssp", help="write ssp/<name>/ sources and pack ssp/<name>.ssp archives")
+    build.add_argument("--fmus", default="fmus", help="folder with the built FMUs (default: fmus)")
+    build.add_argument("--ssp-dir", default="ssp", help="where to write (default: ssp)")
+
+    check = sub.add_parser("check", help="validate a system without running it (exit 2 on problems)")
+    check.add_argument("system")
+
+    describe = sub.add_parser("describe", help="list an FMU's variables with units")
+    describe.add_argument("fmu")
+    return parser
+
+
+def parse_value(text):
+    """Command-line parameter value: a number if it reads as one, else the string."""
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+def overrides_from(params):
+    """``["instance.name=value", ...]`` → ``{(instance, name): value}``."""
+    from .execution import parse_override
+
+    overrides = {}
+    problems = []
+    for text in params:
+        try:
+            instance, name, value = parse_override(text)
+        except InputError as error:
+            problems.extend(error.problems)
+            continue
+        overrides[(instance, name)] = parse_value(value)
+    if problems:
+        raise InputError(problems)
+    return overrides
+
+
+def load_system(path):
+    """Read and validate a system; :class:`InputError` lists every problem found."""
+    from .ssp import read_system
+
+    if not Path(path).exists():
+        raise InputError([Problem(path, "-", "no such file or folder; give an .ssp, an .ssd or an SSP folder "
+                                             "(run `make fmus` to build ssp/*.ssp)")])
+    return read_system(path)
+
+
+def cmd_run(args):
+    from .runner import run_system
+
+    overrides = overrides_from(args.param)
+    system = load_system(args.system)
+    out = Path(args.out) if args.out else Path("reports") / system.name
+    outcome, out = run_system(system, out, overrides, stop_time=args.stop_time,
+                              progress=False if args.quiet else None, report=not args.no_report)
+    if outcome.status == "completed":
+        if not args.quiet:
+            rtf = (outcome.end_time - system.start_time) / outcome.wall_time if outcome.wall_time else float("inf")
+            print(f"{system.name}: {outcome.steps} steps to t = {outcome.end_time:g} s in "
+                  f"{outcome.wall_time:.2f} s ({rtf:.0f}x real time); results in {out}/")
+        return EXIT_OK
+    print(f"{system.name}: run {outcome.status} at t = {outcome.end_time:g} s: {outcome.error}; "
+          f"results up to then are in {out}/", file=sys.stderr)
+    if outcome.status == "interrupted":
+        return EXIT_TERMINATED if "SIGTERM" in (outcome.error or "") else EXIT_INTERRUPTED
+    return EXIT_RUN_FAILED
+
+
+def cmd_compare(args):
+    from .report import load_run, write_report
+
+    problems = [Problem(folder, "results.csv", "missing; give folders written by `python -m orchestrator run`")
+                for folder in args.folders if not (Path(folder) / "results.csv").exists()]
+    if problems:
+        raise InputError(problems)
+    runs = [load_run(folder) for folder in args.folders]
+    labels = [run.label for run in runs]
+    for i, run in enumerate(runs):  # same system twice: tell them apart by folder
+        if labels.count(run.label) > 1:
+            run.label = f"{run.label} ({Path(args.folders[i]).name})"
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    path = write_report(out / "report.html", runs)
+    print(f"comparison report: {path}")
+    return EXIT_OK
+
+
+def cmd_build_ssp(args):
+    from .scenarios import build_all
+
+    for path in build_all(fmu_dir=args.fmus, ssp_dir=args.ssp_dir):
+        print(f"wrote {path}")
+    return EXIT_OK
+
+
+def cmd_check(args):
+    system = load_system(args.system)
+    print(f"{args.system}: system '{system.name}' is valid ({len(system.components)} components, "
+          f"{len(system.connections)} connections)")
+    return EXIT_OK
+
+
+def cmd_describe(args):
+    from .slave import describe_fmu
+
+    if not Path(args.fmu).is_file():
+        raise InputError([Problem(args.fmu, "-", "no such FMU file")])
+    print(describe_fmu(args.fmu))
+    return EXIT_OK
+
+
+COMMANDS = {"run": cmd_run, "compare": cmd_compare, "build-ssp": cmd_build_ssp, "check": cmd_check,
+            "describe": cmd_describe}
+
+
+def main(argv=None):
+    args = _parser().parse_args(argv)
+    try:
+        return COMMANDS[args.command](args)
+    except InputError as error:
+        for line in error.lines():
+            print(line, file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except SeaVisError as error:
+        print(str(error), file=sys.stderr)
+        return EXIT_RUN_FAILED
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED

@@ -1,0 +1,256 @@
+"""Execution: a system's slaves, the algorithm, observers and manipulators, run together.
+
+:class:`Execution` turns a :class:`~orchestrator.system.System` into running
+FMU instances (:class:`~orchestrator.slave.FmuSlave`), applies the SSP's
+parameter bindings and any overrides, initialises the instances, and steps
+them with :class:`~orchestrator.algorithm.FixedStepAlgorithm` while observers
+record every output at every base step.
+
+Initialisation is one pass in the SSD's component order: before each
+instance leaves initialisation mode its inputs are set from the outputs of the
+instances already initialised, so a feed-forward chain (environment → vehicle
+→ sensors → controller → servos) starts consistent; a value fed backwards
+(``vehicle.x`` into the environment) is seen from the first step on.
+
+However a run ends — stop time, an FMU error, a NaN output, Ctrl-C or
+SIGTERM — every observer is finished (the CSV keeps every completed row) and
+every instance is terminated and freed; :meth:`Execution.run` returns a
+:class:`RunOutcome` saying where and why it stopped.
+"""
+
+import shutil
+import tempfile
+import time as wallclock
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Optional
+
+from .algorithm import FixedStepAlgorithm, decimation_factor
+from .errors import InputError, Problem, RunError
+from .slave import FmuSlave
+
+
+class TerminationRequested(BaseException):
+    """Raised in the main thread by the SIGTERM handler (like KeyboardInterrupt)."""
+
+
+@dataclass
+class RunOutcome:
+    """How a run ended.
+
+    Attributes
+    ----------
+    status : str
+        ``"completed"``, ``"failed"`` or ``"interrupted"``.
+    end_time : float
+        Simulation time of the last completed base step [s].
+    steps : int
+        Base steps completed.
+    wall_time : float
+        Seconds spent stepping (initialisation excluded).
+    error : str or None
+        Why the run stopped early.
+    instance, variable : str or None
+        Where it failed, when known.
+    """
+
+    status: str
+    end_time: float
+    steps: int
+    wall_time: float
+    error: Optional[str] = None
+    instance: Optional[str] = None
+    variable: Optional[str] = None
+    init_wall_time: float = 0.0
+
+    @property
+    def ok(self):
+        return self.status == "completed"
+
+
+def parse_override(text):
+    """Parse ``instance.name=value`` into ``(instance, name, value)``; values stay strings."""
+    target, sep, value = text.partition("=")
+    instance, dot, name = target.strip().partition(".")
+    if not sep or not dot or not instance or not name:
+        raise InputError([Problem("--param", text, "expected instance.name=value, e.g. controller.start_time=2")])
+    return instance, name.strip(), value.strip()
+
+
+@dataclass
+class ExchangePlan:
+    """Which variables each slave sets and reads, and where each input comes from."""
+
+    inputs: dict = field(default_factory=dict)    # instance -> [input names]
+    outputs: dict = field(default_factory=dict)   # instance -> [output names]
+    feeds: dict = field(default_factory=dict)     # instance -> [(source instance, output, input)]
+
+
+def plan_exchange(system, model_descriptions):
+    """Build the exchange plan: all Real outputs of every FMU are recorded."""
+    plan = ExchangePlan()
+    for component in system.components:
+        description = model_descriptions[component.name]
+        plan.outputs[component.name] = [v.name for v in description.modelVariables
+                                        if v.causality == "output" and v.type == "Real"]
+        plan.inputs[component.name] = []
+        plan.feeds[component.name] = []
+    for connection in system.connections:
+        plan.inputs[connection.end_element].append(connection.end_connector)
+        plan.feeds[connection.end_element].append(
+            (connection.start_element, connection.start_connector, connection.end_connector))
+    return plan
+
+
+class Execution:
+    """A system ready to run.
+
+    Parameters
+    ----------
+    system : System
+    overrides : dict, optional
+        ``{(instance, name): value}`` applied over the SSP's bindings.
+    workdir : str or Path, optional
+        Where FMUs are extracted; a temporary folder (removed by :meth:`close`) by default.
+    """
+
+    def __init__(self, system, overrides=None, workdir=None):
+        self.system = system
+        self.overrides = dict(overrides or {})
+        self._own_workdir = workdir is None
+        self.workdir = Path(workdir or tempfile.mkdtemp(prefix="seavis_run_"))
+        self.observers = []
+        self.manipulators = []
+        self.slaves = []
+        self.parameters = {}
+        self._build()
+
+    # -- construction -------------------------------------------------------
+    def _build(self):
+        from fmpy import read_model_description
+
+        system = self.system
+        decimations = [decimation_factor(c.step_size, system.base_step, str(system.origin or system.name),
+                                         f"Component '{c.name}' osp:StepSizeHint") for c in system.components]
+        self._check_overrides()
+        descriptions = {c.name: read_model_description(str(c.fmu)) for c in system.components}
+        self.plan = plan_exchange(system, descriptions)
+        try:
+            for component in system.components:
+                slave = FmuSlave(component.name, component.fmu, self.workdir / component.name,
+                                 self.plan.inputs[component.name], self.plan.outputs[component.name])
+                self.slaves.append(slave)
+                parameters = dict(component.parameters)
+                parameters.update({name: value for (instance, name), value in self.overrides.items()
+                                   if instance == component.name})
+                slave.set_parameters(parameters)
+                self.parameters[component.name] = parameters
+        except BaseException:
+            self.close()
+            raise
+        index = {c.name: i for i, c in enumerate(system.components)}
+        exchange = []
+        for component, slave in zip(system.components, self.slaves):
+            feeds = []
+            for source, output, input_name in self.plan.feeds[component.name]:
+                source_slave = self.slaves[index[source]]
+                feeds.append((index[source], source_slave.output_names.index(output),
+                              slave.input_names.index(input_name)))
+            exchange.append(feeds)
+        self.algorithm = FixedStepAlgorithm(self.slaves, decimations, exchange, system.base_step, system.start_time)
+        self.decimations = dict(zip((c.name for c in system.components), decimations))
+
+    def _check_overrides(self):
+        names = {c.name for c in self.system.components}
+        problems = [Problem("--param", f"{instance}.{name}",
+                            f"no instance '{instance}' in system '{self.system.name}' (instances: {', '.join(sorted(names))})")
+                    for instance, name in self.overrides if instance not in names]
+        if problems:
+            raise InputError(problems)
+
+    @property
+    def columns(self):
+        """Result column names: ``time``, then ``instance.connector`` for every output."""
+        return ["time"] + [f"{s.name}.{o}" for s in self.slaves for o in s.output_names]
+
+    def add_observer(self, observer):
+        self.observers.append(observer)
+
+    def add_manipulator(self, manipulator):
+        self.manipulators.append(manipulator)
+
+    # -- running ------------------------------------------------------------
+    def initialize(self, stop_time):
+        """Initialise every instance in SSD order (see module docstring)."""
+        for i, slave in enumerate(self.slaves):
+            self.algorithm.feed_inputs(i)
+            slave.initialize(self.system.start_time, stop_time)
+            slave.get_outputs()
+
+    def run(self, stop_time=None, progress=None, progress_every=200):
+        """Initialise, step to ``stop_time`` and finish; return a :class:`RunOutcome`.
+
+        Parameters
+        ----------
+        stop_time : float, optional
+            Defaults to the system's DefaultExperiment stop time [s].
+        progress : callable, optional
+            Called as ``progress(time)`` every ``progress_every`` base steps.
+        """
+        stop_time = self.system.stop_time if stop_time is None else stop_time
+        start = self.system.start_time
+        n_steps = int(round((stop_time - start) / self.system.base_step))
+        algorithm = self.algorithm
+        t = start
+        steps = 0
+        began = wallclock.perf_counter()
+        init_wall = 0.0
+        outcome = None
+        try:
+            self.initialize(stop_time)
+            buffers = [s.output_values for s in self.slaves]
+            for observer in self.observers:
+                observer.start(self.columns, buffers)
+            for manipulator in self.manipulators:
+                manipulator.start(self)
+            observe = [o.observe for o in self.observers]
+            manipulate = [m.apply for m in self.manipulators]
+            for observer in observe:
+                observer(t)
+            init_wall = wallclock.perf_counter() - began
+            began = wallclock.perf_counter()
+            step = algorithm.step
+            for steps in range(1, n_steps + 1):
+                t = step()
+                for apply in manipulate:
+                    apply(t)
+                for observer in observe:
+                    observer(t)
+                if progress is not None and steps % progress_every == 0:
+                    progress(t)
+            outcome = RunOutcome("completed", t, n_steps, wallclock.perf_counter() - began)
+        except RunError as error:
+            done = algorithm.tick
+            outcome = RunOutcome("failed", algorithm.time_at(done), done, wallclock.perf_counter() - began,
+                                 error=str(error), instance=error.instance, variable=getattr(error, "variable", None))
+        except (KeyboardInterrupt, TerminationRequested) as signal_:
+            done = algorithm.tick
+            why = "interrupted (Ctrl-C)" if isinstance(signal_, KeyboardInterrupt) else "terminated (SIGTERM)"
+            outcome = RunOutcome("interrupted", algorithm.time_at(done), done, wallclock.perf_counter() - began,
+                                 error=why)
+        finally:
+            for observer in self.observers:
+                try:
+                    observer.finish()
+                except Exception:  # one broken observer must not cost the others their data
+                    pass
+            self.close()
+        outcome.init_wall_time = init_wall
+        return outcome
+
+    def close(self):
+        """Terminate and free every instance; remove the temporary work folder."""
+        for slave in self.slaves:
+            slave.close()
+        if self._own_workdir:
+            shutil.rmtree(self.workdir, ignore_errors=True)

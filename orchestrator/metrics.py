@@ -1,0 +1,168 @@
+"""Metrics of a SeaVis run, overall and per terrain segment.
+
+All values are SI (m, rad); the report converts angles to degrees for display.
+The altitude error follows the ICD:
+
+    e = environment.altitude_ref − (environment.seabed_depth − vehicle.z)
+
+(positive: the vehicle is lower than wanted, i.e. too close to the seabed).
+
+Terrain segments are found from the recorded seabed under the vehicle, so
+they work for any profile: stretches whose seabed slope stays under
+:data:`FLAT_SLOPE` are flat; the others are "slope" or, steeper than
+:data:`LEDGE_SLOPE_DEG` somewhere, "ledge", "up" where the seabed rises
+(depth decreases) and "down" where it falls.
+"""
+
+import math
+
+import numpy as np
+
+#: Seabed slope [m/m] under which terrain counts as flat.
+FLAT_SLOPE = 0.003
+#: Steepest angle [deg] above which a feature is called a ledge rather than a slope.
+LEDGE_SLOPE_DEG = 10.0
+#: Features or flats shorter than this [m] are merged into their neighbour.
+MIN_SEGMENT_LENGTH = 1.0
+FLAPS = ("port", "stbd", "tail")
+
+
+def altitude_error(series):
+    """Altitude error [m] per the ICD, at every recorded row."""
+    return series["environment.altitude_ref"] - (series["environment.seabed_depth"] - series["vehicle.z"])
+
+
+def find_segments(x, seabed_depth):
+    """Split the track into terrain segments.
+
+    Parameters
+    ----------
+    x, seabed_depth : ndarray
+        Along-track position and seabed depth under the vehicle [m].
+
+    Returns
+    -------
+    list of dict
+        ``{"name", "kind", "x_start", "x_end", "steepest_deg"}`` in track order.
+    """
+    if len(x) < 3 or x[-1] - x[0] <= 0:
+        return [{"name": "whole run", "kind": "flat", "x_start": float(x[0]) if len(x) else 0.0,
+                 "x_end": float(x[-1]) if len(x) else 0.0, "steepest_deg": 0.0}]
+    # Resample on a regular 0.1 m grid so the slope does not depend on speed or step.
+    grid = np.arange(x[0], x[-1], 0.1)
+    if len(grid) < 3:
+        grid = np.array([x[0], x[-1]])
+    order = np.argsort(x, kind="stable")
+    depth = np.interp(grid, x[order], seabed_depth[order])
+    slope = np.gradient(depth, grid) if len(grid) > 2 else np.zeros_like(grid)
+    labels = np.where(np.abs(slope) < FLAT_SLOPE, 0, np.sign(slope)).astype(int)
+    runs = _runs(labels)
+    runs = _merge_short(runs, grid)
+    segments = []
+    counts = {}
+    for label, start, stop in runs:
+        steepest = float(np.degrees(np.arctan(np.max(np.abs(slope[start:stop + 1])))))
+        if label == 0:
+            kind = "flat"
+        else:
+            shape = "ledge" if steepest >= LEDGE_SLOPE_DEG else "slope"
+            kind = f"{shape} {'up' if label < 0 else 'down'}"
+        counts[kind] = counts.get(kind, 0) + 1
+        segments.append({"kind": kind, "x_start": float(grid[start]), "x_end": float(grid[stop]),
+                         "steepest_deg": round(steepest, 2)})
+    seen = {}
+    for segment in segments:
+        kind = segment["kind"]
+        seen[kind] = seen.get(kind, 0) + 1
+        segment["name"] = f"{kind} {seen[kind]}" if counts[kind] > 1 else kind
+    segments[-1]["x_end"] = float(x[-1])
+    return segments
+
+
+def _runs(labels):
+    runs = []
+    start = 0
+    for i in range(1, len(labels) + 1):
+        if i == len(labels) or labels[i] != labels[start]:
+            runs.append([int(labels[start]), start, i - 1])
+            start = i
+    return runs
+
+
+def _merge_short(runs, grid):
+    merged = True
+    while merged and len(runs) > 1:
+        merged = False
+        lengths = [grid[stop] - grid[start] for _, start, stop in runs]
+        shortest = int(np.argmin(lengths))
+        if lengths[shortest] < MIN_SEGMENT_LENGTH:
+            label, start, stop = runs.pop(shortest)
+            if shortest > 0:
+                runs[shortest - 1][2] = stop
+            else:
+                runs[0][1] = start
+            # Re-join neighbours that now carry the same label.
+            joined = [runs[0]]
+            for run in runs[1:]:
+                if run[0] == joined[-1][0]:
+                    joined[-1][2] = run[2]
+                else:
+                    joined.append(run)
+            runs = joined
+            merged = True
+    return runs
+
+
+def _window_metrics(series, mask, error):
+    e = error[mask]
+    result = {
+        "samples": int(mask.sum()),
+        "max_abs_altitude_error_m": _max_abs(e),
+        "rms_altitude_error_m": _rms(e),
+        "max_abs_roll_rad": _max_abs(series["vehicle.phi"][mask]),
+        "max_abs_pitch_rad": _max_abs(series["vehicle.theta"][mask]),
+    }
+    for flap in FLAPS:
+        delta = series.get(f"servos.delta_{flap}")
+        if delta is None:
+            continue
+        d = delta[mask]
+        result[f"max_abs_delta_{flap}_rad"] = _max_abs(d)
+        result[f"rms_delta_{flap}_rad"] = _rms(d)
+        result[f"total_variation_delta_{flap}_rad"] = float(np.sum(np.abs(np.diff(d)))) if len(d) > 1 else 0.0
+    return result
+
+
+def _max_abs(values):
+    return float(np.max(np.abs(values))) if len(values) else math.nan
+
+
+def _rms(values):
+    return float(np.sqrt(np.mean(np.square(values)))) if len(values) else math.nan
+
+
+def compute_metrics(series, settle_time=0.0):
+    """Overall and per-segment metrics of one run.
+
+    Parameters
+    ----------
+    series : dict of ndarray
+        Result columns (``time``, ``instance.connector``).
+    settle_time : float
+        Rows before this time [s] (the start ramp) are left out of the metrics.
+
+    Returns
+    -------
+    dict
+        ``{"overall": {...}, "segments": [{"name", "kind", "x_start", "x_end", ...metrics}]}``.
+    """
+    error = altitude_error(series)
+    keep = series["time"] >= settle_time
+    x = series["vehicle.x"]
+    segments = find_segments(x[keep], series["environment.seabed_depth"][keep])
+    result = {"overall": _window_metrics(series, keep, error), "segments": []}
+    for i, segment in enumerate(segments):
+        upper = x <= segment["x_end"] if i == len(segments) - 1 else x < segment["x_end"]
+        mask = keep & (x >= segment["x_start"]) & upper
+        result["segments"].append({**segment, **_window_metrics(series, mask, error)})
+    return result

@@ -1,0 +1,170 @@
+"""One complete run: system in, results folder out.
+
+:func:`run_system` wires an :class:`~orchestrator.execution.Execution` to a
+:class:`~orchestrator.observers.CsvObserver`, runs it, and writes into the
+output folder:
+
+* ``results.csv`` — as the run goes (complete up to the last finished step
+  whatever happens);
+* ``run.json`` — system, FMU GUIDs and versions, parameters, seeds, step
+  sizes, wall time, real-time factor, and how and where the run ended;
+* ``metrics.json`` and ``report.html`` — from the results, also for a run
+  that stopped early.
+"""
+
+import json
+import platform
+import signal
+import sys
+from pathlib import Path
+
+from .execution import Execution, TerminationRequested
+from .metrics import compute_metrics
+from .observers import CsvObserver
+
+#: Metrics leave out the first second: the tow-speed ramp, before the controller is on.
+SETTLE_TIME = 1.0
+
+
+def _fmu_info(execution):
+    info = {}
+    for component, slave in zip(execution.system.components, execution.slaves):
+        md = slave.model_description
+        info[component.name] = {
+            "source": component.source or str(component.fmu),
+            "model_name": md.modelName,
+            "guid": md.guid,
+            "version": getattr(md, "version", None),
+            "generation_tool": md.generationTool,
+        }
+    return info
+
+
+def _seeds(parameters):
+    return {instance: values["seed"] for instance, values in parameters.items() if "seed" in values}
+
+
+def run_info(execution, outcome, stop_time):
+    """The content of ``run.json``."""
+    import fmpy
+
+    system = execution.system
+    simulated = outcome.end_time - system.start_time
+    return {
+        "system": system.name,
+        "origin": str(system.origin) if system.origin else None,
+        "description": system.description,
+        "status": outcome.status,
+        "error": outcome.error,
+        "failed_instance": outcome.instance,
+        "failed_variable": outcome.variable,
+        "start_time": system.start_time,
+        "stop_time": stop_time,
+        "end_time": outcome.end_time,
+        "base_steps": outcome.steps,
+        "base_step": system.base_step,
+        "step_sizes": {name: n * system.base_step for name, n in execution.decimations.items()},
+        "wall_time_s": round(outcome.wall_time, 4),
+        "init_wall_time_s": round(outcome.init_wall_time, 4),
+        "real_time_factor": round(simulated / outcome.wall_time, 2) if outcome.wall_time > 0 else None,
+        "seeds": _seeds(execution.parameters),
+        "fmus": _fmu_info(execution),
+        "parameters": execution.parameters,
+        "python": platform.python_version(),
+        "fmpy": fmpy.__version__,
+    }
+
+
+class _SigtermAsException:
+    """Turn SIGTERM into :class:`TerminationRequested` in the main thread while running."""
+
+    def __enter__(self):
+        self._previous = None
+        try:
+            self._previous = signal.signal(signal.SIGTERM, self._raise)
+        except ValueError:  # not the main thread (e.g. a Dask worker): leave signals alone
+            self._previous = None
+        return self
+
+    @staticmethod
+    def _raise(signum, frame):
+        raise TerminationRequested()
+
+    def __exit__(self, *exc):
+        if self._previous is not None:
+            signal.signal(signal.SIGTERM, self._previous)
+        return False
+
+
+def _progress_bar(total, enabled):
+    if not enabled:
+        return None, lambda: None
+    from tqdm import tqdm
+
+    bar = tqdm(total=round(total, 3), unit="s sim", file=sys.stderr, leave=False,
+               bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} s [{elapsed}<{remaining}]")
+
+    def update(t):
+        bar.n = round(t - bar.start_t_sim, 3)
+        bar.refresh()
+
+    bar.start_t_sim = 0.0
+    return update, bar.close
+
+
+def run_system(system, out_dir, overrides=None, stop_time=None, progress=None, report=True):
+    """Run ``system`` and write its results folder.
+
+    Parameters
+    ----------
+    system : System
+    out_dir : str or Path
+        Created if needed.
+    overrides : dict, optional
+        ``{(instance, name): value}``.
+    stop_time : float, optional
+        Overrides the DefaultExperiment stop time [s].
+    progress : bool, optional
+        Show a progress bar (default: only when stderr is a terminal).
+    report : bool
+        Also write ``metrics.json`` and ``report.html``.
+
+    Returns
+    -------
+    RunOutcome, Path
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    stop = system.stop_time if stop_time is None else float(stop_time)
+    execution = Execution(system, overrides)
+    execution.add_observer(CsvObserver(out_dir / "results.csv"))
+    show = sys.stderr.isatty() if progress is None else progress
+    update, close = _progress_bar(stop - system.start_time, show)
+    if update is not None:
+        start = system.start_time
+        callback = lambda t: update(t - start)  # noqa: E731
+    else:
+        callback = None
+    try:
+        with _SigtermAsException():
+            outcome = execution.run(stop, progress=callback)
+    finally:
+        close()
+    info = run_info(execution, outcome, stop)
+    (out_dir / "run.json").write_text(json.dumps(info, indent=2, default=str) + "\n")
+    if report and outcome.steps > 1:
+        write_metrics_and_report(out_dir, info)
+    return outcome, out_dir
+
+
+def write_metrics_and_report(out_dir, info=None):
+    """(Re)compute ``metrics.json`` and ``report.html`` from a results folder."""
+    from .report import RunData, load_series, write_report
+
+    out_dir = Path(out_dir)
+    info = info or json.loads((out_dir / "run.json").read_text())
+    series = load_series(out_dir / "results.csv")
+    metrics = compute_metrics(series, settle_time=SETTLE_TIME)
+    (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    write_report(out_dir / "report.html", [RunData(info.get("system", out_dir.name), series, info, metrics)])
+    return metrics

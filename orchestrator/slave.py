@@ -1,0 +1,226 @@
+"""One FMU instance, driven through fmpy: read → instantiate → set up → step.
+
+:class:`FmuSlave` follows FMPy's pipeline (read the model description, extract,
+instantiate, set start values, initialise) and then exposes the three calls the
+master makes every step — set inputs, ``doStep``, get outputs — as raw ctypes
+calls on preallocated arrays, so that the per-step loop allocates nothing and
+skips fmpy's Python wrappers.
+"""
+
+import math
+
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave, fmi2Real, fmi2ValueReference
+
+from .errors import InputError, Problem, RunError
+
+_FMI2_STATUS = {0: "ok", 1: "warning", 2: "discard", 3: "error", 4: "fatal", 5: "pending"}
+
+
+class FmuSlave:
+    """An instantiated FMI 2.0 co-simulation FMU.
+
+    Parameters
+    ----------
+    name : str
+        Instance name.
+    fmu_path : str or Path
+        The ``.fmu`` file.
+    workdir : str or Path
+        Where the FMU is extracted (inside the run's work folder).
+    inputs, outputs : sequence of str
+        Variable names the master sets before and reads after each step.
+
+    Attributes
+    ----------
+    model_description : fmpy.model_description.ModelDescription
+    input_values, output_values : ctypes arrays of double
+        The buffers exchanged every step.
+    messages : list of str
+        Everything the FMU logged (its status messages explain failures).
+    """
+
+    def __init__(self, name, fmu_path, workdir, inputs, outputs):
+        self.name = name
+        self.fmu_path = str(fmu_path)
+        self.model_description = read_model_description(self.fmu_path)
+        self.variables = {v.name: v for v in self.model_description.modelVariables}
+        self.messages = []
+        self._check_names(inputs, outputs)
+        unzipdir = extract(self.fmu_path, unzipdir=str(workdir))
+        self._callbacks = _make_callbacks(self.messages)
+        self.fmu = FMU2Slave(
+            guid=self.model_description.guid,
+            unzipDirectory=unzipdir,
+            modelIdentifier=self.model_description.coSimulation.modelIdentifier,
+            instanceName=name,
+        )
+        self.fmu.instantiate(loggingOn=False, callbacks=self._callbacks)
+        self.input_names = list(inputs)
+        self.output_names = list(outputs)
+        self._input_refs = _refs([self.variables[n].valueReference for n in inputs])
+        self._output_refs = _refs([self.variables[n].valueReference for n in outputs])
+        self.input_values = (fmi2Real * len(inputs))()
+        self.output_values = (fmi2Real * len(outputs))()
+        self._n_inputs = len(inputs)
+        self._n_outputs = len(outputs)
+        dll = self.fmu.dll
+        self._component = self.fmu.component
+        self._set_real = dll.fmi2SetReal
+        self._get_real = dll.fmi2GetReal
+        self._do_step = dll.fmi2DoStep
+        self.alive = True
+
+    def _check_names(self, inputs, outputs):
+        problems = []
+        for name, kind in [(n, "input") for n in inputs] + [(n, "output") for n in outputs]:
+            variable = self.variables.get(name)
+            if variable is None:
+                problems.append(Problem(self.fmu_path, f"{self.name}.{name}",
+                                        f"the FMU has no variable '{name}'; check the SSD connectors against the FMU"))
+            elif variable.causality != kind:
+                problems.append(Problem(self.fmu_path, f"{self.name}.{name}",
+                                        f"is a {variable.causality} in the FMU, not an {kind}"))
+        if problems:
+            raise InputError(problems)
+
+    # -- set-up --------------------------------------------------------------
+    def set_parameters(self, parameters):
+        """Set start values (parameters) by name, converting to each variable's type."""
+        problems = []
+        for name, value in parameters.items():
+            variable = self.variables.get(name)
+            if variable is None:
+                problems.append(Problem(self.fmu_path, f"{self.name}.{name}",
+                                        f"the FMU has no parameter '{name}'; run `python -m orchestrator "
+                                        f"describe {self.fmu_path}` to list them"))
+                continue
+            try:
+                _set_value(self.fmu, variable, value)
+            except (TypeError, ValueError) as error:
+                problems.append(Problem(self.fmu_path, f"{self.name}.{name}",
+                                        f"cannot set {variable.type} to {value!r}: {error}"))
+        if problems:
+            raise InputError(problems)
+
+    def initialize(self, start_time, stop_time):
+        """Set up the experiment and run the FMU's initialisation."""
+        self._call("setupExperiment", lambda: self.fmu.setupExperiment(startTime=start_time, stopTime=stop_time))
+        self._call("enterInitializationMode", self.fmu.enterInitializationMode)
+        self._call("exitInitializationMode", self.fmu.exitInitializationMode)
+
+    def _call(self, what, function):
+        try:
+            function()
+        except Exception as error:  # fmpy raises FMICallException; keep the FMU's own words
+            raise RunError(f"{self.name}: fmi2{what[0].upper()}{what[1:]} failed"
+                           f"{self._last_messages()}", instance=self.name) from error
+
+    def _last_messages(self):
+        useful = [m for m in self.messages if "PyObject_CallMethod" not in m]
+        return (": " + " | ".join(useful[-3:])) if useful else ""
+
+    # -- per step (hot path) -----------------------------------------------
+    def set_inputs(self):
+        """Pass :attr:`input_values` to the FMU."""
+        if self._n_inputs:
+            status = self._set_real(self._component, self._input_refs, self._n_inputs, self.input_values)
+            if status > 1:
+                self._fail("fmi2SetReal", status, None)
+
+    def do_step(self, time, step_size):
+        """``fmi2DoStep`` from ``time`` over ``step_size`` seconds."""
+        status = self._do_step(self._component, time, step_size, 1)
+        if status > 1:
+            self._fail("fmi2DoStep", status, time)
+
+    def get_outputs(self):
+        """Read the outputs into :attr:`output_values`; raise on NaN or infinity."""
+        if self._n_outputs:
+            status = self._get_real(self._component, self._output_refs, self._n_outputs, self.output_values)
+            if status > 1:
+                self._fail("fmi2GetReal", status, None)
+            total = sum(self.output_values)
+            if total - total != 0.0:  # NaN or ±inf somewhere: find which
+                for name, value in zip(self.output_names, self.output_values):
+                    if not math.isfinite(value):
+                        raise RunError(f"{self.name}.{name} became {value}", instance=self.name, variable=name)
+
+    def _fail(self, call, status, time):
+        at = f" at t = {time:.6g} s" if time is not None else ""
+        raise RunError(f"{self.name}: {call} returned {_FMI2_STATUS.get(status, status)}{at}{self._last_messages()}",
+                       instance=self.name)
+
+    # -- tear-down ----------------------------------------------------------
+    def close(self):
+        """Terminate and free the instance (safe to call twice or after a failure)."""
+        if not self.alive:
+            return
+        self.alive = False
+        try:
+            self.fmu.terminate()
+        except Exception:  # a failed FMU may refuse to terminate; it must still be freed
+            pass
+        try:
+            self.fmu.freeInstance()
+        except Exception:
+            pass
+
+
+def _refs(values):
+    return (fmi2ValueReference * len(values))(*values)
+
+
+def _set_value(fmu, variable, value):
+    vr = [variable.valueReference]
+    if variable.type == "Real":
+        fmu.setReal(vr, [float(value)])
+    elif variable.type in ("Integer", "Enumeration"):
+        if float(value) != int(float(value)):
+            raise ValueError("not a whole number")
+        fmu.setInteger(vr, [int(float(value))])
+    elif variable.type == "Boolean":
+        fmu.setBoolean(vr, [_as_bool(value)])
+    elif variable.type == "String":
+        fmu.setString(vr, [str(value)])
+    else:
+        raise TypeError(f"unsupported variable type {variable.type}")
+
+
+def _as_bool(value):
+    if isinstance(value, str):
+        lowered = value.strip().lower()
+        if lowered in ("true", "1"):
+            return True
+        if lowered in ("false", "0"):
+            return False
+        raise ValueError("expected true or false")
+    return bool(value)
+
+
+def _make_callbacks(messages):
+    """FMI callbacks whose logger appends every FMU message to ``messages``."""
+    from fmpy import calloc, free
+    from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                           fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+
+    def log(component_environment, instance_name, status, category, message):
+        messages.append(message.decode("utf-8", "replace") if message else "")
+
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = fmi2CallbackLoggerTYPE(log)
+    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    return callbacks
+
+
+def describe_fmu(path):
+    """Human-readable list of an FMU's variables (name, causality, type, unit, start)."""
+    description = read_model_description(str(path))
+    lines = [f"{description.modelName} ({path}): {description.description or ''}".rstrip()]
+    for variable in description.modelVariables:
+        unit = variable.unit or (variable.declaredType.unit if variable.declaredType else "") or ""
+        start = "" if variable.start is None else f" = {variable.start}"
+        lines.append(f"  {variable.causality:10s} {variable.type:7s} {variable.name}{start} [{unit}]"
+                     f"  {variable.description or ''}")
+    return "\n".join(lines)
