@@ -18,11 +18,8 @@ every instance is terminated and freed; :meth:`Execution.run` returns a
 :class:`RunOutcome` saying where and why it stopped.
 """
 
-import shutil
-import tempfile
 import time as wallclock
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Optional
 
 from .algorithm import FixedStepAlgorithm, decimation_factor
@@ -110,15 +107,11 @@ class Execution:
     system : System
     overrides : dict, optional
         ``{(instance, name): value}`` applied over the SSP's bindings.
-    workdir : str or Path, optional
-        Where FMUs are extracted; a temporary folder (removed by :meth:`close`) by default.
     """
 
-    def __init__(self, system, overrides=None, workdir=None):
+    def __init__(self, system, overrides=None):
         self.system = system
         self.overrides = dict(overrides or {})
-        self._own_workdir = workdir is None
-        self.workdir = Path(workdir or tempfile.mkdtemp(prefix="seavis_run_"))
         self.observers = []
         self.manipulators = []
         self.slaves = []
@@ -137,8 +130,7 @@ class Execution:
         self.plan = plan_exchange(system, descriptions)
         try:
             for component in system.components:
-                slave = FmuSlave(component.name, component.fmu, self.workdir / component.name,
-                                 self.plan.inputs[component.name], self.plan.outputs[component.name])
+                slave = FmuSlave(component.name, component.fmu, self.plan.inputs[component.name], self.plan.outputs[component.name])
                 self.slaves.append(slave)
                 parameters = dict(component.parameters)
                 parameters.update({name: value for (instance, name), value in self.overrides.items()
@@ -249,8 +241,6 @@ class Execution:
         return outcome
 
     def close(self):
-        """Terminate and free every instance; remove the temporary work folder."""
+        """Terminate and free every instance."""
         for slave in self.slaves:
             slave.close()
-        if self._own_workdir:
-            shutil.rmtree(self.workdir, ignore_errors=True)

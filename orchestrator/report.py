@@ -40,7 +40,7 @@ def load_series(csv_path):
     """Read a ``results.csv`` into ``{column: ndarray}``."""
     import pandas as pd
 
-    frame = pd.read_csv(csv_path, engine="c", float_precision="round_trip")
+    frame = pd.read_csv(csv_path, engine="c")
     return {name: frame[name].to_numpy(dtype=float) for name in frame.columns}
 
 

@@ -26,8 +26,6 @@ class FmuSlave:
         Instance name.
     fmu_path : str or Path
         The ``.fmu`` file.
-    workdir : str or Path
-        Where the FMU is extracted (inside the run's work folder).
     inputs, outputs : sequence of str
         Variable names the master sets before and reads after each step.
 
@@ -40,14 +38,14 @@ class FmuSlave:
         Everything the FMU logged (its status messages explain failures).
     """
 
-    def __init__(self, name, fmu_path, workdir, inputs, outputs):
+    def __init__(self, name, fmu_path, inputs, outputs):
         self.name = name
         self.fmu_path = str(fmu_path)
         self.model_description = read_model_description(self.fmu_path)
         self.variables = {v.name: v for v in self.model_description.modelVariables}
         self.messages = []
         self._check_names(inputs, outputs)
-        unzipdir = extract(self.fmu_path, unzipdir=str(workdir))
+        unzipdir = _extract_once(self.fmu_path)
         self._callbacks = _make_callbacks(self.messages)
         self.fmu = FMU2Slave(
             guid=self.model_description.guid,
@@ -55,7 +53,8 @@ class FmuSlave:
             modelIdentifier=self.model_description.coSimulation.modelIdentifier,
             instanceName=name,
         )
-        self.fmu.instantiate(loggingOn=False, callbacks=self._callbacks)
+        # Logging on: pythonfmu passes an exception's text to the logger only then.
+        self.fmu.instantiate(loggingOn=True, callbacks=self._callbacks)
         self.input_names = list(inputs)
         self.output_names = list(outputs)
         self._input_refs = _refs([self.variables[n].valueReference for n in inputs])
@@ -70,6 +69,7 @@ class FmuSlave:
         self._get_real = dll.fmi2GetReal
         self._do_step = dll.fmi2DoStep
         self.alive = True
+        self.worst_status = 0
 
     def _check_names(self, inputs, outputs):
         problems = []
@@ -113,6 +113,7 @@ class FmuSlave:
         try:
             function()
         except Exception as error:  # fmpy raises FMICallException; keep the FMU's own words
+            self.worst_status = max(self.worst_status, getattr(error, "status", 3))
             raise RunError(f"{self.name}: fmi2{what[0].upper()}{what[1:]} failed"
                            f"{self._last_messages()}", instance=self.name) from error
 
@@ -147,24 +148,62 @@ class FmuSlave:
                         raise RunError(f"{self.name}.{name} became {value}", instance=self.name, variable=name)
 
     def _fail(self, call, status, time):
+        self.worst_status = max(self.worst_status, status)
         at = f" at t = {time:.6g} s" if time is not None else ""
         raise RunError(f"{self.name}: {call} returned {_FMI2_STATUS.get(status, status)}{at}{self._last_messages()}",
                        instance=self.name)
 
     # -- tear-down ----------------------------------------------------------
     def close(self):
-        """Terminate and free the instance (safe to call twice or after a failure)."""
+        """Terminate and free the instance (safe to call twice or after a failure).
+
+        FMI 2.0 rules after a failure: after fmi2Error only fmi2FreeInstance may be
+        called; after fmi2Fatal nothing may be called (the instance is leaked on
+        purpose: pythonfmu's fatal-exception path leaves state that freeing corrupts).
+        """
         if not self.alive:
             return
         self.alive = False
+        if self.worst_status >= 4:
+            return
+        if self.worst_status < 3:
+            try:
+                self.fmu.terminate()
+            except Exception:  # a failed FMU may refuse to terminate; it must still be freed
+                pass
         try:
-            self.fmu.terminate()
-        except Exception:  # a failed FMU may refuse to terminate; it must still be freed
-            pass
-        try:
-            self.fmu.freeInstance()
+            # fmi2FreeInstance only: fmpy's freeInstance() also unloads the shared library, and
+            # unloading pythonfmu's library while the interpreter still holds objects it created
+            # crashes the garbage collector. The library stays loaded (once per extracted FMU,
+            # see _extract_once) and is reused by the next instance.
+            self.fmu.fmi2FreeInstance(self.fmu.component)
         except Exception:
             pass
+
+
+_EXTRACTED = {}
+
+
+def _extract_once(fmu_path):
+    """Extract an FMU once per process (keyed by path, size and mtime) and reuse the folder.
+
+    Re-extracting for every run would load one more copy of the FMU's shared
+    library each time (they cannot be unloaded safely, see :meth:`FmuSlave.close`).
+    """
+    import atexit
+    import os
+    import shutil
+    import tempfile
+
+    stat = os.stat(fmu_path)
+    key = (os.path.realpath(fmu_path), stat.st_size, stat.st_mtime_ns)
+    folder = _EXTRACTED.get(key)
+    if folder is None or not os.path.isdir(folder):
+        folder = tempfile.mkdtemp(prefix="seavis_fmu_")
+        atexit.register(shutil.rmtree, folder, True)
+        extract(fmu_path, unzipdir=folder)
+        _EXTRACTED[key] = folder
+    return folder
 
 
 def _refs(values):

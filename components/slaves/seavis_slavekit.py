@@ -29,6 +29,19 @@ class SeaVisSlave(Fmi2Slave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self._unit_of = {}
+        # pythonfmu turns an exception escaping do_step into fmi2Fatal without its message;
+        # report it through the FMU logger and return fmi2Error instead (shadowing the method).
+        step = self.do_step
+
+        def guarded_do_step(current_time, step_size):
+            try:
+                return step(current_time, step_size)
+            except Exception as error:  # noqa: BLE001 - every failure must reach the master's log
+                self.log(f"{self.__class__.__name__} '{self.instance_name}': do_step at t={current_time:g} s "
+                         f"failed: {type(error).__name__}: {error}", status=3, category="logStatusError")
+                return False
+
+        self.do_step = guarded_do_step
 
     # -- declaration helpers -------------------------------------------------
     def _real(self, name, unit, description, start, causality, variability, initial):

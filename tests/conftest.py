@@ -1,0 +1,61 @@
+"""Shared fixtures: the project's built FMUs and SSPs, and small test FMUs.
+
+``make test`` builds ``fmus/`` and ``ssp/*.ssp`` first; when pytest is run on
+its own and they are missing, the fixtures build them into a temporary folder,
+so every test runs against real FMUs either way.
+"""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+FMU_NAMES = ("Environment", "ROTV", "Sensors", "Servos", "LQR", "PID")
+TEST_FMU_SOURCES = Path(__file__).resolve().parent / "fmu_sources"
+
+
+def _build_project_fmus(dest):
+    subprocess.run([sys.executable, str(ROOT / "components" / "build_fmus.py"), "--dest", str(dest)],
+                   check=True, cwd=ROOT, capture_output=True)
+
+
+@pytest.fixture(scope="session")
+def fmu_dir(tmp_path_factory):
+    """Folder holding all six project FMUs (``fmus/`` if built, else a fresh build)."""
+    built = ROOT / "fmus"
+    if all((built / f"{name}.fmu").exists() for name in FMU_NAMES):
+        return built
+    dest = tmp_path_factory.mktemp("fmus")
+    _build_project_fmus(dest)
+    return dest
+
+
+@pytest.fixture(scope="session")
+def ssp_dir(fmu_dir, tmp_path_factory):
+    """Folder holding the packed project SSPs (``ssp/`` if built, else a fresh build)."""
+    from orchestrator.scenarios import build_all
+
+    if fmu_dir == ROOT / "fmus" and (ROOT / "ssp" / "ledges.ssp").exists():
+        return ROOT / "ssp"
+    dest = tmp_path_factory.mktemp("ssp")
+    build_all(fmu_dir=fmu_dir, ssp_dir=dest)
+    return dest
+
+
+@pytest.fixture(scope="session")
+def test_fmus(tmp_path_factory):
+    """Build the small test FMUs (Lag, Faulty) once: ``{name: path}``."""
+    from pythonfmu.builder import FmuBuilder
+
+    dest = tmp_path_factory.mktemp("test_fmus")
+    paths = {}
+    for script, name in (("seavis_test_lag.py", "Lag"), ("seavis_test_faulty.py", "Faulty")):
+        paths[name] = Path(FmuBuilder.build_FMU(TEST_FMU_SOURCES / script, dest=dest / f"{name}.fmu"))
+    kit = [ROOT / "components" / "seavis_core", ROOT / "components" / "slaves" / "seavis_slavekit.py"]
+    if str(ROOT / "components" / "slaves") not in sys.path:  # pythonfmu imports the script to describe it
+        sys.path.insert(0, str(ROOT / "components" / "slaves"))
+    paths["KitFault"] = Path(FmuBuilder.build_FMU(TEST_FMU_SOURCES / "seavis_test_kitfault.py",
+                                                  dest=dest / "KitFault.fmu", project_files=kit))
+    return paths
