@@ -28,7 +28,7 @@ from .slave import FmuSlave
 
 
 class TerminationRequested(BaseException):
-    """Raised in the main thread by the SIGTERM handler (like KeyboardInterrupt)."""
+    """Raised by the run loop when :attr:`Execution.stop_reason` has been set."""
 
 
 @dataclass
@@ -116,6 +116,8 @@ class Execution:
         self.manipulators = []
         self.slaves = []
         self.parameters = {}
+        #: Set (e.g. by a signal handler) to stop the run after the current base step.
+        self.stop_reason = None
         self._build()
 
     # -- construction -------------------------------------------------------
@@ -213,6 +215,8 @@ class Execution:
             began = wallclock.perf_counter()
             step = algorithm.step
             for steps in range(1, n_steps + 1):
+                if self.stop_reason is not None:
+                    raise TerminationRequested(self.stop_reason)
                 t = step()
                 for apply in manipulate:
                     apply(t)
@@ -227,7 +231,7 @@ class Execution:
                                  error=str(error), instance=error.instance, variable=getattr(error, "variable", None))
         except (KeyboardInterrupt, TerminationRequested) as signal_:
             done = algorithm.tick
-            why = "interrupted (Ctrl-C)" if isinstance(signal_, KeyboardInterrupt) else "terminated (SIGTERM)"
+            why = str(signal_) if isinstance(signal_, TerminationRequested) else "interrupted (Ctrl-C)"
             outcome = RunOutcome("interrupted", algorithm.time_at(done), done, wallclock.perf_counter() - began,
                                  error=why)
         finally:

@@ -18,7 +18,7 @@ import signal
 import sys
 from pathlib import Path
 
-from .execution import Execution, TerminationRequested
+from .execution import Execution
 from .metrics import compute_metrics
 from .observers import CsvObserver
 
@@ -75,24 +75,36 @@ def run_info(execution, outcome, stop_time):
     }
 
 
-class _SigtermAsException:
-    """Turn SIGTERM into :class:`TerminationRequested` in the main thread while running."""
+class _StopOnSignals:
+    """While running, SIGTERM and Ctrl-C ask the execution to stop after the current step.
+
+    A handler that raised instead could fire inside an FMU's own Python code
+    (pythonfmu FMUs run in this interpreter) and turn into an FMU failure. A
+    second Ctrl-C raises KeyboardInterrupt at once.
+    """
+
+    REASONS = {signal.SIGTERM: "terminated (SIGTERM)", signal.SIGINT: "interrupted (Ctrl-C)"}
+
+    def __init__(self, execution):
+        self.execution = execution
+        self._previous = {}
 
     def __enter__(self):
-        self._previous = None
-        try:
-            self._previous = signal.signal(signal.SIGTERM, self._raise)
-        except ValueError:  # not the main thread (e.g. a Dask worker): leave signals alone
-            self._previous = None
+        for signum in self.REASONS:
+            try:
+                self._previous[signum] = signal.signal(signum, self._handle)
+            except ValueError:  # not the main thread (e.g. a Dask worker): leave signals alone
+                pass
         return self
 
-    @staticmethod
-    def _raise(signum, frame):
-        raise TerminationRequested()
+    def _handle(self, signum, frame):
+        if signum == signal.SIGINT and self.execution.stop_reason is not None:
+            raise KeyboardInterrupt
+        self.execution.stop_reason = self.REASONS[signum]
 
     def __exit__(self, *exc):
-        if self._previous is not None:
-            signal.signal(signal.SIGTERM, self._previous)
+        for signum, previous in self._previous.items():
+            signal.signal(signum, previous)
         return False
 
 
@@ -146,7 +158,7 @@ def run_system(system, out_dir, overrides=None, stop_time=None, progress=None, r
     else:
         callback = None
     try:
-        with _SigtermAsException():
+        with _StopOnSignals(execution):
             outcome = execution.run(stop, progress=callback)
     finally:
         close()

@@ -161,7 +161,7 @@ from orchestrator.system import System, Component, Connection
 from orchestrator.runner import run_system
 from orchestrator.cli import EXIT_INTERRUPTED
 components = [Component("source", {lag!r}, parameters={{"tau": 0.05, "u": 1.0}}),
-              Component("faulty", {faulty!r}, parameters={{"mode": 5, "fail_at": 0.5, "hang_seconds": 30}})]
+              Component("faulty", {faulty!r}, parameters={{"mode": 5, "fail_at": 0.5, "hang_seconds": 3}})]
 system = System("hang", components, [Connection("source", "y", "faulty", "u")], stop_time=2.0)
 outcome, out = run_system(system, {out!r}, report=False)
 print(outcome.status, outcome.error, flush=True)
@@ -175,8 +175,8 @@ def test_signal_stops_run_keeps_csv_and_records_why(test_fmus, tmp_path, signum,
                                   out=str(tmp_path))
     process = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                text=True)
-    # Wait until the run reached the hanging step (rows up to t = 0.5 s are flushed by then? not necessarily:
-    # the CSV is flushed per block, so wait for run start by polling the header).
+    # The FMU sleeps 3 s in its step at t = 0.5 s: signal while it sleeps. The master finishes that
+    # step and stops before the next one.
     deadline = time.time() + 30
     while time.time() < deadline and not (tmp_path / "results.csv").exists():
         time.sleep(0.05)
@@ -186,6 +186,7 @@ def test_signal_stops_run_keeps_csv_and_records_why(test_fmus, tmp_path, signum,
     assert process.returncode == 143, stderr
     assert stdout.startswith("interrupted") and why in stdout
     s = load_series(tmp_path / "results.csv")
-    assert s["time"][-1] == pytest.approx(0.5) and len(s["time"]) == 101
+    assert s["time"][-1] == pytest.approx(0.505) and len(s["time"]) == 102
     info = json.loads((tmp_path / "run.json").read_text())
     assert info["status"] == "interrupted" and why in info["error"]
+    assert info["end_time"] == pytest.approx(0.505)
