@@ -1,0 +1,416 @@
+"""The SeaVis test environment: seabed profile, tow speed, altitude reference, disturbances (paper §V).
+
+Everything is a function of the simulation time ``t`` (seconds since the start
+of the run) and the vehicle's along-track position ``x`` only; nothing here
+integrates, so the outputs do not depend on the step size except through when
+they are sampled. All values are SI (m, m/s, N, N·m).
+
+Seabed (``profile``)
+    ``"ledges"``: the test course shipped in ``seavis_core/data/seabed_ledges.csv``
+    (0.1 m spacing over 0–200 m: flat at 29.84 m, a 3.55° slope rising 1.07 m
+    that tapers over another 0.41 m, a plateau, a 1.02 m downward ledge, a flat,
+    a 1.02 m upward ledge, a final flat). ``"flat"``: the constant
+    ``flat_depth``. Anything else is the path of a user CSV file with a header
+    row and two columns ``x_m, seabed_depth_m``, x strictly increasing (a
+    relative path is resolved against the process's working directory, so an
+    absolute path is safer). Depth is interpolated linearly in x and held
+    constant beyond the ends. Lookup is O(1): index arithmetic on a uniform grid
+    (as the shipped file is), bisection otherwise.
+Tow speed (``speed_mode``)
+    ``"ramp"``: ``U = survey_speed·t/ramp_time`` until ``ramp_time``, then
+    ``survey_speed`` (the reference's 200-tick, 1 s ramp). ``"accelerate"``:
+    ``U = min(survey_speed, acceleration·t)`` (the gain-scheduling test).
+Altitude reference (``altitude_ref_start``, ``altitude_steps``)
+    ``altitude_ref_start`` (1 m; not called ``altitude_ref``, which is the
+    output's name) until the first step of ``altitude_steps``, a string
+    ``"t1:value1;t2:value2;..."`` (times in s, strictly increasing; values are
+    the absolute altitude reference in m from that time on, > 0). Empty: constant.
+Disturbances (``disturbance_*``, ``seed``)
+    Paper §V-C: ``[F_heave, M_roll, M_pitch] = [gain_heave, gain_roll,
+    gain_pitch]·σ·ξ_k`` with ξ_k three independent standard normals, held over
+    the k-th hold interval of the time axis, and zero while ``x`` is outside
+    ``[disturbance_x_start, disturbance_x_end]``. Interval *k* uses the *k*-th
+    draw of ``numpy.random.Generator(PCG64(seed))``, so the disturbance is a
+    function of (seed, t, x) only. Hold lengths are ``disturbance_hold`` ±
+    ``disturbance_hold_jitter`` (uniform; the reference held each draw 1–3 s,
+    i.e. hold 2 s, jitter 1 s); with zero jitter interval *k* is exactly
+    ``[k·hold, (k+1)·hold)``. The default σ = 0 switches the disturbances off,
+    so nominal scenarios are disturbance-free; the disturbed scenario sets 0.4.
+"""
+
+import bisect
+import csv
+import math
+from dataclasses import dataclass, fields
+from pathlib import Path
+
+import numpy as np
+
+from .errors import ParameterError, require_finite, require_non_negative, require_positive
+from .parameters import param
+from .sensors import validate_seed
+
+#: The seabed course shipped with the package (inside every Environment FMU).
+LEDGES_CSV = Path(__file__).resolve().parent / "data" / "seabed_ledges.csv"
+
+#: Named profiles accepted by the ``profile`` parameter (anything else is a CSV path).
+PROFILE_NAMES = ("ledges", "flat")
+#: Values of the ``speed_mode`` parameter.
+SPEED_MODES = ("ramp", "accelerate")
+
+#: Times within this many seconds of a hold boundary or a reference step count as past it
+#: (absorbs the rounding of accumulated master times such as 400 × 0.005 s).
+TIME_TOLERANCE = 1e-9
+
+#: Disturbance intervals drawn per block.
+DRAW_BLOCK = 64
+
+
+# -- seabed ---------------------------------------------------------------------
+class FlatSeabed:
+    """A seabed at constant ``depth`` [m]."""
+
+    def __init__(self, depth, source="flat"):
+        self.constant = float(depth)
+        self.source = source
+
+    def depth(self, x):
+        """Seabed depth [m] at along-track position ``x`` [m]."""
+        return self.constant
+
+
+class SeabedProfile:
+    """A tabulated seabed, linearly interpolated, held constant beyond the ends.
+
+    Parameters
+    ----------
+    xs, depths : sequence of float
+        Along-track positions [m] (strictly increasing, at least 2) and seabed
+        depths [m, positive down].
+    source : str
+        Where the table came from (for messages).
+    """
+
+    #: Relative deviation from a uniform grid (fraction of a cell) still treated as uniform.
+    UNIFORM_TOLERANCE = 1e-6
+
+    def __init__(self, xs, depths, source="table"):
+        self.xs = [float(v) for v in xs]
+        self.depths = [float(v) for v in depths]
+        self.source = source
+        n = len(self.xs)
+        if n < 2 or n != len(self.depths):
+            raise ParameterError("profile", f"{source}: needs at least two (x, depth) rows of equal length")
+        for i in range(n - 1):
+            if not self.xs[i + 1] > self.xs[i]:
+                raise ParameterError("profile", f"{source}: x must be strictly increasing, but x = "
+                                                f"{self.xs[i + 1]!r} follows x = {self.xs[i]!r}")
+        self._slopes = [(self.depths[i + 1] - self.depths[i]) / (self.xs[i + 1] - self.xs[i])
+                        for i in range(n - 1)]
+        self._x0, self._x1 = self.xs[0], self.xs[-1]
+        self._d0, self._d1 = self.depths[0], self.depths[-1]
+        self._last_cell = n - 2
+        cell = (self._x1 - self._x0) / (n - 1)
+        self.uniform = all(abs(self.xs[i] - (self._x0 + i * cell)) <= self.UNIFORM_TOLERANCE * cell
+                           for i in range(n))
+        self._inv_cell = 1.0 / cell
+
+    def depth(self, x):
+        """Seabed depth [m] at along-track position ``x`` [m]."""
+        if x <= self._x0:
+            return self._d0
+        if x >= self._x1:
+            return self._d1
+        xs = self.xs
+        if self.uniform:
+            i = int((x - self._x0) * self._inv_cell)
+            if i > self._last_cell:
+                i = self._last_cell
+            # One-cell fix-up for the rounding of the index arithmetic.
+            if x < xs[i]:
+                i -= 1
+            elif i < self._last_cell and x >= xs[i + 1]:
+                i += 1
+        else:
+            i = bisect.bisect_right(xs, x) - 1
+        return self.depths[i] + (x - xs[i]) * self._slopes[i]
+
+
+def read_profile_csv(path):
+    """Read a seabed CSV file (header row, then ``x_m, seabed_depth_m`` rows).
+
+    Returns
+    -------
+    SeabedProfile
+
+    Raises
+    ------
+    ParameterError
+        Naming ``profile`` and the file, if it cannot be read or is malformed.
+    """
+    path = Path(path)
+    xs, depths = [], []
+    try:
+        with open(path, newline="", encoding="utf-8-sig") as stream:
+            rows = list(csv.reader(stream))
+    except (OSError, UnicodeDecodeError) as error:
+        raise ParameterError("profile", f"cannot read seabed file '{path}': {error}") from None
+    first = True
+    for line, row in enumerate(rows, start=1):
+        cells = [cell.strip() for cell in row]
+        if not any(cells):
+            continue
+        if len(cells) != 2:
+            raise ParameterError("profile", f"'{path}' line {line}: expected 2 columns (x_m, seabed_depth_m), "
+                                            f"got {len(cells)}")
+        try:
+            x, depth = float(cells[0]), float(cells[1])
+        except ValueError:
+            if first:  # the header row
+                first = False
+                continue
+            raise ParameterError("profile", f"'{path}' line {line}: not two numbers: {row!r}") from None
+        first = False
+        if not (abs(x) < math.inf and abs(depth) < math.inf):
+            raise ParameterError("profile", f"'{path}' line {line}: values must be finite, got {row!r}")
+        xs.append(x)
+        depths.append(depth)
+    if len(xs) < 2:
+        raise ParameterError("profile", f"'{path}': needs at least two data rows, found {len(xs)}")
+    return SeabedProfile(xs, depths, source=f"'{path}'")
+
+
+def make_seabed(profile, flat_depth):
+    """The seabed for the ``profile`` parameter (see module docstring)."""
+    name = profile.strip()
+    if name == "ledges":
+        return read_profile_csv(LEDGES_CSV)
+    if name == "flat":
+        return FlatSeabed(flat_depth)
+    if not name:
+        raise ParameterError("profile", "is empty: use 'ledges', 'flat' or the path of a CSV file")
+    path = Path(name).expanduser()
+    if not path.is_file():
+        raise ParameterError("profile", f"'{name}' is not 'ledges', 'flat' or an existing CSV file "
+                                        f"(x_m, seabed_depth_m); no file '{path}'")
+    return read_profile_csv(path)
+
+
+# -- altitude reference -------------------------------------------------------------
+def parse_altitude_steps(text, name="altitude_steps"):
+    """Parse ``"t1:value1;t2:value2"`` into two lists (times [s], altitudes [m]).
+
+    Whitespace is ignored, as are empty entries (a trailing ``;``); times must
+    be finite and strictly increasing, altitudes finite and > 0.
+    """
+    times, values = [], []
+    for entry in text.split(";"):
+        entry = entry.strip()
+        if not entry:
+            continue
+        parts = entry.split(":")
+        try:
+            if len(parts) != 2:
+                raise ValueError
+            t, value = float(parts[0]), float(parts[1])
+        except ValueError:
+            raise ParameterError(name, f"entry {entry!r} is not 'time:altitude' "
+                                       f"(format 't1:value1;t2:value2', s and m)") from None
+        if not (abs(t) < math.inf and abs(value) < math.inf):
+            raise ParameterError(name, f"entry {entry!r}: time and altitude must be finite")
+        if not value > 0.0:
+            raise ParameterError(name, f"entry {entry!r}: the altitude reference must be > 0 m")
+        if times and not t > times[-1]:
+            raise ParameterError(name, f"entry {entry!r}: times must be strictly increasing")
+        times.append(t)
+        values.append(value)
+    return times, values
+
+
+# -- parameters -----------------------------------------------------------------
+@dataclass
+class EnvironmentParameters:
+    """Parameters of the environment (units SI; string parameters have unit ``None``)."""
+
+    profile: str = param("ledges", None, "seabed: 'ledges' (shipped test course), 'flat' (flat_depth) or the "
+                                         "path of a CSV file with header and columns x_m, seabed_depth_m")
+    flat_depth: float = param(29.84, "m", "seabed depth of the 'flat' profile (first depth of 'ledges')")
+    speed_mode: str = param("ramp", None, "tow speed: 'ramp' (0 to survey_speed over ramp_time) or "
+                                          "'accelerate' (min(survey_speed, acceleration*t))")
+    survey_speed: float = param(5.0, "m/s", "tow speed after the ramp / final speed when accelerating")
+    ramp_time: float = param(1.0, "s", "duration of the linear speed ramp in 'ramp' mode")
+    acceleration: float = param(0.1, "m/s2", "constant acceleration in 'accelerate' mode")
+    altitude_ref_start: float = param(1.0, "m", "altitude reference above the seabed from the start until "
+                                                "the first altitude step (constant without steps)")
+    altitude_steps: str = param("", None, "altitude reference steps 't1:value1;t2:value2' (s: absolute "
+                                          "altitude in m from that time on); empty = constant altitude_ref_start")
+    disturbance_sigma: float = param(0.0, "1", "standard deviation of the normalised disturbance draws "
+                                               "(0 = off; the paper's disturbed test uses 0.4)")
+    disturbance_gain_heave: float = param(2.0, "N", "heave disturbance force per unit draw")
+    disturbance_gain_roll: float = param(15.0, "N.m", "roll disturbance moment per unit draw")
+    disturbance_gain_pitch: float = param(5.0, "N.m", "pitch disturbance moment per unit draw")
+    disturbance_hold: float = param(2.0, "s", "mean time each disturbance draw is held")
+    disturbance_hold_jitter: float = param(0.0, "s", "hold times are uniform in disturbance_hold +/- this "
+                                                     "(0 = fixed; the reference held 1-3 s: 1)")
+    disturbance_x_start: float = param(52.0, "m", "disturbances act while disturbance_x_start <= x")
+    disturbance_x_end: float = param(148.0, "m", "... and x <= disturbance_x_end")
+    seed: float = param(0.0, "1", "seed of the disturbance generator (whole number >= 0)")
+
+    def validate(self):
+        """Raise :class:`~seavis_core.errors.ParameterError` naming the first bad value."""
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(f.default, str):
+                if not isinstance(value, str):
+                    raise ParameterError(f.name, f"must be a string, got {value!r}")
+            else:
+                require_finite(f.name, value)
+        if self.speed_mode.strip() not in SPEED_MODES:
+            raise ParameterError("speed_mode", f"must be one of {', '.join(map(repr, SPEED_MODES))}, "
+                                               f"got {self.speed_mode!r}")
+        require_non_negative("survey_speed", self.survey_speed)
+        require_non_negative("ramp_time", self.ramp_time)
+        require_positive("acceleration", self.acceleration)
+        require_positive("altitude_ref_start", self.altitude_ref_start)
+        require_non_negative("disturbance_sigma", self.disturbance_sigma)
+        require_positive("disturbance_hold", self.disturbance_hold)
+        require_non_negative("disturbance_hold_jitter", self.disturbance_hold_jitter)
+        if self.disturbance_hold_jitter >= self.disturbance_hold:
+            raise ParameterError("disturbance_hold_jitter", f"must be < disturbance_hold "
+                                                            f"({self.disturbance_hold!r} s), got "
+                                                            f"{self.disturbance_hold_jitter!r}")
+        if self.disturbance_x_end < self.disturbance_x_start:
+            raise ParameterError("disturbance_x_end", f"must be >= disturbance_x_start "
+                                                      f"({self.disturbance_x_start!r} m), got "
+                                                      f"{self.disturbance_x_end!r}")
+        validate_seed("seed", self.seed)
+        return self
+
+
+# -- disturbances -------------------------------------------------------------------
+class DisturbanceSequence:
+    """Piecewise-constant Gaussian draws on the time axis (see module docstring).
+
+    Parameters
+    ----------
+    seed : int
+        Seed of ``numpy.random.Generator(PCG64(seed))``.
+    hold, jitter : float
+        Mean hold time and its uniform half-spread [s], ``0 <= jitter < hold``.
+    """
+
+    def __init__(self, seed, hold, jitter=0.0):
+        self._rng = np.random.Generator(np.random.PCG64(int(seed)))
+        self.hold = float(hold)
+        self.jitter = float(jitter)
+        self._draws = []       # ξ_k, one (heave, roll, pitch) triple per interval
+        self._bounds = [0.0]   # start of interval k; the last entry ends the last drawn interval
+        self._cursor = 0
+
+    def _extend(self):
+        normals = self._rng.standard_normal((DRAW_BLOCK, 3)).tolist()
+        uniforms = self._rng.random(DRAW_BLOCK).tolist()
+        for triple, u in zip(normals, uniforms):
+            k = len(self._draws)
+            self._draws.append(tuple(triple))
+            if self.jitter:
+                self._bounds.append(self._bounds[k] + self.hold + self.jitter * (2.0 * u - 1.0))
+            else:
+                self._bounds.append((k + 1) * self.hold)
+
+    def draw(self, k):
+        """The k-th standard-normal triple ξ_k (heave, roll, pitch)."""
+        while k >= len(self._draws):
+            self._extend()
+        return self._draws[k]
+
+    def interval(self, t):
+        """Index of the hold interval containing time ``t`` [s] (0 for t < 0)."""
+        t = t + TIME_TOLERANCE
+        bounds = self._bounds
+        k = self._cursor
+        if k + 1 < len(bounds) and bounds[k] <= t < bounds[k + 1]:
+            return k
+        while bounds[-1] <= t:
+            self._extend()
+        k = max(0, bisect.bisect_right(bounds, t) - 1)
+        self._cursor = k
+        return k
+
+    def bounds(self, k):
+        """Start and end time [s] of the k-th hold interval."""
+        self.draw(k)
+        return self._bounds[k], self._bounds[k + 1]
+
+    def at(self, t):
+        """ξ at time ``t`` [s]."""
+        return self.draw(self.interval(t))
+
+
+# -- the environment ----------------------------------------------------------------
+class EnvironmentModel:
+    """Seabed, tow speed, altitude reference and disturbances as functions of (t, x).
+
+    Parameters
+    ----------
+    params : EnvironmentParameters, optional
+        Validated on construction; a bad profile raises
+        :class:`~seavis_core.errors.ParameterError` naming ``profile``.
+    """
+
+    def __init__(self, params=None):
+        self.params = (params or EnvironmentParameters()).validate()
+        P = self.params
+        self.seabed = make_seabed(P.profile, P.flat_depth)
+        self._accelerate = P.speed_mode.strip() == "accelerate"
+        self._speed = P.survey_speed
+        self._ramp_time = P.ramp_time
+        self._acceleration = P.acceleration
+        self._ref0 = P.altitude_ref_start
+        self._step_times, self._step_values = parse_altitude_steps(P.altitude_steps)
+        self._sigma = P.disturbance_sigma
+        self._gains = (P.disturbance_gain_heave * P.disturbance_sigma,
+                       P.disturbance_gain_roll * P.disturbance_sigma,
+                       P.disturbance_gain_pitch * P.disturbance_sigma)
+        self._x_start, self._x_end = P.disturbance_x_start, P.disturbance_x_end
+        self.disturbances = DisturbanceSequence(validate_seed("seed", P.seed), P.disturbance_hold,
+                                                P.disturbance_hold_jitter)
+
+    def speed(self, t):
+        """Tow speed U [m/s] at time ``t`` [s]."""
+        if t <= 0.0:
+            return 0.0
+        if self._accelerate:
+            u = self._acceleration * t
+            return u if u < self._speed else self._speed
+        if t >= self._ramp_time:
+            return self._speed
+        return self._speed * t / self._ramp_time
+
+    def altitude_reference(self, t):
+        """Altitude reference [m] at time ``t`` [s]."""
+        times = self._step_times
+        if not times:
+            return self._ref0
+        i = bisect.bisect_right(times, t + TIME_TOLERANCE)
+        return self._step_values[i - 1] if i else self._ref0
+
+    def disturbance(self, t, x):
+        """Disturbance ``(F_heave [N], M_roll [N·m], M_pitch [N·m])`` at time ``t`` and position ``x``."""
+        if self._sigma == 0.0 or not (self._x_start <= x <= self._x_end):
+            return 0.0, 0.0, 0.0
+        heave, roll, pitch = self.disturbances.at(t)
+        g = self._gains
+        return g[0] * heave, g[1] * roll, g[2] * pitch
+
+    def outputs(self, t, x):
+        """All outputs at time ``t`` [s] and position ``x`` [m].
+
+        Returns
+        -------
+        tuple of float
+            ``(U, seabed_depth, altitude_ref, F_heave, M_roll, M_pitch)``
+            in m/s, m, m, N, N·m, N·m.
+        """
+        F_heave, M_roll, M_pitch = self.disturbance(t, x)
+        return (self.speed(t), self.seabed.depth(x), self.altitude_reference(t), F_heave, M_roll, M_pitch)

@@ -1,0 +1,53 @@
+"""Environment FMU: seabed profile, tow speed, altitude reference, disturbances, ICD instance ``environment``."""
+
+from seavis_slavekit import SeaVisSlave
+
+from seavis_core.environment import EnvironmentModel, EnvironmentParameters
+from seavis_core.parameters import parameter_specs
+
+OUTPUTS = (
+    ("U", "m/s", "flow speed along the body x axis (tow speed)"),
+    ("seabed_depth", "m", "seabed depth under the vehicle's x, positive down"),
+    ("altitude_ref", "m", "wanted height above the seabed"),
+    ("F_heave", "N", "disturbance heave force, positive down"),
+    ("M_roll", "N.m", "disturbance roll moment, positive starboard down"),
+    ("M_pitch", "N.m", "disturbance pitch moment, positive nose up"),
+)
+
+
+class Environment(SeaVisSlave):
+    """The SeaVis test environment as functions of time and x, see :mod:`seavis_core.environment`."""
+
+    description = ("SeaVis environment: seabed profile (ledges course, flat or CSV), tow speed ramp or "
+                   "acceleration, altitude reference steps, held Gaussian disturbances (paper Sec. V)")
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        for name, default, unit, description in parameter_specs(EnvironmentParameters):
+            if unit is None:  # String parameters
+                self.add_string_parameter(name, description, default)
+            else:
+                self.add_parameter(name, unit, description, default)
+        self.add_input("x", "m", "along-track position of the vehicle")
+        for name, unit, description in OUTPUTS:
+            self.add_output(name, unit, description)
+        self.start_time = 0.0
+        self.model = None
+
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        # Time in the model is counted from the start of the run.
+        self.start_time = float(start_time or 0.0)
+
+    def build_core(self):
+        params = EnvironmentParameters(**{name: getattr(self, name)
+                                          for name, *_ in parameter_specs(EnvironmentParameters)})
+        self.model = EnvironmentModel(params)
+        self._publish(0.0)
+
+    def _publish(self, t):
+        (self.U, self.seabed_depth, self.altitude_ref,
+         self.F_heave, self.M_roll, self.M_pitch) = self.model.outputs(t, self.x)
+
+    def do_step(self, current_time, step_size):
+        self._publish(current_time + step_size - self.start_time)
+        return True
