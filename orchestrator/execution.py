@@ -127,8 +127,8 @@ class Execution:
         system = self.system
         decimations = [decimation_factor(c.step_size, system.base_step, str(system.origin or system.name),
                                          f"Component '{c.name}' osp:StepSizeHint") for c in system.components]
-        self._check_overrides()
         descriptions = {c.name: read_model_description(str(c.fmu)) for c in system.components}
+        self._check_parameters(descriptions)
         self.plan = plan_exchange(system, descriptions)
         try:
             for component in system.components:
@@ -154,11 +154,19 @@ class Execution:
         self.algorithm = FixedStepAlgorithm(self.slaves, decimations, exchange, system.base_step, system.start_time)
         self.decimations = dict(zip((c.name for c in system.components), decimations))
 
-    def _check_overrides(self):
-        names = {c.name for c in self.system.components}
-        problems = [Problem("--param", f"{instance}.{name}",
-                            f"no instance '{instance}' in system '{self.system.name}' (instances: {', '.join(sorted(names))})")
-                    for instance, name in self.overrides if instance not in names]
+    def _check_parameters(self, descriptions):
+        """Every override names a known instance and variable; all problems in one pass."""
+        problems = []
+        for instance, name in self.overrides:
+            if instance not in descriptions:
+                problems.append(Problem("--param", f"{instance}.{name}",
+                                        f"no instance '{instance}' in system '{self.system.name}'; instances: "
+                                        f"{', '.join(sorted(descriptions))}"))
+            elif name not in {v.name for v in descriptions[instance].modelVariables}:
+                component = self.system.component(instance)
+                problems.append(Problem("--param", f"{instance}.{name}",
+                                        f"{component.fmu} has no variable '{name}'; list them with "
+                                        f"`python -m orchestrator describe {component.fmu}`"))
         if problems:
             raise InputError(problems)
 
@@ -201,7 +209,12 @@ class Execution:
         init_wall = 0.0
         outcome = None
         try:
-            self.initialize(stop_time)
+            try:
+                self.initialize(stop_time)
+            except RunError as error:  # the FMU refused its parameters: bad input, not a failed run
+                component = self.system.component(error.instance) if error.instance else None
+                raise InputError([Problem(component.fmu if component else self.system.name,
+                                          error.instance or "-", f"{error}; check its parameter values")]) from None
             buffers = [s.output_values for s in self.slaves]
             for observer in self.observers:
                 observer.start(self.columns, buffers)
