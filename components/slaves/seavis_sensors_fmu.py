@@ -1,5 +1,14 @@
 """Sensors FMU: IMU, sonar altimeter, pressure depth and Hall flap sensors, ICD instance ``sensors``."""
 
+import os
+import sys
+
+# pythonfmu runs every FMU in one interpreter: import this FMU's own copy of the
+# shared modules, never one left by another FMU (possibly deleted or another version).
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+for _module in [m for m in sys.modules if m.split(".")[0] in ("seavis_core", "seavis_slavekit")]:
+    del sys.modules[_module]
+
 from seavis_slavekit import SeaVisSlave
 
 from seavis_core.parameters import parameter_specs
