@@ -1,0 +1,333 @@
+"""The project's systems, described in Python and written as SSPs.
+
+Every system has the five ICD instances (``/work/shared/ICD.md``), in the order
+the master initialises them::
+
+    environment (Environment.fmu) -> vehicle (ROTV.fmu) -> sensors (Sensors.fmu)
+        -> controller (LQR.fmu or PID.fmu, osp:StepSizeHint 0.02 s) -> servos (Servos.fmu)
+
+joined by all the ICD connections (:data:`ICD_CONNECTIONS`). Each component's
+connectors are read from its FMU's ``modelDescription.xml`` (all inputs and
+outputs with their units, plus the parameters the scenario binds), so the SSD
+always matches the FMUs.
+
+A scenario is data (:class:`Scenario`): a name, the controller FMU, the stop
+time and parameter values per instance on top of :func:`nominal_parameters`.
+To add one, append to :data:`SCENARIOS`, e.g.::
+
+    add_scenario(Scenario("ledges_disturbed", "LQR, ledges course, disturbances from x = 52 m to 148 m",
+                          parameters={"environment": {"disturbance_sigma": 0.4, "disturbance_hold_jitter": 1.0}}))
+
+The vehicle's initial depth ``z0`` follows from the environment's seabed
+profile at ``x0`` minus the initial altitude reference, unless a scenario sets
+it.
+
+Stop time of the ledges course
+------------------------------
+The environment ramps the tow speed linearly from 0 to 5 m/s over the first
+second (the paper's 200 ticks), so the vehicle starting at x0 = 5 m is at
+``x(t) = 7.5 + 5 (t - 1)`` m for t >= 1 s. The shipped profile
+(``components/seavis_core/data/seabed_ledges.csv``) has its features at
+11.7-43.1 m (the slope and its taper), 69.4-74.3 m (the downward ledge) and
+110.1-115.0 m (the upward ledge). The paper's 100 m course (1 s ramp + 20 s at
+5 m/s = 21 s, the "21 s simulated" of the performance notes) ends at
+x = 107.5 m, just *before* the upward ledge. We use **25 s** (x = 127.5 m), so
+the run covers every feature of the profile plus 2.5 s (12.5 m) of flat after
+the upward ledge for the controllers to settle. ``--stop-time 21`` reproduces
+the paper's shorter run.
+
+``build_all()`` (what ``python -m orchestrator build-ssp`` calls) writes the
+human-readable sources ``ssp/<name>/SystemStructure.ssd`` and
+``ssp/<name>/resources/<instance>.ssv``, and packs ``ssp/<name>.ssp`` with the
+FMUs.
+"""
+
+import bisect
+import csv
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Dict, List, Mapping, Optional, Sequence
+
+from .errors import InputError, Problem
+from .ssp.validate import load_model_description, validate_system
+from .ssp.writer import write_sources, write_ssp, unit_definitions_from_fmus
+from .system import Component, Connection, Connector, System
+
+ROOT = Path(__file__).resolve().parents[1]
+#: The shipped seabed profile of the ledges course (x [m], seabed depth [m]).
+LEDGES_PROFILE = ROOT / "components" / "seavis_core" / "data" / "seabed_ledges.csv"
+
+BASE_STEP = 0.005          #: 200 Hz (ICD)
+CONTROLLER_STEP = 0.02     #: 50 Hz (ICD)
+COURSE_STOP_TIME = 25.0    #: see the module docstring
+START_X = 5.0              #: the reference vehicle started at x = 5 m ...
+START_ALTITUDE = 1.0       #: ... 1 m above the seabed
+SURVEY_SPEED = 5.0         #: m/s
+RAMP_TIME = 1.0            #: s
+
+#: ``source -> targets`` for every connection of the ICD.
+ICD_CONNECTIONS = (
+    ("environment.U", ("vehicle.U", "controller.U")),
+    ("environment.seabed_depth", ("sensors.seabed_depth",)),
+    ("environment.altitude_ref", ("controller.altitude_ref",)),
+    ("environment.F_heave", ("vehicle.F_heave",)),
+    ("environment.M_roll", ("vehicle.M_roll",)),
+    ("environment.M_pitch", ("vehicle.M_pitch",)),
+    ("vehicle.x", ("environment.x",)),
+    *((f"vehicle.{name}", (f"sensors.{name}",)) for name in ("z", "z_dot", "phi", "theta", "p", "q", "a_z")),
+    *((f"sensors.{name}_meas", (f"controller.{name}_meas",))
+      for name in ("altitude", "z_dot", "phi", "theta", "p", "q")),
+    *((f"controller.u_{flap}", (f"servos.u_{flap}",)) for flap in ("port", "stbd", "tail")),
+    *((f"servos.delta_{flap}", (f"vehicle.delta_{flap}", f"sensors.delta_{flap}")) for flap in ("port", "stbd", "tail")),
+)
+
+
+# -- the seabed -----------------------------------------------------------------
+
+def _read_profile(path):
+    xs, depths = [], []
+    with open(path, newline="") as handle:
+        rows = csv.reader(handle)
+        next(rows)
+        for row in rows:
+            if row:
+                xs.append(float(row[0]))
+                depths.append(float(row[1]))
+    return xs, depths
+
+
+def seabed_depth_at(x, profile="ledges", flat_depth=29.84):
+    """Seabed depth [m] under ``x`` for an environment ``profile`` ('ledges', 'flat' or a CSV path)."""
+    if profile == "flat":
+        return float(flat_depth)
+    xs, depths = _read_profile(LEDGES_PROFILE if profile == "ledges" else Path(profile))
+    if x <= xs[0]:
+        return depths[0]
+    if x >= xs[-1]:
+        return depths[-1]
+    i = bisect.bisect_right(xs, x)
+    x0, x1, d0, d1 = xs[i - 1], xs[i], depths[i - 1], depths[i]
+    return d0 + (d1 - d0) * (x - x0) / (x1 - x0)
+
+
+# -- building a system ----------------------------------------------------------
+
+@dataclass
+class _Planned:
+    name: str
+    fmu: Path
+    step_size: Optional[float]
+    parameters: Dict[str, object]
+
+
+class SystemBuilder:
+    """Build a :class:`~orchestrator.system.System` from FMUs in a few lines.
+
+    >>> system = (SystemBuilder("demo", stop_time=1.0)
+    ...           .add("vehicle", "fmus/ROTV.fmu", parameters={"x0": 5.0})
+    ...           .connect("environment.U", "vehicle.U")
+    ...           .build())                                   # doctest: +SKIP
+
+    Connectors come from each FMU's model description: all inputs and outputs
+    (with units) and the parameters that are bound. ``build()`` reports every
+    problem at once (missing FMUs, unknown parameters, bad connections ...) as
+    an :class:`InputError`.
+    """
+
+    def __init__(self, name, *, description="", start_time=0.0, stop_time=COURSE_STOP_TIME, base_step=BASE_STEP):
+        self.name = name
+        self.description = description
+        self.start_time = start_time
+        self.stop_time = stop_time
+        self.base_step = base_step
+        self._components: List[_Planned] = []
+        self._connections: List[Connection] = []
+
+    def add(self, instance, fmu, *, step_size=None, parameters=None):
+        """Add the instance ``instance`` of the FMU file ``fmu``."""
+        self._components.append(_Planned(instance, Path(fmu), step_size, dict(parameters or {})))
+        return self
+
+    def connect(self, source, *targets):
+        """Connect the output ``"instance.connector"`` to each input in ``targets``."""
+        start_element, _, start_connector = source.partition(".")
+        for target in targets:
+            end_element, _, end_connector = target.partition(".")
+            self._connections.append(Connection(start_element, start_connector, end_element, end_connector))
+        return self
+
+    def build(self, check=True) -> System:
+        """The system; with ``check`` also every problem of :func:`~orchestrator.ssp.validate_system`."""
+        problems, components, descriptions = [], [], {}
+        where = f"scenario '{self.name}'"
+        for planned in self._components:
+            component = Component(name=planned.name, fmu=planned.fmu, source=f"resources/{planned.fmu.name}",
+                                  step_size=planned.step_size)
+            components.append(component)
+            try:
+                description = load_model_description(planned.fmu)
+            except InputError as error:
+                problems.extend(error.problems)
+                descriptions[planned.name] = None  # reported; validate_system skips it
+                continue
+            descriptions[planned.name] = description
+            variables = {v.name: v for v in description.modelVariables}
+            for variable in description.modelVariables:
+                if variable.causality in ("input", "output"):
+                    component.connectors.append(Connector(variable.name, variable.causality, variable.type,
+                                                          variable.unit if variable.type == "Real" else None))
+            for name, value in planned.parameters.items():
+                variable = variables.get(name)
+                if variable is None or variable.causality != "parameter":
+                    problems.append(Problem(where, f"{planned.name}.{name}",
+                                            f"the FMU {planned.fmu} has no parameter '{name}'",
+                                            "fix the name (see the FMU's modelDescription.xml)"))
+                    continue
+                component.parameters[name] = _coerce(value, variable.type)
+                component.connectors.append(Connector(name, "parameter", variable.type,
+                                                      variable.unit if variable.type == "Real" else None))
+        system = System(name=self.name, components=components, connections=list(self._connections),
+                        base_step=self.base_step, start_time=self.start_time, stop_time=self.stop_time,
+                        description=self.description)
+        if check:
+            problems += validate_system(system, descriptions=descriptions)
+        if problems:
+            raise InputError(problems)
+        return system
+
+
+def _coerce(value, fmi_type):
+    """A scenario value in the FMU variable's type (5 -> 5.0 for a Real)."""
+    if fmi_type == "Real" and isinstance(value, int) and not isinstance(value, bool):
+        return float(value)
+    return value
+
+
+# -- the scenarios --------------------------------------------------------------
+
+def nominal_parameters(x0=START_X, altitude=START_ALTITUDE, speed=SURVEY_SPEED, profile="ledges"):
+    """Parameter values per instance of the nominal ledges run (no disturbances)."""
+    return {
+        "environment": {
+            "profile": profile,
+            "speed_mode": "ramp",
+            "survey_speed": speed,
+            "ramp_time": RAMP_TIME,
+            "altitude_ref_start": altitude,
+            "disturbance_sigma": 0.0,
+            "seed": 0.0,
+        },
+        "vehicle": {"x0": x0},  # z0 follows from the profile, see Scenario.parameter_values
+        "sensors": {"seed": 0.0},
+        "controller": {},
+        "servos": {},
+    }
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A system of the project as data.
+
+    Attributes
+    ----------
+    name : str
+        System name, also the file names ``ssp/<name>.ssp`` and ``ssp/<name>/``.
+    description : str
+        One line for reports.
+    controller : str
+        The controller FMU's name: ``"LQR"`` or ``"PID"``.
+    stop_time : float
+        ``DefaultExperiment`` stop time [s].
+    parameters : mapping
+        ``{instance: {parameter: value}}`` on top of :func:`nominal_parameters`.
+    base : mapping
+        Keyword arguments of :func:`nominal_parameters` (``x0``, ``altitude``,
+        ``speed``, ``profile``).
+    """
+
+    name: str
+    description: str
+    controller: str = "LQR"
+    stop_time: float = COURSE_STOP_TIME
+    parameters: Mapping[str, Mapping[str, object]] = field(default_factory=dict)
+    base: Mapping[str, object] = field(default_factory=dict)
+
+    def parameter_values(self):
+        """``{instance: {parameter: value}}``: nominal values, then this scenario's, then ``z0``."""
+        values = nominal_parameters(**self.base)
+        for instance, overrides in self.parameters.items():
+            values.setdefault(instance, {}).update(overrides)
+        environment, vehicle = values["environment"], values["vehicle"]
+        if "z0" not in vehicle:
+            seabed = seabed_depth_at(vehicle.get("x0", START_X), environment.get("profile", "ledges"),
+                                     environment.get("flat_depth", 29.84))
+            vehicle["z0"] = round(seabed - environment.get("altitude_ref_start", START_ALTITUDE), 12)
+        return values
+
+
+def icd_system(scenario: Scenario, fmu_dir="fmus") -> System:
+    """The five-instance ICD system of ``scenario`` with its FMUs from ``fmu_dir``."""
+    fmu_dir = Path(fmu_dir)
+    values = scenario.parameter_values()
+    builder = SystemBuilder(scenario.name, description=scenario.description, stop_time=scenario.stop_time)
+    builder.add("environment", fmu_dir / "Environment.fmu", parameters=values["environment"])
+    builder.add("vehicle", fmu_dir / "ROTV.fmu", parameters=values["vehicle"])
+    builder.add("sensors", fmu_dir / "Sensors.fmu", parameters=values["sensors"])
+    builder.add("controller", fmu_dir / f"{scenario.controller}.fmu", step_size=CONTROLLER_STEP,
+                parameters=values["controller"])
+    builder.add("servos", fmu_dir / "Servos.fmu", parameters=values["servos"])
+    unknown = set(values) - {"environment", "vehicle", "sensors", "controller", "servos"}
+    if unknown:
+        raise InputError([Problem(f"scenario '{scenario.name}'", instance, "is not an ICD instance",
+                                  "use environment, vehicle, sensors, controller or servos") for instance in sorted(unknown)])
+    for source, targets in ICD_CONNECTIONS:
+        builder.connect(source, *targets)
+    return builder.build()
+
+
+#: name -> Scenario; ``build_all`` writes every one.
+SCENARIOS: Dict[str, Scenario] = {}
+
+
+def add_scenario(scenario: Scenario) -> Scenario:
+    """Register ``scenario`` in :data:`SCENARIOS` (a name can be registered once)."""
+    if scenario.name in SCENARIOS:
+        raise ValueError(f"scenario {scenario.name!r} is already defined")
+    SCENARIOS[scenario.name] = scenario
+    return scenario
+
+
+add_scenario(Scenario("ledges", "Gain-scheduled LQR on the ledges course at 5 m/s, nominal (no disturbances)"))
+add_scenario(Scenario("ledges_pid", "PID baseline on the ledges course at 5 m/s, nominal (no disturbances)",
+                      controller="PID"))
+
+
+def build_system(name, fmu_dir="fmus") -> System:
+    """The system of the registered scenario ``name``."""
+    if name not in SCENARIOS:
+        raise InputError.single("scenarios", name, "is not a known scenario",
+                                f"use one of: {', '.join(sorted(SCENARIOS))}")
+    return icd_system(SCENARIOS[name], fmu_dir)
+
+
+def build_all(fmu_dir="fmus", ssp_dir="ssp", names: Optional[Sequence[str]] = None) -> List[Path]:
+    """Write ``ssp/<name>/`` sources and pack ``ssp/<name>.ssp`` for every scenario (or ``names``).
+
+    Returns the archive paths written. Every scenario that can be built is
+    written; the problems of the others are raised together afterwards as one
+    :class:`InputError`. Unchanged inputs leave the files byte-identical (and
+    untouched).
+    """
+    ssp_dir = Path(ssp_dir)
+    written, problems = [], []
+    for name in (names if names is not None else list(SCENARIOS)):
+        try:
+            system = build_system(name, fmu_dir)
+            units = unit_definitions_from_fmus(system)
+            write_sources(system, ssp_dir / name, units)
+            written.append(write_ssp(system, ssp_dir / f"{name}.ssp", units=units))
+        except InputError as error:
+            problems.extend(error.problems)
+    if problems:
+        raise InputError(problems)
+    return written
