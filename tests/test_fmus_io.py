@@ -34,7 +34,7 @@ ICD = {
                  "delta_port_meas", "delta_stbd_meas", "delta_tail_meas", "a_z_meas")),
     "Environment": (("x",), ("U", "seabed_depth", "altitude_ref", "F_heave", "M_roll", "M_pitch")),
 }
-#: Dimensionless Reals (declared with unit "1", which FMI 2.0 leaves without a unit attribute).
+#: Dimensionless Reals, declared with the unit "1" (a BaseUnit with all exponents 0).
 DIMENSIONLESS = {"Servos": set(), "Sensors": {"seed", "adc_bits"}, "Environment": {"seed", "disturbance_sigma"}}
 ICD_UNITS = {"u_port": "rad", "delta_port": "rad", "pwm_port": "%", "z": "m", "z_dot": "m/s", "p": "rad/s",
              "a_z": "m/s2", "altitude_meas": "m", "q_meas": "rad/s", "U": "m/s", "F_heave": "N", "M_roll": "N.m",
@@ -83,10 +83,9 @@ def test_variables_have_descriptions_units_and_degree_display(fmus, name):
         assert v.description, v.name
         if v.type != "Real":
             continue
-        if v.unit is None:
-            unitless.add(v.name)
-            continue
         assert v.unit in units, v.name
+        if v.unit == "1":
+            unitless.add(v.name)
         if v.unit in ("rad", "rad/s"):
             display = "deg" if v.unit == "rad" else "deg/s"
             assert v.displayUnit == display, v.name

@@ -27,7 +27,7 @@ ICD_INPUTS = {"delta_port", "delta_stbd", "delta_tail", "U", "F_heave", "M_roll"
 ICD_OUTPUTS = {"x", "z", "z_dot", "w", "phi", "theta", "p", "q", "a_z"}
 ANGLES = {"delta_port", "delta_stbd", "delta_tail", "phi", "theta"}
 RATES = {"p", "q"}
-#: Dimensionless Reals: FMI 2.0 leaves ``unit`` off for these (unit "1" in seavis_core.units).
+#: Dimensionless Reals: declared with the unit "1" (a Unit whose BaseUnit has all exponents 0).
 DIMENSIONLESS = {"rk4_substeps"}
 
 
@@ -69,10 +69,10 @@ def test_every_real_has_a_declared_unit(variables):
     for name, variable in by_name.items():
         real = variable.find("Real")
         assert real is not None, name  # every variable of this FMU is a Real
-        if name in DIMENSIONLESS:
-            assert real.get("unit") is None
-            continue
         unit = real.get("unit")
+        if name in DIMENSIONLESS:
+            assert unit == "1" and dict(declared["1"].find("BaseUnit").attrib) == {}
+            continue
         assert unit in declared, (name, unit)
 
 

@@ -91,7 +91,7 @@ class SeaVisSlave(Fmi2Slave):
     # -- model description ---------------------------------------------------
     def to_xml(self, model_options=dict()):
         root = super().to_xml(model_options)
-        used_units = sorted(set(self._unit_of.values()) - {"1"})
+        used_units = sorted(set(self._unit_of.values()))
         if used_units:
             definitions = Element("UnitDefinitions")
             for unit in used_units:
@@ -109,7 +109,7 @@ class SeaVisSlave(Fmi2Slave):
         for variable in root.find("ModelVariables"):
             unit = self._unit_of.get(variable.get("name"))
             real = variable.find("Real")
-            if unit is None or real is None or unit == "1":
+            if unit is None or real is None:
                 continue
             real.set("unit", unit)
             if unit in DEFAULT_DISPLAY_UNIT:
