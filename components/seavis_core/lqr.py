@@ -261,3 +261,21 @@ class LQRController:
             self.integral += error * dt
         servo.step(dt, time)
         return command
+
+
+#: ICD controller connectors, shared by the LQR and PID FMUs (one replaces the other in an SSP).
+CONTROLLER_INPUTS = (
+    ("altitude_meas", "m", "measured height above the seabed (sonar)"),
+    ("z_dot_meas", "m/s", "measured depth rate, positive down"),
+    ("phi_meas", "rad", "measured roll angle, positive starboard down"),
+    ("theta_meas", "rad", "measured pitch angle, positive nose up"),
+    ("p_meas", "rad/s", "measured roll rate (used as phi_dot)"),
+    ("q_meas", "rad/s", "measured pitch rate (used as theta_dot)"),
+    ("U", "m/s", "flow speed along the body x axis (scheduling variable)"),
+    ("altitude_ref", "m", "wanted height above the seabed"),
+)
+CONTROLLER_OUTPUTS = (
+    ("u_port", "rad", "commanded port flap deflection, trailing edge up positive, saturated"),
+    ("u_stbd", "rad", "commanded starboard flap deflection, trailing edge up positive, saturated"),
+    ("u_tail", "rad", "commanded tail elevator deflection, trailing edge up positive, saturated"),
+)

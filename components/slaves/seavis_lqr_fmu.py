@@ -1,0 +1,45 @@
+"""LQR FMU: gain-scheduled LQR with depth integral and anti-windup, ICD instance ``controller``."""
+
+import os
+import sys
+
+# pythonfmu runs every FMU in one interpreter: import this FMU's own copy of the
+# shared modules, never one left by another FMU (possibly deleted or another version).
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+for _module in [m for m in sys.modules if m.split(".")[0] in ("seavis_core", "seavis_slavekit")]:
+    del sys.modules[_module]
+
+from seavis_slavekit import SeaVisSlave
+
+from seavis_core.lqr import (CONTROLLER_INPUTS, CONTROLLER_OUTPUTS, TABLE_FILE, LQRController, LQRParameters,
+                             load_gain_table)
+from seavis_core.parameters import parameter_specs
+
+
+class LQR(SeaVisSlave):
+    """Scheduled LQR (paper Sec. IV); gains from the build-time table ``resources/lqr_gains.json``."""
+
+    description = ("SeaVis gain-scheduled LQR (paper Sec. IV): discrete LQR with the paper's Q, R on the "
+                   "vehicle plus servo model, depth-error integral with conditional-integration anti-windup, "
+                   "gains interpolated in U; 50 Hz")
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        for name, default, unit, description in parameter_specs(LQRParameters):
+            self.add_parameter(name, unit, description, default)
+        for name, unit, description in CONTROLLER_INPUTS:
+            self.add_input(name, unit, description)
+        for name, unit, description in CONTROLLER_OUTPUTS:
+            self.add_output(name, unit, description, discrete=True)
+        self.controller = None
+
+    def build_core(self):
+        params = LQRParameters(**{name: getattr(self, name) for name, *_ in parameter_specs(LQRParameters)})
+        table = load_gain_table(os.path.join(self.resources, TABLE_FILE))
+        self.controller = LQRController(table, params)
+
+    def do_step(self, current_time, step_size):
+        self.u_port, self.u_stbd, self.u_tail = self.controller.update(
+            current_time, step_size, self.altitude_meas, self.z_dot_meas, self.phi_meas, self.theta_meas,
+            self.p_meas, self.q_meas, self.U, self.altitude_ref)
+        return True
