@@ -93,7 +93,7 @@ def _display(path, display):
 
 
 def _entry(info):
-    return f"zip entry '{info.filename}'"
+    return f"zip entry {info.orig_filename!r}"
 
 
 def entry_name_problem(name):
@@ -156,9 +156,11 @@ def _header_problems(archive, shown, limits):
     for info in infos:
         element = _entry(info)
         reasons = []
-        reason = entry_name_problem(info.filename)
+        reason = entry_name_problem(info.orig_filename) or entry_name_problem(info.filename)
         if reason:
             reasons.append(reason)
+        if info.is_dir() and info.file_size:
+            reasons.append("is a folder entry with content")
         reason = _file_type_problem(info)
         if reason:
             reasons.append(reason)
@@ -380,7 +382,8 @@ def parse_xml(data: bytes, display: str, limits=DEFAULT_LIMITS, what="XML docume
         raise InputError.single(display, what, f"is {len(data)} bytes, more than the limit of {limits.max_xml_size}",
                                 "this is not a file of this project")
     hint = "SSP and FMI files never need a DOCTYPE; remove it (entity declarations are refused for safety)"
-    if b"<!DOCTYPE" in data or b"<!ENTITY" in data:
+    if any(marker.encode(encoding) in data for marker in ("<!DOCTYPE", "<!ENTITY")
+           for encoding in ("utf-8", "utf-16-le", "utf-16-be", "utf-32-le", "utf-32-be")):
         raise InputError.single(display, what, "has a DOCTYPE or entity declaration", hint)
     try:
         root = etree.fromstring(data, _parser())

@@ -515,6 +515,7 @@ class _Reader:
                 continue
             component.parameters[name] = value
             self.info.parameter_files[(component.name, name)] = display
+            self.info.lines[("parameter", component.name, name)] = parameter.sourceline
 
 
 def read_system(path, *, work_dir=None, fmu_dir=None, limits=DEFAULT_LIMITS, validate=True) -> System:

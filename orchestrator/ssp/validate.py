@@ -184,7 +184,7 @@ def schema_problems(root, display, xsd="SystemStructureDescription.xsd") -> List
     entries = list(checker.error_log)
     for entry in entries[:MAX_SCHEMA_PROBLEMS]:
         path = readable(entry.path or "") or "document"
-        problems.append(Problem(display, f"{path} (line {entry.line})", f"schema violation: {readable(entry.message)}",
+        problems.append(Problem(display, f"{path} (line {entry.line})", f"schema violation: {readable(entry.message).rstrip('.')}",
                                 f"make the file valid SSP 1.0 ({xsd})"))
     if len(entries) > MAX_SCHEMA_PROBLEMS:
         problems.append(Problem(display, "document", f"{len(entries) - MAX_SCHEMA_PROBLEMS} more schema violations",
@@ -306,7 +306,7 @@ class _Names:
         return self.file
 
     def parameter(self, component, name):
-        return f"ssv:Parameter '{component}.{name}'"
+        return f"ssv:Parameter '{component}.{name}'{self._line(('parameter', component, name))}"
 
 
 def _finite(value):
