@@ -11,6 +11,7 @@ scipy) is imported by the slaves at run time.
 """
 
 import argparse
+import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -66,8 +67,14 @@ def main(argv=None):
     parser.add_argument("--dest", default="fmus", help="output folder (default: fmus)")
     args = parser.parse_args(argv)
     Path(args.dest).mkdir(parents=True, exist_ok=True)
-    for name in args.names or FMUS:
-        print(f"built {build(name, args.dest)}")
+    names = args.names or list(FMUS)
+    if len(names) == 1:
+        print(f"built {build(names[0], args.dest)}")
+        return
+    # One process per FMU: building imports the slave script, which re-points the shared
+    # modules at the FMU's temporary build folder (see the slaves' import header).
+    for name in names:
+        subprocess.run([sys.executable, __file__, "--dest", args.dest, name], check=True)
 
 
 if __name__ == "__main__":
