@@ -189,6 +189,8 @@ class SystemBuilder:
         system = System(name=self.name, components=components, connections=list(self._connections),
                         base_step=self.base_step, start_time=self.start_time, stop_time=self.stop_time,
                         description=self.description)
+        if any(description is None for description in descriptions.values()):
+            raise InputError(problems)  # without the FMU's connectors every connection to it would be reported
         if check:
             problems += validate_system(system, descriptions=descriptions)
         if problems:
