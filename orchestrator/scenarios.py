@@ -78,7 +78,8 @@ ICD_CONNECTIONS = (
     *((f"sensors.{name}_meas", (f"controller.{name}_meas",))
       for name in ("altitude", "z_dot", "phi", "theta", "p", "q")),
     *((f"controller.u_{flap}", (f"servos.u_{flap}",)) for flap in ("port", "stbd", "tail")),
-    *((f"servos.delta_{flap}", (f"vehicle.delta_{flap}", f"sensors.delta_{flap}")) for flap in ("port", "stbd", "tail")),
+    *((f"servos.delta_{flap}", (f"vehicle.delta_{flap}", f"sensors.delta_{flap}"))
+      for flap in ("port", "stbd", "tail")),
 )
 
 
@@ -281,7 +282,8 @@ def icd_system(scenario: Scenario, fmu_dir="fmus") -> System:
     unknown = set(values) - {"environment", "vehicle", "sensors", "controller", "servos"}
     if unknown:
         raise InputError([Problem(f"scenario '{scenario.name}'", instance, "is not an ICD instance",
-                                  "use environment, vehicle, sensors, controller or servos") for instance in sorted(unknown)])
+                                  "use environment, vehicle, sensors, controller or servos")
+                          for instance in sorted(unknown)])
     for source, targets in ICD_CONNECTIONS:
         builder.connect(source, *targets)
     return builder.build()

@@ -21,7 +21,7 @@ from orchestrator.errors import InputError
 from orchestrator.ssp import Limits, check_fmu_archive, extract_archive, load_model_description, read_system
 from orchestrator.ssp.archive import parse_xml
 
-from test_ssp_validation import fake_fmu, fake_model_description, write_folder
+from test_ssp_validation import fake_model_description, write_folder
 
 MB = 1024 * 1024
 
@@ -460,3 +460,32 @@ def test_random_archives_give_input_errors_or_systems(tmp_path_factory, playgrou
     _read_or_input_error(path, work_dir=root / "work")
     outside = [p for p in files_below(root) if p != "random.ssp" and p != "work" and not p.startswith("work/")]
     assert outside == []
+
+
+@settings(max_examples=150, deadline=3000, suppress_health_check=[HealthCheck.too_slow])
+@given(data=st.data())
+def test_random_edits_of_valid_ssd_and_ssv_trees_give_input_errors_or_systems(playground, data):
+    """Schema-valid-ish mutations reach the semantic checks: change, drop or duplicate elements and attributes."""
+    folder, valid = playground
+    ssv_path = folder / "resources" / "plant.ssv"
+    original_ssv = ssv_path.read_bytes()
+    roots = {"ssd": etree.fromstring(valid), "ssv": etree.fromstring(original_ssv)}
+    for _ in range(data.draw(st.integers(1, 3))):
+        root = roots[data.draw(st.sampled_from(["ssd", "ssv"]))]
+        element = data.draw(st.sampled_from([e for e in root.iter() if isinstance(e.tag, str)]))
+        operation = data.draw(st.sampled_from(["set", "add", "drop", "duplicate"]))
+        parent = element.getparent()
+        if operation == "set" and element.attrib:
+            element.set(data.draw(st.sampled_from(sorted(element.attrib))), data.draw(VALUES))
+        elif operation == "drop" and parent is not None:
+            parent.remove(element)
+        elif operation == "duplicate" and parent is not None:
+            parent.append(etree.fromstring(etree.tostring(element)))
+        else:
+            element.set(data.draw(st.sampled_from(ATTRIBUTES)), data.draw(VALUES))
+    (folder / "SystemStructure.ssd").write_bytes(etree.tostring(roots["ssd"]))
+    ssv_path.write_bytes(etree.tostring(roots["ssv"]))
+    try:
+        _read_or_input_error(folder)
+    finally:
+        ssv_path.write_bytes(original_ssv)

@@ -39,7 +39,8 @@ def fake_model_description(name, inputs=(), outputs=(), parameters=(), dependenc
     for causality, entries in (("parameter", parameters), ("input", inputs), ("output", outputs)):
         for variable, unit in entries:
             index[variable] = len(variables) + 1
-            extra = {"parameter": ' variability="fixed" initial="exact"', "output": ' initial="exact"'}.get(causality, "")
+            extra = {"parameter": ' variability="fixed" initial="exact"',
+                     "output": ' initial="exact"'}.get(causality, "")
             kind = types.get(variable, "Real")
             if kind == "Real":
                 body = f'<Real start="0"{f" unit={chr(34)}{unit}{chr(34)}" if unit else ""}/>'

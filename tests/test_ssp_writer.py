@@ -22,7 +22,6 @@ from orchestrator.scenarios import (COURSE_STOP_TIME, ICD_CONNECTIONS, LEDGES_PR
                                     SystemBuilder, build_all, icd_system, seabed_depth_at)
 from orchestrator.ssp import read_system, ssd_bytes, ssp_bytes, ssv_bytes, write_sources, write_ssd, write_ssp
 from orchestrator.ssp.validate import NS, schema
-from orchestrator.system import Component, Connector, System
 
 from test_ssp_validation import fake_fmu, plant_and_controller, unit_definitions
 

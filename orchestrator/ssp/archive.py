@@ -148,7 +148,8 @@ def _header_problems(archive, shown, limits):
     problems = []
     infos = archive.infolist()
     if len(infos) > limits.max_entries:
-        return [Problem(shown, "zip directory", f"has {len(infos)} entries, more than the limit of {limits.max_entries}",
+        return [Problem(shown, "zip directory",
+                        f"has {len(infos)} entries, more than the limit of {limits.max_entries}",
                         "this is not an SSP/FMU of this project")]
     seen = {}
     files = set()
@@ -331,7 +332,8 @@ def read_member(path, name, display=None, limits=DEFAULT_LIMITS, max_size=None) 
             raise InputError.single(shown, f"zip entry '{name}'", "is missing",
                                     "the archive is not a valid FMU/SSP; rebuild it")
         if info.file_size > max_size:
-            raise InputError.single(shown, _entry(info), f"is {info.file_size} bytes, more than the limit of {max_size}",
+            raise InputError.single(shown, _entry(info),
+                                    f"is {info.file_size} bytes, more than the limit of {max_size}",
                                     "this is not a file of this project")
         bounded = Limits(max_entries=limits.max_entries, max_entry_size=min(max_size, limits.max_entry_size),
                          max_total_size=limits.max_total_size, max_ratio=limits.max_ratio,

@@ -11,8 +11,8 @@ data model, then -- unless ``validate=False`` -- the semantic checks of
 What is read
 ------------
 * ``ssd:DefaultExperiment``: ``startTime`` (default 0), ``stopTime``
-  (required), and the base step from
-  ``ssd:Annotations/ssc:Annotation[@type="com.opensimulationplatform"]/osp:Algorithm/osp:FixedStepAlgorithm/@baseStepSize``
+  (required), and the base step from ``ssd:Annotations/ssc:Annotation[@type=
+  "com.opensimulationplatform"]/osp:Algorithm/osp:FixedStepAlgorithm/@baseStepSize``
   (required; libcosim needs the ``osp:Algorithm`` wrapper, so a bare
   ``osp:FixedStepAlgorithm`` is reported with that hint);
 * ``ssd:Units`` (``ssc:Unit``/``ssc:BaseUnit``), used to check connector units;
@@ -39,6 +39,12 @@ Model Exchange, URIs with a scheme, an absolute path or ``..``, and unknown
 elements inside an annotation of type ``com.opensimulationplatform``.
 Annotations of other tools and purely graphical elements (geometry, notes) are
 ignored, as SSP intends.
+
+Paths: a relative URI is resolved against the SSD's folder. For an archive the
+result must stay inside the extraction folder (it contains no links); for a
+folder or ``.ssd`` given by the user, links inside it are followed (e.g.
+``resources/ROTV.fmu -> ../../fmus/ROTV.fmu``), but ``..`` and absolute paths
+are refused all the same.
 """
 
 import math

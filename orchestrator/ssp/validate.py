@@ -107,7 +107,8 @@ class UnitDefinition:
 
     def describe(self):
         """``kg=1 m=2 s=-2`` style text."""
-        text = " ".join(f"{name}={value}" for name, value in zip(BASE_UNITS, self.exponents) if value) or "no base units"
+        text = " ".join(f"{name}={value}" for name, value in zip(BASE_UNITS, self.exponents) if value)
+        text = text or "no base units"
         if self.factor != 1.0:
             text += f" factor={self.factor!r}"
         if self.offset != 0.0:
@@ -129,7 +130,9 @@ class SourceInfo:
     units: Dict[str, UnitDefinition] = field(default_factory=dict)
     parameter_units: Dict[Tuple[str, str], str] = field(default_factory=dict)
     parameter_files: Dict[Tuple[str, str], str] = field(default_factory=dict)
+    #: The folder the files were read from: for an archive, the extraction folder (the caller removes it).
     folder: Optional[Path] = None
+    #: Experiment problems the reader already reported ("experiment", "stop_time", "base_step").
     reported: set = field(default_factory=set)
 
 
@@ -184,7 +187,8 @@ def schema_problems(root, display, xsd="SystemStructureDescription.xsd") -> List
     entries = list(checker.error_log)
     for entry in entries[:MAX_SCHEMA_PROBLEMS]:
         path = readable(entry.path or "") or "document"
-        problems.append(Problem(display, f"{path} (line {entry.line})", f"schema violation: {readable(entry.message).rstrip('.')}",
+        problems.append(Problem(display, f"{path} (line {entry.line})",
+                                f"schema violation: {readable(entry.message).rstrip('.')}",
                                 f"make the file valid SSP 1.0 ({xsd})"))
     if len(entries) > MAX_SCHEMA_PROBLEMS:
         problems.append(Problem(display, "document", f"{len(entries) - MAX_SCHEMA_PROBLEMS} more schema violations",
@@ -469,7 +473,8 @@ def _fmu_problems(system, names, components, limits, descriptions):
                 continue
             if variable.causality != connector.kind:
                 problems.append(Problem(names.file, where,
-                                        f"is declared {connector.kind} but is a {variable.causality} in the FMU {shown}",
+                                        f"is declared {connector.kind} but is a {variable.causality} "
+                                        f"in the FMU {shown}",
                                         f"declare it with kind=\"{variable.causality}\"" if variable.causality in KINDS
                                         else "connect only inputs, outputs and parameters"))
             if variable.type != connector.type:
@@ -512,7 +517,8 @@ def _fmu_problems(system, names, components, limits, descriptions):
                 problems.append(Problem(file, where,
                                         f"has a {type(value).__name__} value {value!r} but is a {variable.type} "
                                         f"in the FMU {shown}",
-                                        f"bind it as ssv:{'Integer' if variable.type == 'Enumeration' else variable.type}"))
+                                        "bind it as ssv:"
+                                        f"{'Integer' if variable.type == 'Enumeration' else variable.type}"))
                 continue
             unit = info.parameter_units.get((component.name, name)) if info is not None else None
             if unit is not None and unit != variable_unit(variable):

@@ -162,7 +162,8 @@ def _value_element(parent, name, value, unit, where):
         etree.SubElement(parameter, _q("ssv", "Integer"), value=str(value))
     elif isinstance(value, float):
         if not math.isfinite(value):
-            raise InputError.single(where, f"parameter '{name}'", f"value {value!r} is not finite", "give a finite number")
+            raise InputError.single(where, f"parameter '{name}'", f"value {value!r} is not finite",
+                                    "give a finite number")
         attributes = {"value": _number(value)}
         if unit:
             attributes["unit"] = unit
