@@ -52,6 +52,7 @@ output) -- one problem per strongly connected component, naming one cycle.
 
 import math
 import tempfile
+import threading
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Dict, List, Optional, Tuple
@@ -149,7 +150,7 @@ def attach_source_info(system, info):
 
 # -- schema ---------------------------------------------------------------------
 _SCHEMA_DIR = None
-_SCHEMAS = {}
+_SCHEMAS = threading.local()  # lxml schema objects are not shared between threads (dask workers)
 _READABLE = {"{%s}" % uri: f"{prefix}:" for prefix, uri in NS.items()}
 MAX_SCHEMA_PROBLEMS = 50
 
@@ -165,10 +166,11 @@ def schema_dir() -> Path:
 
 
 def schema(name="SystemStructureDescription.xsd") -> etree.XMLSchema:
-    """The (cached) lxml schema ``name`` from :func:`schema_dir`."""
-    if name not in _SCHEMAS:
-        _SCHEMAS[name] = etree.XMLSchema(etree.parse(str(schema_dir() / name)))
-    return _SCHEMAS[name]
+    """The lxml schema ``name`` from :func:`schema_dir` (cached per thread)."""
+    cache = _SCHEMAS.__dict__
+    if name not in cache:
+        cache[name] = etree.XMLSchema(etree.parse(str(schema_dir() / name)))
+    return cache[name]
 
 
 def readable(text):
@@ -450,7 +452,8 @@ def _fmu_problems(system, names, components, limits, descriptions):
                 problems.append(Problem(names.file, names.component(component.name),
                                         f"its FMU '{component.source or component.fmu}' is missing ({shown})",
                                         "put the FMU into the SSP's resources/ (rebuild with "
-                                        "`python -m orchestrator build-ssp`) or fix the source attribute"))
+                                        "`python -m orchestrator build-ssp`), fix the source attribute, or for "
+                                        "the sources in ssp/<name>/ read them with fmu_dir='fmus'"))
                 cache[key] = None
                 continue
             try:
