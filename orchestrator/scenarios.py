@@ -306,6 +306,65 @@ add_scenario(Scenario("ledges_pid", "PID baseline on the ledges course at 5 m/s,
                       controller="PID"))
 
 
+# -- the paper's Sec. V experiments (run together by `python -m orchestrator paper`, see docs/PAPER.md) --------
+
+#: Paper Sec. V-A: the 100 m course from x = 5 m, 1 s ramp + 20 s at 5 m/s; ends at x = 107.5 m, before the
+#: upward ledge. The ``ledges`` systems keep their 25 s default; the paper runs pass this as the stop time.
+PAPER_COURSE_STOP_TIME = 21.0
+
+#: Paper Sec. V-C: n = [0, 0, 2N, 15N, 5N, 0] with N ~ N(0, 0.4), from x = 52 m to 148 m; each draw held
+#: 2 s +/- 1 s (the reference held 1-3 s); one seed for both controllers, so both meet the same draws.
+DISTURBANCE_PARAMETERS = {
+    "disturbance_sigma": 0.4,
+    "disturbance_gain_heave": 2.0,
+    "disturbance_gain_roll": 15.0,
+    "disturbance_gain_pitch": 5.0,
+    "disturbance_hold": 2.0,
+    "disturbance_hold_jitter": 1.0,
+    "disturbance_x_start": 52.0,
+    "disturbance_x_end": 148.0,
+    "seed": 1.0,
+}
+#: x = 7.5 + 5 (30 - 1) = 152.5 m: the whole disturbed stretch (to 148 m, reached at t = 29.1 s) is covered.
+DISTURBED_STOP_TIME = 30.0
+
+#: Paper Sec. V-D: flat seabed, 0 -> 5 m/s, five "depth reference changes of -0.5 m". Depth is positive down,
+#: so -0.5 m of depth is 0.5 m shallower: the *altitude* reference rises by 0.5 m at each step. The steps come
+#: when U = 1, 2, 3, 4, 5 m/s (every 32 s at 5/160 m/s^2, 5 m/s reached with the last step), each followed by
+#: 32 s (30 s after the last) to settle; from 1.5 m to 4.0 m altitude the vehicle stays between 25.8 m and
+#: 28.3 m depth over the 29.84 m seabed.
+GAIN_SCHEDULE_ACCELERATION = 5.0 / 160.0
+GAIN_SCHEDULE_STEP_TIMES = (32.0, 64.0, 96.0, 128.0, 160.0)
+GAIN_SCHEDULE_ALTITUDE_START = 1.5
+GAIN_SCHEDULE_ALTITUDE_STEP = 0.5
+GAIN_SCHEDULE_STOP_TIME = 190.0
+
+
+def gain_schedule_steps(times=GAIN_SCHEDULE_STEP_TIMES, start=GAIN_SCHEDULE_ALTITUDE_START,
+                        step=GAIN_SCHEDULE_ALTITUDE_STEP):
+    """The environment's ``altitude_steps`` string: altitude ``start + k*step`` from ``times[k-1]`` on."""
+    return ";".join(f"{t!r}:{start + (k + 1) * step!r}" for k, t in enumerate(times))
+
+
+for _controller, _suffix in (("LQR", ""), ("PID", "_pid")):
+    add_scenario(Scenario(
+        f"ledges_disturbed{_suffix}",
+        f"{'Gain-scheduled LQR' if _controller == 'LQR' else 'PID baseline'} on the ledges course at 5 m/s, "
+        f"paper Sec. V-C disturbances from x = 52 m to 148 m (sigma 0.4, held 2 s +/- 1 s, seed 1)",
+        controller=_controller, stop_time=DISTURBED_STOP_TIME,
+        parameters={"environment": dict(DISTURBANCE_PARAMETERS)}))
+for _controller, _suffix in (("LQR", ""), ("PID", "_pid")):
+    add_scenario(Scenario(
+        f"gain_schedule{_suffix}",
+        f"{'Gain-scheduled LQR' if _controller == 'LQR' else 'PID baseline'}, paper Sec. V-D: flat seabed, "
+        f"accelerating 0 -> 5 m/s, five +0.5 m altitude-reference steps (depth -0.5 m) at 1, 2, 3, 4, 5 m/s",
+        controller=_controller, stop_time=GAIN_SCHEDULE_STOP_TIME,
+        base={"profile": "flat", "altitude": GAIN_SCHEDULE_ALTITUDE_START},
+        parameters={"environment": {"speed_mode": "accelerate", "acceleration": GAIN_SCHEDULE_ACCELERATION,
+                                    "altitude_steps": gain_schedule_steps()}}))
+del _controller, _suffix
+
+
 def build_system(name, fmu_dir="fmus") -> System:
     """The system of the registered scenario ``name``."""
     if name not in SCENARIOS:
