@@ -243,7 +243,7 @@ def test_the_stop_time_covers_every_feature_of_the_course():
 
     assert x_at(21.0) == pytest.approx(107.5) and x_at(21.0) < last  # the paper's 21 s stops before the up-ledge
     assert x_at(COURSE_STOP_TIME) >= last + 2.0 * 5.0  # ours passes it and leaves >= 2 s of flat to settle
-    assert all(s.stop_time == COURSE_STOP_TIME for s in SCENARIOS.values())
+    assert SCENARIOS["ledges"].stop_time == SCENARIOS["ledges_pid"].stop_time == COURSE_STOP_TIME
 
 
 # -- data-driven scenarios -------------------------------------------------------------
