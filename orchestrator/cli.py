@@ -6,7 +6,11 @@ Exit status: 0 success; 1 a run failed (results up to the failure are kept);
 """
 
 import argparse
+import atexit
+import contextlib
+import shutil
 import sys
+import tempfile
 from pathlib import Path
 
 from .errors import InputError, Problem, SeaVisError
@@ -30,6 +34,8 @@ def _parser():
     run.add_argument("--stop-time", type=float, help="stop time [s] (default: the SSD's DefaultExperiment)")
     run.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
     run.add_argument("--no-report", action="store_true", help="write results.csv and run.json only")
+    run.add_argument("--fmu-dir", default="fmus",
+                     help="for an SSP folder or .ssd: where to find FMUs by file name (default: fmus)")
 
     compare = sub.add_parser("compare", help="one report setting several results folders side by side")
     compare.add_argument("folders", nargs="+", help="results folders written by `run`")
@@ -41,10 +47,42 @@ def _parser():
 
     check = sub.add_parser("check", help="validate a system without running it (exit 2 on problems)")
     check.add_argument("system")
+    check.add_argument("--fmu-dir", default="fmus", help="for an SSP folder or .ssd: where to find FMUs")
 
     describe = sub.add_parser("describe", help="list an FMU's variables with units")
     describe.add_argument("fmu")
+    _add_sweep_parser(sub)
     return parser
+
+
+def _add_sweep_parser(sub):
+    sweep = sub.add_parser(
+        "sweep", help="Monte Carlo / parameter sweep of one or more systems on Dask (see docs/CLUSTER.md)",
+        description="Run every case of SYSTEM(s) x --grid x --seeds as an independent co-simulation on Dask "
+                    "(local worker processes by default, any cluster with --scheduler) and write metrics.parquet, "
+                    "metrics.csv, campaign.json and report.html.")
+    sweep.add_argument("systems", nargs="+", metavar="SYSTEM",
+                       help="one or more systems (.ssp, .ssd or SSP folder); several are one more swept dimension")
+    sweep.add_argument("--seeds", type=int, metavar="N",
+                       help="N replicates per grid point; replicate k sets every seed parameter to a seed derived "
+                            "from --base-seed, k and the parameter name (default: the SSP's seeds, one run)")
+    sweep.add_argument("--base-seed", type=int, default=0, metavar="B", help="base of the derived seeds (default 0)")
+    sweep.add_argument("--seed-param", action="extend", nargs="+", default=[], metavar="INSTANCE.PARAM",
+                       help="parameters set per replicate (default: every parameter named 'seed', e.g. "
+                            "environment.seed and sensors.seed)")
+    sweep.add_argument("--grid", action="append", default=[], metavar="INSTANCE.PARAM=V1,V2,...",
+                       help="sweep a parameter over values (repeatable; the cases are the product)")
+    sweep.add_argument("--param", action="append", default=[], metavar="INSTANCE.NAME=VALUE",
+                       help="fixed override for every case (repeatable)")
+    sweep.add_argument("--workers", type=int, default=2, metavar="N",
+                       help="local worker processes (default 2; 0 = run the cases one by one in this process)")
+    sweep.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="use a running Dask scheduler instead")
+    sweep.add_argument("--keep-results", action="store_true",
+                       help="also write every run's results.csv and run.json under OUT/runs/<case id>/")
+    sweep.add_argument("--resume", action="store_true", help="keep the cases already done in OUT; run the rest")
+    sweep.add_argument("--out", help="output folder (default: reports/<system names>_sweep/)")
+    sweep.add_argument("--stop-time", type=float, help="stop time [s] (default: each SSD's DefaultExperiment)")
+    sweep.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
 
 
 def parse_value(text):
@@ -73,24 +111,42 @@ def overrides_from(params):
     return overrides
 
 
-def load_system(path):
-    """Read and validate a system; :class:`InputError` lists every problem found."""
+def load_system(path, fmu_dir="fmus"):
+    """Read and validate a system that stays usable until the process exits."""
+    context = loaded_system(path, fmu_dir)
+    system = context.__enter__()
+    atexit.register(context.__exit__, None, None, None)
+    return system
+
+
+@contextlib.contextmanager
+def loaded_system(path, fmu_dir="fmus"):
+    """Read and validate a system; :class:`InputError` lists every problem found.
+
+    An archive is extracted into a temporary folder that is removed afterwards.
+    For an unpacked folder or an ``.ssd``, FMUs missing at their ``source`` path
+    are looked up by file name in ``fmu_dir``.
+    """
     from .ssp import read_system
 
     if not Path(path).exists():
         raise InputError([Problem(path, "-", "no such file or folder; give an .ssp, an .ssd or an SSP folder "
                                              "(run `make fmus` to build ssp/*.ssp)")])
-    return read_system(path)
+    work_dir = tempfile.mkdtemp(prefix="seavis_ssp_")
+    try:
+        yield read_system(path, work_dir=work_dir, fmu_dir=fmu_dir if Path(fmu_dir).is_dir() else None)
+    finally:
+        shutil.rmtree(work_dir, ignore_errors=True)
 
 
 def cmd_run(args):
     from .runner import run_system
 
     overrides = overrides_from(args.param)
-    system = load_system(args.system)
-    out = Path(args.out) if args.out else Path("reports") / system.name
-    outcome, out = run_system(system, out, overrides, stop_time=args.stop_time,
-                              progress=False if args.quiet else None, report=not args.no_report)
+    with loaded_system(args.system, args.fmu_dir) as system:
+        out = Path(args.out) if args.out else Path("reports") / system.name
+        outcome, out = run_system(system, out, overrides, stop_time=args.stop_time,
+                                  progress=False if args.quiet else None, report=not args.no_report)
     if outcome.status == "completed":
         if not args.quiet:
             rtf = (outcome.end_time - system.start_time) / outcome.wall_time if outcome.wall_time else float("inf")
@@ -132,9 +188,9 @@ def cmd_build_ssp(args):
 
 
 def cmd_check(args):
-    system = load_system(args.system)
-    print(f"{args.system}: system '{system.name}' is valid ({len(system.components)} components, "
-          f"{len(system.connections)} connections)")
+    with loaded_system(args.system, args.fmu_dir) as system:
+            print(f"{args.system}: system '{system.name}' is valid ({len(system.components)} components, "
+              f"{len(system.connections)} connections)")
     return EXIT_OK
 
 
@@ -147,8 +203,56 @@ def cmd_describe(args):
     return EXIT_OK
 
 
+def cmd_sweep(args):
+    from .campaign import Campaign, default_out_dir, label_systems, parse_options, run_campaign
+
+    grid, fixed, seed_params = parse_options(args.grid, args.param, args.seed_param)
+    if args.workers < 0:
+        raise InputError([Problem("--workers", str(args.workers), "must be 0 (in this process) or more")])
+    systems = []
+    try:
+        for path in args.systems:
+            systems.append(load_system(path))
+        campaign = Campaign(label_systems(systems, args.systems), grid, fixed, args.seeds, args.base_seed,
+                            seed_params, args.stop_time)
+        out = Path(args.out) if args.out else default_out_dir(campaign)
+        result = run_campaign(campaign, out, workers=args.workers, scheduler=args.scheduler,
+                              keep_results=args.keep_results, resume=args.resume,
+                              progress=False if args.quiet else None)
+    finally:
+        _remove_extracted(systems, args.systems)
+    info = result.info
+    if result.interrupted:
+        print(f"campaign interrupted: {info['cases_done']} of {info['cases']} cases done in {out}/; "
+              f"continue with --resume", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    if not args.quiet:
+        rate = info["timing"]["runs_per_minute"]
+        print(f"campaign: {info['cases']} cases ({result.ran} run, {result.skipped} resumed), "
+              f"{info['cases_completed']} completed, {info['cases_failed']} failed, {info['cases_lost']} lost"
+              + (f"; {rate:g} runs/min" if rate else "") + f"; results in {out}/")
+    if result.failed:
+        print(f"campaign: {len(result.failed)} case(s) did not complete; see {out}/report.html", file=sys.stderr)
+        return EXIT_RUN_FAILED
+    return EXIT_OK
+
+
+def _remove_extracted(systems, paths):
+    """Remove the temporary folders archives were extracted into (never a folder the user gave)."""
+    import shutil
+
+    try:
+        from .ssp.validate import source_info
+    except ImportError:
+        return
+    for system, path in zip(systems, paths):
+        info = source_info(system)
+        if info is not None and Path(path).is_file() and Path(path).suffix.lower() != ".ssd" and info.folder:
+            shutil.rmtree(info.folder, ignore_errors=True)
+
+
 COMMANDS = {"run": cmd_run, "compare": cmd_compare, "build-ssp": cmd_build_ssp, "check": cmd_check,
-            "describe": cmd_describe}
+            "describe": cmd_describe, "sweep": cmd_sweep}
 
 
 def main(argv=None):

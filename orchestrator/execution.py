@@ -25,6 +25,7 @@ from typing import Optional
 from .algorithm import FixedStepAlgorithm, decimation_factor
 from .errors import InputError, Problem, RunError
 from .slave import FmuSlave
+from .ssp.archive import check_fmu_archive
 
 
 class TerminationRequested(BaseException):
@@ -127,6 +128,8 @@ class Execution:
         system = self.system
         decimations = [decimation_factor(c.step_size, system.base_step, str(system.origin or system.name),
                                          f"Component '{c.name}' osp:StepSizeHint") for c in system.components]
+        for fmu in sorted({str(c.fmu) for c in system.components}):
+            check_fmu_archive(fmu)  # zip-slip, symlinks, zip bombs: before fmpy extracts anything
         descriptions = {c.name: read_model_description(str(c.fmu)) for c in system.components}
         self._check_parameters(descriptions)
         self.plan = plan_exchange(system, descriptions)
