@@ -76,13 +76,15 @@ def _add_sweep_parser(sub):
                        help="fixed override for every case (repeatable)")
     sweep.add_argument("--workers", type=int, default=2, metavar="N",
                        help="local worker processes (default 2; 0 = run the cases one by one in this process)")
-    sweep.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="use a running Dask scheduler instead")
+    sweep.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                       help="use a running Dask scheduler instead of local workers (--workers is then ignored)")
     sweep.add_argument("--keep-results", action="store_true",
                        help="also write every run's results.csv and run.json under OUT/runs/<case id>/")
     sweep.add_argument("--resume", action="store_true", help="keep the cases already done in OUT; run the rest")
     sweep.add_argument("--out", help="output folder (default: reports/<system names>_sweep/)")
     sweep.add_argument("--stop-time", type=float, help="stop time [s] (default: each SSD's DefaultExperiment)")
     sweep.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
+    sweep.add_argument("--fmu-dir", default="fmus", help="for an SSP folder or .ssd: where to find FMUs")
 
 
 def parse_value(text):
@@ -209,18 +211,14 @@ def cmd_sweep(args):
     grid, fixed, seed_params = parse_options(args.grid, args.param, args.seed_param)
     if args.workers < 0:
         raise InputError([Problem("--workers", str(args.workers), "must be 0 (in this process) or more")])
-    systems = []
-    try:
-        for path in args.systems:
-            systems.append(load_system(path))
+    with contextlib.ExitStack() as stack:  # archives are extracted into temporary folders, removed at the end
+        systems = [stack.enter_context(loaded_system(path, args.fmu_dir)) for path in args.systems]
         campaign = Campaign(label_systems(systems, args.systems), grid, fixed, args.seeds, args.base_seed,
                             seed_params, args.stop_time)
         out = Path(args.out) if args.out else default_out_dir(campaign)
         result = run_campaign(campaign, out, workers=args.workers, scheduler=args.scheduler,
                               keep_results=args.keep_results, resume=args.resume,
                               progress=False if args.quiet else None)
-    finally:
-        _remove_extracted(systems, args.systems)
     info = result.info
     if result.interrupted:
         print(f"campaign interrupted: {info['cases_done']} of {info['cases']} cases done in {out}/; "
@@ -235,20 +233,6 @@ def cmd_sweep(args):
         print(f"campaign: {len(result.failed)} case(s) did not complete; see {out}/report.html", file=sys.stderr)
         return EXIT_RUN_FAILED
     return EXIT_OK
-
-
-def _remove_extracted(systems, paths):
-    """Remove the temporary folders archives were extracted into (never a folder the user gave)."""
-    import shutil
-
-    try:
-        from .ssp.validate import source_info
-    except ImportError:
-        return
-    for system, path in zip(systems, paths):
-        info = source_info(system)
-        if info is not None and Path(path).is_file() and Path(path).suffix.lower() != ".ssd" and info.folder:
-            shutil.rmtree(info.folder, ignore_errors=True)
 
 
 COMMANDS = {"run": cmd_run, "compare": cmd_compare, "build-ssp": cmd_build_ssp, "check": cmd_check,

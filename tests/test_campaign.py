@@ -1,0 +1,234 @@
+"""Campaigns on Dask: distributed equals serial, failures recorded, resume, determinism, seeds, CLI."""
+
+import json
+import logging
+import shlex
+import socket
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from orchestrator import campaign as campaign_module
+from orchestrator.campaign import (CASES_FILE, Campaign, GridAxis, derive_seed, label_systems, parse_grid,
+                                   rerun_command, run_campaign)
+from orchestrator.cli import main
+from orchestrator.errors import InputError
+from orchestrator.system import Component, Connection, System
+
+
+@pytest.fixture(scope="module")
+def clients():
+    """One 1-worker and one 2-worker LocalCluster (process workers, one thread each), started once."""
+    from distributed import Client, LocalCluster
+
+    made = {}
+    for n in (1, 2):
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
+                               silence_logs=logging.ERROR)
+        made[n] = (cluster, Client(cluster))
+    yield {n: client for n, (_, client) in made.items()}
+    for cluster, client in made.values():
+        client.close()
+        cluster.close()
+
+
+def lag_chain(test_fmus, stop=2.0):
+    components = [Component("source", test_fmus["Lag"], parameters={"tau": 0.05, "u": 1.0}),
+                  Component("lag2", test_fmus["Lag"], step_size=0.02, parameters={"tau": 0.05})]
+    return System("chain", components, [Connection("source", "y", "lag2", "u")], stop_time=stop)
+
+
+def lag_campaign(test_fmus):
+    grid = parse_grid(["source.tau=0.05,0.1,0.2", "lag2.tau=0.05,0.1"])
+    return Campaign(label_systems([lag_chain(test_fmus)]), grid=grid)
+
+
+def faulty_campaign(test_fmus):
+    components = [Component("source", test_fmus["Lag"], parameters={"tau": 0.05, "u": 1.0}),
+                  Component("faulty", test_fmus["Faulty"], parameters={"mode": 0, "fail_at": 0.5})]
+    system = System("faulty", components, [Connection("source", "y", "faulty", "u")], stop_time=1.0)
+    # mode 0: passes through; 2: do_step returns False (error status); 3: the output becomes NaN.
+    return Campaign(label_systems([system]), grid=parse_grid(["faulty.mode=0,2,3", "source.tau=0.05,0.1"]))
+
+
+def table(out, drop=("wall_time_s",)):
+    return pd.read_parquet(out / "metrics.parquet").drop(columns=list(drop))
+
+
+def test_distributed_campaign_equals_serial_in_process(test_fmus, clients, tmp_path):
+    serial = run_campaign(lag_campaign(test_fmus), tmp_path / "serial", workers=0, keep_results=True,
+                          progress=False)
+    spread = run_campaign(lag_campaign(test_fmus), tmp_path / "dask", client=clients[2], keep_results=True,
+                          progress=False)
+    assert serial.ran == spread.ran == 6 and not serial.failed and not spread.failed
+    a, b = table(tmp_path / "serial"), table(tmp_path / "dask")
+    pd.testing.assert_frame_equal(a, b)
+    assert list(a["case_id"]) == ["0000", "0001", "0002", "0003", "0004", "0005"]
+    assert list(a["source.tau"]) == [0.05, 0.05, 0.1, 0.1, 0.2, 0.2]
+    assert list(a["lag2.tau"]) == [0.05, 0.1] * 3
+    # The metrics are the run's: a slower source lag ends lower.
+    assert a["final.source.y"].is_monotonic_decreasing
+    # CSV table too (wall time aside), and each kept results.csv byte for byte.
+    csv_a = pd.read_csv(tmp_path / "serial" / "metrics.csv").drop(columns="wall_time_s")
+    csv_b = pd.read_csv(tmp_path / "dask" / "metrics.csv").drop(columns="wall_time_s")
+    pd.testing.assert_frame_equal(csv_a, csv_b)
+    for case_id in a["case_id"]:
+        kept = tmp_path / "dask" / "runs" / case_id
+        serial_csv = tmp_path / "serial" / "runs" / case_id / "results.csv"
+        assert (kept / "results.csv").read_bytes() == serial_csv.read_bytes()
+        assert json.loads((kept / "run.json").read_text())["status"] == "completed"
+    info = json.loads((tmp_path / "dask" / "campaign.json").read_text())
+    assert info["status"] == "done" and info["cases_completed"] == 6 and info["cluster"]["workers"] == 2
+    assert info["timing"]["runs_per_minute"] > 0
+    assert (tmp_path / "dask" / "report.html").read_text().count("<svg") >= 1
+
+
+def test_failed_cases_are_recorded_and_the_rest_complete(test_fmus, clients, tmp_path):
+    result = run_campaign(faulty_campaign(test_fmus), tmp_path, client=clients[2], progress=False)
+    frame = table(tmp_path)
+    assert result.ran == 6
+    statuses = dict(zip(frame["faulty.mode"], frame["status"]))
+    assert statuses == {0.0: "completed", 2.0: "failed", 3.0: "failed"}
+    failed = frame[frame["status"] == "failed"]
+    assert len(failed) == 4
+    assert all(failed[failed["faulty.mode"] == 3.0]["error"] == "faulty.y became nan")
+    assert all("fmi2DoStep returned" in e for e in failed[failed["faulty.mode"] == 2.0]["error"])
+    assert np.allclose(failed["end_time_s"], 0.5)
+    assert failed["max_abs.faulty.y"].isna().all()  # partial runs stay out of the distributions
+    completed = frame[frame["status"] == "completed"]
+    assert len(completed) == 2 and completed["max_abs.faulty.y"].notna().all() and completed["error"].isna().all()
+    report = (tmp_path / "report.html").read_text()
+    assert "faulty.y became nan" in report and "Failed cases" in report
+
+
+def test_resume_skips_done_cases_and_retries_lost_ones(test_fmus, clients, tmp_path):
+    full = run_campaign(lag_campaign(test_fmus), tmp_path / "full", workers=0, progress=False)
+    assert full.ran == 6
+    # An interrupted campaign: three cases done, one lost with its worker, a line cut short.
+    lines = (tmp_path / "full" / CASES_FILE).read_text().splitlines()
+    rows = {json.loads(line)["case_id"]: line for line in lines}
+    lost = json.loads(rows["0004"])
+    lost.update(status="lost", error="KilledWorker: ...")
+    partial = tmp_path / "partial"
+    run_campaign(lag_campaign(test_fmus), partial, workers=0, progress=False)  # writes campaign.json
+    (partial / CASES_FILE).write_text("\n".join([rows["0000"], rows["0002"], rows["0005"], json.dumps(lost),
+                                                 rows["0001"][:25]]) + "\n")
+    resumed = run_campaign(lag_campaign(test_fmus), partial, client=clients[2], resume=True, progress=False)
+    assert resumed.ran == 3 and resumed.skipped == 3  # 0001, 0003 and the lost 0004
+    pd.testing.assert_frame_equal(table(tmp_path / "full"), table(partial))
+    again = run_campaign(lag_campaign(test_fmus), partial, workers=0, resume=True, progress=False)
+    assert again.ran == 0 and again.skipped == 6
+    info = json.loads((partial / "campaign.json").read_text())
+    assert [i["cases_run"] for i in info["invocations"]] == [6, 3, 0]
+    # Resuming a different campaign into the same folder is refused, naming what changed.
+    other = lag_campaign(test_fmus)
+    other.grid[0] = GridAxis("source", "tau", [0.05, 0.3])
+    with pytest.raises(InputError, match="--resume: .*different campaign \\(changed: grid\\)"):
+        run_campaign(other, partial, workers=0, resume=True, progress=False)
+
+
+def test_seeds_derive_from_base_replicate_and_parameter_only():
+    assert derive_seed(0, 0, "environment.seed") == 3850410165  # pinned: changing the rule changes campaigns
+    seeds = [derive_seed(0, k, "environment.seed") for k in range(50)]
+    assert len(set(seeds)) == 50 and all(0 <= s < 2 ** 32 for s in seeds)
+    assert derive_seed(0, 3, "environment.seed") != derive_seed(0, 3, "sensors.seed")
+    assert derive_seed(1, 3, "environment.seed") != derive_seed(0, 3, "environment.seed")
+
+
+@pytest.fixture(scope="module")
+def ledges_systems(ssp_dir):
+    from orchestrator.ssp import read_system
+
+    paths = [ssp_dir / "ledges.ssp", ssp_dir / "ledges_pid.ssp"]
+    return label_systems([read_system(p) for p in paths], [str(p) for p in paths])
+
+
+def ledges_campaign(systems):
+    # 3 s: before the disturbance zone, so the spread comes from the seeded sensor noise.
+    return Campaign(systems, seeds=3, fixed={("environment", "disturbance_sigma"): 0.4}, stop_time=3.0)
+
+
+def test_ledges_campaign_is_the_same_on_one_or_two_workers(ledges_systems, clients, tmp_path):
+    one = run_campaign(ledges_campaign(ledges_systems), tmp_path / "one", client=clients[1], progress=False)
+    two = run_campaign(ledges_campaign(ledges_systems), tmp_path / "two", client=clients[2], progress=False)
+    assert not one.failed and not two.failed
+    a, b = table(tmp_path / "one"), table(tmp_path / "two")
+    pd.testing.assert_frame_equal(a, b)
+    assert list(a["system"]) == ["ledges"] * 3 + ["ledges_pid"] * 3
+    # Default seed parameters: both seeds, per replicate, the same for LQR and PID (common random numbers).
+    assert list(a["seed_index"]) == [0, 1, 2, 0, 1, 2]
+    assert list(a["environment.seed"]) == [derive_seed(0, k, "environment.seed") for k in (0, 1, 2)] * 2
+    assert list(a["sensors.seed"]) == [derive_seed(0, k, "sensors.seed") for k in (0, 1, 2)] * 2
+    # The seeds matter (sensor noise), and the table carries the SeaVis metrics and segment columns.
+    assert a["total_variation_delta_tail_rad"][:3].nunique() == 3
+    for column in ("max_abs_altitude_error_m", "rms_altitude_error_m", "max_abs_roll_rad", "max_abs_pitch_rad",
+                   "max_abs_delta_port_rad", "total_variation_delta_stbd_rad"):
+        assert a[column].notna().all()
+    assert any(c.startswith("segment.") for c in a.columns)
+    report = (tmp_path / "two" / "report.html").read_text()
+    assert "ledges_pid" in report and "p95" in report and "python -m orchestrator run" in report
+
+
+def test_rerun_command_repeats_a_case_exactly(ledges_systems, tmp_path):
+    out = tmp_path / "campaign"
+    run_campaign(Campaign(ledges_systems[:1], seeds=2, stop_time=2.0), out, workers=0, progress=False)
+    info = json.loads((out / "campaign.json").read_text())
+    row = table(out, drop=()).iloc[1]
+    command = rerun_command(info, row, out=str(tmp_path / "alone"))
+    argv = shlex.split(command)
+    assert argv[:4] == ["python", "-m", "orchestrator", "run"]
+    assert f"environment.seed={row['environment.seed']}" in argv and "--stop-time" in argv
+    assert main(argv[3:] + ["--quiet"]) == 0
+    alone = json.loads((tmp_path / "alone" / "metrics.json").read_text())["overall"]
+    for key, value in alone.items():
+        if key in row:
+            assert row[key] == pytest.approx(value, rel=1e-12, abs=1e-15), key
+
+
+def test_sweep_command_line(ssp_dir, tmp_path, capsys):
+    ledges, pid = str(ssp_dir / "ledges.ssp"), str(ssp_dir / "ledges_pid.ssp")
+    code = main(["sweep", ledges, pid, "--seeds", "2", "--param", "environment.disturbance_sigma=0.4",
+                 "--grid", "controller.start_time=1,1.5", "--stop-time", "1.5", "--workers", "0",
+                 "--out", str(tmp_path), "--quiet"])
+    assert code == 0
+    frame = table(tmp_path)
+    assert len(frame) == 8 and set(frame["status"]) == {"completed"}
+    assert list(frame.columns[:6]) == ["case_id", "case_index", "system", "controller.start_time", "seed_index",
+                                       "environment.seed"]
+    for name in ("metrics.csv", "campaign.json", "report.html", CASES_FILE):
+        assert (tmp_path / name).is_file()
+
+
+def _free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["--grid", "envronment.seed=1,2"], ["--grid: envronment.seed: system 'ledges' has no instance 'envronment'"]),
+    (["--grid", "environment.sigma=0.1"], ["--grid: environment.sigma:", "no parameter 'sigma'",
+                                            "did you mean disturbance_sigma"]),
+    (["--grid", "environment.disturbance_sigma=0.1,,0.4"], ["--grid:", "malformed value list"]),
+    (["--grid", "environment.disturbance_sigma=0.1,abc"], ["--grid:", "value 'abc': expected a number"]),
+    (["--grid", "environment.disturbance_sigma"], ["--grid:", "expected INSTANCE.PARAM=V1,V2"]),
+    (["--seeds", "2", "--grid", "environment.seed=1,2"], ["environment.seed: is a seed parameter"]),
+    (["--seed-param", "environment.seed"], ["--seed-param:", "only used with --seeds"]),
+])
+def test_bad_sweep_input_is_one_line_naming_the_option(ssp_dir, tmp_path, capsys, argv, words):
+    code = main(["sweep", str(ssp_dir / "ledges.ssp"), "--out", str(tmp_path), "--workers", "0"] + argv)
+    err = capsys.readouterr().err
+    assert code == 2
+    for w in words:
+        assert w in err
+    assert not (tmp_path / CASES_FILE).exists()
+
+
+def test_unreachable_scheduler_is_bad_input(ssp_dir, tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(campaign_module, "CONNECT_TIMEOUT", 1.0)
+    address = f"tcp://127.0.0.1:{_free_port()}"
+    code = main(["sweep", str(ssp_dir / "ledges.ssp"), "--scheduler", address, "--out", str(tmp_path), "--quiet"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1
+    assert err[0].startswith(f"--scheduler: {address}: cannot connect") and "dask scheduler" in err[0]
