@@ -16,14 +16,41 @@ So a value computed in step ``k`` reaches its consumers at tick ``k + 1``.
 The order in which slaves are visited is the SSD's component order; with the
 Jacobi scheme it does not change the results. Times are computed as
 ``t0 + k·h`` (rounded to 1e-12 s), never accumulated, so they do not drift.
+
+Speed
+-----
+The per-tick work is compiled once, in the constructor, into one plain Python
+function (:attr:`FixedStepAlgorithm.source` shows its text): for each group of
+ticks with the same due slaves, straight-line code that copies every connected
+value between the ctypes buffers, calls ``fmi2SetReal``/``fmi2DoStep``/
+``fmi2GetReal`` of every due slave directly on its preallocated arrays (one
+call per slave, all value references at once), and checks each status and the
+outputs for NaN/infinity. No loops, dictionary look-ups, method calls or
+allocations remain per tick besides the FMI calls themselves (see
+docs/PERFORMANCE.md). Times are ``(N0 + k·D) / 10^p`` in integers when ``t0``
+and ``h`` have at most 12 decimals (the exact decimal ``t0 + k·h``,
+correctly rounded: the same values as ``round(t0 + k·h, 12)`` below 4096 s,
+and still exact beyond, where ``round`` can no longer round to 1e-12 s);
+otherwise ``round(t0 + k·h, 12)``.
 """
 
 import math
+from decimal import Decimal
 
 from .errors import InputError, Problem
 
 #: Relative tolerance when checking that a step size is a multiple of the base step.
 MULTIPLE_TOLERANCE = 1e-9
+
+#: Times are rounded to this many decimals (1e-12 s).
+TIME_DECIMALS = 12
+
+#: From this many connections on, a tick copies all inputs with one ``numpy.take`` (about 0.8 µs,
+#: against 80 ns per connection copied one by one).
+GATHER_MIN_CONNECTIONS = 12
+
+#: Up to this many distinct groups of due slaves are dispatched with an if-chain, more by a table.
+_MAX_INLINE_GROUPS = 4
 
 
 def decimation_factor(step_size, base_step, where="", element=""):
@@ -37,6 +64,55 @@ def decimation_factor(step_size, base_step, where="", element=""):
                                   f"step size {step_size!r} s is not a whole multiple of the base step "
                                   f"{base_step!r} s; use a multiple such as {max(1, factor) * base_step:g}")])
     return factor
+
+
+def _pack_buffers(slaves):
+    """Move every slave's output and input buffers into two contiguous arrays; return them.
+
+    Each slave's ``output_values``/``input_values`` becomes a view of its part
+    (same length and type, current values kept).
+    """
+    from ctypes import sizeof
+
+    packed = []
+    for kind in ("output_values", "input_values"):
+        buffers = [getattr(slave, kind) for slave in slaves]
+        total = sum(len(buffer) for buffer in buffers)
+        element = buffers[0]._type_ if buffers else None
+        if element is None or total == 0:
+            packed.append(None)
+            continue
+        arena = (element * total)()
+        offset = 0
+        for slave, buffer in zip(slaves, buffers):
+            n = len(buffer)
+            if n:
+                view = (element * n).from_buffer(arena, offset * sizeof(element))
+                view[:] = buffer
+                setattr(slave, kind, view)
+            offset += n
+        packed.append(arena)
+    return packed
+
+
+def _decimal_ticks(start_time, base_step):
+    """``(N0, D, 10**p)`` with ``t0 = N0/10**p`` and ``h = D/10**p`` exactly as written (``repr``), or None.
+
+    None when either has more than :data:`TIME_DECIMALS` decimals or is not finite.
+    """
+    scaled = []
+    try:
+        values = [Decimal(repr(float(start_time))), Decimal(repr(float(base_step)))]
+    except (TypeError, ValueError):
+        return None
+    if not all(v.is_finite() for v in values):
+        return None
+    places = max(0, *(-v.as_tuple().exponent for v in values))
+    if places > TIME_DECIMALS:
+        return None
+    for value in values:
+        scaled.append(int(value.scaleb(places)))
+    return scaled[0], scaled[1], 10 ** places
 
 
 class FixedStepAlgorithm:
@@ -53,6 +129,18 @@ class FixedStepAlgorithm:
         input_index)`` triples that feed its inputs.
     base_step, start_time : float
         Seconds.
+
+    Attributes
+    ----------
+    tick : int
+        Base steps completed.
+    outputs, inputs : ctypes arrays of double
+        All slaves' output (input) buffers side by side, in slave order: each
+        slave's ``output_values`` (``input_values``) is set to its part of
+        these arrays, so that a whole row of outputs is one contiguous block
+        (observers copy it at once) and the inputs can be gathered in one call.
+    source : str
+        The text of the compiled per-tick function (for inspection).
     """
 
     def __init__(self, slaves, decimations, exchange, base_step, start_time):
@@ -60,6 +148,7 @@ class FixedStepAlgorithm:
         self.decimations = decimations
         self.base_step = base_step
         self.start_time = start_time
+        self.outputs, self.inputs = _pack_buffers(slaves)
         # Precomputed plan: per slave, (input buffer, [(source buffer, source index, input index)]).
         self._plan = [
             (slave, decimation, decimation * base_step, slave.input_values,
@@ -72,11 +161,17 @@ class FixedStepAlgorithm:
             period = period * decimation // math.gcd(period, decimation)
         self._schedule = [tuple(entry for entry in self._plan if phase % entry[1] == 0) for phase in range(period)]
         self._period = period
+        self._ticks = _decimal_ticks(start_time, base_step)
         self.tick = 0
+        # The compiled tick function shadows the method below (one call, no bound-method indirection).
+        self.step = self._compile(exchange)
 
     def time_at(self, tick):
         """Simulation time of base tick ``tick`` [s]."""
-        return round(self.start_time + tick * self.base_step, 12)
+        if self._ticks is not None:
+            n0, d, p = self._ticks
+            return (n0 + tick * d) / p
+        return round(self.start_time + tick * self.base_step, TIME_DECIMALS)
 
     def initialize_outputs(self):
         """Read every slave's outputs once after initialisation."""
@@ -92,16 +187,130 @@ class FixedStepAlgorithm:
 
     def step(self):
         """Advance one base step; return the new time."""
-        k = self.tick
-        t = round(self.start_time + k * self.base_step, 12)
-        due = self._schedule[k % self._period]
-        for _, _, _, inputs, feeds in due:
-            for source, source_index, input_index in feeds:
-                inputs[input_index] = source[source_index]
-        for slave, _, step_size, _, _ in due:
-            slave.set_inputs()
-            slave.do_step(t, step_size)
-        for entry in due:
-            entry[0].get_outputs()
-        self.tick = k + 1
-        return self.time_at(k + 1)
+        # Only reached through the class (``FixedStepAlgorithm.step(algorithm)``): instances
+        # carry the compiled function under this name.
+        return self.__dict__["step"]()
+
+    # -- compilation ------------------------------------------------------------
+    def _gather_plan(self, exchange):
+        """``(numpy.take, outputs, indices, inputs)`` to copy all connections in one call, or None.
+
+        Used when there are at least :data:`GATHER_MIN_CONNECTIONS` connections;
+        fewer are copied one by one.
+        """
+        connections = sum(len(feeds) for feeds in exchange)
+        if connections < GATHER_MIN_CONNECTIONS or self.inputs is None or self.outputs is None:
+            return None
+        import numpy as np
+
+        output_start = [0]
+        input_start = [0]
+        for slave in self.slaves:
+            output_start.append(output_start[-1] + len(slave.output_values))
+            input_start.append(input_start[-1] + len(slave.input_values))
+        source = [-1] * len(self.inputs)
+        for i, feeds in enumerate(exchange):
+            for src, src_index, dst_index in feeds:
+                source[input_start[i] + dst_index] = output_start[src] + src_index
+        if min(source) < 0:  # an input nobody feeds (not made by plan_exchange): copy one by one
+            return None
+        return (np.take, np.frombuffer(self.outputs, dtype=np.float64), np.array(source, dtype=np.intp),
+                np.frombuffer(self.inputs, dtype=np.float64))
+
+    def _compile(self, exchange):
+        """Build the per-tick function (see the module docstring) and return it."""
+        import numpy as np
+
+        namespace = {"algorithm": self, "round": round}
+        slaves = self.slaves
+
+        def values(buffer):  # element access through a memoryview is ~2x faster than through ctypes
+            return memoryview(np.frombuffer(buffer, dtype=np.float64)) if len(buffer) else None
+
+        for i, slave in enumerate(slaves):
+            namespace.update({
+                f"c{i}": slave._component, f"set{i}": slave._set_real, f"do{i}": slave._do_step,
+                f"get{i}": slave._get_real, f"ir{i}": slave._input_refs, f"iv{i}": slave.input_values,
+                f"or{i}": slave._output_refs, f"ov{i}": slave.output_values, f"fail{i}": slave._fail,
+                f"nonfinite{i}": slave._raise_non_finite, f"h{i}": self.decimations[i] * self.base_step,
+                f"ivm{i}": values(slave.input_values), f"ovm{i}": values(slave.output_values),
+            })
+
+        gather = self._gather_plan(exchange)
+        if gather is not None:
+            namespace.update(take=gather[0], OUT=gather[1], GATHER=gather[2], IN=gather[3])
+
+        def body(due, indent):
+            pad = " " * indent
+            lines = []
+            if gather is not None:
+                # Every input of every slave at once (those not due are set again before their next step).
+                lines.append(f'{pad}take(OUT, GATHER, out=IN, mode="clip")')
+            else:
+                for i in due:
+                    for src, src_index, dst_index in exchange[i]:
+                        lines.append(f"{pad}ivm{i}[{dst_index}] = ovm{src}[{src_index}]")
+            for i in due:
+                n_in = slaves[i]._n_inputs
+                if n_in:
+                    lines.append(f"{pad}if (s := set{i}(c{i}, ir{i}, {n_in}, iv{i})) > 1: "
+                                 f"fail{i}('fmi2SetReal', s, None)")
+                lines.append(f"{pad}if (s := do{i}(c{i}, t, h{i}, 1)) > 1: fail{i}('fmi2DoStep', s, t)")
+            for i in due:
+                n_out = slaves[i]._n_outputs
+                if not n_out:
+                    continue
+                lines.append(f"{pad}if (s := get{i}(c{i}, or{i}, {n_out}, ov{i})) > 1: "
+                             f"fail{i}('fmi2GetReal', s, None)")
+                value = f"ovm{i}[0]" if n_out == 1 else f"sum(ovm{i})"
+                lines.append(f"{pad}v = {value}")
+                lines.append(f"{pad}if v - v != 0.0: nonfinite{i}()  # NaN or ±inf somewhere")
+            return lines or [f"{pad}pass"]
+
+        if self._ticks is not None:
+            namespace["N0"], namespace["D"], namespace["P"] = self._ticks
+            time_of = "(N0 + {k} * D) / P"
+        else:
+            namespace["T0"], namespace["H"] = self.start_time, self.base_step
+            time_of = f"round(T0 + {{k}} * H, {TIME_DECIMALS})"
+        lines = ["def step():",
+                 '    """Advance one base step; return the new time."""',
+                 "    k = algorithm.tick",
+                 f"    t = {time_of.format(k='k')}"]
+        # Group the phases of the rate pattern by the slaves due in them.
+        groups = {}
+        for phase, entries in enumerate(self._schedule):
+            due = tuple(i for i, entry in enumerate(self._plan) if any(entry is e for e in entries))
+            groups.setdefault(due, []).append(phase)
+        ordered = sorted(groups.items(), key=lambda item: len(item[1]))  # the most frequent group last
+        prelude = []
+        if len(ordered) == 1:
+            lines += body(ordered[0][0], 4)
+        elif len(ordered) <= _MAX_INLINE_GROUPS:
+            namespace["PERIOD"] = self._period
+            lines.append("    phase = k % PERIOD")
+            for j, (due, phases) in enumerate(ordered):
+                if j == len(ordered) - 1:
+                    lines.append("    else:")
+                else:
+                    members = ", ".join(map(str, phases))  # a set literal: compiled as a constant
+                    condition = f"phase == {phases[0]}" if len(phases) == 1 else f"phase in {{{members}}}"
+                    lines.append(f"    {'if' if j == 0 else 'elif'} {condition}:")
+                lines += body(due, 8)
+        else:
+            namespace["PERIOD"] = self._period
+            dispatch = [None] * self._period
+            for j, (due, phases) in enumerate(ordered):
+                group = [f"def group{j}(t):"] + body(due, 4)
+                prelude.append("\n".join(group) + "\n")
+                exec(compile(prelude[-1], f"<FixedStepAlgorithm tick group {j}>", "exec"), namespace)
+                for phase in phases:
+                    dispatch[phase] = namespace[f"group{j}"]
+            namespace["GROUPS"] = tuple(dispatch)
+            lines.append("    GROUPS[k % PERIOD](t)")
+        lines += ["    algorithm.tick = k + 1",
+                  f"    return {time_of.format(k='(k + 1)')}"]
+        text = "\n".join(lines) + "\n"
+        exec(compile(text, "<FixedStepAlgorithm.step>", "exec"), namespace)
+        self.source = "".join(prelude) + text
+        return namespace["step"]

@@ -13,12 +13,54 @@ whatever the run's length: a one-hour run at 200 Hz holds one block, not
   so a seeded run gives byte-identical files.
 * :class:`MemoryObserver` keeps the columns in memory as numpy arrays, for
   tests, reports and campaign workers that only need metrics.
+
+Speed (see docs/PERFORMANCE.md): a row is recorded by memory copies
+(``memoryview`` slice assignments from the output buffers into the block, no
+Python floats created). Turning a block into text is the expensive part
+(``repr`` of a 17-digit float takes ~0.4 µs): :func:`format_rows` makes the
+text of each distinct value of a block once.
 """
+
+import ctypes
 
 import numpy as np
 
 #: Rows per block (1000 rows = 5 s simulated at 200 Hz).
 BLOCK_ROWS = 1000
+
+#: Rows turned into text at a time (bounds the temporary text and lists to a quarter block).
+TEXT_ROWS = 250
+
+
+def format_rows(rows):
+    """CSV text of a 2-D block of floats: one line per row, values as ``repr``, joined by commas.
+
+    Equal to ``"".join(",".join(map(repr, row)) + "\\n" for row in rows.tolist())``,
+    but each distinct value is turned into text once (outputs that hold between
+    a slow component's steps, constant references and converged signals repeat
+    a lot): values are told apart by their bits (so ``-0.0`` stays ``-0.0``),
+    the ``repr`` of the list of distinct values gives every value's ``repr``
+    in one C call, and the lines are assembled by indexing and ``str.join``.
+    """
+    if not len(rows):
+        return ""
+    bits = np.ascontiguousarray(rows, dtype=np.float64).view(np.int64)
+    distinct, where = np.unique(bits, return_inverse=True)
+    texts = np.array(repr(distinct.view(np.float64).tolist())[1:-1].split(", "), dtype=object)
+    table = texts[where.reshape(rows.shape)]
+    return "\n".join(map(",".join, table.tolist())) + "\n"
+
+
+def _adjacent(buffers):
+    """Whether the ctypes double arrays ``buffers`` lie one after the other in memory."""
+    if not all(isinstance(buffer, ctypes.Array) and buffer._type_ is ctypes.c_double for buffer in buffers):
+        return False
+    address = ctypes.addressof(buffers[0])
+    for buffer in buffers:
+        if ctypes.addressof(buffer) != address:
+            return False
+        address += ctypes.sizeof(buffer)
+    return True
 
 
 class BlockObserver:
@@ -36,20 +78,30 @@ class BlockObserver:
         """Called once: column names (``time`` first) and the slaves' output buffers."""
         self.columns = list(columns)
         self._block = np.empty((self.block_rows, len(self.columns)))
+        self._width = len(self.columns)
+        self._flat = memoryview(self._block.reshape(-1))  # 1-D, format 'd', shares the block's memory
+        self._buffers = [buffer for buffer in buffers if len(buffer)]  # also keeps them alive
         self._views = []
         position = 1
-        for buffer in buffers:
+        for buffer in self._buffers:
             n = len(buffer)
-            self._views.append((position, position + n, np.frombuffer(buffer, dtype=np.float64, count=n)))
+            self._views.append((position, position + n, memoryview(np.frombuffer(buffer, dtype=np.float64))))
             position += n
+        if len(self._views) > 1 and _adjacent(self._buffers):
+            # The algorithm keeps all outputs side by side (FixedStepAlgorithm.outputs): one copy per row.
+            whole = (ctypes.c_double * (position - 1)).from_address(ctypes.addressof(self._buffers[0]))
+            self._views = [(1, position, memoryview(np.frombuffer(whole, dtype=np.float64)))]
+        self._offset = 0
 
     def observe(self, time):
         """Record one row at ``time`` from the buffers given to :meth:`start`."""
-        row = self._block[self._row]
-        row[0] = time
-        for start, stop, view in self._views:
-            row[start:stop] = view
+        flat = self._flat
+        offset = self._offset
+        flat[offset] = time
+        for start, stop, source in self._views:
+            flat[offset + start:offset + stop] = source
         self._row += 1
+        self._offset = offset + self._width
         if self._row == self.block_rows:
             self.flush()
 
@@ -59,6 +111,7 @@ class BlockObserver:
             self.write_block(self._block[:self._row])
             self.rows_written += self._row
             self._row = 0
+            self._offset = 0
 
     def finish(self):
         """End of run: flush what is left."""
@@ -83,8 +136,8 @@ class CsvObserver(BlockObserver):
         self._file.flush()
 
     def write_block(self, rows):
-        to_text = float.__repr__
-        self._file.write("".join(",".join(map(to_text, row)) + "\n" for row in rows.tolist()))
+        for first in range(0, len(rows), TEXT_ROWS):
+            self._file.write(format_rows(rows[first:first + TEXT_ROWS]))
         self._file.flush()
 
     def finish(self):

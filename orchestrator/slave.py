@@ -143,9 +143,13 @@ class FmuSlave:
                 self._fail("fmi2GetReal", status, None)
             total = sum(self.output_values)
             if total - total != 0.0:  # NaN or ±inf somewhere: find which
-                for name, value in zip(self.output_names, self.output_values):
-                    if not math.isfinite(value):
-                        raise RunError(f"{self.name}.{name} became {value}", instance=self.name, variable=name)
+                self._raise_non_finite()
+
+    def _raise_non_finite(self):
+        """Raise :class:`RunError` naming the first output that is NaN or infinite (if any)."""
+        for name, value in zip(self.output_names, self.output_values):
+            if not math.isfinite(value):
+                raise RunError(f"{self.name}.{name} became {value}", instance=self.name, variable=name)
 
     def _fail(self, call, status, time):
         self.worst_status = max(self.worst_status, status)

@@ -133,6 +133,10 @@ class VehicleModel:
         self.state = [float(x0), float(depth0), 0.0, float(phi0), 0.0, float(theta0), 0.0]
         self.inputs = [0.0] * 7
         self._precompute()
+        self._fast_forces = type(self).generalised_forces is VehicleModel.generalised_forces
+        if not self._fast_forces:
+            # A subclass changes the forces (e.g. to study a variant): use its terms, not the fast path.
+            self._rates = self._rates_from_terms
 
     def _precompute(self):
         """Constant coefficients, so that :meth:`derivatives` is scalar arithmetic only."""
@@ -154,6 +158,13 @@ class VehicleModel:
         b = -P.inertia_xy
         det = a * d - b * b
         self._inv_rp = (d / det, -b / det, a / det)  # symmetric 2x2 inverse (11, 12, 22)
+        # Everything the per-step code reads, in one tuple (see _rates).
+        self._coefficients = (
+            self._k_wing, self._k_flap, self._k_tail, self._k_wing_pitch, P.flap_lateral_arm, P.arm_flap,
+            P.arm_tail, P.damping_heave, P.damping_heave_quadratic, P.damping_roll, P.damping_roll_quadratic,
+            P.damping_pitch, P.damping_pitch_quadratic, P.mass, P.inertia_xz, P.inertia_yz, P.added_mass_heave,
+            self._half_rho_cda, P.cable_arm, self._inv_heave_mass, *self._inv_rp,
+        )
 
     # -- physics -------------------------------------------------------------
     def generalised_forces(self, w, phi, p, theta, q, U, delta_port, delta_stbd, delta_tail,
@@ -218,6 +229,10 @@ class VehicleModel:
             acceleration ``a_z = ẇ − U q`` felt by an IMU [m/s^2].
         """
         _, _, w, phi, p, theta, q = state
+        return self._rates(w, phi, p, theta, q, *inputs)
+
+    def _rates_from_terms(self, w, phi, p, theta, q, *inputs):
+        """:meth:`derivatives` from the terms of :meth:`generalised_forces` (what :meth:`_rates` computes fast)."""
         U = inputs[0]
         terms = self.generalised_forces(w, phi, p, theta, q, *inputs)
         heave = roll = pitch = 0.0
@@ -240,25 +255,102 @@ class VehicleModel:
         a_z = w_dot - U * q
         return x_dot, z_dot, w_dot, phi_dot, p_dot, theta_dot, q_dot, a_z
 
+    def _rates(self, w, phi, p, theta, q, U, delta_port, delta_stbd, delta_tail, F_heave, M_roll, M_pitch):
+        """:meth:`derivatives` in scalar arithmetic.
+
+        The same operations, in the same order, as summing the terms of
+        :meth:`generalised_forces` (lift, damping, rigid-body Coriolis,
+        added-mass Coriolis, cable, disturbance) from 0.0 and applying the
+        mass matrix and kinematics, so the result is bit-identical to that
+        sum (tests/test_fast_paths.py checks it), without the dict and tuples.
+        """
+        (k_wing, k_flap, k_tail, k_wing_pitch, flap_arm, arm_flap, arm_tail, d_heave, d_heave_q, d_roll, d_roll_q,
+         d_pitch, d_pitch_q, mass, i_xz, i_yz, z_wdot, half_rho_cda, cable_arm, inv_heave_mass,
+         i11, i12, i22) = self._coefficients
+        U2 = U * U
+        alpha = math.atan2(w, U)
+        lift_wing = k_wing * U2 * alpha
+        lift_port = k_flap * U2 * (alpha - delta_port)
+        lift_stbd = k_flap * U2 * (alpha - delta_stbd)
+        lift_tail = k_tail * U2 * (alpha - delta_tail)
+        inertia_xz_yz = i_xz * p + i_yz * q
+        sin_theta = math.sin(theta)
+        # Σ τ in the order of generalised_forces' terms (the + 0.0 of the zero entries included).
+        heave = (((((0.0 + -(lift_wing + lift_port + lift_stbd + lift_tail))
+                    + -(d_heave + d_heave_q * abs(w)) * w)
+                   + mass * U * q) + 0.0) + 0.0) + F_heave
+        roll = (((((0.0 + flap_arm * (lift_port - lift_stbd))
+                   + -(d_roll + d_roll_q * abs(p)) * p)
+                  + q * inertia_xz_yz) + 0.0) + 0.0) + M_roll
+        pitch = (((((0.0 + (k_wing_pitch * U2 * alpha + arm_flap * (lift_port + lift_stbd) + arm_tail * lift_tail))
+                    + -(d_pitch + d_pitch_q * abs(q)) * q)
+                   + -p * inertia_xz_yz) + z_wdot * w * U)
+                 + -half_rho_cda * U2 * sin_theta * cable_arm) + M_pitch
+        w_dot = heave * inv_heave_mass
+        p_dot = i11 * roll + i12 * pitch
+        q_dot = i12 * roll + i22 * pitch
+        cos_theta = math.cos(theta)
+        sin_phi, cos_phi = math.sin(phi), math.cos(phi)
+        return (U * cos_theta + w * cos_phi * sin_theta,
+                -U * sin_theta + w * cos_phi * cos_theta,
+                w_dot,
+                p + q * sin_phi * math.tan(theta),
+                p_dot,
+                q * cos_phi,
+                q_dot,
+                w_dot - U * q)
+
     # -- integration ---------------------------------------------------------
     def step(self, dt):
         """Advance :attr:`state` by ``dt`` seconds with RK4 sub-steps, inputs held."""
         h = dt / self.substeps
-        inputs = self.inputs
-        s = self.state
+        half = 0.5 * h
+        sixth = h / 6.0
+        rates = self._rates
+        U, d_port, d_stbd, d_tail, F_heave, M_roll, M_pitch = self.inputs
+        x, z, w, phi, p, theta, q = self.state
         for _ in range(self.substeps):
-            k1 = self.derivatives(s, inputs)
-            k2 = self.derivatives([s[i] + 0.5 * h * k1[i] for i in range(7)], inputs)
-            k3 = self.derivatives([s[i] + 0.5 * h * k2[i] for i in range(7)], inputs)
-            k4 = self.derivatives([s[i] + h * k3[i] for i in range(7)], inputs)
-            s = [s[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]) for i in range(7)]
+            # RK4 on the scalars; each update is s[i] + c*k[i] as in the list form (bit-identical).
+            a = rates(w, phi, p, theta, q, U, d_port, d_stbd, d_tail, F_heave, M_roll, M_pitch)
+            b = rates(w + half * a[2], phi + half * a[3], p + half * a[4], theta + half * a[5], q + half * a[6],
+                      U, d_port, d_stbd, d_tail, F_heave, M_roll, M_pitch)
+            c = rates(w + half * b[2], phi + half * b[3], p + half * b[4], theta + half * b[5], q + half * b[6],
+                      U, d_port, d_stbd, d_tail, F_heave, M_roll, M_pitch)
+            d = rates(w + h * c[2], phi + h * c[3], p + h * c[4], theta + h * c[5], q + h * c[6],
+                      U, d_port, d_stbd, d_tail, F_heave, M_roll, M_pitch)
+            x = x + sixth * (a[0] + 2.0 * b[0] + 2.0 * c[0] + d[0])
+            z = z + sixth * (a[1] + 2.0 * b[1] + 2.0 * c[1] + d[1])
+            w = w + sixth * (a[2] + 2.0 * b[2] + 2.0 * c[2] + d[2])
+            phi = phi + sixth * (a[3] + 2.0 * b[3] + 2.0 * c[3] + d[3])
+            p = p + sixth * (a[4] + 2.0 * b[4] + 2.0 * c[4] + d[4])
+            theta = theta + sixth * (a[5] + 2.0 * b[5] + 2.0 * c[5] + d[5])
+            q = q + sixth * (a[6] + 2.0 * b[6] + 2.0 * c[6] + d[6])
+        s = [x, z, w, phi, p, theta, q]
         self.state = s
         return s
 
     def outputs(self):
         """Derived outputs at the current state: ``(z_dot, a_z)`` [m/s, m/s^2]."""
-        d = self.derivatives(self.state, self.inputs)
-        return d[1], d[7]
+        if not self._fast_forces:
+            d = self.derivatives(self.state, self.inputs)  # the forces of a subclass
+            return d[1], d[7]
+        _, _, w, phi, p, theta, q = self.state
+        (U, delta_port, delta_stbd, delta_tail, F_heave, _, _) = self.inputs
+        # Only the heave equation and ż of :meth:`_rates` (same operations, bit-identical).
+        (k_wing, k_flap, k_tail, _, _, _, _, d_heave, d_heave_q, _, _, _, _, mass, _, _, _, _, _,
+         inv_heave_mass, _, _, _) = self._coefficients
+        U2 = U * U
+        alpha = math.atan2(w, U)
+        lift_wing = k_wing * U2 * alpha
+        lift_port = k_flap * U2 * (alpha - delta_port)
+        lift_stbd = k_flap * U2 * (alpha - delta_stbd)
+        lift_tail = k_tail * U2 * (alpha - delta_tail)
+        heave = (((((0.0 + -(lift_wing + lift_port + lift_stbd + lift_tail))
+                    + -(d_heave + d_heave_q * abs(w)) * w)
+                   + mass * U * q) + 0.0) + 0.0) + F_heave
+        w_dot = heave * inv_heave_mass
+        z_dot = -U * math.sin(theta) + w * math.cos(phi) * math.cos(theta)
+        return z_dot, w_dot - U * q
 
     def kinetic_energy(self):
         """½ ν_aᵀ M_total ν_a [J] of the active DOFs (rigid body plus added mass)."""

@@ -65,15 +65,19 @@ class ROTV(SeaVisSlave):
         self._publish()
 
     def _publish(self):
-        state = self.model.state
-        self.x, self.z, self.w, self.phi, self.p, self.theta, self.q = state
         self.model.inputs = [self.U, self.delta_port, self.delta_stbd, self.delta_tail,
                              self.F_heave, self.M_roll, self.M_pitch]
-        self.z_dot, self.a_z = self.model.outputs()
+        self._publish_state()
+
+    def _publish_state(self):
+        model = self.model
+        self.x, self.z, self.w, self.phi, self.p, self.theta, self.q = model.state
+        self.z_dot, self.a_z = model.outputs()
 
     def do_step(self, current_time, step_size):
-        self.model.inputs = [self.U, self.delta_port, self.delta_stbd, self.delta_tail,
-                             self.F_heave, self.M_roll, self.M_pitch]
-        self.model.step(step_size)
-        self._publish()
+        model = self.model
+        model.inputs = [self.U, self.delta_port, self.delta_stbd, self.delta_tail,
+                        self.F_heave, self.M_roll, self.M_pitch]
+        model.step(step_size)
+        self._publish_state()  # the inputs are still those of this step
         return True

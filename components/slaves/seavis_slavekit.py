@@ -9,14 +9,33 @@ model description at build time. Outputs and parameters are declared
 The slave classes stay thin: they declare variables, build an FMI-agnostic core
 from ``seavis_core`` when initialisation ends (where bad parameters are
 reported by name), and forward ``do_step`` to the core.
+
+pythonfmu's own ``get_real``/``set_real`` look every value reference up, test
+its type and call a getter/setter closure per value (~0.4 µs each, called by
+the master for every input and output at every step). :class:`SeaVisSlave`
+replaces them by a plan made once per list of value references: an
+``operator.attrgetter`` of all the attribute names (one C call), and a
+``__dict__`` update for setting. Only variables with pythonfmu's default
+accessors on plain attributes take the fast path; any other list goes through
+pythonfmu's methods, so values, types and errors are the same.
 """
 
+from operator import attrgetter
 from xml.etree.ElementTree import Element, SubElement
 
 from pythonfmu import Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Real, String
 
 from seavis_core.errors import ParameterError
 from seavis_core.units import DEFAULT_DISPLAY_UNIT, UNIT_DEFINITIONS
+
+
+#: Distinct value-reference lists remembered per instance (the master uses two or three).
+_PLAN_CACHE_SIZE = 64
+
+
+def _is_default_accessor(function):
+    """Whether ``function`` is the getter/setter closure pythonfmu's ``register_variable`` makes."""
+    return getattr(function, "__qualname__", "") in ("Fmi2Slave.register_variable.<locals>.<lambda>",)
 
 
 class SeaVisSlave(Fmi2Slave):
@@ -29,6 +48,8 @@ class SeaVisSlave(Fmi2Slave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self._unit_of = {}
+        self._real_getters = {}  # tuple of value references -> (attrgetter or None, single value?)
+        self._real_setters = {}  # tuple of value references -> attribute name(s), or None (pythonfmu's path)
         # pythonfmu turns an exception escaping do_step into fmi2Fatal without its message;
         # report it through the FMU logger and return fmi2Error instead (shadowing the method).
         step = self.do_step
@@ -42,6 +63,70 @@ class SeaVisSlave(Fmi2Slave):
                 return False
 
         self.do_step = guarded_do_step
+
+    # -- fast value access (see the module docstring) ------------------------
+    def get_real(self, vrs):
+        try:
+            read, single = self._real_getters[tuple(vrs)]
+        except KeyError:
+            read, single = self._plan_real_getter(tuple(vrs))
+        if single:
+            return [float(read(self))]
+        if read is None:
+            return Fmi2Slave.get_real(self, vrs)
+        return list(map(float, read(self)))
+
+    def set_real(self, vrs, values):
+        try:
+            names = self._real_setters[tuple(vrs)]
+        except KeyError:
+            names = self._plan_real_setter(tuple(vrs))
+        if names is None:
+            return Fmi2Slave.set_real(self, vrs, values)
+        if names.__class__ is str:
+            if values:
+                self.__dict__[names] = values[0]
+        else:
+            self.__dict__.update(zip(names, values))
+
+    def _plain_real_names(self, vrs):
+        """Attribute names of ``vrs`` if each is a Real on a plain attribute with default accessors, else None."""
+        cls = type(self)
+        if cls.__setattr__ is not object.__setattr__:
+            return None
+        names = []
+        for vr in vrs:
+            var = self.vars.get(vr)
+            if (not isinstance(var, Real) or "." in var.name or not _is_default_accessor(var.getter)
+                    or not _is_default_accessor(var.setter) or var.local_name not in self.__dict__
+                    or hasattr(getattr(cls, var.local_name, None), "__set__")):
+                return None
+            names.append(var.local_name)
+        return tuple(names) if names else None
+
+    def _plan_real_getter(self, key):
+        """``(read, single)`` for ``key``: ``read(slave)`` gives the value (single) or a tuple; None: pythonfmu's path."""
+        names = self._plain_real_names(key)
+        if names is None:
+            plan = (None, False)
+        elif len(names) == 1:
+            plan = (attrgetter(names[0]), True)
+        else:
+            plan = (attrgetter(*names), False)
+        if len(self._real_getters) >= _PLAN_CACHE_SIZE:
+            self._real_getters.clear()
+        self._real_getters[key] = plan
+        return plan
+
+    def _plan_real_setter(self, key):
+        """The attribute name (one reference) or names for ``key``; None: pythonfmu's path."""
+        names = self._plain_real_names(key)
+        if names is not None and len(names) == 1:
+            names = names[0]
+        if len(self._real_setters) >= _PLAN_CACHE_SIZE:
+            self._real_setters.clear()
+        self._real_setters[key] = names
+        return names
 
     # -- declaration helpers -------------------------------------------------
     def _real(self, name, unit, description, start, causality, variability, initial):
