@@ -51,6 +51,7 @@ def _parser():
 
     describe = sub.add_parser("describe", help="list an FMU's variables with units")
     describe.add_argument("fmu")
+    _add_export_parser(sub)
     _add_sweep_parser(sub)
     _add_paper_parser(sub)
     return parser
@@ -269,6 +270,44 @@ def cmd_paper(args):
 COMMANDS = {"run": cmd_run, "compare": cmd_compare, "build-ssp": cmd_build_ssp, "check": cmd_check,
             "describe": cmd_describe, "sweep": cmd_sweep}
 COMMANDS["paper"] = cmd_paper
+
+
+def _add_export_parser(sub):
+    export = sub.add_parser(
+        "export", help="write a system described in Python as an .ssp for other masters (see docs/INTEROP.md)",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Write a system built in Python as an SSP 1.0 archive (SSD, .ssv parameter sets, FMUs)\n"
+                    "in the form libcosim, FMPy and our master read.",
+        epilog="NAME is either\n"
+               "  a scenario of orchestrator/scenarios.py (ledges, ledges_pid, ...), or\n"
+               "  FILE.py[:FUNCTION]  a Python file whose FUNCTION (default: system) returns an\n"
+               "                      orchestrator.system.System, an orchestrator.scenarios.SystemBuilder\n"
+               "                      (built here) or an orchestrator.scenarios.Scenario (the ICD system);\n"
+               "                      it is called as FUNCTION(fmu_dir=Path(--fmus)) if it has an fmu_dir\n"
+               "                      parameter, else as FUNCTION().\n"
+               "The system is checked first (FMUs, connectors, units, step sizes, algebraic loops); every\n"
+               "problem is reported and nothing is written (exit 2).\n\n"
+               "example:\n"
+               "  python -m orchestrator export ledges --out /tmp/ledges.ssp\n"
+               "  python -m orchestrator export my_system.py:make --out my_system.ssp --sources my_system/")
+    export.add_argument("name", metavar="NAME", help="a scenario name or FILE.py[:FUNCTION] (see below)")
+    export.add_argument("--out", required=True, metavar="FILE.ssp", help="the archive to write")
+    export.add_argument("--fmus", default="fmus", help="folder with the built FMUs (default: fmus)")
+    export.add_argument("--sources", metavar="DIR",
+                        help="also write the human-readable SystemStructure.ssd and resources/*.ssv into DIR")
+
+
+def cmd_export(args):
+    from .interop import export_system, load_system_description
+
+    system = load_system_description(args.name, args.fmus)
+    path = export_system(system, args.out, sources=args.sources)
+    print(f"wrote {path} (system '{system.name}': {len(system.components)} components, "
+          f"{len(system.connections)} connections)")
+    return EXIT_OK
+
+
+COMMANDS["export"] = cmd_export
 
 
 def main(argv=None):
