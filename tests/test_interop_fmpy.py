@@ -5,13 +5,11 @@
   once failed: pythonfmu FMUs share the host's interpreter, and the first FMU's
   copy of ``seavis_core`` (deleted with its temporary folder) was reused by the
   next. Each slave's import header fixes it; this is its regression test.
-* The same FMU run twice from its ``.fmu`` file in one process: the second run
-  of ``Environment.fmu`` fails (pythonfmu imports each slave script once per
-  interpreter, so the second instance runs the first copy's module, which reads
-  the seabed file from the first, deleted folder). Marked xfail (strict): when
-  the Environment slave finds its data through the instance's resources folder,
-  this test passes and the marker must go. Running an extracted folder twice
-  works (second test).
+* The same FMU run twice from its ``.fmu`` file in one process: pythonfmu
+  imports each slave script once per interpreter, so the second instance runs
+  the first copy's module, whose folder fmpy has deleted. It works because every
+  slave reads its data (seabed course, gain tables) through its own instance's
+  resources folder. Running an extracted folder twice works too (second test).
 * Every SSD (``ssp/<name>/SystemStructure.ssd`` and the one inside each
   ``.ssp``) parses with ``fmpy.ssp.ssd.read_ssd`` (which also validates it and
   its ``.ssv`` files) and validates against the SSP 1.0 schemas shipped with
@@ -80,8 +78,6 @@ def test_every_fmu_runs_with_simulate_fmu_in_one_process(fmu_dir, tmp_path):
     assert "altitude_meas" in outputs["Sensors"]
 
 
-@pytest.mark.xfail(strict=True, reason="pythonfmu runs the first copy of a slave script; Environment reads its "
-                                       "seabed file relative to that (deleted) copy -- see docs/INTEROP.md")
 def test_the_same_fmu_file_twice_in_one_process(fmu_dir, tmp_path):
     report = _run_in_one_process({"Environment": str(fmu_dir / "Environment.fmu")}, 2, tmp_path)
     assert [entry[2] for entry in report] == [41, 41], report

@@ -180,11 +180,15 @@ def read_profile_csv(path):
     return SeabedProfile(xs, depths, source=f"'{path}'")
 
 
-def make_seabed(profile, flat_depth):
-    """The seabed for the ``profile`` parameter (see module docstring)."""
+def make_seabed(profile, flat_depth, ledges_csv=LEDGES_CSV):
+    """The seabed for the ``profile`` parameter (see module docstring).
+
+    ``ledges_csv`` locates the shipped course; an FMU passes the copy in its own
+    resources folder.
+    """
     name = profile.strip()
     if name == "ledges":
-        return read_profile_csv(LEDGES_CSV)
+        return read_profile_csv(ledges_csv)
     if name == "flat":
         return FlatSeabed(flat_depth)
     if not name:
@@ -356,12 +360,14 @@ class EnvironmentModel:
     params : EnvironmentParameters, optional
         Validated on construction; a bad profile raises
         :class:`~seavis_core.errors.ParameterError` naming ``profile``.
+    ledges_csv : path, optional
+        Where the shipped ``ledges`` course is (default: next to this module).
     """
 
-    def __init__(self, params=None):
+    def __init__(self, params=None, ledges_csv=LEDGES_CSV):
         self.params = (params or EnvironmentParameters()).validate()
         P = self.params
-        self.seabed = make_seabed(P.profile, P.flat_depth)
+        self.seabed = make_seabed(P.profile, P.flat_depth, ledges_csv)
         self._accelerate = P.speed_mode.strip() == "accelerate"
         self._speed = P.survey_speed
         self._ramp_time = P.ramp_time

@@ -50,7 +50,10 @@ class Environment(SeaVisSlave):
     def build_core(self):
         params = EnvironmentParameters(**{name: getattr(self, name)
                                           for name, *_ in parameter_specs(EnvironmentParameters)})
-        self.model = EnvironmentModel(params)
+        # The course from this instance's own resources: the imported seavis_core may be
+        # another (since deleted) copy of the same FMU, pythonfmu caching the slave module.
+        ledges_csv = os.path.join(self.resources, "seavis_core", "data", "seabed_ledges.csv")
+        self.model = EnvironmentModel(params, ledges_csv)
         self._publish(0.0)
 
     def _publish(self, t):
