@@ -1,4 +1,5 @@
-"""The LQR and PID FMUs: valid, described, reproducing their shipped tables, named parameter errors.
+"""The LQR and PID FMUs: same connectors (incl. the measured flap angles), valid, described, reproducing their
+shipped tables, named parameter errors.
 
 Each FMU is built in its own process: in one process, a slave imported at build time
 replaces ``seavis_core`` in ``sys.modules`` with its temporary copy, so a second
@@ -12,7 +13,6 @@ import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
 
-import fmpy
 import numpy as np
 import pytest
 from fmpy.validation import validate_fmu
@@ -21,11 +21,16 @@ from seavis_core.lqr import LQRController
 from seavis_core.pid import PIDController
 
 ROOT = Path(__file__).resolve().parents[1]
-INPUTS = {"altitude_meas", "z_dot_meas", "phi_meas", "theta_meas", "p_meas", "q_meas", "U", "altitude_ref"}
+INPUTS = {"altitude_meas", "z_dot_meas", "phi_meas", "theta_meas", "p_meas", "q_meas", "U", "altitude_ref",
+          "delta_port_meas", "delta_stbd_meas", "delta_tail_meas"}
 OUTPUTS = {"u_port", "u_stbd", "u_tail"}
-ANGLES = {"phi_meas", "theta_meas", "u_port", "u_stbd", "u_tail", "flap_limit"}
+ANGLES = {"phi_meas", "theta_meas", "u_port", "u_stbd", "u_tail", "flap_limit",
+          "delta_port_meas", "delta_stbd_meas", "delta_tail_meas"}
 CONSTANT = {"altitude_meas": 0.9, "z_dot_meas": 0.02, "phi_meas": 0.01, "theta_meas": -0.01,
-            "p_meas": 0.002, "q_meas": -0.003, "U": 4.2, "altitude_ref": 1.0}
+            "p_meas": 0.002, "q_meas": -0.003, "U": 4.2, "altitude_ref": 1.0,
+            "delta_port_meas": 0.004, "delta_stbd_meas": -0.002, "delta_tail_meas": 0.003}
+ORDER = ("altitude_meas", "z_dot_meas", "phi_meas", "theta_meas", "p_meas", "q_meas", "U", "altitude_ref",
+         "delta_port_meas", "delta_stbd_meas", "delta_tail_meas")
 
 
 @pytest.fixture(scope="module")
@@ -35,6 +40,34 @@ def fmus(tmp_path_factory):
         subprocess.run([sys.executable, str(ROOT / "components" / "build_fmus.py"), "--dest", str(dest), name],
                        check=True, cwd=ROOT, capture_output=True)
     return {name: str(dest / f"{name}.fmu") for name in ("LQR", "PID")}
+
+
+_RUNNER = r"""
+import json, sys
+import fmpy
+path, stop_time, start_values = sys.argv[1], float(sys.argv[2]), json.loads(sys.argv[3])
+messages = []
+def logger(component, instance, status, category, message):
+    messages.append(message.decode() if isinstance(message, bytes) else str(message))
+try:
+    result = fmpy.simulate_fmu(path, stop_time=stop_time, step_size=0.02, output_interval=0.02,
+                               start_values=start_values, debug_logging=True, logger=logger)
+    out = {name: result[name].tolist() for name in result.dtype.names}
+    failed = False
+except Exception:
+    out, failed = None, True
+print(json.dumps({"result": out, "messages": messages, "failed": failed}))
+"""
+
+
+def _simulate(path, stop_time, start_values):
+    """Run the FMU in a fresh interpreter (pythonfmu runs the first-loaded slave code of a script name)."""
+    done = subprocess.run([sys.executable, "-c", _RUNNER, path, repr(stop_time), json.dumps(start_values)],
+                          check=True, capture_output=True, text=True, cwd=ROOT)
+    report = json.loads(done.stdout.strip().splitlines()[-1])
+    if report["result"] is not None:
+        report["result"] = {k: np.array(v) for k, v in report["result"].items()}
+    return report
 
 
 def _table(path, member):
@@ -51,6 +84,9 @@ def test_validates_and_declares_units(fmus, name):
     assert INPUTS | OUTPUTS <= set(variables)
     for vname, v in variables.items():
         assert v.get("description"), vname
+        if vname == "flap_angle_source":  # the one String parameter: no unit
+            assert v.find("String").get("start") == "model" and v.get("causality") == "parameter"
+            continue
         real = v.find("Real")
         assert real is not None and real.get("unit"), vname
         if vname in ANGLES:
@@ -61,34 +97,46 @@ def test_validates_and_declares_units(fmus, name):
                                                 ("PID", "pid_gains.json", PIDController)])
 def test_outputs_follow_the_shipped_table(fmus, name, member, core):
     table = _table(fmus[name], member)
-    result = fmpy.simulate_fmu(fmus[name], stop_time=2.0, step_size=0.02, output_interval=0.02,
-                               start_values=CONSTANT)
+    result = _simulate(fmus[name], 2.0, CONSTANT)["result"]
     t = result["time"]
     u = np.column_stack([result[o] for o in ("u_port", "u_stbd", "u_tail")])
     assert np.all(u[t < 1.0 + 1e-9] == 0.0)  # off until start_time (the row at 1.00 is the step 0.98)
     c = core(table)
-    a = CONSTANT
-    expected = [list(c.update(round(tk - 0.02, 9), 0.02, a["altitude_meas"], a["z_dot_meas"], a["phi_meas"],
-                              a["theta_meas"], a["p_meas"], a["q_meas"], a["U"], a["altitude_ref"]))
-                for tk in t[1:]]
+    expected = [list(c.update(round(tk - 0.02, 9), 0.02, *(CONSTANT[k] for k in ORDER))) for tk in t[1:]]
     assert u[1:] == pytest.approx(np.array(expected), abs=1e-12)
-    if name == "LQR":  # first active output: -K(U) x by hand, K interpolated at 4.2 m/s
-        speeds = table["speeds"]
-        i = speeds.index(4.0)
-        w = (4.2 - 4.0) / (speeds[i + 1] - speeds[i])
-        K = (1 - w) * np.array(table["K"][i]) + w * np.array(table["K"][i + 1])
-        x = [0.1, 0.02, 0.01, 0.002, -0.01, -0.003]
-        assert u[np.argmin(np.abs(t - 1.02))] == pytest.approx(-K @ x, abs=1e-12)
+
+
+def test_lqr_on_its_reference_is_state_and_measured_flap_feedback(fmus):
+    """Altitude on the reference, first active step: u = −K(U) x − K_servo(U) δ_meas, interpolated at 4.2 m/s."""
+    table = _table(fmus["LQR"], "lqr_gains.json")
+    values = dict(CONSTANT, altitude_meas=1.0, flap_angle_source="sensors")
+    result = _simulate(fmus["LQR"], 1.04, values)["result"]
+    t = result["time"]
+    u = np.column_stack([result[o] for o in ("u_port", "u_stbd", "u_tail")])[np.argmin(np.abs(t - 1.02))]
+    speeds = table["speeds"]
+    i = speeds.index(4.0)
+    w = (4.2 - 4.0) / (speeds[i + 1] - speeds[i])
+    K = (1 - w) * np.array(table["K"][i]) + w * np.array(table["K"][i + 1])
+    Ks = (1 - w) * np.array(table["K_servo"][i]) + w * np.array(table["K_servo"][i + 1])
+    x = [0.0, 0.02, 0.01, 0.002, -0.01, -0.003]
+    delta = [values["delta_port_meas"], values["delta_stbd_meas"], values["delta_tail_meas"]]
+    assert u == pytest.approx(-K @ x - Ks @ delta, abs=1e-12)
 
 
 @pytest.mark.parametrize("name", ["LQR", "PID"])
 def test_grid_not_covering_max_speed_fails_initialisation_naming_it(fmus, name):
-    messages = []
+    report = _simulate(fmus[name], 0.1, {"max_speed": 6.0})
+    assert report["failed"]
+    assert any("max_speed" in m for m in report["messages"]), report["messages"]
 
-    def logger(component, instance, status, category, message):
-        messages.append(message.decode() if isinstance(message, bytes) else str(message))
 
-    with pytest.raises(Exception):
-        fmpy.simulate_fmu(fmus[name], stop_time=0.1, step_size=0.02, start_values={"max_speed": 6.0},
-                          debug_logging=True, logger=logger)
-    assert any("max_speed" in m for m in messages), messages
+@pytest.mark.parametrize("name", ["LQR", "PID"])
+def test_by_default_the_flap_angle_inputs_are_not_used(fmus, name):
+    """flap_angle_source 'model' (default): ICD connectors only, the optional delta_*_meas inputs are ignored."""
+    moved = _simulate(fmus[name], 1.5, CONSTANT)["result"]
+    at_rest = _simulate(fmus[name], 1.5, dict(CONSTANT, delta_port_meas=0.0, delta_stbd_meas=0.0,
+                                               delta_tail_meas=0.0))["result"]
+    sensed = _simulate(fmus[name], 1.5, dict(CONSTANT, flap_angle_source="sensors"))["result"]
+    for o in ("u_port", "u_stbd", "u_tail"):
+        assert np.array_equal(moved[o], at_rest[o])
+    assert any(not np.array_equal(moved[o], sensed[o]) for o in ("u_port", "u_stbd", "u_tail"))

@@ -1,24 +1,47 @@
-"""Scheduled PID baseline: allocation, integrator reset, closed loop matched to the LQR."""
+"""Scheduled PID baseline: allocation, flap-angle loop, loop-shaped gains, tuning against the LQR, closed loop."""
 
 import numpy as np
 import pytest
 
 from seavis_core import closed_loop as cl
+from seavis_core import lqr_design as ld
 from seavis_core import pid_design as pdz
-from seavis_core.pid import PIDController
+from seavis_core.lqr import LQRController
+from seavis_core.pid import PIDController, PIDParameters
 from seavis_core.units import DEG
+
+DT = 0.02
 
 
 @pytest.fixture(scope="module")
-def table():
-    return pdz.tune()
+def lqr_table():
+    return ld.gain_table()
 
 
-def test_settling_time_matches_the_lqr(table):
+@pytest.fixture(scope="module")
+def table(lqr_table):
+    return pdz.tune(lqr_table=lqr_table)
+
+
+def _step(c, t, altitude=1.0, z_dot=0.0, phi=0.0, theta=0.0, p=0.0, q=0.0, U=5.0, ref=1.0, delta=(0.0, 0.0, 0.0)):
+    return c.update(t, DT, altitude, z_dot, phi, theta, p, q, U, ref, *delta)
+
+
+def test_tuning_follows_the_papers_rule_and_is_reproducible(table, lqr_table):
     tuning = table["tuning"]
-    assert abs(tuning["pid_settling_time"] - tuning["lqr_settling_time"]) <= pdz.SETTLING_TOLERANCE
-    # and it is reproduced by a fresh closed-loop run
+    assert tuning["lqr_settling_time"] == pytest.approx(pdz.step_settling_time(LQRController(lqr_table)))
     assert pdz.step_settling_time(PIDController(table)) == pytest.approx(tuning["pid_settling_time"])
+    assert pdz.SCALE_BRACKET[0] <= table["altitude_scale"] <= pdz.SCALE_BRACKET[1]
+    if tuning["matched"]:
+        assert abs(tuning["pid_settling_time"] - tuning["lqr_settling_time"]) <= pdz.SETTLING_TOLERANCE
+    else:
+        # Not reachable inside the loop-shaped margins (docs/CONTROLLERS.md): the PID is the slower one,
+        # and the scale found is no worse than the bracket's end (the loop-shaped gains themselves).
+        assert tuning["pid_settling_time"] > tuning["lqr_settling_time"]
+        end = tuning["bracket_end_settling_time"]
+        assert abs(tuning["pid_settling_time"] - tuning["lqr_settling_time"]) <= \
+            abs(end - tuning["lqr_settling_time"]) + 1e-9
+    assert tuning["pid_settling_time"] < 3.0  # regression bound
 
 
 def test_allocation_roll_antisymmetric_pitch_mostly_tail():
@@ -29,22 +52,83 @@ def test_allocation_roll_antisymmetric_pitch_mostly_tail():
     assert abs(pitch[2]) > abs(pitch[0]) and abs(pitch[2]) > abs(pitch[1])
 
 
+def test_flap_angle_loop_is_stable_and_well_damped():
+    z = pdz.flap_loop_poles()
+    assert np.max(np.abs(z)) < 0.7
+    s = np.log(z.astype(complex)) / DT
+    assert np.min(-s.real / np.abs(s)) > 0.55  # damping ratio
+
+
+def test_channels_are_loop_shaped_with_margins(table):
+    shaping = table["loop_shaping"]
+    for name in ("altitude", "roll", "pitch"):
+        assert min(shaping[name]["phase_margin"]) >= pdz.PHASE_MARGIN
+        assert all(g is None or g >= pdz.GAIN_MARGIN for g in shaping[name]["gain_margin"])
+    assert table["D"][-1][0] == 0.0 and table["I"][-1][1:] == [0.0, 0.0]
+
+
 def test_integrator_resets_on_error_sign_change(table):
     c = PIDController(table)
     for k in range(10):
-        c.update(2.0 + 0.02 * k, 0.02, 0.9, 0, 0, 0, 0, 0, 5.0, 1.0)   # e_z = +0.1 m
-    assert c.integrals[0] == pytest.approx(10 * 0.1 * 0.02)
-    c.update(2.2, 0.02, 1.05, 0, 0, 0, 0, 0, 5.0, 1.0)                 # e_z = -0.05 m: reset, then integrate
-    assert c.integrals[0] == pytest.approx(-0.05 * 0.02)
+        _step(c, 2.0 + DT * k, altitude=0.9)                  # e_z = +0.1 m
+    assert c.integrals[0] == pytest.approx(10 * 0.1 * DT)
+    _step(c, 2.2, altitude=1.05)                               # e_z = -0.05 m: reset, then integrate
+    assert c.integrals[0] == pytest.approx(-0.05 * DT)
 
 
-def test_saturation_at_20_degrees(table):
-    u = PIDController(table).update(2.0, 0.02, -50.0, 0, 0, 0, 0, 0, 5.0, 1.0)
+def test_flap_angle_loop_uses_the_measured_angles(table):
+    sensors = PIDParameters(flap_angle_source="sensors")
+    a, b = PIDController(table, sensors), PIDController(table, sensors)
+    kw = dict(altitude=0.98, theta=0.001, p=0.001)
+    ua = list(_step(a, 2.0, **kw))
+    ub = list(_step(b, 2.0, delta=(0.001, -0.002, 0.0005), **kw))
+    assert a.allocated == pytest.approx(b.allocated)
+    k_f = table["flap_loop_gain"]
+    assert np.array(ub) - np.array(ua) == pytest.approx(-k_f * np.array([0.001, -0.002, 0.0005]), abs=1e-12)
+    assert ua == pytest.approx(list((1 + k_f) * np.array(a.allocated)), abs=1e-12)
+    # By default the loop closes on the controller's own servo model (at rest here), not on the inputs.
+    assert list(_step(PIDController(table), 2.0, delta=(0.001, -0.002, 0.0005), **kw)) == pytest.approx(ua)
+
+
+def test_altitude_demand_limit_keeps_the_induced_pitch_and_the_flaps_in_bounds(table):
+    for i, U in enumerate(table["speeds"]):
+        point = pdz.design_point(U) if U in (0.5, 5.0) else None
+        if point is None:
+            continue
+        assert table["demand_limit"][i] == pytest.approx(point["demand_limit"])
+        assert table["demand_limit"][i] * abs(point["pitch_per_demand"]) <= pdz.PITCH_LIMIT * (1 + 1e-9)
+        assert table["demand_limit"][i] * np.max(np.abs(point["T"][:, 0])) <= pdz.ALTITUDE_FLAP_SHARE * (1 + 1e-9)
+
+
+def test_altitude_demand_is_limited_and_outputs_saturate_at_20_degrees(table):
+    c = PIDController(table)
+    u = _step(c, 2.0, altitude=-50.0)
+    assert abs(c.demand[0]) == pytest.approx(table["demand_limit"][-1])
+    u = _step(PIDController(table), 2.0, theta=0.5)
     assert max(abs(v) for v in u) == pytest.approx(20 * DEG)
 
 
-def test_closed_loop_within_5_degrees_and_recovers_from_a_seabed_step(table):
-    r = cl.simulate(PIDController(table), 60.0, seabed=cl.step_seabed(29.84, 30.0, 0.5))
-    t_step = r.time[np.argmax(r.x >= 30.0)]
-    assert cl.settling_time(r.time, r.altitude_error, 0.0, 0.05, t_step) < 40.0
-    assert np.max(np.abs(r.phi)) < 5 * DEG and np.max(np.abs(r.theta)) < 5 * DEG
+def test_outputs_zero_before_start_time_and_below_enable_speed(table):
+    c = PIDController(table)
+    assert _step(c, 0.5, altitude=0.0) == [0.0, 0.0, 0.0]
+    assert _step(c, 2.0, altitude=0.0, U=0.3) == [0.0, 0.0, 0.0]
+    assert c.integrals == [0.0, 0.0, 0.0] and not c.active
+
+
+def test_ledges_course_stays_bounded_past_the_upward_ledge(table):
+    """The whole profile (40 s, to x = 202 m); the previous PID diverged here after ~25 s."""
+    r = cl.simulate_ledges(PIDController(table), 40.0)
+    e = np.abs(r.altitude_error)
+    assert np.max(e[r.window(11.6, 43.1)]) < 0.45                  # slope
+    assert np.max(e[r.window(55.0, 69.2)]) < 0.02                  # plateau, settled
+    assert np.max(e[r.window(69.2, 110.0)]) < 1.0                  # downward ledge
+    assert np.max(e[r.window(150.0, 205.0)]) < 0.02                # final flat, settled
+    assert np.max(np.abs(r.theta)) < 5 * DEG and np.max(np.abs(r.phi)) < 2 * DEG
+
+
+def test_half_metre_step_at_low_speed(table):
+    for U in (1.0, 2.0):
+        r = cl.simulate(PIDController(table), 25.0, speed=cl.ramp_speed(U),
+                        altitude_ref=cl.step_reference(1.0, 5.0, 0.5), sensors=cl.exact_sensors())
+        assert cl.settling_time(r.time, r.altitude_error, 0.0, 0.05, 5.0) < 10.0, U
+        assert np.max(np.abs(r.theta)) < 5 * DEG, U

@@ -171,6 +171,8 @@ def test_all_icd_connections_are_present(fmu_dir):
         expected = {(source, target) for source, targets in ICD_CONNECTIONS for target in targets}
         assert pairs == expected and len(system.connections) == len(expected) == 30
         assert ("vehicle.x", "environment.x") in pairs and ("servos.delta_tail", "sensors.delta_tail") in pairs
+        # Exactly the ICD: the controller predicts the flap angles itself (flap_angle_source = 'model').
+        assert not any(target.startswith("controller.delta") for _, target in pairs)
 
 
 def test_connectors_and_units_come_from_the_fmus(fmu_dir, built):

@@ -1,22 +1,34 @@
 """Plain-Python closed loop for tests and controller tuning (no FMI).
 
 Vehicle (:class:`~seavis_core.vehicle.VehicleModel`, RK4 at the physics rate),
-three flap servos, exact sensors, a simple seabed and any controller with the
-ICD controller's connectors, stepped as the co-simulation steps them:
+three flap servos, sensors, seabed/speed/reference and any controller with the
+ICD controller's connectors, stepped as the project's co-simulation master
+steps them (docs/MASTER.md, Jacobi exchange at every 200 Hz base tick):
 
-* physics and servos every ``physics_dt`` (0.005 s, 200 Hz); the vehicle sees
-  the servo angles held from the start of each physics step, like a connected
-  FMU output;
-* the controller every ``control_dt`` (0.02 s, 50 Hz), computing from the
-  measurements at the start of its step and holding its outputs (zero-order hold);
-* exchanges are Jacobi, as in the project's master (orchestrator/algorithm.py):
-  a controller output computed at ``t_k`` reaches the servos one physics tick
-  later, so the servos' 50 Hz duty update at ``t_k`` still sees the command of
-  ``t_k − control_dt`` (one controller period of transport delay).
+* physics, servos and sensors every ``physics_dt`` (0.005 s); the vehicle sees
+  the servo angles of the start of each physics step (a connected output);
+* the controller every ``control_dt`` (0.02 s), computing from the inputs at
+  the start of its step and holding its outputs (zero-order hold);
+* a value produced in a tick reaches its consumers at the next tick. So the
+  controller at ``t_k`` reads the sensor readings taken at ``t_k − physics_dt``
+  (the vehicle state and flap angles of that tick), and the servos' 50 Hz duty
+  update at ``t_k`` still sees the command of ``t_k − control_dt``.
+
+Inputs come either from simple callables (``speed(t)``, ``seabed(x)``,
+``altitude_ref(t)``, ``disturbance(t)``) or from an
+:class:`~seavis_core.environment.EnvironmentModel` (``environment=``, which
+then supplies all four, e.g. the shipped ledges course, see
+:func:`ledges_environment`). Measurements are exact unless a
+:class:`~seavis_core.sensors.SensorSuite` is given (``sensors=``; see
+:func:`exact_sensors` for the suite at σ = 0, which still quantises the Hall
+flap sensors with the 10-bit ADC). Without a sensor suite the readings are the
+true values, delivered with the same one-tick delay.
 
 A controller is any object with
-``update(time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref) -> [u_port, u_stbd, u_tail]``
-(:class:`seavis_core.lqr.LQRController`, :class:`seavis_core.pid.PIDController`).
+``update(time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref, delta_port, delta_stbd, delta_tail)
+-> [u_port, u_stbd, u_tail]`` (:class:`seavis_core.lqr.LQRController`,
+:class:`seavis_core.pid.PIDController`): the ICD controller inputs in ICD
+order followed by the measured flap angles.
 
 The flaps are the project's servo model, :class:`seavis_core.servo.ServoBank`
 (inner PWM loop at 50 Hz, dead zone, rate law), unless another object with its
@@ -28,8 +40,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .environment import EnvironmentModel, EnvironmentParameters
+from .sensors import SensorParameters, SensorSuite
 from .servo import ServoBank
 from .vehicle import VehicleModel, VehicleParameters
+
+#: The ledges course as the paper runs it (x0 = 5 m, 1 m altitude, 1 s ramp to 5 m/s; 21 s = the 100 m course).
+LEDGES_X0 = 5.0
+LEDGES_DURATION = 21.0
 
 
 class IdealServos:
@@ -69,6 +87,18 @@ def step_reference(value, step_time=None, step=0.0):
     return lambda t: value + (step if t >= step_time - 1e-9 else 0.0)
 
 
+def ledges_environment(**overrides):
+    """The environment core on the shipped ledges course (1 s ramp to 5 m/s, 1 m reference), ``overrides`` applied."""
+    return EnvironmentModel(EnvironmentParameters(**{"profile": "ledges", **overrides}))
+
+
+def exact_sensors(**overrides):
+    """The sensor suite with every σ and bias 0 (exact readings; flap angles still 10-bit quantised)."""
+    zero = {name: 0.0 for name in ("sonar_sigma", "depth_sigma", "z_dot_sigma", "imu_angle_sigma",
+                                   "imu_rate_sigma", "imu_accel_sigma", "flap_sigma")}
+    return SensorSuite(SensorParameters(**{**zero, **overrides}))
+
+
 @dataclass
 class ClosedLoopResult:
     """Time histories at the physics rate (SI units)."""
@@ -83,16 +113,22 @@ class ClosedLoopResult:
     command: np.ndarray   # (n, 3) commanded deflections [rad]
     delta: np.ndarray     # (n, 3) actual deflections [rad]
     speed: np.ndarray
+    seabed: np.ndarray
 
     @property
     def altitude_error(self):
         """altitude_ref − altitude [m] (the ICD's headline error)."""
         return self.altitude_ref - self.altitude
 
+    def window(self, x_start=-math.inf, x_end=math.inf, t_start=0.0):
+        """Boolean mask of the samples with ``x_start <= x < x_end`` and ``time >= t_start``."""
+        return (self.x >= x_start) & (self.x < x_end) & (self.time >= t_start)
+
 
 def simulate(controller, duration, speed=ramp_speed(5.0), seabed=flat_seabed(29.84),
              altitude_ref=step_reference(1.0), altitude0=1.0, x0=5.0, servos=None,
-             physics_dt=0.005, control_dt=0.02, params=None, disturbance=None):
+             physics_dt=0.005, control_dt=0.02, params=None, disturbance=None,
+             environment=None, sensors=None):
     """Run the closed loop for ``duration`` seconds.
 
     Parameters
@@ -102,7 +138,8 @@ def simulate(controller, duration, speed=ramp_speed(5.0), seabed=flat_seabed(29.
     duration : float
         Simulated time [s].
     speed, seabed, altitude_ref : callable
-        U(t) [m/s], seabed depth(x) [m], altitude reference(t) [m].
+        U(t) [m/s], seabed depth(x) [m], altitude reference(t) [m]; ignored when
+        ``environment`` is given.
     altitude0, x0 : float
         Initial height above the seabed and along-track position [m].
     servos : object, optional
@@ -113,7 +150,12 @@ def simulate(controller, duration, speed=ramp_speed(5.0), seabed=flat_seabed(29.
     params : VehicleParameters, optional
         Vehicle parameters.
     disturbance : callable, optional
-        ``(t) -> (F_heave, M_roll, M_pitch)`` [N, N·m, N·m].
+        ``(t) -> (F_heave, M_roll, M_pitch)`` [N, N·m, N·m]; ignored when
+        ``environment`` is given.
+    environment : EnvironmentModel, optional
+        Supplies speed, seabed, altitude reference and disturbances (``disturbance(t, x)``).
+    sensors : SensorSuite, optional
+        Measures the vehicle and flaps every physics tick; default exact readings.
 
     Returns
     -------
@@ -122,33 +164,61 @@ def simulate(controller, duration, speed=ramp_speed(5.0), seabed=flat_seabed(29.
     ratio = round(control_dt / physics_dt)
     if ratio < 1 or abs(ratio * physics_dt - control_dt) > 1e-12:
         raise ValueError("control_dt must be a whole multiple of physics_dt")
+    if environment is not None:
+        speed = environment.speed
+        seabed = environment.seabed.depth
+        altitude_ref = environment.altitude_reference
+        forces_at = environment.disturbance
+    else:
+        forces_at = (lambda t, x: disturbance(t)) if disturbance else (lambda t, x: (0.0, 0.0, 0.0))
     servos = servos or ServoBank()
     vehicle = VehicleModel(params or VehicleParameters(), x0=x0, depth0=seabed(x0) - altitude0)
+    vehicle.inputs = [speed(0.0), *servos.angles, *forces_at(0.0, x0)]
+    z_dot = vehicle.outputs()[0]
     n = int(round(duration / physics_dt)) + 1
-    rec = np.zeros((n, 14))
+    rec = np.zeros((n, 15))
     command = [0.0, 0.0, 0.0]
-    z_dot = 0.0
+    readings = None  # the sensor buffer: readings of the previous tick
     for k in range(n):
         t = k * physics_dt
         x, z, w, phi, p, theta, q = vehicle.state
         U = speed(t)
         ref = altitude_ref(t)
-        altitude = seabed(x) - z
+        depth = seabed(x)
         delta = list(servos.angles)
-        forces = disturbance(t) if disturbance else (0.0, 0.0, 0.0)
-        vehicle.inputs = [U, delta[0], delta[1], delta[2], *forces]
-        z_dot = vehicle.derivatives(vehicle.state, vehicle.inputs)[1]
+        if readings is None:  # initialisation: the chain starts consistent
+            readings = _measure(sensors, z, z_dot, phi, theta, p, q, depth, delta)
         servos.commands[:] = command  # the controller output of the previous exchange (Jacobi)
         if k % ratio == 0:
-            command = list(controller.update(t, control_dt, altitude, z_dot, phi, theta, p, q, U, ref))
-        rec[k] = (t, x, z, altitude, ref, phi, theta, *command, *delta, U)
+            h, zd, ph, th, pm, qm, dp, ds, dt_ = readings
+            command = list(controller.update(t, control_dt, h, zd, ph, th, pm, qm, U, ref, dp, ds, dt_))
+        rec[k] = (t, x, z, depth - z, ref, phi, theta, *command, *delta, U, depth)
         if k == n - 1:
             break
+        readings = _measure(sensors, z, z_dot, phi, theta, p, q, depth, delta)
+        vehicle.inputs = [U, delta[0], delta[1], delta[2], *forces_at(t, x)]
         servos.step(physics_dt, t)
         vehicle.step(physics_dt)
+        z_dot = vehicle.outputs()[0]
     return ClosedLoopResult(time=rec[:, 0], x=rec[:, 1], z=rec[:, 2], altitude=rec[:, 3],
                             altitude_ref=rec[:, 4], phi=rec[:, 5], theta=rec[:, 6],
-                            command=rec[:, 7:10], delta=rec[:, 10:13], speed=rec[:, 13])
+                            command=rec[:, 7:10], delta=rec[:, 10:13], speed=rec[:, 13], seabed=rec[:, 14])
+
+
+def _measure(sensors, z, z_dot, phi, theta, p, q, depth, delta):
+    """Controller inputs ``(altitude, z_dot, phi, theta, p, q, delta_port, delta_stbd, delta_tail)``."""
+    if sensors is None:
+        return (depth - z, z_dot, phi, theta, p, q, delta[0], delta[1], delta[2])
+    r = sensors.measure(z, z_dot, phi, theta, p, q, 0.0, depth, delta[0], delta[1], delta[2])
+    return (r[0], r[2], r[3], r[4], r[5], r[6], r[8], r[9], r[10])
+
+
+def simulate_ledges(controller, duration=LEDGES_DURATION, sensors=None, **kwargs):
+    """The ledges course as in the co-simulation: environment core, σ = 0 sensors, x0 = 5 m, 1 m altitude."""
+    environment = kwargs.pop("environment", None) or ledges_environment()
+    return simulate(controller, duration, environment=environment,
+                    sensors=sensors if sensors is not None else exact_sensors(),
+                    x0=LEDGES_X0, altitude0=environment.altitude_reference(0.0), **kwargs)
 
 
 def settling_time(time, signal, final, band, start):
@@ -163,3 +233,30 @@ def settling_time(time, signal, final, band, start):
     if outside[-1] == len(time) - 1:
         return math.inf
     return float(time[outside[-1] + 1] - start)
+
+
+#: Terrain windows of the ledges course [m] (features of data/seabed_ledges.csv, see orchestrator.scenarios).
+LEDGES_SEGMENTS = (
+    ("flat", 5.0, 11.7),
+    ("slope", 11.7, 43.1),
+    ("plateau", 43.1, 69.4),
+    ("ledge down", 69.4, 74.3),
+    ("flat after ledge", 74.3, 110.1),
+    ("ledge up", 110.1, 115.0),
+    ("final flat", 115.0, math.inf),
+)
+
+
+def segment_metrics(result, t_start=1.0):
+    """Per terrain window of :data:`LEDGES_SEGMENTS`: max |altitude error| [m], RMS [m], max |φ|, |θ| [rad]."""
+    out = {}
+    e = result.altitude_error
+    for name, a, b in LEDGES_SEGMENTS:
+        m = result.window(a, b, t_start)
+        if not m.any():
+            continue
+        out[name] = {"max_abs_error": float(np.max(np.abs(e[m]))), "rms_error": float(np.sqrt(np.mean(e[m] ** 2))),
+                     "max_abs_roll": float(np.max(np.abs(result.phi[m]))),
+                     "max_abs_pitch": float(np.max(np.abs(result.theta[m]))),
+                     "final_abs_error": float(abs(e[m][-1]))}
+    return out

@@ -1,48 +1,65 @@
-"""Gain-scheduled LQR with actuator model, depth integral and anti-windup (paper §IV), run-time core.
+"""Cascaded gain-scheduled LQR (paper §IV): inner LQR, outer altitude loop, anti-windup; run-time core.
 
 Plain Python, no numpy: :meth:`LQRController.update` is called 50 times per
 simulated second in large campaigns, so it does scalar arithmetic on
-preallocated lists only. The gains come from a table written at build time by
-:func:`seavis_core.lqr_design.write_gain_table` (python-control, discrete LQR
-with the paper's Q and R); nothing here solves a Riccati equation.
+preallocated lists only. Everything it uses comes from a table written at
+build time by :func:`seavis_core.lqr_design.write_gain_table` (python-control,
+discrete LQR with the paper's Q and R, loop-shaped outer PI); nothing here
+solves a Riccati equation. The design and its evidence: docs/CONTROLLERS.md.
 
-Control law, per step of length ``dt`` (zero-order hold, outputs held):
+Per step of length ``dt`` (zero-order hold, outputs held), with all gains
+interpolated linearly in U and clamped to the grid:
 
-    x̂ = [e_z, ż, φ, p, θ, q],     e_z = altitude_ref − altitude   (= z − z_target)
-    v = −K(U) x̂ − K_δ(U) δ̂ − K_i(U) ξ,       u = sat(v, ±flap_limit)
-    ξ ← ξ + e_z·dt                unless the anti-windup condition holds
+**Outer loop** (altitude, "depth reference tracking")::
 
-``altitude = seabed_depth − z``, so the depth error z − z_target equals
-``altitude_ref − altitude``: positive when the vehicle is deeper (closer to the
-seabed) than wanted. The controller has no absolute depth; it regulates
-altitude. The body rates p, q stand for φ̇, θ̇ (exact at level flight, where the
-linearisation is taken).
+    e    = altitude_ref − altitude                  (= z − z_target: positive when too deep)
+    ṡ̂    = seabed-rate estimate: d/dt of (altitude + ∫ż dt), two first-order stages (seabed_filter_time)
+    ż_c  = sat(ṡ̂ − k_p e − k_i ξ, ±ż_max)           ξ = ∫e dt (anti-windup below)
+    ż_r  = prefilter(ż_c): critically damped second order (prefilter_bandwidth ω_r; semi-implicit Euler),
+           its rate ρ limited to ±ż̈_max:  ρ ← ρ + dt (ω_r² (ż_c − ż_r) − 2 ω_r ρ),  ż_r ← ż_r + dt ρ
 
-δ̂ are the flap angles predicted by a copy of the project's servo model
-(:class:`seavis_core.servo.ServoBank`, default data) driven by the
-controller's own commands. The design includes the servos, whose ~0.43 s lag
-a design on the vehicle alone ignores (docs/CONTROLLERS.md). The copy receives
-each command one controller step after it is computed, as the servos do under
-the project's Jacobi master (orchestrator/algorithm.py): their 50 Hz duty update
-at t_k sees the command of t_k − dt.
+ż_max = θ_max U/|n_θ| is the depth rate flown at the pitch-reference limit
+θ_max; ż̈_max keeps the pitch and flap references within their rate limits.
 
-Anti-windup (paper §IV-C): integration halts while an actuator saturates and
-the error drives that actuator's integral action further into the limit
-(``sign(−K_i[j]·e_z) == sign(v_j)`` with ``|v_j| > flap_limit``); it resumes as
-soon as the error changes sign or every command is back inside the limits.
+**Reference** (the cheapest steady flight at depth rate ż_r, i.e. flight-path angle ż_r/U)::
+
+    θ_r = n_θ ż_r/U,   θ̇_r = n_θ ρ/U,   u_r = n_u ż_r/U,   u_ff = n_u (ż_r + (τ_s + dt) ρ)/U   (servo lead)
+
+**Inner loop** (the LQR on the deviation from the reference)::
+
+    x̃ = [ζ, ż − ż_r, φ, p, θ − θ_r, q − θ̇_r]        ζ = ∫(ż − ż_r) dt = z − z_r
+    v = u_ff − K(U) x̃ − K_δ(U) (δ_meas − u_r) − K_d(U) (u_prev − u_ff,prev),   u = sat(v, ±flap_limit)
+
+δ_meas are the flap angles: by default predicted by the controller's own copy
+of the servo model, or the Hall-sensor readings ``delta_*_meas``
+(``flap_angle_source``, :mod:`seavis_core.flap_angles`); u_prev
+the controller's previous (saturated) command, which the servos act on during
+this step under the project's Jacobi exchange (orchestrator/algorithm.py).
+The body rates p, q stand for φ̇, θ̇ (exact at level flight, where the model
+is linearised). The controller has no absolute depth: it regulates altitude,
+and z − z_r is integrated from the measured depth rate.
+
+Anti-windup (paper §IV-C), for each integrator: integration halts while an
+actuator saturates and the error drives that actuator's integral action
+further into the limit; it resumes as soon as the error changes sign or the
+actuator is back inside its limits. For ξ the actuators are the depth-rate
+reference (its limit ±ż_max and its rate limit; action −k_i e) and the flaps
+(action n_u[j]·(−k_i e));
+for ζ the flaps (action −K[j, z]·(ż − ż_r)).
 """
 
 import json
+import math
 from bisect import bisect_right
 from dataclasses import dataclass, fields
 
 from .errors import ParameterError, require_finite, require_non_negative, require_positive
+from .flap_angles import FlapAngleModel, check_flap_angle_source
 from .parameters import param
-from .servo import ServoBank
 from .units import DEG
 
 #: Identifier of the gain-table format written by :mod:`seavis_core.lqr_design`.
-TABLE_FORMAT = "seavis-lqr-gains/1"
+TABLE_FORMAT = "seavis-lqr-gains/2"
 #: File name of the gain table inside an FMU's resources.
 TABLE_FILE = "lqr_gains.json"
 
@@ -52,18 +69,23 @@ class LQRParameters:
     """Run-time parameters of the scheduled LQR (SI units)."""
 
     start_time: float = param(1.0, "s", "controller switched on at this time (after the speed ramp); outputs 0 before")
-    enable_speed: float = param(0.5, "m/s", "below this flow speed the outputs are 0 and the integrator frozen; "
+    enable_speed: float = param(0.5, "m/s", "below this flow speed the outputs are 0 and the integrators frozen; "
                                             "must be covered by the gain table")
     max_speed: float = param(5.0, "m/s", "highest flow speed of the operating range; the gain table must cover it")
     flap_limit: float = param(20.0 * DEG, "rad", "saturation of every commanded flap deflection (symmetric)")
+    flap_angle_source: str = param("model", None, "flap angles fed back: 'model' (the controller's own copy of "
+                                                  "the servo model; ICD connectors only) or 'sensors' (the "
+                                                  "inputs delta_*_meas)")
 
     def validate(self):
         """Raise :class:`~seavis_core.errors.ParameterError` naming the first bad value."""
         for f in fields(self):
-            require_finite(f.name, getattr(self, f.name))
+            if f.type is not str and f.type != "str":
+                require_finite(f.name, getattr(self, f.name))
         require_non_negative("start_time", self.start_time)
         require_positive("enable_speed", self.enable_speed)
         require_positive("flap_limit", self.flap_limit)
+        check_flap_angle_source(self.flap_angle_source)
         if self.max_speed < self.enable_speed:
             raise ParameterError("max_speed", f"must be >= enable_speed ({self.enable_speed!r} m/s), "
                                               f"got {self.max_speed!r}")
@@ -139,8 +161,12 @@ def load_gain_table(path):
     Returns
     -------
     dict
-        The JSON content; ``"K"`` is a list of 3×6 matrices, ``"K_integral"`` a
-        list of 3-vectors, one per entry of ``"speeds"``.
+        The JSON content: per entry of ``"speeds"`` the inner gains ``"K"`` (3×6),
+        ``"K_servo"``, ``"K_delay"`` (3×3), the reference map ``"n_theta"``,
+        ``"n_u"`` (3; per flight-path angle ż/U), the outer gains ``"k_p"``,
+        ``"k_i"`` and ``"pitch_rate_limit"``; the constants ``"pitch_reference_limit"``,
+        ``"flap_reference_rate"``, ``"servo_time_constant"``, ``"prefilter_bandwidth"``,
+        ``"seabed_filter_time"``.
     """
     with open(path, encoding="utf-8") as handle:
         table = json.load(handle)
@@ -161,7 +187,7 @@ def check_speed_range(params, schedule):
 
 
 class LQRController:
-    """Scheduled LQR with servo-model feedback, depth integral, saturation and conditional integration.
+    """Cascaded LQR: outer altitude PI with terrain feedforward, reference shaping, inner LQR, anti-windup.
 
     Parameters
     ----------
@@ -173,35 +199,72 @@ class LQRController:
     Attributes
     ----------
     integral : float
-        ξ, the integral of the depth error [m·s].
-    integrating : bool
-        False while the anti-windup condition halts integration.
+        ξ, the integral of the altitude error e [m·s] (outer loop).
+    tracking_integral : float
+        ζ = ∫(ż − ż_r) dt = z − z_r [m], the LQR's depth-error state.
+    integrating, tracking_integrating : bool
+        False while the anti-windup condition halts ξ, ζ.
+    seabed_rate : float
+        ṡ̂, the estimated rate of the seabed depth under the vehicle [m/s].
+    z_dot_command, z_dot_reference, pitch_reference : float
+        ż_c (limited) and ż_r [m/s], θ_r [rad] of the last step.
     command : list of float
         Last commanded deflections ``[port, stbd, tail]`` after saturation [rad].
     unsaturated : list of float
         The same before saturation [rad].
-    servo_model : ServoBank
-        The controller's copy of the servos; ``servo_model.angles`` is δ̂ [rad].
     """
 
     def __init__(self, table, params=None):
         self.params = (params or LQRParameters()).validate()
-        # State, servo and integral gains side by side: one 3×10 schedule, one interpolation.
-        matrices = [[list(k) + list(ks) + [ki] for k, ks, ki in zip(K, K_servo, K_i)]
-                    for K, K_servo, K_i in zip(table["K"], table["K_servo"], table["K_integral"])]
-        self.schedule = GainSchedule(table["speeds"], matrices)
-        if self.schedule.rows != 3 or self.schedule.columns != 10:
-            raise ValueError("gain table: K must be 3x6, K_servo 3x3 and K_integral 3 long")
+        self.flap_model = FlapAngleModel() if self.params.flap_angle_source == "model" else None
+        # Inner gains per flap: K (6) | K_servo (3) | K_delay (3) | n_u (1): one 3×13 schedule.
+        inner = [[list(k) + list(ks) + list(kd) + [nu] for k, ks, kd, nu in zip(K, K_s, K_d, n_u)]
+                 for K, K_s, K_d, n_u in zip(table["K"], table["K_servo"], table["K_delay"], table["n_u"])]
+        outer = [[[n, kp, ki, qmax, max(abs(v) for v in n_u)]] for n, kp, ki, qmax, n_u in
+                 zip(table["n_theta"], table["k_p"], table["k_i"], table["pitch_rate_limit"], table["n_u"])]
+        self.schedule = GainSchedule(table["speeds"], inner)
+        self.outer_schedule = GainSchedule(table["speeds"], outer)
+        if self.schedule.rows != 3 or self.schedule.columns != 13 or self.outer_schedule.columns != 5:
+            raise ValueError("gain table: K must be 3x6, K_servo and K_delay 3x3, n_u 3 long, and n_theta, "
+                             "k_p, k_i, pitch_rate_limit one number per speed")
         check_speed_range(self.params, self.schedule)
-        self.servo_model = ServoBank()
+        self.servo_time_constant = float(table["servo_time_constant"])
+        self.pitch_reference_limit = float(table["pitch_reference_limit"])
+        self.flap_reference_rate = float(table["flap_reference_rate"])
+        self.prefilter_bandwidth = float(table["prefilter_bandwidth"])
+        self.seabed_filter_time = float(table["seabed_filter_time"])
+        self._coefficients_dt = None
         self.integral = 0.0
+        self.tracking_integral = 0.0
         self.integrating = True
+        self.tracking_integrating = True
         self.active = False
+        self.seabed_rate = 0.0
+        self.z_dot_command = 0.0
+        self.z_dot_reference = 0.0
+        self.z_dot_reference_rate = 0.0
+        self.pitch_reference = 0.0
         self.command = [0.0, 0.0, 0.0]
         self.unsaturated = [0.0, 0.0, 0.0]
-        self._x = [0.0] * 10
+        self._feedforward = [0.0, 0.0, 0.0]
+        self._previous_feedforward = [0.0, 0.0, 0.0]
+        self._reference = [0.0, 0.0, 0.0]
+        self._x = [0.0] * 6
+        self._depth = 0.0     # ∫ż dt since the start [m] (relative depth for the seabed estimate)
+        self._stage1 = self._stage2 = 0.0
+        self._restart = True  # (re)initialise the filters on the next active step
 
-    def update(self, time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref):
+    def _coefficients(self, dt):
+        if dt != self._coefficients_dt:
+            a = math.exp(-dt / self.seabed_filter_time)
+            self._seabed_a = a
+            self._seabed_lag = dt * a / (1.0 - a)   # lag of one discrete stage for a ramp
+            self._lead = self.servo_time_constant + dt
+            self._coefficients_dt = dt
+        return self._seabed_a, self._seabed_lag, self._lead
+
+    def update(self, time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref,
+               delta_port=0.0, delta_stbd=0.0, delta_tail=0.0):
         """Commanded deflections for the step ``[time, time + dt)``.
 
         Parameters
@@ -216,50 +279,119 @@ class LQRController:
             Flow speed [m/s].
         altitude_ref : float
             Wanted height above the seabed [m].
+        delta_port, delta_stbd, delta_tail : float, optional
+            Measured flap angles [rad] (Hall sensors); used only with
+            ``flap_angle_source = "sensors"``.
 
         Returns
         -------
         list of float
             ``[u_port, u_stbd, u_tail]`` [rad], saturated (the :attr:`command` list).
         """
+        model = self.flap_model
+        if model is None:
+            return self._control(time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref,
+                                 delta_port, delta_stbd, delta_tail)
+        delta = model.begin(self.command)
+        command = self._control(time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref, *delta)
+        model.end(time, dt)
+        return command
+
+    def _control(self, time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref,
+                 delta_port, delta_stbd, delta_tail):
+        # The control law of :meth:`update`, with the flap angles to feed back.
         P = self.params
         command = self.command
-        servo = self.servo_model
-        # The servos act on the previous command during this step (Jacobi exchange).
-        servo.commands[:] = command
-        delta = servo.angles
+        depth = self._depth
+        self._depth = depth + z_dot * dt
         if time < P.start_time - 1e-9 or U < P.enable_speed:
             self.active = False
+            self._restart = True
             for i in range(3):
                 command[i] = self.unsaturated[i] = 0.0
-            servo.step(dt, time)
             return command
         self.active = True
+        a_s, lag, lead = self._coefficients(dt)
+        seabed = altitude + depth
+        if self._restart:
+            self._restart = False
+            self._stage1 = self._stage2 = seabed
+            self.z_dot_reference = self.z_dot_reference_rate = 0.0
+            for i in range(3):
+                self._previous_feedforward[i] = 0.0
+        # Seabed-rate estimate (terrain feedforward).
+        self._stage1 = a_s * self._stage1 + (1.0 - a_s) * seabed
+        self._stage2 = a_s * self._stage2 + (1.0 - a_s) * self._stage1
+        seabed_rate = (self._stage1 - self._stage2) / lag
+        self.seabed_rate = seabed_rate
+        # Outer loop: depth-rate command, limited.
+        n_theta, k_p, k_i, pitch_rate_max, n_u_max = self.outer_schedule.interpolate(U)[0]
+        inv_U = 1.0 / U
+        N_theta = n_theta * inv_U  # pitch per depth rate [rad/(m/s)]
+        z_dot_max = self.pitch_reference_limit / abs(N_theta)
+        z_ddot_max = pitch_rate_max / abs(N_theta)
+        if n_u_max > 0.0 and self.flap_reference_rate * U < z_ddot_max * n_u_max:
+            z_ddot_max = self.flap_reference_rate * U / n_u_max
         error = altitude_ref - altitude
-        x = self._x
-        x[0], x[1], x[2], x[3], x[4], x[5] = error, z_dot, phi, p, theta, q
-        x[6], x[7], x[8], x[9] = delta[0], delta[1], delta[2], self.integral
+        raw = seabed_rate - k_p * error - k_i * self.integral
+        z_dot_c = z_dot_max if raw > z_dot_max else (-z_dot_max if raw < -z_dot_max else raw)
+        self.z_dot_command = z_dot_c
+        # Reference prefilter: critically damped second order, its rate limited to ±ż̈_max.
+        s_old, rate = self.z_dot_reference, self.z_dot_reference_rate
+        w = self.prefilter_bandwidth
+        rate = rate + dt * (w * w * (z_dot_c - s_old) - 2.0 * w * rate)
+        slewing = 0  # +1 / −1 while the reference is rate limited upwards / downwards
+        if rate > z_ddot_max:
+            rate, slewing = z_ddot_max, 1
+        elif rate < -z_ddot_max:
+            rate, slewing = -z_ddot_max, -1
+        s = s_old + dt * rate
+        self.z_dot_reference = s
+        self.z_dot_reference_rate = rate
+        theta_r = N_theta * s
+        self.pitch_reference = theta_r
+        # Inner loop: the LQR on the deviation from the reference.
         gains = self.schedule.interpolate(U)
+        u_r, u_ff, u_ff_old = self._reference, self._feedforward, self._previous_feedforward
+        for j in range(3):
+            n_u = gains[j][12] * inv_U
+            u_r[j] = n_u * s
+            u_ff[j] = n_u * (s + lead * rate)
+        x = self._x
+        x[0], x[1], x[2], x[3], x[4], x[5] = (self.tracking_integral, z_dot - s, phi, p, theta - theta_r,
+                                              q - N_theta * rate)
+        d0, d1, d2 = delta_port - u_r[0], delta_stbd - u_r[1], delta_tail - u_r[2]
+        c0, c1, c2 = command[0] - u_ff_old[0], command[1] - u_ff_old[1], command[2] - u_ff_old[2]
         limit = P.flap_limit
-        halt = False
+        action = -k_i * error  # direction in which ξ drives ż_c
+        halt_outer = ((raw > z_dot_max or slewing > 0) and action > 0.0) or \
+                     ((raw < -z_dot_max or slewing < 0) and action < 0.0)
+        tracking_error = z_dot - s
+        halt_inner = False
         for j in range(3):
             row = gains[j]
-            v = 0.0
-            for c in range(10):
-                v -= row[c] * x[c]
+            v = (u_ff[j] - row[0] * x[0] - row[1] * x[1] - row[2] * x[2] - row[3] * x[3] - row[4] * x[4]
+                 - row[5] * x[5] - row[6] * d0 - row[7] * d1 - row[8] * d2 - row[9] * c0 - row[10] * c1
+                 - row[11] * c2)
             self.unsaturated[j] = v
-            if v > limit:
-                command[j] = limit
-                halt = halt or -row[9] * error > 0.0
-            elif v < -limit:
-                command[j] = -limit
-                halt = halt or -row[9] * error < 0.0
+            if v > limit or v < -limit:
+                high = v > limit
+                command[j] = limit if high else -limit
+                outer_push = row[12] * action
+                inner_push = -row[0] * tracking_error
+                if (outer_push > 0.0) if high else (outer_push < 0.0):
+                    halt_outer = True
+                if (inner_push > 0.0) if high else (inner_push < 0.0):
+                    halt_inner = True
             else:
                 command[j] = v
-        self.integrating = not halt
-        if not halt:
+        self.integrating = not halt_outer
+        self.tracking_integrating = not halt_inner
+        if not halt_outer:
             self.integral += error * dt
-        servo.step(dt, time)
+        if not halt_inner:
+            self.tracking_integral += tracking_error * dt
+        u_ff_old[:] = u_ff
         return command
 
 
@@ -273,6 +405,12 @@ CONTROLLER_INPUTS = (
     ("q_meas", "rad/s", "measured pitch rate (used as theta_dot)"),
     ("U", "m/s", "flow speed along the body x axis (scheduling variable)"),
     ("altitude_ref", "m", "wanted height above the seabed"),
+    ("delta_port_meas", "rad", "measured port flap deflection (Hall sensor), trailing edge up positive; "
+                         "used only with flap_angle_source = 'sensors' (not an ICD connector)"),
+    ("delta_stbd_meas", "rad", "measured starboard flap deflection (Hall sensor), trailing edge up positive; "
+                         "used only with flap_angle_source = 'sensors' (not an ICD connector)"),
+    ("delta_tail_meas", "rad", "measured tail elevator deflection (Hall sensor), trailing edge up positive; "
+                         "used only with flap_angle_source = 'sensors' (not an ICD connector)"),
 )
 CONTROLLER_OUTPUTS = (
     ("u_port", "rad", "commanded port flap deflection, trailing edge up positive, saturated"),

@@ -3,16 +3,28 @@
 Plain Python, no numpy, for the 50 Hz ``do_step``. Three decoupled PID
 channels produce *acceleration demands* v = [z̈, φ̈, θ̈] (SI: m/s², rad/s²,
 rad/s²); an allocation matrix T(U), derived from our model's control
-effectiveness at build time (:mod:`seavis_core.pid_design`), maps them to the
-three flaps, u = sat(T(U) v, ±flap_limit). Per step of length ``dt``:
+effectiveness at build time (:mod:`seavis_core.pid_design`), maps them to
+flap demands, and a proportional flap-angle loop on the Hall-sensor readings
+drives the servos. Per step of length ``dt``:
 
     e   = [e_z, φ, θ]          e_z = altitude_ref − altitude (= z − z_target; φ, θ references 0)
     ė   = [ż, p, q]            derivative on the measurement (p, q stand for φ̇, θ̇ at level flight)
     I_i ← 0                    when e_i changes sign (the paper's baseline: no other anti-windup)
     v_i = −(K_P,i e_i + K_I,i I_i + K_D,i ė_i),   then   I_i ← I_i + e_i dt
+    v_z ← sat(v_z, ±v_max(U))  (the altitude channel alone moves no flap more than the table's share)
+    u   = sat((1 + k_f)·T(U) v − k_f·δ_meas, ±flap_limit)
 
-Gains and T are tabulated on a speed grid and interpolated linearly in U,
-exactly like the LQR (:class:`seavis_core.lqr.GainSchedule`).
+The flap-angle loop (gain k_f, ``flap_loop_gain``) is what lets a PID hold the
+pitch at all on this servo: the servos ignore angle errors under 0.2°, which
+at 5 m/s is ±0.45 rad/s² of pitch acceleration, more than any PD within the
+servos' 2.3 rad/s bandwidth can hold; the loop divides the dead band and the
+lag by 1 + k_f (docs/CONTROLLERS.md). δ_meas are the flap angles: by
+default predicted by the controller's own copy of the servo model, or the
+Hall-sensor inputs ``delta_*_meas`` (``flap_angle_source``,
+:mod:`seavis_core.flap_angles`).
+
+Gains, T and v_max are tabulated on a speed grid and interpolated linearly in
+U, exactly like the LQR (:class:`seavis_core.lqr.GainSchedule`).
 """
 
 import json
@@ -20,11 +32,12 @@ from dataclasses import dataclass, fields
 
 from .errors import ParameterError, require_finite, require_non_negative, require_positive
 from .lqr import GainSchedule, check_speed_range
+from .flap_angles import FlapAngleModel, check_flap_angle_source
 from .parameters import param
 from .units import DEG
 
 #: Identifier of the table format written by :mod:`seavis_core.pid_design`.
-TABLE_FORMAT = "seavis-pid-gains/1"
+TABLE_FORMAT = "seavis-pid-gains/2"
 #: File name of the table inside an FMU's resources.
 TABLE_FILE = "pid_gains.json"
 
@@ -38,14 +51,19 @@ class PIDParameters:
                                             "must be covered by the gain table")
     max_speed: float = param(5.0, "m/s", "highest flow speed of the operating range; the gain table must cover it")
     flap_limit: float = param(20.0 * DEG, "rad", "saturation of every commanded flap deflection (symmetric)")
+    flap_angle_source: str = param("model", None, "flap angles fed back: 'model' (the controller's own copy of "
+                                                  "the servo model; ICD connectors only) or 'sensors' (the "
+                                                  "inputs delta_*_meas)")
 
     def validate(self):
         """Raise :class:`~seavis_core.errors.ParameterError` naming the first bad value."""
         for f in fields(self):
-            require_finite(f.name, getattr(self, f.name))
+            if f.type is not str and f.type != "str":
+                require_finite(f.name, getattr(self, f.name))
         require_non_negative("start_time", self.start_time)
         require_positive("enable_speed", self.enable_speed)
         require_positive("flap_limit", self.flap_limit)
+        check_flap_angle_source(self.flap_angle_source)
         if self.max_speed < self.enable_speed:
             raise ParameterError("max_speed", f"must be >= enable_speed ({self.enable_speed!r} m/s), "
                                               f"got {self.max_speed!r}")
@@ -62,14 +80,16 @@ def load_pid_table(path):
 
 
 class PIDController:
-    """Three PID channels, integrator reset on error sign change, allocation T(U), saturation.
+    """Three PID channels, integrator reset on error sign change, allocation T(U), flap-angle loop, saturation.
 
     Parameters
     ----------
     table : dict
         Gain table (see :func:`load_pid_table`): per speed the allocation
-        ``T`` (3×3, rad per m/s² or rad/s²) and the gains ``P`` [1/s²],
-        ``I`` [1/s³], ``D`` [1/s] of the channels [altitude, roll, pitch].
+        ``T`` (3×3, rad per m/s² or rad/s²), the gains ``P`` [1/s²], ``I``
+        [1/s³], ``D`` [1/s] of the channels [altitude, roll, pitch] and the
+        altitude demand limit ``demand_limit`` [m/s²]; the flap-angle loop gain
+        ``flap_loop_gain`` [1].
     params : PIDParameters
         Run-time parameters, validated against the table's speed range.
 
@@ -78,41 +98,62 @@ class PIDController:
     integrals : list of float
         Error integrals [m·s, rad·s, rad·s].
     demand : list of float
-        Last acceleration demands v [m/s², rad/s², rad/s²].
+        Last acceleration demands v [m/s², rad/s², rad/s²] (altitude after its limit).
+    allocated : list of float
+        Last flap demands T v [rad].
     command, unsaturated : list of float
         Last flap commands after and before saturation [rad].
     """
 
     def __init__(self, table, params=None):
         self.params = (params or PIDParameters()).validate()
-        # One 3×6 matrix per speed: [T | (P, I, D) of the channel in that row], one interpolation.
+        self.flap_model = FlapAngleModel() if self.params.flap_angle_source == "model" else None
+        # One 3×6 matrix per speed: [T | (P, I, D) of the channel in that row], one interpolation;
+        # the altitude demand limit rides in a 1×1 schedule.
         matrices = [[list(T[i]) + [P[i], I[i], D[i]] for i in range(3)]
                     for T, P, I, D in zip(table["T"], table["P"], table["I"], table["D"])]
         self.schedule = GainSchedule(table["speeds"], matrices)
+        self.limit_schedule = GainSchedule(table["speeds"], [[[v]] for v in table["demand_limit"]])
         if self.schedule.rows != 3 or self.schedule.columns != 6:
             raise ValueError("pid table: T must be 3x3 and P, I, D 3 long")
         check_speed_range(self.params, self.schedule)
+        self.flap_loop_gain = float(table["flap_loop_gain"])
         self.integrals = [0.0, 0.0, 0.0]
         self.demand = [0.0, 0.0, 0.0]
+        self.allocated = [0.0, 0.0, 0.0]
         self.command = [0.0, 0.0, 0.0]
         self.unsaturated = [0.0, 0.0, 0.0]
         self._last_error = [0.0, 0.0, 0.0]
         self.active = False
 
-    def update(self, time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref):
+    def update(self, time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref,
+               delta_port=0.0, delta_stbd=0.0, delta_tail=0.0):
         """Commanded deflections for the step ``[time, time + dt)``.
 
         Same arguments and return value as :meth:`seavis_core.lqr.LQRController.update`.
         """
+        model = self.flap_model
+        if model is None:
+            return self._control(time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref,
+                                 delta_port, delta_stbd, delta_tail)
+        delta = model.begin(self.command)
+        command = self._control(time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref, *delta)
+        model.end(time, dt)
+        return command
+
+    def _control(self, time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref,
+                 delta_port, delta_stbd, delta_tail):
+        # The control law of :meth:`update`, with the flap angles to feed back.
         P = self.params
         command = self.command
         if time < P.start_time - 1e-9 or U < P.enable_speed:
             self.active = False
             for i in range(3):
-                command[i] = self.unsaturated[i] = self.demand[i] = 0.0
+                command[i] = self.unsaturated[i] = self.demand[i] = self.allocated[i] = 0.0
             return command
         self.active = True
         gains = self.schedule.interpolate(U)
+        v_max = self.limit_schedule.interpolate(U)[0][0]
         errors = (altitude_ref - altitude, phi, theta)
         rates = (z_dot, p, q)
         integrals, last, demand = self.integrals, self._last_error, self.demand
@@ -124,11 +165,19 @@ class PIDController:
             demand[i] = -(row[3] * e + row[4] * integrals[i] + row[5] * rates[i])
             integrals[i] += e * dt
             last[i] = e
+        if demand[0] > v_max:
+            demand[0] = v_max
+        elif demand[0] < -v_max:
+            demand[0] = -v_max
         limit = P.flap_limit
+        k_f = self.flap_loop_gain
         v0, v1, v2 = demand
+        measured = (delta_port, delta_stbd, delta_tail)
         for j in range(3):
             row = gains[j]
-            u = row[0] * v0 + row[1] * v1 + row[2] * v2
+            a = row[0] * v0 + row[1] * v1 + row[2] * v2
+            self.allocated[j] = a
+            u = (1.0 + k_f) * a - k_f * measured[j]
             self.unsaturated[j] = u
             command[j] = limit if u > limit else (-limit if u < -limit else u)
         return command

@@ -3,51 +3,79 @@
 Allocation. The flap effectiveness on the accelerations [z̈, φ̈, θ̈] are the rows
 1, 3, 5 of our B(U) (:func:`seavis_core.linearise.linearise`); T(U) is their
 inverse (square and well conditioned, so the pseudo-inverse is the inverse):
-a demand v = [z̈, φ̈, θ̈] becomes the flaps u = T(U) v. At 5 m/s a pure roll
+a demand v = [z̈, φ̈, θ̈] becomes the flap demands T(U) v. At 5 m/s a pure roll
 demand gives antisymmetric forward flaps and no tail, a pure pitch demand
 mostly tail (see tests/test_pid.py and docs/CONTROLLERS.md for T).
 
-Gains (acceleration units: P [1/s²], I [1/s³], D [1/s] per m or rad). At every
-grid speed they are read off the shipped LQR (:mod:`seavis_core.lqr_design`):
-the LQR's servo feedback is folded in statically, K_eq = (I + K_δ)⁻¹ [K | K_i],
-mapped to demand space G = B_eff K_eq, and each channel keeps its own diagonal
-terms (altitude: G[z], G[ż], G[ξ]; roll: G[φ], G[φ̇]; pitch: G[θ̇]) — the PID
-cannot have the LQR's cross terms. Two exceptions, found by closed-loop
-simulation: the LQR uses pitch to change depth, so its pitch-angle term is
-near zero or negative at speed, and a decoupled PID needs a restoring pitch
-P instead; it is set to :data:`PITCH_STIFFNESS_FRACTION` of the vehicle's own
-pitch stiffness −A(U)[θ̈, θ] (∝ U²). The integral terms of roll and pitch are
-0, as in the reference's baseline.
+Flap-angle loop. u = (1 + k_f)·T v − k_f·δ_meas (Hall sensors), with
+:data:`FLAP_LOOP_GAIN`: the discrete loop servo + one-step command delay +
+this gain has its poles at z² − (1 − a)z + a·k_f = 0, a = Ts/τ_s; k_f = 8 puts
+them at damping 0.59, time constant 0.04 s (:func:`flap_loop_poles`). Without
+it the 0.2° servo dead band leaves the pitch uncontrolled (module doc of
+:mod:`seavis_core.pid`).
 
-Tuning. One scale factor s on the altitude channel (P, I, D together, all
-speeds) is found by bisection so that the 5 cm settling time of a 0.5 m
-altitude-reference step at 5 m/s on flat terrain (:mod:`seavis_core.closed_loop`,
-servo model included) matches the LQR's within :data:`SETTLING_TOLERANCE`.
+Gains (acceleration units: P [1/s²], I [1/s³], D [1/s] per m or rad), at every
+grid speed by loop shaping on the sampled design model of the LQR
+(:func:`seavis_core.lqr_design.design_model`: vehicle, servo lag, command
+delay) with the flap-angle loop closed and the 5 ms sensor delay:
+
+* roll and pitch: PD (derivative on the measured rate), zero at ω_c/:data:`PD_RATIO`,
+  the largest crossover ω_c with :data:`PHASE_MARGIN` and :data:`GAIN_MARGIN`
+  (:func:`loop_shape_pd`); no integral, as the reference's baseline;
+* altitude, with roll and pitch closed: PI by the same rule as the LQR's outer
+  loop (:func:`seavis_core.lqr_design.loop_shape`), D = 0 (the heave damping
+  of the vehicle supplies it).
+
+The altitude demand is limited to ±v_max(U), where the altitude channel alone
+deflects the largest flap by :data:`ALTITUDE_FLAP_SHARE`, so that roll and
+pitch keep authority (without it a large altitude error saturates the tail and
+the pitch is lost).
+
+Tuning (the paper's rule). One scale factor s on the altitude channel (P, I
+together, all speeds) is found by bisection in :data:`SCALE_BRACKET` so that
+the 5 cm settling time of a 0.5 m altitude-reference step at 5 m/s on flat
+terrain (:mod:`seavis_core.closed_loop`, servo model, σ = 0 sensors) matches the
+LQR's within :data:`SETTLING_TOLERANCE`. The bracket's upper end 1 keeps the
+loop-shaped margins; if the LQR's settling time cannot be reached inside it,
+the closest scale found is kept and the tuning record says so.
 """
 
 import json
+import math
 from pathlib import Path
 
+import control
 import numpy as np
 
 from . import closed_loop
+from . import lqr_design
 from .linearise import linearise
 from .lqr import LQRController
-from .lqr_design import DEFAULT_SPEEDS, gain_table
+from .lqr_design import DEFAULT_SPEEDS, SAMPLE_TIME, SENSOR_DELAY, design_model, gain_table
 from .pid import TABLE_FORMAT, PIDController
+from .units import DEG
 
-#: Pitch P as a fraction of the vehicle's pitch stiffness −A[θ̈, θ] (found by simulation, see module doc).
-PITCH_STIFFNESS_FRACTION = 0.4
+#: Gain of the flap-angle loop on the Hall-sensor readings [1].
+FLAP_LOOP_GAIN = 8.0
+#: Largest flap deflection the altitude channel alone may ask for [rad].
+ALTITUDE_FLAP_SHARE = 10.0 * DEG
+#: Largest steady pitch the altitude channel alone may cause [rad] (the LQR's pitch-reference limit).
+PITCH_LIMIT = lqr_design.PITCH_REFERENCE_LIMIT
+#: Loop-shaping requirements of every channel: phase margin [deg], gain margin [dB].
+PHASE_MARGIN = 50.0
+GAIN_MARGIN = 6.0
+#: Roll/pitch PD: crossover / zero frequency.
+PD_RATIO = 2.0
 #: Tuning experiment: speed [m/s], step [m] of the altitude reference at t = STEP_TIME [s], band [m].
 TUNING_SPEED = 5.0
 TUNING_STEP = 0.5
 STEP_TIME = 5.0
 SETTLING_BAND = 0.05
-TUNING_DURATION = 45.0
+TUNING_DURATION = 30.0
 #: Settling times of PID and LQR must agree within this [s].
-SETTLING_TOLERANCE = 1.0
+SETTLING_TOLERANCE = 0.25
 #: Bisection bracket for the altitude scale factor.
-SCALE_BRACKET = (0.5, 1.0)
+SCALE_BRACKET = (0.25, 1.0)
 
 
 def allocation(U, params=None):
@@ -56,64 +84,144 @@ def allocation(U, params=None):
     return np.linalg.inv(B[[1, 3, 5], :])
 
 
-def base_gains(U, lqr_table, params=None):
-    """Unscaled channel gains ``(P, I, D)`` at one grid speed of ``lqr_table`` (see module doc)."""
-    i = lqr_table["speeds"].index(U)
-    K = np.hstack([np.array(lqr_table["K"][i]), np.array(lqr_table["K_integral"][i])[:, None]])
-    K_eq = np.linalg.solve(np.eye(3) + np.array(lqr_table["K_servo"][i]), K)
-    A, B = linearise(U, params)
-    G = B[[1, 3, 5], :] @ K_eq  # columns: z, ż, φ, φ̇, θ, θ̇, ξ
-    P = [G[0, 0], G[1, 2], -PITCH_STIFFNESS_FRACTION * A[5, 4]]
-    I = [G[0, 6], 0.0, 0.0]
-    D = [G[0, 1], G[1, 3], G[2, 5]]
-    return P, I, D
+def flap_loop_poles(gain=FLAP_LOOP_GAIN, sample_time=SAMPLE_TIME):
+    """z-plane poles of one flap under the flap-angle loop (linear servo range, one-step delay)."""
+    a = sample_time / lqr_design.servo_time_constant()
+    return np.roots([1.0, -(1.0 - a), a * gain])
 
 
-def pid_table(scale, speeds=DEFAULT_SPEEDS, lqr_table=None, params=None):
+def _boosted_model(U, params=None):
+    """Design model with the flap-angle loop closed: input = flap demand T v (rad)."""
+    Phi, Gamma = design_model(U, params=params)
+    C_delta = np.zeros((3, 12))
+    C_delta[:, 6:9] = np.eye(3)
+    return Phi - Gamma @ (FLAP_LOOP_GAIN * C_delta), Gamma * (1.0 + FLAP_LOOP_GAIN)
+
+
+def _response(A, B, C, omega, sample_time=SAMPLE_TIME):
+    """Frequency response C (zI − A)⁻¹ B of a single-input system at ``omega`` (rows: outputs)."""
+    n = A.shape[0]
+    out = np.empty((C.shape[0], len(omega)), dtype=complex)
+    for k, w in enumerate(omega):
+        out[:, k] = C @ np.linalg.solve(np.exp(1j * w * sample_time) * np.eye(n) - A, B)
+    return out
+
+
+def loop_shape_pd(position, rate, omega, ratio=PD_RATIO, phase_margin=PHASE_MARGIN, gain_margin=GAIN_MARGIN,
+                  delay=SENSOR_DELAY):
+    """PD gains by loop shaping: v = −(P y + D ẏ) on a plant with responses ``position`` (y/v) and ``rate`` (ẏ/v).
+
+    For each candidate crossover ω_c: P = D·ω_c/``ratio``, D makes |L(ω_c)| = 1
+    with L = (P·position + D·rate)·e^{−jω·delay}; the result is the largest ω_c
+    whose loop crosses 0 dB once with the margins.
+
+    Returns
+    -------
+    dict
+        ``crossover`` [rad/s], ``P``, ``D``, ``phase_margin`` [deg], ``gain_margin`` [dB].
+    """
+    best = None
+    lag = np.exp(-1j * omega * delay)
+    for i, wc in enumerate(omega):
+        base = (wc / ratio * position + rate) * lag
+        D = 1.0 / abs(base[i])
+        mag = D * np.abs(base)
+        if np.any(mag[:i] < 1.0) or np.any(mag[i + 1:] > 1.0):
+            continue
+        phase = np.unwrap(np.angle(base))
+        pm = 180.0 + math.degrees(phase[i])
+        below = np.nonzero(phase[i:] < -math.pi)[0]
+        gm = -20.0 * math.log10(mag[i + below[0]]) if len(below) else math.inf
+        if pm >= phase_margin and gm >= gain_margin:
+            best = {"crossover": float(wc), "P": float(D * wc / ratio), "D": float(D),
+                    "phase_margin": float(pm), "gain_margin": float(gm)}
+    if best is None:
+        raise ValueError("loop_shape_pd: no crossover meets the margins")
+    return best
+
+
+def design_point(U, params=None):
+    """Loop-shaped gains at one speed: ``{"T", "roll", "pitch", "altitude", "demand_limit"}``."""
+    T = allocation(U, params)
+    Phi, Gamma = _boosted_model(U, params)
+    omega = np.logspace(-2, math.log10(0.9 * math.pi / SAMPLE_TIME), 500)
+    channels = {}
+    for name, column, angle in (("roll", 1, 2), ("pitch", 2, 4)):
+        C = np.zeros((2, 12))
+        C[0, angle] = C[1, angle + 1] = 1.0
+        H = _response(Phi, Gamma @ T[:, column], C, omega)
+        channels[name] = loop_shape_pd(H[0], H[1], omega)
+    K = np.zeros((3, 12))
+    K[1, 2], K[1, 3] = channels["roll"]["P"], channels["roll"]["D"]
+    K[2, 4], K[2, 5] = channels["pitch"]["P"], channels["pitch"]["D"]
+    closed = Phi - Gamma @ T @ K
+    C = np.zeros((1, 12))
+    C[0, 0] = 1.0
+    plant = control.ss(closed, (Gamma @ T[:, 0])[:, None], C, np.zeros((1, 1)), SAMPLE_TIME)
+    channels["altitude"] = lqr_design.loop_shape(plant)
+    channels["T"] = T
+    # Steady pitch per unit altitude demand with roll and pitch closed (z, the one integrator, left out).
+    keep = list(range(1, 12))
+    b = (Gamma @ T[:, 0])[keep]
+    steady = np.linalg.solve(np.eye(11) - closed[np.ix_(keep, keep)], b)
+    channels["pitch_per_demand"] = float(steady[3])  # θ is state 4 of the 12, index 3 without z
+    channels["demand_limit"] = float(min(ALTITUDE_FLAP_SHARE / np.max(np.abs(T[:, 0])),
+                                         PITCH_LIMIT / abs(channels["pitch_per_demand"])))
+    return channels
+
+
+def pid_table(scale, speeds=DEFAULT_SPEEDS, points=None, params=None):
     """The PID table (JSON-ready dict) for altitude scale factor ``scale``."""
-    lqr_table = lqr_table or gain_table(speeds, params=params)
+    speeds = [float(s) for s in speeds]
+    points = points or [design_point(U, params) for U in speeds]
     T_list, P_list, I_list, D_list = [], [], [], []
-    for U in [float(s) for s in speeds]:
-        P, I, D = base_gains(U, lqr_table, params)
-        P[0], I[0], D[0] = scale * P[0], scale * I[0], scale * D[0]
-        T_list.append(allocation(U, params).tolist())
-        P_list.append([float(v) for v in P])
-        I_list.append([float(v) for v in I])
-        D_list.append([float(v) for v in D])
+    for point in points:
+        alt, roll, pitch = point["altitude"], point["roll"], point["pitch"]
+        T_list.append(point["T"].tolist())
+        P_list.append([scale * alt["k_p"], roll["P"], pitch["P"]])
+        I_list.append([scale * alt["k_i"], 0.0, 0.0])
+        D_list.append([0.0, roll["D"], pitch["D"]])
     return {
         "format": TABLE_FORMAT,
         "channels": ["altitude", "roll", "pitch"],
         "units": {"T": "rad per (m/s2, rad/s2, rad/s2)", "P": "1/s2", "I": "1/s3", "D": "1/s",
-                  "speeds": "m/s", "errors": "m, rad, rad"},
-        "speeds": [float(s) for s in speeds],
+                  "speeds": "m/s", "errors": "m, rad, rad", "demand_limit": "m/s2", "flap_loop_gain": "1",
+                  "crossover": "rad/s", "phase_margin": "deg", "gain_margin": "dB"},
+        "speeds": speeds,
         "T": T_list, "P": P_list, "I": I_list, "D": D_list,
+        "demand_limit": [p["demand_limit"] for p in points],
+        "flap_loop_gain": FLAP_LOOP_GAIN,
         "altitude_scale": float(scale),
-        "pitch_stiffness_fraction": PITCH_STIFFNESS_FRACTION,
+        "loop_shaping": {name: {key: [p[name][key] if math.isfinite(p[name][key]) else None for p in points]
+                                for key in ("crossover", "phase_margin", "gain_margin")}
+                         for name in ("altitude", "roll", "pitch")},
     }
 
 
 def step_settling_time(controller):
     """5 cm settling time [s] of the tuning experiment (0.5 m reference step at 5 m/s, flat seabed)."""
     result = closed_loop.simulate(controller, TUNING_DURATION, speed=closed_loop.ramp_speed(TUNING_SPEED),
-                                  altitude_ref=closed_loop.step_reference(1.0, STEP_TIME, TUNING_STEP))
+                                  altitude_ref=closed_loop.step_reference(1.0, STEP_TIME, TUNING_STEP),
+                                  sensors=closed_loop.exact_sensors())
     return closed_loop.settling_time(result.time, result.altitude_error, 0.0, SETTLING_BAND, STEP_TIME)
 
 
-def tune(speeds=DEFAULT_SPEEDS, params=None, iterations=12):
+def tune(speeds=DEFAULT_SPEEDS, params=None, iterations=8, lqr_table=None):
     """Bisect the altitude scale until the PID's settling time matches the LQR's.
 
     Returns
     -------
     dict
-        The PID table, with ``"tuning"`` recording both settling times [s].
+        The PID table, with ``"tuning"`` recording both settling times [s] and whether they match.
     """
-    lqr_table = gain_table(speeds, params=params)
+    lqr_table = lqr_table or gain_table(speeds, params=params)
     target = step_settling_time(LQRController(lqr_table))
-    lo, hi = SCALE_BRACKET  # settling time falls as the scale grows
+    points = [design_point(float(U), params) for U in speeds]
+    lo, hi = SCALE_BRACKET  # faster (shorter settling) with a larger scale
     best = None
     for _ in range(iterations):
-        scale = 0.5 * (lo + hi)
-        table = pid_table(scale, speeds, lqr_table, params)
+        scale = math.sqrt(lo * hi)  # geometric bisection
+        table = pid_table(scale, speeds, points, params)
         achieved = step_settling_time(PIDController(table))
         if best is None or abs(achieved - target) < abs(best[1] - target):
             best = (table, achieved)
@@ -123,11 +231,18 @@ def tune(speeds=DEFAULT_SPEEDS, params=None, iterations=12):
             lo = scale
         else:
             hi = scale
+    # the bracket's upper end itself (the loop-shaped gains), in case the target lies beyond it
+    table = pid_table(SCALE_BRACKET[1], speeds, points, params)
+    end = step_settling_time(PIDController(table))
+    if abs(end - target) < abs(best[1] - target):
+        best = (table, end)
     table, achieved = best
     table["tuning"] = {"experiment": f"{TUNING_STEP} m altitude-reference step at t = {STEP_TIME} s, "
                                      f"{TUNING_SPEED} m/s, flat seabed, {SETTLING_BAND} m band",
                        "lqr_settling_time": target, "pid_settling_time": achieved,
-                       "tolerance": SETTLING_TOLERANCE}
+                       "tolerance": SETTLING_TOLERANCE, "bracket": list(SCALE_BRACKET),
+                       "bracket_end_settling_time": end,
+                       "matched": bool(abs(achieved - target) <= SETTLING_TOLERANCE)}
     return table
 
 

@@ -12,7 +12,6 @@ for _module in [m for m in sys.modules if m.split(".")[0] in ("seavis_core", "se
 from seavis_slavekit import SeaVisSlave
 
 from seavis_core.environment import EnvironmentModel, EnvironmentParameters
-from seavis_core.parameters import parameter_specs
 
 OUTPUTS = (
     ("U", "m/s", "flow speed along the body x axis (tow speed)"),
@@ -32,11 +31,7 @@ class Environment(SeaVisSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        for name, default, unit, description in parameter_specs(EnvironmentParameters):
-            if unit is None:  # String parameters
-                self.add_string_parameter(name, description, default)
-            else:
-                self.add_parameter(name, unit, description, default)
+        self.add_parameters(EnvironmentParameters)
         self.add_input("x", "m", "along-track position of the vehicle")
         for name, unit, description in OUTPUTS:
             self.add_output(name, unit, description)
@@ -48,8 +43,7 @@ class Environment(SeaVisSlave):
         self.start_time = float(start_time or 0.0)
 
     def build_core(self):
-        params = EnvironmentParameters(**{name: getattr(self, name)
-                                          for name, *_ in parameter_specs(EnvironmentParameters)})
+        params = self.parameter_values(EnvironmentParameters)
         # The course from this instance's own resources: the imported seavis_core may be
         # another (since deleted) copy of the same FMU, pythonfmu caching the slave module.
         ledges_csv = os.path.join(self.resources, "seavis_core", "data", "seabed_ledges.csv")

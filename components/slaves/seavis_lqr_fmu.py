@@ -1,4 +1,4 @@
-"""LQR FMU: gain-scheduled LQR with depth integral and anti-windup, ICD instance ``controller``."""
+"""LQR FMU: cascaded gain-scheduled LQR (inner LQR, outer altitude loop, anti-windup), ICD instance ``controller``."""
 
 import os
 import sys
@@ -13,20 +13,20 @@ from seavis_slavekit import SeaVisSlave
 
 from seavis_core.lqr import (CONTROLLER_INPUTS, CONTROLLER_OUTPUTS, TABLE_FILE, LQRController, LQRParameters,
                              load_gain_table)
-from seavis_core.parameters import parameter_specs
 
 
 class LQR(SeaVisSlave):
     """Scheduled LQR (paper Sec. IV); gains from the build-time table ``resources/lqr_gains.json``."""
 
-    description = ("SeaVis gain-scheduled LQR (paper Sec. IV): discrete LQR with the paper's Q, R on the "
-                   "vehicle plus servo model, depth-error integral with conditional-integration anti-windup, "
-                   "gains interpolated in U; 50 Hz")
+    description = ("SeaVis gain-scheduled LQR (paper Sec. IV): inner discrete LQR with the paper's Q, R on the "
+                   "vehicle, servo and command delay, fed back the flap angles of its own servo model (or the Hall "
+                   "sensors, flap_angle_source); outer altitude PI with "
+                   "seabed-rate feedforward giving the depth-rate/pitch reference; conditional-integration "
+                   "anti-windup; gains interpolated in U; 50 Hz")
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        for name, default, unit, description in parameter_specs(LQRParameters):
-            self.add_parameter(name, unit, description, default)
+        self.add_parameters(LQRParameters)
         for name, unit, description in CONTROLLER_INPUTS:
             self.add_input(name, unit, description)
         for name, unit, description in CONTROLLER_OUTPUTS:
@@ -34,12 +34,13 @@ class LQR(SeaVisSlave):
         self.controller = None
 
     def build_core(self):
-        params = LQRParameters(**{name: getattr(self, name) for name, *_ in parameter_specs(LQRParameters)})
+        params = self.parameter_values(LQRParameters)
         table = load_gain_table(os.path.join(self.resources, TABLE_FILE))
         self.controller = LQRController(table, params)
 
     def do_step(self, current_time, step_size):
         self.u_port, self.u_stbd, self.u_tail = self.controller.update(
             current_time, step_size, self.altitude_meas, self.z_dot_meas, self.phi_meas, self.theta_meas,
-            self.p_meas, self.q_meas, self.U, self.altitude_ref)
+            self.p_meas, self.q_meas, self.U, self.altitude_ref,
+            self.delta_port_meas, self.delta_stbd_meas, self.delta_tail_meas)
         return True

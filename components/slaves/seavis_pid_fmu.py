@@ -13,7 +13,6 @@ from seavis_slavekit import SeaVisSlave
 
 from seavis_core.lqr import CONTROLLER_INPUTS, CONTROLLER_OUTPUTS
 from seavis_core.pid import TABLE_FILE, PIDController, PIDParameters, load_pid_table
-from seavis_core.parameters import parameter_specs
 
 
 class PID(SeaVisSlave):
@@ -21,12 +20,12 @@ class PID(SeaVisSlave):
 
     description = ("SeaVis gain-scheduled PID baseline (paper Sec. V): altitude, roll and pitch PID with "
                    "integrator reset on error sign change, flap allocation from the model's control "
-                   "effectiveness, gains interpolated in U; 50 Hz")
+                   "effectiveness, flap-angle loop (flap angles from its own servo model or the Hall sensors, "
+                   "flap_angle_source), gains interpolated in U; 50 Hz")
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        for name, default, unit, description in parameter_specs(PIDParameters):
-            self.add_parameter(name, unit, description, default)
+        self.add_parameters(PIDParameters)
         for name, unit, description in CONTROLLER_INPUTS:
             self.add_input(name, unit, description)
         for name, unit, description in CONTROLLER_OUTPUTS:
@@ -34,12 +33,13 @@ class PID(SeaVisSlave):
         self.controller = None
 
     def build_core(self):
-        params = PIDParameters(**{name: getattr(self, name) for name, *_ in parameter_specs(PIDParameters)})
+        params = self.parameter_values(PIDParameters)
         table = load_pid_table(os.path.join(self.resources, TABLE_FILE))
         self.controller = PIDController(table, params)
 
     def do_step(self, current_time, step_size):
         self.u_port, self.u_stbd, self.u_tail = self.controller.update(
             current_time, step_size, self.altitude_meas, self.z_dot_meas, self.phi_meas, self.theta_meas,
-            self.p_meas, self.q_meas, self.U, self.altitude_ref)
+            self.p_meas, self.q_meas, self.U, self.altitude_ref,
+            self.delta_port_meas, self.delta_stbd_meas, self.delta_tail_meas)
         return True

@@ -12,7 +12,6 @@ for _module in [m for m in sys.modules if m.split(".")[0] in ("seavis_core", "se
 from seavis_slavekit import SeaVisSlave
 
 from seavis_core.errors import ParameterError
-from seavis_core.parameters import parameter_specs
 from seavis_core.vehicle import VehicleModel, VehicleParameters
 
 INPUTS = (
@@ -44,8 +43,7 @@ class ROTV(SeaVisSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        for name, default, unit, description in parameter_specs(VehicleParameters):
-            self.add_parameter(name, unit, description, default)
+        self.add_parameters(VehicleParameters)
         self.add_parameter("rk4_substeps", "1", "RK4 sub-steps per communication step (whole number >= 1)", 1.0)
         self.add_parameter("x0", "m", "initial along-track position", 5.0)
         self.add_parameter("z0", "m", "initial depth", 28.84)
@@ -57,7 +55,7 @@ class ROTV(SeaVisSlave):
         self.model = None
 
     def build_core(self):
-        params = VehicleParameters(**{name: getattr(self, name) for name, *_ in parameter_specs(VehicleParameters)})
+        params = self.parameter_values(VehicleParameters)
         substeps = self.rk4_substeps
         if int(substeps) != substeps or substeps < 1:
             raise ParameterError("rk4_substeps", f"must be a whole number >= 1, got {substeps!r}")

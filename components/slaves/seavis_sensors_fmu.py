@@ -11,7 +11,6 @@ for _module in [m for m in sys.modules if m.split(".")[0] in ("seavis_core", "se
 
 from seavis_slavekit import SeaVisSlave
 
-from seavis_core.parameters import parameter_specs
 from seavis_core.sensors import SensorParameters, SensorSuite
 
 INPUTS = (
@@ -51,8 +50,7 @@ class Sensors(SeaVisSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        for name, default, unit, description in parameter_specs(SensorParameters):
-            self.add_parameter(name, unit, description, default)
+        self.add_parameters(SensorParameters)
         for name, unit, description in INPUTS:
             self.add_input(name, unit, description)
         for name, unit, description in OUTPUTS:
@@ -60,7 +58,7 @@ class Sensors(SeaVisSlave):
         self.suite = None
 
     def build_core(self):
-        params = SensorParameters(**{name: getattr(self, name) for name, *_ in parameter_specs(SensorParameters)})
+        params = self.parameter_values(SensorParameters)
         self.suite = SensorSuite(params)
         self._measure()
 

@@ -11,7 +11,6 @@ for _module in [m for m in sys.modules if m.split(".")[0] in ("seavis_core", "se
 
 from seavis_slavekit import SeaVisSlave
 
-from seavis_core.parameters import parameter_specs
 from seavis_core.servo import FLAP_NAMES, ServoBank, ServoParameters
 
 FLAP_DESCRIPTIONS = {"port": "port flap", "stbd": "starboard flap", "tail": "tail elevator"}
@@ -25,8 +24,7 @@ class Servos(SeaVisSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        for name, default, unit, description in parameter_specs(ServoParameters):
-            self.add_parameter(name, unit, description, default)
+        self.add_parameters(ServoParameters)
         for flap in FLAP_NAMES:
             self.add_input(f"u_{flap}", "rad",
                            f"commanded {FLAP_DESCRIPTIONS[flap]} deflection, trailing edge up positive")
@@ -40,7 +38,7 @@ class Servos(SeaVisSlave):
         self.bank = None
 
     def build_core(self):
-        params = ServoParameters(**{name: getattr(self, name) for name, *_ in parameter_specs(ServoParameters)})
+        params = self.parameter_values(ServoParameters)
         self.bank = ServoBank(params)
         self._publish()
 

@@ -26,6 +26,7 @@ from xml.etree.ElementTree import Element, SubElement
 from pythonfmu import Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Real, String
 
 from seavis_core.errors import ParameterError
+from seavis_core.parameters import parameter_specs
 from seavis_core.units import DEFAULT_DISPLAY_UNIT, UNIT_DEFINITIONS
 
 
@@ -158,6 +159,18 @@ class SeaVisSlave(Fmi2Slave):
             String(name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
                    initial=Fmi2Initial.exact, description=description)
         )
+
+    def add_parameters(self, parameters_class):
+        """Declare every field of a core's parameter dataclass (unit ``None``: a String parameter)."""
+        for name, default, unit, description in parameter_specs(parameters_class):
+            if unit is None:
+                self.add_string_parameter(name, description, default)
+            else:
+                self.add_parameter(name, unit, description, default)
+
+    def parameter_values(self, parameters_class):
+        """The core's parameter dataclass filled with this instance's current parameter values."""
+        return parameters_class(**{name: getattr(self, name) for name, *_ in parameter_specs(parameters_class)})
 
     # -- lifecycle -----------------------------------------------------------
     def build_core(self):
