@@ -36,11 +36,11 @@ def test_tuning_follows_the_papers_rule_and_is_reproducible(table, lqr_table):
         assert abs(tuning["pid_settling_time"] - tuning["lqr_settling_time"]) <= pdz.SETTLING_TOLERANCE
     else:
         # Not reachable inside the loop-shaped margins (docs/CONTROLLERS.md): the PID is the slower one,
-        # and the scale found is no worse than the bracket's end (the loop-shaped gains themselves).
+        # and the scale kept is the closest of the whole scan.
         assert tuning["pid_settling_time"] > tuning["lqr_settling_time"]
-        end = tuning["bracket_end_settling_time"]
-        assert abs(tuning["pid_settling_time"] - tuning["lqr_settling_time"]) <= \
-            abs(end - tuning["lqr_settling_time"]) + 1e-9
+    misses = [abs(settling - tuning["lqr_settling_time"]) for _, settling in tuning["scan"]]
+    assert abs(tuning["pid_settling_time"] - tuning["lqr_settling_time"]) == pytest.approx(min(misses), abs=1e-6)
+    assert len(tuning["scan"]) == pdz.SCAN_POINTS
     assert tuning["pid_settling_time"] < 3.0  # regression bound
 
 

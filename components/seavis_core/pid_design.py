@@ -32,12 +32,13 @@ pitch keep authority (without it a large altitude error saturates the tail and
 the pitch is lost).
 
 Tuning (the paper's rule). One scale factor s on the altitude channel (P, I
-together, all speeds) is found by bisection in :data:`SCALE_BRACKET` so that
+together, all speeds) is chosen from a scan of :data:`SCALE_BRACKET` so that
 the 5 cm settling time of a 0.5 m altitude-reference step at 5 m/s on flat
 terrain (:mod:`seavis_core.closed_loop`, servo model, σ = 0 sensors) matches the
 LQR's within :data:`SETTLING_TOLERANCE`. The bracket's upper end 1 keeps the
 loop-shaped margins; if the LQR's settling time cannot be reached inside it,
-the closest scale found is kept and the tuning record says so.
+the closest scale of the scan is kept and the tuning record says so (with the
+whole scan).
 """
 
 import json
@@ -76,6 +77,8 @@ TUNING_DURATION = 30.0
 SETTLING_TOLERANCE = 0.25
 #: Bisection bracket for the altitude scale factor.
 SCALE_BRACKET = (0.25, 1.0)
+#: Scales tried by :func:`tune`, geometrically spaced over the bracket.
+SCAN_POINTS = 25
 
 
 def allocation(U, params=None):
@@ -206,8 +209,12 @@ def step_settling_time(controller):
     return closed_loop.settling_time(result.time, result.altitude_error, 0.0, SETTLING_BAND, STEP_TIME)
 
 
-def tune(speeds=DEFAULT_SPEEDS, params=None, iterations=8, lqr_table=None):
-    """Bisect the altitude scale until the PID's settling time matches the LQR's.
+def tune(speeds=DEFAULT_SPEEDS, params=None, scan_points=SCAN_POINTS, lqr_table=None):
+    """Scan the altitude scale for the PID settling time closest to the LQR's.
+
+    A scan, not a bisection: the settling time is not monotonic in the scale
+    (past ~0.6 the step overshoots the 5 cm band and settles later), so a
+    bisection can stop on the wrong side of the best scale.
 
     Returns
     -------
@@ -217,32 +224,20 @@ def tune(speeds=DEFAULT_SPEEDS, params=None, iterations=8, lqr_table=None):
     lqr_table = lqr_table or gain_table(speeds, params=params)
     target = step_settling_time(LQRController(lqr_table))
     points = [design_point(float(U), params) for U in speeds]
-    lo, hi = SCALE_BRACKET  # faster (shorter settling) with a larger scale
-    best = None
-    for _ in range(iterations):
-        scale = math.sqrt(lo * hi)  # geometric bisection
+    lo, hi = SCALE_BRACKET
+    scan = []
+    for k in range(scan_points):
+        scale = lo * (hi / lo) ** (k / (scan_points - 1))  # geometric grid, both ends included
         table = pid_table(scale, speeds, points, params)
-        achieved = step_settling_time(PIDController(table))
-        if best is None or abs(achieved - target) < abs(best[1] - target):
-            best = (table, achieved)
-        if abs(achieved - target) <= SETTLING_TOLERANCE:
-            break
-        if achieved > target:
-            lo = scale
-        else:
-            hi = scale
-    # the bracket's upper end itself (the loop-shaped gains), in case the target lies beyond it
-    table = pid_table(SCALE_BRACKET[1], speeds, points, params)
-    end = step_settling_time(PIDController(table))
-    if abs(end - target) < abs(best[1] - target):
-        best = (table, end)
-    table, achieved = best
+        scan.append((abs(step_settling_time(PIDController(table)) - target), scale, table))
+    miss, scale, table = min(scan, key=lambda entry: entry[:2])  # closest; the gentler scale on a tie
+    achieved = step_settling_time(PIDController(table))
     table["tuning"] = {"experiment": f"{TUNING_STEP} m altitude-reference step at t = {STEP_TIME} s, "
                                      f"{TUNING_SPEED} m/s, flat seabed, {SETTLING_BAND} m band",
                        "lqr_settling_time": target, "pid_settling_time": achieved,
                        "tolerance": SETTLING_TOLERANCE, "bracket": list(SCALE_BRACKET),
-                       "bracket_end_settling_time": end,
-                       "matched": bool(abs(achieved - target) <= SETTLING_TOLERANCE)}
+                       "scan": [[round(sc, 6), round(m + target, 6)] for m, sc, _ in scan],
+                       "matched": bool(miss <= SETTLING_TOLERANCE)}
     return table
 
 
