@@ -36,6 +36,10 @@ class RunData:
     metrics: dict = field(default_factory=dict)
 
 
+#: No date (byte-identical reports) and no RDF block: its namespace URIs would look like external links.
+SVG_METADATA = {"Date": None, "Creator": None, "Format": None, "Type": None}
+
+
 def load_series(csv_path):
     """Read a ``results.csv`` into ``{column: ndarray}``."""
     import pandas as pd
@@ -55,7 +59,7 @@ def load_run(folder, label=None):
 # -- figures -----------------------------------------------------------------
 def _svg(fig):
     buffer = io.StringIO()
-    fig.savefig(buffer, format="svg", bbox_inches="tight", metadata={"Date": None})
+    fig.savefig(buffer, format="svg", bbox_inches="tight", metadata=SVG_METADATA)
     plt.close(fig)
     text = buffer.getvalue()
     return text[text.index("<svg"):]

@@ -37,18 +37,36 @@ def _after_start(series, t0=3.0):
     return series["time"] >= t0
 
 
+#: Largest |altitude error| on the slope (x 17.5-43 m, after 3 s) [m]. The PID's single integrator, tuned
+#: for the LQR's settling time on flat terrain (docs/CONTROLLERS.md), lags a 3.5 degree climb far more.
+SLOPE_ERROR = {"ledges_run": 0.10, "pid_run": 0.50}
+#: The ledges drop and rise 1.02 m over 4.9 m (17.8 degrees, ~1 s at 5 m/s). Pitch within +/-5 degrees (the
+#: paper's objective) allows only ~0.4 m/s of depth rate, so a transient error of 0.6-0.9 m is unavoidable.
+LEDGE_HEIGHT = 1.02
+
+
 @pytest.mark.parametrize("run", ["ledges_run", "pid_run"])
 def test_vehicle_follows_the_seabed_at_the_reference_altitude(run, request):
     _, s = request.getfixturevalue(run)
     e = altitude_error(s)
-    keep = _after_start(s)
-    # Over the whole course, slope and ledges included, the vehicle stays within 0.3 m of 1 m altitude ...
-    assert np.max(np.abs(e[keep])) < 0.3
-    # ... and on the first flat before the slope (x < 11 m, controller settled) within 5 cm.
-    flat = keep & (s["vehicle.x"] > 8.0) & (s["vehicle.x"] < 11.0)
-    assert flat.any() and np.max(np.abs(e[flat])) < 0.05
+    x, t = s["vehicle.x"], s["time"]
+
+    def worst(x_low, x_high, t_low=3.0):
+        window = (x > x_low) & (x < x_high) & (t >= t_low)
+        assert window.any(), (x_low, x_high)
+        return np.max(np.abs(e[window]))
+
+    # Flat seabed, controller settled: within 5 cm, before the slope, after it, and before the upward ledge.
+    assert worst(8.0, 11.5, t_low=1.5) < 0.05
+    assert worst(45.0, 69.0) < 0.05
+    assert worst(95.0, 110.0) < 0.05
+    # On the slope it follows with a bounded lag.
+    assert worst(17.5, 43.0) < SLOPE_ERROR[run]
+    # At the ledges the error peaks below the ledge height, and the vehicle never touches the seabed.
+    assert worst(69.0, 80.0) < LEDGE_HEIGHT and worst(110.0, 118.0) < LEDGE_HEIGHT
+    assert np.min(s["sensors.altitude_meas"][t >= 1.0]) > 0.05
     # It really travels the course.
-    assert s["vehicle.x"][-1] > 100.0
+    assert x[-1] > 120.0
 
 
 @pytest.mark.parametrize("run", ["ledges_run", "pid_run"])
