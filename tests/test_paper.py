@@ -41,6 +41,9 @@ def _run(ssp_dir, name, tmp_path, overrides, stop_time):
 
 # -- qualitative results on short runs through our master with the real FMUs ------------------------------------------
 
+@pytest.mark.xfail(strict=True, reason="refuted by our reproduction (reports/paper, docs/PAPER.md): the PID tuned "
+                   "to the LQR's settling time is the gentler controller; strict, so a change that makes the claim "
+                   "hold fails here and the report's account must be updated")
 def test_lqr_moves_its_flaps_less_than_the_pid_under_disturbances(paper_ssp_dir, tmp_path):
     """Sec. V-C / abstract: under the same disturbance draws the LQR's flap activity is lower than the PID's."""
     overrides = {("environment", "disturbance_x_start"): 0.0}  # disturbed from the start: a 12 s run suffices
@@ -53,8 +56,10 @@ def test_lqr_moves_its_flaps_less_than_the_pid_under_disturbances(paper_ssp_dir,
     assert tv["ledges_disturbed"] < tv["ledges_disturbed_pid"], tv
 
 
-def test_settling_after_a_reference_step_is_shorter_at_high_speed(paper_ssp_dir, tmp_path):
-    """Sec. V-D: the scheduled LQR settles faster, with smaller deflections, at 5 m/s than at 2 m/s."""
+@pytest.fixture(scope="module")
+def step_at_two_speeds(paper_ssp_dir, tmp_path_factory):
+    """The scheduled LQR's response to a +0.5 m altitude-reference step at 2 and at 5 m/s."""
+    tmp_path = tmp_path_factory.mktemp("gain_schedule")
     results = {}
     for speed in (2.0, 5.0):
         overrides = {("environment", "speed_mode"): "ramp", ("environment", "survey_speed"): speed,
@@ -63,10 +68,22 @@ def test_settling_after_a_reference_step_is_shorter_at_high_speed(paper_ssp_dir,
         (step,) = step_responses(s)
         assert step["size"] == pytest.approx(0.5) and step["U"] == pytest.approx(speed)
         results[speed] = step
-    fast, slow = results[5.0], results[2.0]
+    return results
+
+
+def test_settling_after_a_reference_step_is_shorter_at_high_speed(step_at_two_speeds):
+    """Sec. V-D: the scheduled LQR settles faster at 5 m/s than at 2 m/s."""
+    fast, slow = step_at_two_speeds[5.0], step_at_two_speeds[2.0]
     assert fast["depth_settling"] is not None
-    assert slow["depth_settling"] is None or fast["depth_settling"] < slow["depth_settling"], results
-    assert fast["deflection"] < slow["deflection"], results
+    assert slow["depth_settling"] is None or fast["depth_settling"] < slow["depth_settling"], step_at_two_speeds
+
+
+@pytest.mark.xfail(strict=True, reason="refuted by our reproduction (reports/paper, docs/PAPER.md): the depth-rate "
+                   "limit grows with U, so the faster manoeuvre at 5 m/s needs about the same peak deflection")
+def test_deflections_after_a_reference_step_are_smaller_at_high_speed(step_at_two_speeds):
+    """Sec. V-D: ... with smaller deflections at 5 m/s than at 2 m/s."""
+    fast, slow = step_at_two_speeds[5.0], step_at_two_speeds[2.0]
+    assert fast["deflection"] < slow["deflection"], step_at_two_speeds
 
 
 # -- the measurements on canned results ---------------------------------------------------------------------------------
