@@ -1,0 +1,450 @@
+"""SeaVis master benchmarks: ours against the FMI floor, fmpy, libcosim and our own cores without FMI.
+
+Usage (``make benchmark`` runs the first line)::
+
+    .venv/bin/python benchmarks/run_benchmarks.py
+    .venv/bin/python benchmarks/run_benchmarks.py --repeat 7 --out benchmarks/results.json
+    .venv/bin/python benchmarks/run_benchmarks.py --quick          # fewer repeats, no 1-hour run
+
+Measures, side by side, each the best of ``--repeat`` runs after a warm-up
+(the variants of a section take turns, so a busy machine hurts them alike):
+
+1. the ledges scenario (``ssp/ledges.ssp``, LQR, 5 m/s, ``--stop-time 21``)
+   through our master with CSV recording, in-memory recording and none:
+   wall time, real-time factor;
+2. the same model cores stepped directly in one loop without FMI
+   (:mod:`direct_loop`, bit-identical results) and the FMI floor of that
+   system (:func:`fmi_floor.ledges_floor`), and the ratios;
+3. the chain of three Lag FMUs (:mod:`chain`, 200 Hz, 4000 macro steps)
+   through our master, fmpy's ``simulate_ssp`` and libcosim, in macro steps/s;
+4. the FMI floor of that chain (:class:`fmi_floor.ChainFloor`): raw ctypes
+   calls, and fmpy's high-level calls for reference;
+5. peak memory of a 1-hour recorded run of the chain (:mod:`memory_run`).
+
+Prints a table and writes ``benchmarks/results.json`` (machine, versions,
+every time measured, the targets and whether they are met). See
+docs/PERFORMANCE.md.
+"""
+
+import argparse
+import datetime
+import json
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+sys.path[:0] = [str(ROOT), str(HERE)]
+
+import chain  # noqa: E402
+
+LEDGES_SSP = ROOT / "ssp" / "ledges.ssp"
+LEDGES_STOP = 21.0
+
+#: Targets of the performance issue (docs/PERFORMANCE.md).
+TARGET_FLOOR_FRACTION = 0.80
+TARGET_REAL_TIME = 50.0
+TARGET_DIRECT_RATIO = 1.5
+
+
+# -- machine -------------------------------------------------------------------------
+
+def machine_info():
+    def version(module):
+        try:
+            from importlib.metadata import version as v
+
+            return v(module)
+        except Exception:  # noqa: BLE001 - not installed
+            return None
+
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    try:
+        commit = subprocess.run(["git", "describe", "--always", "--dirty"], cwd=ROOT, capture_output=True,
+                                text=True, timeout=10).stdout.strip() or None
+    except (OSError, subprocess.SubprocessError):
+        commit = None
+    return {
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "python": platform.python_version(),
+        "platform": platform.platform(),
+        "fmpy": version("fmpy"),
+        "pythonfmu": version("pythonfmu"),
+        "libcosimpy": version("libcosimpy"),
+        "numpy": version("numpy"),
+        "date": datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
+        "commit": commit,
+        "load_average_start": _load(),
+    }
+
+
+def _load():
+    try:
+        return round(os.getloadavg()[0], 2)
+    except OSError:
+        return None
+
+
+# -- measuring -------------------------------------------------------------------------
+
+def take_turns(variants, repeat):
+    """Run every ``(name, function)`` once as warm-up, then ``repeat`` rounds in turn.
+
+    Each function returns the seconds it measured (and optionally a value, as
+    ``(seconds, value)``). Returns ``{name: {"times": [...], "best": s, "value": v}}``.
+    """
+    results = {name: {"times": [], "value": None} for name, _ in variants}
+    for round_ in range(repeat + 1):
+        for name, function in variants:
+            out = function()
+            seconds, value = out if isinstance(out, tuple) else (out, None)
+            if round_:
+                results[name]["times"].append(seconds)
+            results[name]["value"] = value
+    for entry in results.values():
+        entry["best"] = min(entry["times"])
+    return results
+
+
+def _our_master(system, observer, out_dir=None):
+    """A function timing one run of ``system`` through our master: seconds from the first step to the end."""
+    from orchestrator.execution import Execution
+    from orchestrator.observers import CsvObserver, MemoryObserver
+
+    def run():
+        execution = Execution(system)
+        last = None
+        if observer == "csv":
+            execution.add_observer(CsvObserver(Path(out_dir) / "results.csv"))
+        elif observer == "memory":
+            memory = MemoryObserver()
+            execution.add_observer(memory)
+        began = time.perf_counter()
+        outcome = execution.run()
+        total = time.perf_counter() - began
+        assert outcome.ok, outcome.error
+        if observer == "memory":
+            last = memory.series()
+        # Stepping, recording and finishing the observers; instantiation and initialisation excluded.
+        return total - outcome.init_wall_time, last
+
+    return run
+
+
+# -- sections ---------------------------------------------------------------------------
+
+def bench_chain(lag_fmu, out_dir, repeat):
+    from fmi_floor import ChainFloor
+
+    steps = int(round(chain.STOP_TIME / chain.BASE_STEP))
+    system = chain.chain_system(lag_fmu)
+    floor = ChainFloor(lag_fmu)
+    try:
+        variants = [
+            ("floor_raw", lambda: floor.raw(steps)),
+            ("master_csv", _our_master(system, "csv", out_dir)),
+            ("master_memory", _our_master(system, "memory")),
+            ("master_none", _our_master(system, None)),
+            ("floor_fmpy_calls", lambda: floor.high_level(steps)),
+        ]
+        # A run takes ~50 ms: three times the rounds, for a steadier best.
+        results = take_turns(variants, 3 * repeat)
+        costs = floor.call_costs()
+    finally:
+        floor.close()
+    expected = chain.expected_final_values(steps)[2]
+    final = results["master_memory"]["value"]["lag3.y"][-1]
+    for name in ("floor_raw", "floor_fmpy_calls"):
+        assert results[name]["value"] == expected, (name, results[name]["value"], expected)
+    assert final == expected, ("our master", final, expected)
+    for name, entry in results.items():
+        entry["value"] = None
+        entry["steps_per_s"] = steps / entry["best"]
+    results["call_costs_s"] = costs
+    results["steps"] = steps
+    results["lag3_y"] = expected
+    return results
+
+
+def bench_external(ssp, repeat, lag3_expected):
+    script = HERE / "external_masters.py"
+    parameters = {f"{name}.tau": tau for name, tau in chain.TAUS.items()}
+    parameters["lag1.u"] = 1.0
+    runs = {
+        "fmpy_simulate_ssp": ["fmpy", "--repeat", str(repeat), "--parameters", json.dumps(parameters)],
+        "libcosim_file_observer": ["libcosim", "--repeat", str(min(repeat, 3)), "--observer", "file"],
+        "libcosim_no_observer": ["libcosim", "--repeat", str(min(repeat, 3)), "--observer", "none"],
+    }
+    results = {}
+    for name, arguments in runs.items():
+        command = [sys.executable, str(script), arguments[0], str(ssp), *arguments[1:]]
+        done = subprocess.run(command, capture_output=True, text=True, timeout=600)
+        lines = [line for line in done.stdout.splitlines() if line.startswith("{")]
+        if done.returncode != 0 or not lines:
+            results[name] = {"error": (done.stderr or done.stdout).strip().splitlines()[-5:]}
+            continue
+        data = json.loads(lines[-1])
+        data["best"] = min(data["times"])
+        data["steps_per_s"] = data["steps"] / data["best"]
+        data["same_result"] = data["lag3_y"] == lag3_expected
+        results[name] = data
+    return results
+
+
+def stale_sources(system):
+    """Files inside the system's FMUs that differ from components/ (the FMUs need `make fmus`)."""
+    import zipfile
+
+    stale = set()
+    for component in system.components:
+        with zipfile.ZipFile(component.fmu) as archive:
+            for member in archive.namelist():
+                if not member.startswith("resources/") or not member.endswith(".py") or "/pythonfmu/" in member:
+                    continue
+                relative = member[len("resources/"):]
+                source = ROOT / "components" / relative
+                if not source.exists():
+                    source = ROOT / "components" / "slaves" / relative
+                if source.exists() and source.read_bytes() != archive.read(member):
+                    stale.add(f"{Path(component.source).name}:{relative}")
+    return sorted(stale)
+
+
+def bench_ledges(work_dir, repeat):
+    from direct_loop import DirectLedges, check_against_master
+    from fmi_floor import ledges_floor
+    from orchestrator.runner import run_system
+    from orchestrator.ssp import read_system
+
+    system = read_system(LEDGES_SSP, work_dir=work_dir)
+    system.stop_time = LEDGES_STOP
+    steps = int(round((LEDGES_STOP - system.start_time) / system.base_step))
+    variants = [
+        ("master_csv", _our_master(system, "csv", work_dir)),
+        ("master_none", _our_master(system, None)),
+        ("fmi_floor", lambda: ledges_floor(system)[0]),
+        ("master_memory", _our_master(system, "memory")),
+    ]
+    try:
+        direct = DirectLedges(system)
+        mismatches = check_against_master(system, LEDGES_STOP)
+        variants.insert(1, ("direct_loop", lambda: direct.run(LEDGES_STOP)[1]))
+        direct_error = None
+    except Exception as error:  # noqa: BLE001 - e.g. a controller core whose interface is changing
+        mismatches, direct_error = ["(no direct loop)"], f"{type(error).__name__}: {error}"
+    results = take_turns(variants, repeat)
+    results["direct_loop_error"] = direct_error
+    for entry in [e for e in results.values() if isinstance(e, dict)]:
+        entry["value"] = None
+        entry["real_time_factor"] = (LEDGES_STOP - system.start_time) / entry["best"]
+        entry["us_per_step"] = entry["best"] / steps * 1e6
+    outcome, folder = run_system(system, Path(work_dir) / "run_system", stop_time=LEDGES_STOP, progress=False,
+                                 report=False)
+    info = json.loads((folder / "run.json").read_text())
+    results["run_system"] = {"status": outcome.status, "wall_time_s": info["wall_time_s"],
+                             "real_time_factor": info["real_time_factor"]}
+    results["steps"] = steps
+    results["bit_identical_to_direct_loop"] = not mismatches
+    results["stale_fmu_sources"] = stale_sources(system)
+    results["mismatching_columns"] = mismatches
+    results["columns"] = len((folder / "results.csv").open().readline().split(","))
+    return results
+
+
+def bench_memory(lag_fmu, work_dir, hours, traced):
+    command = [sys.executable, str(HERE / "memory_run.py"), str(lag_fmu), str(Path(work_dir) / "memory"),
+               "--hours", str(hours), "--traced-seconds", *map(str, traced)]
+    done = subprocess.run(command, capture_output=True, text=True, timeout=1200)
+    lines = [line for line in done.stdout.splitlines() if line.startswith("{")]
+    if done.returncode != 0 or not lines:
+        return {"error": (done.stderr or done.stdout).strip().splitlines()[-5:]}
+    return json.loads(lines[-1])
+
+
+# -- targets and report ------------------------------------------------------------------
+
+def targets(results):
+    out = []
+    ch = results.get("chain")
+    ext = results.get("external", {})
+    led = results.get("ledges")
+    if ch:
+        floor = ch["floor_raw"]["steps_per_s"]
+        for variant, label in (("master_csv", "CSV recording of all outputs"),
+                               ("master_memory", "in-memory recording of all outputs")):
+            fraction = ch[variant]["steps_per_s"] / floor
+            out.append({"target": f"chain: our master ({label}) >= 80 % of the FMI floor",
+                        "value": round(fraction * 100, 1), "unit": "%", "met": fraction >= TARGET_FLOOR_FRACTION})
+        ours = ch["master_csv"]["steps_per_s"]
+        for name, label in (("fmpy_simulate_ssp", "fmpy simulate_ssp"), ("libcosim_file_observer", "libcosim")):
+            if "steps_per_s" in ext.get(name, {}):
+                ratio = ours / ext[name]["steps_per_s"]
+                out.append({"target": f"chain: our master (CSV) faster than {label}", "value": round(ratio, 2),
+                            "unit": "x", "met": ratio > 1.0})
+    if led:
+        rtf = led["master_csv"]["real_time_factor"]
+        out.append({"target": "ledges: our master (CSV) >= 50x real time", "value": round(rtf, 1), "unit": "x",
+                    "met": rtf >= TARGET_REAL_TIME})
+        if "direct_loop" in led:
+            for variant, label in (("master_csv", "CSV"), ("master_none", "no recording")):
+                ratio = led[variant]["best"] / led["direct_loop"]["best"]
+                out.append({"target": f"ledges: our master ({label}) <= 1.5x the direct loop", "value": round(ratio, 2),
+                            "unit": "x", "met": ratio <= TARGET_DIRECT_RATIO})
+    mem = results.get("memory")
+    if mem and "maxrss_growth_bytes" in mem:
+        growth = mem["maxrss_growth_bytes"]
+        if mem.get("rss_before_bytes") is not None and mem.get("rss_after_bytes") is not None:
+            growth = max(growth, mem["rss_after_bytes"] - mem["rss_before_bytes"])  # high-water mark and current
+        out.append({"target": "memory: a 1-hour CSV-recorded run holds no more than a block (RSS growth < 1 MB)",
+                    "value": round(growth / 1e6, 2), "unit": "MB", "met": growth < 1_000_000})
+    return out
+
+
+def _fmt(number, digits=0):
+    return f"{number:,.{digits}f}".replace(",", " ")
+
+
+def _mb(value):
+    return "?" if value is None else f"{value / 1e6:.1f} MB"
+
+
+def report(results):
+    m = results["machine"]
+    lines = [f"SeaVis master benchmarks: {m['cpu']}, {m['cores']} cores, Python {m['python']}, fmpy {m['fmpy']}, "
+             f"pythonfmu {m['pythonfmu']}, libcosimpy {m['libcosimpy']}",
+             f"{m['date']}, commit {m['commit']}; best of {results['repeat']} after a warm-up; load average "
+             f"{m['load_average_start']} at start, {results.get('load_average_end')} at end", ""]
+    led = results.get("ledges")
+    if led:
+        direct = led["direct_loop"]["best"] if "direct_loop" in led else float("nan")
+        lines.append(f"Ledges scenario (LQR, 5 m/s, {LEDGES_STOP:g} s simulated, {led['steps']} base steps, "
+                     f"{led['columns']} columns)     wall s   x real time   us/step   vs direct loop")
+        for key, label in (("master_csv", "our master, CSV recording"),
+                           ("master_memory", "our master, in-memory recording"),
+                           ("master_none", "our master, no recording"),
+                           ("fmi_floor", "FMI floor: the same FMI calls and copies only"),
+                           ("direct_loop", "direct loop: seavis_core cores, no FMI")):
+            e = led.get(key)
+            if e is None:
+                lines.append(f"  {label:<58s}failed: {led.get('direct_loop_error')}")
+                continue
+            lines.append(f"  {label:<58s}{e['best']:8.3f}{e['real_time_factor']:11.1f}{e['us_per_step']:11.1f}"
+                         f"{e['best'] / direct:12.2f}")
+        lines.append(f"  results of the master and the direct loop bit-identical: "
+                     f"{'yes' if led['bit_identical_to_direct_loop'] else 'NO: ' + ', '.join(led['mismatching_columns'])}"
+                     f"; run_system's run.json: real_time_factor {led['run_system']['real_time_factor']}")
+        if led.get("stale_fmu_sources"):
+            lines.append(f"  WARNING: the FMUs were built from other sources than components/ "
+                         f"({', '.join(led['stale_fmu_sources'])}): run `make fmus`")
+        lines.append("")
+    elif "ledges_skipped" in results:
+        lines += [f"Ledges scenario: skipped ({results['ledges_skipped']})", ""]
+    ch = results.get("chain")
+    if ch:
+        floor = ch["floor_raw"]["steps_per_s"]
+        lines.append(f"Chain of 3 Lag FMUs, 200 Hz, {ch['steps']} macro steps             macro steps/s   vs FMI floor")
+        rows = [("floor_raw", "FMI floor: raw ctypes calls (fmu.dll.fmi2*)", ch),
+                ("master_csv", "our master, CSV recording (all outputs)", ch),
+                ("master_memory", "our master, in-memory recording (all outputs)", ch),
+                ("master_none", "our master, no recording", ch),
+                ("floor_fmpy_calls", "fmpy high-level setReal/doStep/getReal loop", ch)]
+        ext = results.get("external", {})
+        rows += [("fmpy_simulate_ssp", "fmpy.ssp simulate_ssp (records in a list)", ext),
+                 ("libcosim_file_observer", "libcosim, file observer (CSV)", ext),
+                 ("libcosim_no_observer", "libcosim, no observer", ext)]
+        for key, label, source in rows:
+            e = source.get(key)
+            if e is None:
+                continue
+            if "steps_per_s" not in e:
+                lines.append(f"  {label:<52s}failed: {' '.join(e.get('error', []))[:80]}")
+                continue
+            lines.append(f"  {label:<52s}{_fmt(e['steps_per_s']):>12s}{e['steps_per_s'] / floor * 100:11.1f} %")
+        costs = ch["call_costs_s"]
+        lines.append("  one call into a Lag FMU (pythonfmu): " + ", ".join(
+            f"{name} {seconds * 1e6:.2f} us" for name, seconds in costs.items()))
+        lines.append("")
+    mem = results.get("memory")
+    if mem and "long_run" in mem:
+        run = mem["long_run"]
+        traced = ", ".join(f"{r['simulated_s']:g} s: {r['tracemalloc_peak_bytes'] / 1e3:.0f} kB"
+                           for r in mem["traced_runs"])
+        lines += [f"Memory: {run['simulated_s'] / 3600:g} h of the chain ({run['steps']} steps, {run['rows_written']} "
+                  f"rows, {run['csv_bytes'] / 1e6:.1f} MB CSV) through our master with CSV recording, "
+                  f"{run['wall_s']:.1f} s",
+                  f"  max RSS {mem['maxrss_before_bytes'] / 1e6:.1f} MB after a 10 s run, "
+                  f"{mem['maxrss_after_bytes'] / 1e6:.1f} MB after the hour (growth "
+                  f"{mem['maxrss_growth_bytes'] / 1e3:.0f} kB; current RSS {_mb(mem.get('rss_before_bytes'))} "
+                  f"before, {_mb(mem.get('rss_after_bytes'))} after; all rows as an array would be "
+                  f"{mem['all_rows_as_array_bytes'] / 1e6:.1f} MB, one block is {mem['block_bytes'] / 1e3:.0f} kB)",
+                  f"  tracemalloc peak of Python allocations while recording: {traced}", ""]
+    elif mem:
+        lines += [f"Memory: failed: {mem.get('error')}", ""]
+    lines.append("Targets")
+    for t in results["targets"]:
+        lines.append(f"  [{'met' if t['met'] else 'NOT MET'}] {t['target']}: {t['value']} {t['unit']}")
+    return "\n".join(lines)
+
+
+def write_chain_ssp(lag_fmu, path):
+    """The chain's ``.ssp``, written with the project's SSP writer."""
+    return chain.write_chain_ssp(lag_fmu, path)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=5, help="measured runs per variant, after a warm-up (>= 3)")
+    parser.add_argument("--quick", action="store_true", help="3 repeats, a 6-minute instead of 1-hour memory run")
+    parser.add_argument("--hours", type=float, default=1.0, help="simulated hours of the memory run")
+    parser.add_argument("--no-external", action="store_true", help="skip fmpy simulate_ssp and libcosim")
+    parser.add_argument("--no-ledges", action="store_true")
+    parser.add_argument("--no-memory", action="store_true")
+    parser.add_argument("--out", default=str(HERE / "results.json"))
+    args = parser.parse_args(argv)
+    repeat = 3 if args.quick else max(3, args.repeat)
+    hours = 0.1 if args.quick else args.hours
+    results = {"machine": machine_info(), "repeat": repeat}
+    began = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="seavis_bench_") as tmp:
+        tmp = Path(tmp)
+        lag = chain.build_lag_fmu(tmp / "fmus")
+        ssp = write_chain_ssp(lag, tmp / "lag_chain.ssp")
+        print("chain: our master, FMI floor ...", file=sys.stderr, flush=True)
+        results["chain"] = bench_chain(lag, tmp, repeat)
+        if not args.no_external:
+            print("chain: fmpy simulate_ssp, libcosim ...", file=sys.stderr, flush=True)
+            results["external"] = bench_external(ssp, repeat, results["chain"]["lag3_y"])
+        if args.no_ledges:
+            results["ledges_skipped"] = "--no-ledges"
+        elif not LEDGES_SSP.exists():
+            results["ledges_skipped"] = f"{LEDGES_SSP.relative_to(ROOT)} missing: run `make fmus`"
+        else:
+            print("ledges: our master, direct loop, FMI floor ...", file=sys.stderr, flush=True)
+            results["ledges"] = bench_ledges(tmp / "ledges", repeat)
+        if not args.no_memory:
+            print(f"memory: {hours:g} h recorded run ...", file=sys.stderr, flush=True)
+            results["memory"] = bench_memory(lag, tmp, hours, [30.0, 120.0])
+    results["load_average_end"] = _load()
+    results["benchmark_wall_s"] = round(time.perf_counter() - began, 1)
+    results["targets"] = targets(results)
+    text = report(results)
+    print(text)
+    Path(args.out).write_text(json.dumps(results, indent=2, default=str) + "\n")
+    print(f"\nwrote {args.out} ({results['benchmark_wall_s']} s)")
+
+
+if __name__ == "__main__":
+    main()
