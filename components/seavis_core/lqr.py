@@ -65,8 +65,8 @@ TABLE_FILE = "lqr_gains.json"
 
 
 @dataclass
-class LQRParameters:
-    """Run-time parameters of the scheduled LQR (SI units)."""
+class ControllerParameters:
+    """Run-time parameters shared by the scheduled LQR and PID (SI units)."""
 
     start_time: float = param(1.0, "s", "controller switched on at this time (after the speed ramp); outputs 0 before")
     enable_speed: float = param(0.5, "m/s", "below this flow speed the outputs are 0 and the integrators frozen; "
@@ -90,6 +90,10 @@ class LQRParameters:
             raise ParameterError("max_speed", f"must be >= enable_speed ({self.enable_speed!r} m/s), "
                                               f"got {self.max_speed!r}")
         return self
+
+
+class LQRParameters(ControllerParameters):
+    """Run-time parameters of the scheduled LQR (SI units); see :class:`ControllerParameters`."""
 
 
 class GainSchedule:

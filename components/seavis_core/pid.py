@@ -28,13 +28,9 @@ U, exactly like the LQR (:class:`seavis_core.lqr.GainSchedule`).
 """
 
 import json
-from dataclasses import dataclass, fields
 
-from .errors import ParameterError, require_finite, require_non_negative, require_positive
-from .lqr import GainSchedule, check_speed_range
-from .flap_angles import FlapAngleModel, check_flap_angle_source
-from .parameters import param
-from .units import DEG
+from .flap_angles import FlapAngleModel
+from .lqr import ControllerParameters, GainSchedule, check_speed_range
 
 #: Identifier of the table format written by :mod:`seavis_core.pid_design`.
 TABLE_FORMAT = "seavis-pid-gains/2"
@@ -42,32 +38,8 @@ TABLE_FORMAT = "seavis-pid-gains/2"
 TABLE_FILE = "pid_gains.json"
 
 
-@dataclass
-class PIDParameters:
-    """Run-time parameters of the scheduled PID (SI units); same meaning as the LQR's."""
-
-    start_time: float = param(1.0, "s", "controller switched on at this time (after the speed ramp); outputs 0 before")
-    enable_speed: float = param(0.5, "m/s", "below this flow speed the outputs are 0 and the integrators frozen; "
-                                            "must be covered by the gain table")
-    max_speed: float = param(5.0, "m/s", "highest flow speed of the operating range; the gain table must cover it")
-    flap_limit: float = param(20.0 * DEG, "rad", "saturation of every commanded flap deflection (symmetric)")
-    flap_angle_source: str = param("model", None, "flap angles fed back: 'model' (the controller's own copy of "
-                                                  "the servo model; ICD connectors only) or 'sensors' (the "
-                                                  "inputs delta_*_meas)")
-
-    def validate(self):
-        """Raise :class:`~seavis_core.errors.ParameterError` naming the first bad value."""
-        for f in fields(self):
-            if f.type is not str and f.type != "str":
-                require_finite(f.name, getattr(self, f.name))
-        require_non_negative("start_time", self.start_time)
-        require_positive("enable_speed", self.enable_speed)
-        require_positive("flap_limit", self.flap_limit)
-        check_flap_angle_source(self.flap_angle_source)
-        if self.max_speed < self.enable_speed:
-            raise ParameterError("max_speed", f"must be >= enable_speed ({self.enable_speed!r} m/s), "
-                                              f"got {self.max_speed!r}")
-        return self
+class PIDParameters(ControllerParameters):
+    """Run-time parameters of the scheduled PID (SI units): the LQR's, see :class:`ControllerParameters`."""
 
 
 def load_pid_table(path):

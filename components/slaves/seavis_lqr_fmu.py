@@ -8,39 +8,25 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 for _module in [m for m in sys.modules if m.split(".")[0] in ("seavis_core", "seavis_slavekit")]:
     del sys.modules[_module]
+# pythonfmu 0.7 drops one reference to these globals per instantiation: this one covers the first,
+# SeaVisSlave takes one per instance for the next (seavis_slavekit._hold_slave_module_globals).
+_GLOBALS_HELD = [globals()]
 
-from seavis_slavekit import SeaVisSlave
+from seavis_slavekit import ControllerSlave
 
 from seavis_core.lqr import (CONTROLLER_INPUTS, CONTROLLER_OUTPUTS, TABLE_FILE, LQRController, LQRParameters,
                              load_gain_table)
 
 
-class LQR(SeaVisSlave):
+class LQR(ControllerSlave):
     """Scheduled LQR (paper Sec. IV); gains from the build-time table ``resources/lqr_gains.json``."""
 
     description = ("SeaVis gain-scheduled LQR (paper Sec. IV): inner discrete LQR with the paper's Q, R on the "
                    "vehicle, servo and command delay, fed back the flap angles of its own servo model (or the Hall "
-                   "sensors, flap_angle_source); outer altitude PI with "
-                   "seabed-rate feedforward giving the depth-rate/pitch reference; conditional-integration "
-                   "anti-windup; gains interpolated in U; 50 Hz")
-
-    def __init__(self, **kwargs):
-        super().__init__(**kwargs)
-        self.add_parameters(LQRParameters)
-        for name, unit, description in CONTROLLER_INPUTS:
-            self.add_input(name, unit, description)
-        for name, unit, description in CONTROLLER_OUTPUTS:
-            self.add_output(name, unit, description, discrete=True)
-        self.controller = None
-
-    def build_core(self):
-        params = self.parameter_values(LQRParameters)
-        table = load_gain_table(os.path.join(self.resources, TABLE_FILE))
-        self.controller = LQRController(table, params)
-
-    def do_step(self, current_time, step_size):
-        self.u_port, self.u_stbd, self.u_tail = self.controller.update(
-            current_time, step_size, self.altitude_meas, self.z_dot_meas, self.phi_meas, self.theta_meas,
-            self.p_meas, self.q_meas, self.U, self.altitude_ref,
-            self.delta_port_meas, self.delta_stbd_meas, self.delta_tail_meas)
-        return True
+                   "sensors, flap_angle_source); outer altitude PI with seabed-rate feedforward giving the "
+                   "depth-rate/pitch reference; conditional-integration anti-windup; gains interpolated in U; 50 Hz")
+    parameters_class = LQRParameters
+    core_class = LQRController
+    table_file = TABLE_FILE
+    load_table = staticmethod(load_gain_table)
+    inputs, outputs = CONTROLLER_INPUTS, CONTROLLER_OUTPUTS

@@ -20,6 +20,8 @@ accessors on plain attributes take the fast path; any other list goes through
 pythonfmu's methods, so values, types and errors are the same.
 """
 
+import os
+import sys
 from operator import attrgetter
 from xml.etree.ElementTree import Element, SubElement
 
@@ -39,6 +41,25 @@ def _is_default_accessor(function):
     return getattr(function, "__qualname__", "") in ("Fmi2Slave.register_variable.<locals>.<lambda>",)
 
 
+def _hold_slave_module_globals(slave_class):
+    """Take one reference to the slave script's module globals, for the one pythonfmu drops.
+
+    pythonfmu 0.7's binary looks the slave class up at every instantiation
+    (``findClass`` in PySlaveInstance.cpp) and ends with ``Py_DECREF`` on the
+    module's ``__dict__``, a borrowed reference. Each instance thus takes one
+    reference the dict does not have: a few instantiations in one process (two
+    runs of a system, a campaign worker) free the dict under the live module
+    and the interpreter crashes later, in the garbage collector. One reference
+    per instance, held for the life of the process, balances the next lookup
+    (each slave script holds one more for the first). The list lives on
+    pythonfmu's ``Fmi2Slave``, which no SeaVis script ever re-imports.
+    """
+    module = sys.modules.get(slave_class.__module__)
+    if module is not None:
+        Fmi2Slave.__dict__.get("_seavis_held_globals") or setattr(Fmi2Slave, "_seavis_held_globals", [])
+        Fmi2Slave._seavis_held_globals.append(vars(module))
+
+
 class SeaVisSlave(Fmi2Slave):
     """pythonfmu slave with unit declarations and named parameter errors."""
 
@@ -48,6 +69,7 @@ class SeaVisSlave(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
+        _hold_slave_module_globals(type(self))
         self._unit_of = {}
         self._real_getters = {}  # tuple of value references -> (attrgetter or None, single value?)
         self._real_setters = {}  # tuple of value references -> attribute name(s), or None (pythonfmu's path)
@@ -213,3 +235,38 @@ class SeaVisSlave(Fmi2Slave):
             if unit in DEFAULT_DISPLAY_UNIT:
                 real.set("displayUnit", DEFAULT_DISPLAY_UNIT[unit])
         return root
+
+
+class ControllerSlave(SeaVisSlave):
+    """Base of the LQR and PID slaves: the ICD controller connectors, a build-time gain table, a 50 Hz core.
+
+    Subclasses set ``parameters_class``, ``core_class``, ``table_file`` (in the
+    FMU's resources), ``load_table`` (a staticmethod), ``inputs`` and ``outputs``; the cores share one ``update``
+    signature, so one FMU replaces the other in an SSP.
+    """
+
+    parameters_class = core_class = table_file = load_table = None
+    #: ``seavis_core.lqr.CONTROLLER_INPUTS`` / ``CONTROLLER_OUTPUTS``, set by the subclass's script. Not imported
+    #: here: an import at instantiation could resolve ``seavis_core`` to another FMU's (deleted) copy.
+    inputs = outputs = ()
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.add_parameters(self.parameters_class)
+        for name, unit, description in self.inputs:
+            self.add_input(name, unit, description)
+        for name, unit, description in self.outputs:
+            self.add_output(name, unit, description, discrete=True)
+        self.controller = None
+
+    def build_core(self):
+        params = self.parameter_values(self.parameters_class)
+        table = self.load_table(os.path.join(self.resources, self.table_file))
+        self.controller = self.core_class(table, params)
+
+    def do_step(self, current_time, step_size):
+        self.u_port, self.u_stbd, self.u_tail = self.controller.update(
+            current_time, step_size, self.altitude_meas, self.z_dot_meas, self.phi_meas, self.theta_meas,
+            self.p_meas, self.q_meas, self.U, self.altitude_ref,
+            self.delta_port_meas, self.delta_stbd_meas, self.delta_tail_meas)
+        return True
