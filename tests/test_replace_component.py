@@ -23,8 +23,10 @@ from orchestrator.interop import export_system
 from orchestrator.report import load_series
 from orchestrator.runner import run_system
 from orchestrator.scenarios import build_system
+from orchestrator.system import Connection
 from orchestrator.ssp import read_system, validate_system
 
+DEG = np.pi / 180
 SERVO_INPUTS = ("u_port", "u_stbd", "u_tail")
 SERVO_OUTPUTS = ("delta_port", "delta_stbd", "delta_tail", "pwm_port", "pwm_stbd", "pwm_tail")
 
@@ -42,6 +44,11 @@ def with_servos(fmu_dir, servo_fmu, name="ledges_ideal_servo"):
     servos.fmu = servo_fmu
     servos.source = f"resources/{servo_fmu.name}"
     servos.parameters = {}
+    # Not our servo: the controller feeds back the measured flap angles, not its model of our servos
+    # (docs/INTEROP.md, "Other servos").
+    system.component("controller").parameters["flap_angle_source"] = "sensors"
+    for flap in ("port", "stbd", "tail"):
+        system.connections.append(Connection("sensors", f"delta_{flap}_meas", "controller", f"delta_{flap}_meas"))
     system.name = name
     return system
 
@@ -98,7 +105,8 @@ def test_the_vehicle_still_follows_the_seabed(run):
     settled = t >= 3.0
     rms, rms_holding = np.sqrt(np.mean(error[settled] ** 2)), np.sqrt(np.mean(holding[settled] ** 2))
     assert rms < 0.7 * rms_holding, (rms, rms_holding)
-    assert np.abs(error).max() < 1.6
+    assert np.abs(error).max() < 1.02  # below the ledge height, as with our servos
+    assert np.max(np.abs(series["vehicle.phi"])) < 5 * DEG and np.max(np.abs(series["vehicle.theta"])) < 5 * DEG
     # by the end of each flat it has taken up more than half of the seabed change before it
     seabed = series["environment.seabed_depth"]
     for end, previous in ((13.0, 1.0), (21.0, 13.0), (25.0, 21.0)):

@@ -12,7 +12,7 @@ alongside an outer depth reference tracking loop"; docs/CONTROLLERS.md):
   exchange (the servos' duty update at t_k sees the command of t_k − Ts).
   State of the design model (:func:`design_model`, 12 states):
   ``[x (6), δ (3), d (3)]`` with x = [z, ż, φ, φ̇, θ, θ̇], δ the flap angles
-  (measured by the Hall sensors) and d the command the servos currently act on
+  (predicted by the controller's servo model, or the Hall sensors) and d the command the servos currently act on
   (the controller's previous output). Weights: Q on x, 0 on δ and d, R on u.
   The LQR regulates the deviation from a reference trajectory
   ``x_r = [z_r, ż_r, 0, 0, θ_r, θ̇_r]`` with ``δ_r = u_r``: all six of the

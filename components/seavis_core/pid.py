@@ -4,14 +4,16 @@ Plain Python, no numpy, for the 50 Hz ``do_step``. Three decoupled PID
 channels produce *acceleration demands* v = [z̈, φ̈, θ̈] (SI: m/s², rad/s²,
 rad/s²); an allocation matrix T(U), derived from our model's control
 effectiveness at build time (:mod:`seavis_core.pid_design`), maps them to
-flap demands, and a proportional flap-angle loop on the Hall-sensor readings
-drives the servos. Per step of length ``dt``:
+flap demands, and a proportional flap-angle loop on the flap angles drives
+the servos. Per step of length ``dt``:
 
     e   = [e_z, φ, θ]          e_z = altitude_ref − altitude (= z − z_target; φ, θ references 0)
     ė   = [ż, p, q]            derivative on the measurement (p, q stand for φ̇, θ̇ at level flight)
     I_i ← 0                    when e_i changes sign (the paper's baseline: no other anti-windup)
     v_i = −(K_P,i e_i + K_I,i I_i + K_D,i ė_i),   then   I_i ← I_i + e_i dt
-    v_z ← sat(v_z, ±v_max(U))  (the altitude channel alone moves no flap more than the table's share)
+    v_z ← sat(v_z, ±v_max(U))  (the altitude channel alone moves no flap more than the table's share
+                               and induces no steady pitch above the LQR's pitch-reference limit, 4.4°;
+                               the latter binds from 2 m/s)
     u   = sat((1 + k_f)·T(U) v − k_f·δ_meas, ±flap_limit)
 
 The flap-angle loop (gain k_f, ``flap_loop_gain``) is what lets a PID hold the

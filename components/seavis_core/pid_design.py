@@ -7,7 +7,7 @@ a demand v = [z̈, φ̈, θ̈] becomes the flap demands T(U) v. At 5 m/s a pure 
 demand gives antisymmetric forward flaps and no tail, a pure pitch demand
 mostly tail (see tests/test_pid.py and docs/CONTROLLERS.md for T).
 
-Flap-angle loop. u = (1 + k_f)·T v − k_f·δ_meas (Hall sensors), with
+Flap-angle loop. u = (1 + k_f)·T v − k_f·δ_meas (flap angles: servo model or Hall sensors), with
 :data:`FLAP_LOOP_GAIN`: the discrete loop servo + one-step command delay +
 this gain has its poles at z² − (1 − a)z + a·k_f = 0, a = Ts/τ_s; k_f = 8 puts
 them at damping 0.59, time constant 0.04 s (:func:`flap_loop_poles`). Without
@@ -56,7 +56,7 @@ from .lqr_design import DEFAULT_SPEEDS, SAMPLE_TIME, SENSOR_DELAY, design_model,
 from .pid import TABLE_FORMAT, PIDController
 from .units import DEG
 
-#: Gain of the flap-angle loop on the Hall-sensor readings [1].
+#: Gain of the flap-angle loop [1].
 FLAP_LOOP_GAIN = 8.0
 #: Largest flap deflection the altitude channel alone may ask for [rad].
 ALTITUDE_FLAP_SHARE = 10.0 * DEG
@@ -75,7 +75,7 @@ SETTLING_BAND = 0.05
 TUNING_DURATION = 30.0
 #: Settling times of PID and LQR must agree within this [s].
 SETTLING_TOLERANCE = 0.25
-#: Bisection bracket for the altitude scale factor.
+#: Range of the altitude scale factor scanned by :func:`tune`.
 SCALE_BRACKET = (0.25, 1.0)
 #: Scales tried by :func:`tune`, geometrically spaced over the bracket.
 SCAN_POINTS = 25
@@ -195,6 +195,8 @@ def pid_table(scale, speeds=DEFAULT_SPEEDS, points=None, params=None):
         "demand_limit": [p["demand_limit"] for p in points],
         "flap_loop_gain": FLAP_LOOP_GAIN,
         "altitude_scale": float(scale),
+        # Margins of the loop-shaped gains themselves (altitude scale 1), before the tuning scale.
+        "loop_shaping_note": "margins of the loop-shaped gains at altitude scale 1, before altitude_scale",
         "loop_shaping": {name: {key: [p[name][key] if math.isfinite(p[name][key]) else None for p in points]
                                 for key in ("crossover", "phase_margin", "gain_margin")}
                          for name in ("altitude", "roll", "pitch")},
