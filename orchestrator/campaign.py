@@ -103,6 +103,7 @@ from pathlib import Path
 from typing import Dict, List, Optional, Tuple
 
 from .errors import InputError, Problem
+from .slave import set_extract_root
 from .system import System
 
 #: Name of the parameters varied per replicate by default.
@@ -589,6 +590,7 @@ def materialise(bundle):
     if systems is not None and all(Path(c.fmu).is_file() for s in systems for c in s.components):
         return systems
     base = _scratch_dir() / "fmus"
+    set_extract_root(_scratch_dir() / "extracted")
     systems = []
     for template in bundle.systems:
         components = []

@@ -8,6 +8,7 @@ skips fmpy's Python wrappers.
 """
 
 import math
+import os
 
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave, fmi2Real, fmi2ValueReference
@@ -186,6 +187,17 @@ class FmuSlave:
 
 
 _EXTRACTED = {}
+#: Folder the FMUs are extracted into (None: the system's temporary folder); see :func:`set_extract_root`.
+_EXTRACT_ROOT = None
+
+
+def set_extract_root(folder):
+    """Extract FMUs below ``folder`` from now on (e.g. a Dask worker's local directory, which Dask removes
+    even when it kills the worker process and no ``atexit`` handler runs)."""
+    global _EXTRACT_ROOT
+    _EXTRACT_ROOT = None if folder is None else str(folder)
+    if _EXTRACT_ROOT is not None:
+        os.makedirs(_EXTRACT_ROOT, exist_ok=True)
 
 
 def _extract_once(fmu_path):
@@ -195,7 +207,6 @@ def _extract_once(fmu_path):
     library each time (they cannot be unloaded safely, see :meth:`FmuSlave.close`).
     """
     import atexit
-    import os
     import shutil
     import tempfile
 
@@ -203,7 +214,7 @@ def _extract_once(fmu_path):
     key = (os.path.realpath(fmu_path), stat.st_size, stat.st_mtime_ns)
     folder = _EXTRACTED.get(key)
     if folder is None or not os.path.isdir(folder):
-        folder = tempfile.mkdtemp(prefix="seavis_fmu_")
+        folder = tempfile.mkdtemp(prefix="seavis_fmu_", dir=_EXTRACT_ROOT)
         atexit.register(shutil.rmtree, folder, True)
         extract(fmu_path, unzipdir=folder)
         _EXTRACTED[key] = folder

@@ -47,6 +47,7 @@ folder or ``.ssd`` given by the user, links inside it are followed (e.g.
 are refused all the same.
 """
 
+import atexit
 import math
 import re
 import shutil
@@ -571,6 +572,8 @@ def read_system(path, *, work_dir=None, fmu_dir=None, limits=DEFAULT_LIMITS, val
             created = Path(tempfile.mkdtemp(prefix="ssp_" if work_dir else "seavis_ssp_",
                                             dir=str(work_dir) if work_dir is not None else None))
             extract_archive(path, created, shown, limits)
+            if work_dir is None:  # the caller owns no folder: the FMUs must stay until the process ends
+                atexit.register(shutil.rmtree, str(created), True)
             base, ssd = created, created / SSD_NAME
             label, contained, ssd_display = (lambda rel: f"{shown} ({rel})"), True, f"{shown} ({SSD_NAME})"
             fmu_dir = None
