@@ -20,6 +20,7 @@ every instance is terminated and freed; :meth:`Execution.run` returns a
 
 import time as wallclock
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Optional
 
 from .algorithm import FixedStepAlgorithm, decimation_factor
@@ -216,8 +217,11 @@ class Execution:
                 self.initialize(stop_time)
             except RunError as error:  # the FMU refused its parameters: bad input, not a failed run
                 component = self.system.component(error.instance) if error.instance else None
-                raise InputError([Problem(component.fmu if component else self.system.name,
-                                          error.instance or "-", f"{error}; check its parameter values")]) from None
+                message = str(error)
+                if error.instance and message.startswith(f"{error.instance}: "):
+                    message = message[len(error.instance) + 2:]  # the element column names it already
+                raise InputError([Problem(_component_file(self.system, component), error.instance or "-",
+                                          f"{message}; check its parameter values")]) from None
             buffers = [s.output_values for s in self.slaves]
             for observer in self.observers:
                 observer.start(self.columns, buffers)
@@ -264,3 +268,13 @@ class Execution:
         """Terminate and free every instance."""
         for slave in self.slaves:
             slave.close()
+
+
+def _component_file(system, component):
+    """The file to name for a component's problem: ``ssp/ledges.ssp (resources/LQR.fmu)`` for an archive
+    (not the temporary folder it was unpacked into), else the FMU's path; the system's name without one."""
+    if component is None:
+        return system.name
+    if system.origin is not None and component.source and Path(system.origin).is_file():
+        return f"{system.origin} ({component.source})"
+    return component.fmu
