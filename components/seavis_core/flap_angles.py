@@ -53,3 +53,49 @@ class FlapAngleModel:
     def end(self, time, dt):
         """Advance the copy over the step ``[time, time + dt)``."""
         self.servos.step(dt, time)
+
+
+class FlapFeedbackController:
+    """Base of the LQR and PID cores: :meth:`update` supplies the flap angles their control law feeds back.
+
+    Subclasses set ``flap_model`` (a :class:`FlapAngleModel`, or None for
+    ``flap_angle_source = "sensors"``) and ``command`` (their last output), and
+    implement ``_control`` with the arguments of :meth:`update`.
+    """
+
+    flap_model = None
+    command = None
+
+    def update(self, time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref,
+               delta_port=0.0, delta_stbd=0.0, delta_tail=0.0):
+        """Commanded deflections for the step ``[time, time + dt)``.
+
+        Parameters
+        ----------
+        time, dt : float
+            Start of the step and its length [s].
+        altitude, z_dot : float
+            Measured height above the seabed [m] and depth rate [m/s].
+        phi, theta, p, q : float
+            Measured roll and pitch [rad] and body rates [rad/s].
+        U : float
+            Flow speed [m/s].
+        altitude_ref : float
+            Wanted height above the seabed [m].
+        delta_port, delta_stbd, delta_tail : float, optional
+            Measured flap angles [rad] (Hall sensors); used only with
+            ``flap_angle_source = "sensors"``.
+
+        Returns
+        -------
+        list of float
+            ``[u_port, u_stbd, u_tail]`` [rad], saturated (the :attr:`command` list).
+        """
+        model = self.flap_model
+        if model is None:
+            return self._control(time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref,
+                                 delta_port, delta_stbd, delta_tail)
+        delta = model.begin(self.command)
+        command = self._control(time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref, *delta)
+        model.end(time, dt)
+        return command

@@ -54,7 +54,7 @@ from bisect import bisect_right
 from dataclasses import dataclass, fields
 
 from .errors import ParameterError, require_finite, require_non_negative, require_positive
-from .flap_angles import FlapAngleModel, check_flap_angle_source
+from .flap_angles import FlapAngleModel, FlapFeedbackController, check_flap_angle_source
 from .parameters import param
 from .units import DEG
 
@@ -190,7 +190,7 @@ def check_speed_range(params, schedule):
                                           f"{schedule.highest!r} m/s)")
 
 
-class LQRController:
+class LQRController(FlapFeedbackController):
     """Cascaded LQR: outer altitude PI with terrain feedforward, reference shaping, inner LQR, anti-windup.
 
     Parameters
@@ -267,43 +267,9 @@ class LQRController:
             self._coefficients_dt = dt
         return self._seabed_a, self._seabed_lag, self._lead
 
-    def update(self, time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref,
-               delta_port=0.0, delta_stbd=0.0, delta_tail=0.0):
-        """Commanded deflections for the step ``[time, time + dt)``.
-
-        Parameters
-        ----------
-        time, dt : float
-            Start of the step and its length [s].
-        altitude, z_dot : float
-            Measured height above the seabed [m] and depth rate [m/s].
-        phi, theta, p, q : float
-            Measured roll and pitch [rad] and body rates [rad/s].
-        U : float
-            Flow speed [m/s].
-        altitude_ref : float
-            Wanted height above the seabed [m].
-        delta_port, delta_stbd, delta_tail : float, optional
-            Measured flap angles [rad] (Hall sensors); used only with
-            ``flap_angle_source = "sensors"``.
-
-        Returns
-        -------
-        list of float
-            ``[u_port, u_stbd, u_tail]`` [rad], saturated (the :attr:`command` list).
-        """
-        model = self.flap_model
-        if model is None:
-            return self._control(time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref,
-                                 delta_port, delta_stbd, delta_tail)
-        delta = model.begin(self.command)
-        command = self._control(time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref, *delta)
-        model.end(time, dt)
-        return command
-
     def _control(self, time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref,
                  delta_port, delta_stbd, delta_tail):
-        # The control law of :meth:`update`, with the flap angles to feed back.
+        # The control law (FlapFeedbackController.update supplies the flap angles).
         P = self.params
         command = self.command
         depth = self._depth

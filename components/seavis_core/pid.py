@@ -31,7 +31,7 @@ U, exactly like the LQR (:class:`seavis_core.lqr.GainSchedule`).
 
 import json
 
-from .flap_angles import FlapAngleModel
+from .flap_angles import FlapAngleModel, FlapFeedbackController
 from .lqr import ControllerParameters, GainSchedule, check_speed_range
 
 #: Identifier of the table format written by :mod:`seavis_core.pid_design`.
@@ -53,7 +53,7 @@ def load_pid_table(path):
     return table
 
 
-class PIDController:
+class PIDController(FlapFeedbackController):
     """Three PID channels, integrator reset on error sign change, allocation T(U), flap-angle loop, saturation.
 
     Parameters
@@ -100,24 +100,9 @@ class PIDController:
         self._last_error = [0.0, 0.0, 0.0]
         self.active = False
 
-    def update(self, time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref,
-               delta_port=0.0, delta_stbd=0.0, delta_tail=0.0):
-        """Commanded deflections for the step ``[time, time + dt)``.
-
-        Same arguments and return value as :meth:`seavis_core.lqr.LQRController.update`.
-        """
-        model = self.flap_model
-        if model is None:
-            return self._control(time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref,
-                                 delta_port, delta_stbd, delta_tail)
-        delta = model.begin(self.command)
-        command = self._control(time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref, *delta)
-        model.end(time, dt)
-        return command
-
     def _control(self, time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref,
                  delta_port, delta_stbd, delta_tail):
-        # The control law of :meth:`update`, with the flap angles to feed back.
+        # The control law (FlapFeedbackController.update supplies the flap angles).
         P = self.params
         command = self.command
         if time < P.start_time - 1e-9 or U < P.enable_speed:

@@ -55,7 +55,6 @@ The ``pwm_*`` output of the FMU is the *applied* duty d' (after the remap), the
 signal the motor actually receives; it is 0 when the flap is holding.
 """
 
-import math
 from dataclasses import dataclass, fields
 
 from .errors import ParameterError, require_finite, require_non_negative, require_positive
