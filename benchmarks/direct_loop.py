@@ -14,7 +14,6 @@ into the same interpreter.
 """
 
 import importlib.util
-import json
 import sys
 import tempfile
 import time

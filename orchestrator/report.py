@@ -17,7 +17,6 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
 
 from .display import DISPLAY_ANGLE_UNIT, to_display_angle  # noqa: E402
 from .metrics import FLAPS, altitude_error  # noqa: E402

@@ -10,6 +10,9 @@ import sys
 from pathlib import Path
 
 import pytest
+# Imported when pytest starts, before any FMU runs in this process: an FMU's own copy of pythonfmu
+# (in its resources) would otherwise be the `pythonfmu` that builds the test FMUs, and it has no binaries.
+from pythonfmu.builder import FmuBuilder
 
 ROOT = Path(__file__).resolve().parents[1]
 FMU_NAMES = ("Environment", "ROTV", "Sensors", "Servos", "LQR", "PID")
@@ -47,8 +50,6 @@ def ssp_dir(fmu_dir, tmp_path_factory):
 @pytest.fixture(scope="session")
 def test_fmus(tmp_path_factory):
     """Build the small test FMUs (Lag, Faulty) once: ``{name: path}``."""
-    from pythonfmu.builder import FmuBuilder
-
     dest = tmp_path_factory.mktemp("test_fmus")
     paths = {}
     for script, name in (("seavis_test_lag.py", "Lag"), ("seavis_test_faulty.py", "Faulty")):

@@ -10,7 +10,7 @@ import pytest
 
 from orchestrator import paper
 from orchestrator.cli import main
-from orchestrator.paper import (FAILS, HOLDS, MEASUREMENT_ERROR, NOT_COMPARABLE, EXPERIMENTS, Experiment, Run,
+from orchestrator.paper import (FAILS, HOLDS, MEASUREMENT_ERROR, NOT_COMPARABLE, EXPERIMENTS, Run,
                                 evaluate, step_responses)
 from orchestrator.report import load_series
 from orchestrator.runner import run_system
