@@ -2,9 +2,10 @@
 
 pythonfmu 0.7's binary drops one reference to the slave script's module
 globals at every instantiation (seavis_slavekit._hold_slave_module_globals).
-Unbalanced, a handful of instances frees the dict under the live module: the
-next instantiation fails ("module has no attribute ''") or the interpreter
-crashes in the garbage collector. The check runs in a child process, so a crash
+Unbalanced, our method-less slave scripts lose their globals at the second
+instance in a process: the instantiation fails ("module has no attribute ''")
+or the interpreter crashes in the garbage collector (the test fails both ways
+without the balancing references). The check runs in a child process, so a crash
 is a failed test, not a dead test session.
 """
 

@@ -44,20 +44,25 @@ def _is_default_accessor(function):
 def _hold_slave_module_globals(slave_class):
     """Take one reference to the slave script's module globals, for the one pythonfmu drops.
 
-    pythonfmu 0.7's binary looks the slave class up at every instantiation
-    (``findClass`` in PySlaveInstance.cpp) and ends with ``Py_DECREF`` on the
-    module's ``__dict__``, a borrowed reference. Each instance thus takes one
-    reference the dict does not have: a few instantiations in one process (two
-    runs of a system, a campaign worker) free the dict under the live module
-    and the interpreter crashes later, in the garbage collector. One reference
-    per instance, held for the life of the process, balances the next lookup
-    (each slave script holds one more for the first). The list lives on
-    pythonfmu's ``Fmi2Slave``, which no SeaVis script ever re-imports.
+    pythonfmu 0.7's binary finds the slave class at every instantiation by
+    re-executing the script (``findClass`` in PySlaveInstance.cpp) and ends
+    with ``Py_DECREF`` on the module's ``__dict__``, a borrowed reference. A
+    script whose classes define methods hides this: each re-execution leaves
+    new functions that hold the dict. Ours define none (their code lives in
+    this module), so the dict would lose a reference per instance and be freed
+    under the live module at the second instantiation in a process: "module
+    has no attribute ''", or a crash later in the garbage collector. One
+    reference per instance balances the next lookup (each slave script holds
+    one more for the first). The list lives on pythonfmu's ``Fmi2Slave``,
+    which no SeaVis script re-imports.
     """
     module = sys.modules.get(slave_class.__module__)
-    if module is not None:
-        Fmi2Slave.__dict__.get("_seavis_held_globals") or setattr(Fmi2Slave, "_seavis_held_globals", [])
-        Fmi2Slave._seavis_held_globals.append(vars(module))
+    if module is None:
+        return
+    held = Fmi2Slave.__dict__.get("_seavis_held_globals")
+    if held is None:
+        held = Fmi2Slave._seavis_held_globals = []
+    held.append(vars(module))
 
 
 class SeaVisSlave(Fmi2Slave):
