@@ -108,8 +108,13 @@ def test_results_folder_has_run_info_metrics_and_report(ledges_run):
     kinds = [segment["kind"] for segment in metrics["segments"]]
     assert "slope up" in kinds and "ledge down" in kinds
     for segment in metrics["segments"]:
-        assert segment["max_abs_altitude_error_m"] >= segment["rms_altitude_error_m"] >= 0
-        assert segment["total_variation_delta_tail_rad"] >= 0
+        assert segment["max_abs_altitude_error_m"] >= segment["rms_altitude_error_m"] > 0
+    by_name = {segment["name"]: segment for segment in metrics["segments"]}
+    # the ledge makes the error and the flaps peak, far above the settled flat before it
+    ledge, flat = by_name["ledge down"], by_name["flat 2"]
+    assert ledge["max_abs_altitude_error_m"] > 10 * flat["max_abs_altitude_error_m"]
+    assert ledge["max_abs_delta_tail_rad"] > 3 * flat["max_abs_delta_tail_rad"]
+    assert ledge["total_variation_delta_tail_rad"] > 0
     html = (out / "report.html").read_text()
     assert html.count("<svg") >= 4 and "Metrics per terrain segment" in html
     assert "http://" not in html.replace("http://www.w3.org", "")  # self-contained: no external loads
