@@ -71,7 +71,6 @@ class DirectLedges:
         ctl = by_name["controller"]
         srv_p = dict(by_name["servos"].parameters)
         self.controller_steps = round((ctl.step_size or self.h) / self.h)
-        self.controller_dt = self.controller_steps * self.h  # as the master computes it
         kind = Path(ctl.source or str(ctl.fmu)).stem
         self.kind = kind
         if kind == "LQR":
@@ -140,7 +139,7 @@ class DirectLedges:
         stop_time = self.system.stop_time if stop_time is None else stop_time
         h, t0 = self.h, self.t0
         n_steps = int(round((stop_time - t0) / h))
-        n_ctl, ctl_dt = self.controller_steps, self.controller_dt
+        n_ctl = self.controller_steps
         # Initialisation in SSD order, each seeing the outputs of those before it (docs/MASTER.md).
         env = c.environment.EnvironmentModel(self._env_params)
         U, seabed, aref, Fh, Mr, Mp = env.outputs(0.0, 0.0)  # vehicle.x is still its buffer's 0.0
@@ -174,17 +173,21 @@ class DirectLedges:
         if record:
             rows.append(row(t0))
         began = time.perf_counter()
+        def time_at(k):
+            return (n0 + k * dd) / pp if ticks else round(t0 + k * h, 12)
+
         for k in range(n_steps):
-            t = (n0 + k * dd) / pp if ticks else round(t0 + k * h, 12)
+            t = time_at(k)
+            dt = time_at(k + 1) - t  # step sizes t_{k+n} - t_k, as the master passes them
             # Every due component reads the values of t_k (Jacobi) and steps ...
-            e_new = env_outputs(t + h - t0, x)
+            e_new = env_outputs(t + dt - t0, x)
             vehicle.inputs = [U, dport, dstbd, dtail, Fh, Mr, Mp]
-            v_state = vehicle_step(h)
+            v_state = vehicle_step(dt)
             v_out = vehicle_outputs()
             s_new = measure(z, z_dot, phi, theta, p, q, a_z, seabed, dport, dstbd, dtail)
             c_due = k % n_ctl == 0
             if c_due:
-                c_new = update(t, ctl_dt, *arguments(
+                c_new = update(t, time_at(k + n_ctl) - t, *arguments(
                     (U, seabed, aref, Fh, Mr, Mp),
                     (m_alt, m_depth, m_zdot, m_phi, m_theta, m_p, m_q, m_az, m_dport, m_dstbd, m_dtail),
                     (x, z, z_dot, w, phi, theta, p, q, a_z),
@@ -192,7 +195,7 @@ class DirectLedges:
             commands[0] = u_port
             commands[1] = u_stbd
             commands[2] = u_tail
-            bank_step(h, t)
+            bank_step(dt, t)
             # ... then the new values are what tick k + 1 sees.
             U, seabed, aref, Fh, Mr, Mp = e_new
             x, z, w, phi, p, theta, q = v_state
@@ -203,7 +206,7 @@ class DirectLedges:
             dport, dstbd, dtail = angles
             pwm_port, pwm_stbd, pwm_tail = duties
             if record:
-                rows.append(row((n0 + (k + 1) * dd) / pp if ticks else round(t0 + (k + 1) * h, 12)))
+                rows.append(row(time_at(k + 1)))
         return n_steps, time.perf_counter() - began, rows
 
 

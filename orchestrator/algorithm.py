@@ -3,7 +3,9 @@
 Time advances in base steps ``h`` (the SSD's ``osp:FixedStepAlgorithm``).
 Each slave has a decimation factor ``n = step_size / h`` (its
 ``osp:StepSizeHint``, a whole multiple of ``h``) and steps at base ticks
-``k`` with ``k % n == 0``, over ``n·h``. Between its steps a slave's outputs
+``k`` with ``k % n == 0``, over ``t_{k+n} − t_k`` (about ``n·h``; the
+difference of the rounded time points, so that ``t_k + dt`` is exactly the
+next point, as libcosim does). Between its steps a slave's outputs
 hold. Order of exchange at every base tick ``k`` (time ``t_k = t0 + k·h``):
 
 1. every slave due at ``k`` receives its inputs from the output buffers as
@@ -232,7 +234,7 @@ class FixedStepAlgorithm:
                 f"c{i}": slave._component, f"set{i}": slave._set_real, f"do{i}": slave._do_step,
                 f"get{i}": slave._get_real, f"ir{i}": slave._input_refs, f"iv{i}": slave.input_values,
                 f"or{i}": slave._output_refs, f"ov{i}": slave.output_values, f"fail{i}": slave._fail,
-                f"nonfinite{i}": slave._raise_non_finite, f"h{i}": self.decimations[i] * self.base_step,
+                f"nonfinite{i}": slave._raise_non_finite,
                 f"ivm{i}": values(slave.input_values), f"ovm{i}": values(slave.output_values),
             })
 
@@ -240,9 +242,19 @@ class FixedStepAlgorithm:
         if gather is not None:
             namespace.update(take=gather[0], OUT=gather[1], GATHER=gather[2], IN=gather[3])
 
+        if self._ticks is not None:
+            namespace["N0"], namespace["D"], namespace["P"] = self._ticks
+            time_of = "(N0 + {k} * D) / P"
+        else:
+            namespace["T0"], namespace["H"] = self.start_time, self.base_step
+            time_of = f"round(T0 + {{k}} * H, {TIME_DECIMALS})"
+
         def body(due, indent):
             pad = " " * indent
             lines = []
+            # Step sizes t_{k+n} - t_k (libcosim's convention): t + dt is exactly the next point of the slave.
+            for n in sorted({self.decimations[i] for i in due}):
+                lines.append(f"{pad}dt{n} = {time_of.format(k=f'(k + {n})')} - t")
             if gather is not None:
                 # Every input of every slave at once (those not due are set again before their next step).
                 lines.append(f'{pad}take(OUT, GATHER, out=IN, mode="clip")')
@@ -255,7 +267,8 @@ class FixedStepAlgorithm:
                 if n_in:
                     lines.append(f"{pad}if (s := set{i}(c{i}, ir{i}, {n_in}, iv{i})) > 1: "
                                  f"fail{i}('fmi2SetReal', s, None)")
-                lines.append(f"{pad}if (s := do{i}(c{i}, t, h{i}, 1)) > 1: fail{i}('fmi2DoStep', s, t)")
+                lines.append(f"{pad}if (s := do{i}(c{i}, t, dt{self.decimations[i]}, 1)) > 1: "
+                             f"fail{i}('fmi2DoStep', s, t)")
             for i in due:
                 n_out = slaves[i]._n_outputs
                 if not n_out:
@@ -267,12 +280,6 @@ class FixedStepAlgorithm:
                 lines.append(f"{pad}if v - v != 0.0: nonfinite{i}()  # NaN or ±inf somewhere")
             return lines or [f"{pad}pass"]
 
-        if self._ticks is not None:
-            namespace["N0"], namespace["D"], namespace["P"] = self._ticks
-            time_of = "(N0 + {k} * D) / P"
-        else:
-            namespace["T0"], namespace["H"] = self.start_time, self.base_step
-            time_of = f"round(T0 + {{k}} * H, {TIME_DECIMALS})"
         lines = ["def step():",
                  '    """Advance one base step; return the new time."""',
                  "    k = algorithm.tick",
@@ -301,13 +308,13 @@ class FixedStepAlgorithm:
             namespace["PERIOD"] = self._period
             dispatch = [None] * self._period
             for j, (due, phases) in enumerate(ordered):
-                group = [f"def group{j}(t):"] + body(due, 4)
+                group = [f"def group{j}(t, k):"] + body(due, 4)
                 prelude.append("\n".join(group) + "\n")
                 exec(compile(prelude[-1], f"<FixedStepAlgorithm tick group {j}>", "exec"), namespace)
                 for phase in phases:
                     dispatch[phase] = namespace[f"group{j}"]
             namespace["GROUPS"] = tuple(dispatch)
-            lines.append("    GROUPS[k % PERIOD](t)")
+            lines.append("    GROUPS[k % PERIOD](t, k)")
         lines += ["    algorithm.tick = k + 1",
                   f"    return {time_of.format(k='(k + 1)')}"]
         text = "\n".join(lines) + "\n"

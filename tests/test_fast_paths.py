@@ -169,6 +169,7 @@ def multirate_chain(test_fmus, hints, stop):
 
 
 def jacobi_reference(hints, taus, steps, h=0.005):
+    """The exact recurrence: slave i steps at ticks k % n_i == 0 over t_{k+n_i} - t_k (t_k = k*h rounded)."""
     n = [1 if hint is None else round(hint / h) for hint in hints]
     y = [0.0] * len(n)
     rows = [list(y)]
@@ -177,7 +178,8 @@ def jacobi_reference(hints, taus, steps, h=0.005):
         for i, ni in enumerate(n):
             if k % ni == 0:
                 u = 1.0 if i == 0 else old[i - 1]
-                y[i] = u + (old[i] - u) * math.exp(-(ni * h) / taus[i])
+                dt = round((k + ni) * h, 12) - round(k * h, 12)
+                y[i] = u + (old[i] - u) * math.exp(-dt / taus[i])
         rows.append(list(y))
     return np.array(rows)
 
@@ -197,7 +199,7 @@ def test_compiled_ticks_follow_the_multirate_jacobi_recurrence(test_fmus, hints)
         assert np.array_equal(series[f"lag{i}.y"], expected[:, i]), i
     assert np.array_equal(series["time"], [execution.algorithm.time_at(k) for k in range(121)])
     if len(hints) == 4:
-        assert "GROUPS[k % PERIOD](t)" in execution.algorithm.source  # the dispatch table
+        assert "GROUPS[k % PERIOD](t, k)" in execution.algorithm.source  # the dispatch table
     elif any(hints):
         assert "phase = k % PERIOD" in execution.algorithm.source  # the if-chain
 

@@ -16,12 +16,13 @@ Findings these tests pin down (docs/INTEROP.md, orchestrator/interop.py):
   the controller's, so every plant variable agrees to round-off from the first
   step on, and the recorded ``controller.u_*`` columns are ours delayed by
   exactly 3 base steps.
-* The round-off has one cause: libcosim passes ``communicationStepSize =
-  t_{k+n} - t_k``, ours ``n·h``. With libcosim's step sizes our master is
-  bit-identical (checked by hand with a one-line change of the master; these
-  tests then assert exact equality by themselves, see ``same_step_sizes``).
-  Otherwise: :data:`TOLERANCE` (relative) up to :data:`ROUND_OFF_UNTIL`, and
-  :data:`PHYSICAL_TOLERANCE` to the end, since the closed loop amplifies it.
+* Step sizes: both masters pass ``communicationStepSize = t_{k+n} - t_k`` (the
+  difference of the two correctly rounded time points, so that ``t + dt`` is
+  exactly the next point), so with the same exchanged values the results are
+  bit-identical: every plant variable from the first step on, the controller
+  commands after the 3-step shift. (Before our master adopted that convention
+  it passed ``n·h``, and the trajectories differed by round-off, which the
+  closed loop amplified to millimetres over the course.)
 * At ``t0`` outputs that an FMU computes from its inputs when it leaves
   initialisation mode differ (``sensors.*`` always; ``vehicle.a_z`` if a
   disturbance acts at ``t0``): libcosim leaves initialisation mode with every
@@ -58,15 +59,10 @@ pytest.importorskip("libcosimpy")
 STOP = 10.0            #: s simulated per comparison run
 H = 0.005              #: base step (ICD)
 N = int(round(STOP / H))
-#: Up to ROUND_OFF_UNTIL: |libcosim - ours| <= TOLERANCE * max(1, max |ours|) for every recorded variable
-#: (controller.u_* after the 3-step shift). The difference is round-off: libcosim passes
-#: communicationStepSize = t_{k+n} - t_k (rounded time points), ours n*h (test_communication_points_...);
-#: the closed loop amplifies it at a rate that depends on the controller build (1e-13 after 10 s for some,
-#: mm after 11 s for a work-in-progress LQR whose servo duties flip at the dead zone).
+#: Relative tolerance where values may differ in the last digits: the first row (initialisation differs,
+#: test_initial_rows_...), and printed numbers.
 TOLERANCE = 1e-6
-ROUND_OFF_UNTIL = 5.0
-#: Over the whole comparison (STOP): absolute, SI units (m, rad); duties (%) are left out (a dead-zone decision
-#: flips them by >= 17 %).
+#: Absolute, SI units (m, rad): for the documented snippet's printed values.
 PHYSICAL_TOLERANCE = {"vehicle.x": 1e-3, "vehicle.z": 1e-3, "vehicle.theta": 1e-3, "vehicle.phi": 1e-3,
                       "servos.delta_port": 1e-3, "servos.delta_stbd": 1e-3, "servos.delta_tail": 1e-3,
                       "controller.u_port": 1e-3, "controller.u_stbd": 1e-3, "controller.u_tail": 1e-3}
@@ -128,11 +124,6 @@ def test_our_controller_also_changes_every_4th_step(ours, name):
         assert len(changes) > 100 and set(changes % 4) == {1}  # recorded right after its step at t_4m
 
 
-def _until(series, seconds):
-    keep = np.asarray(series["time"]) <= seconds + 1e-9
-    return {name: np.asarray(values)[keep] for name, values in series.items()}
-
-
 def _failures(differences, tolerances):
     """The differences above their tolerance: ``tolerances`` is a relative tolerance or {variable: absolute}."""
     if isinstance(tolerances, dict):
@@ -141,32 +132,17 @@ def _failures(differences, tolerances):
 
 
 @pytest.mark.parametrize("name", SYSTEMS)
-def test_plant_trajectories_match_ours(theirs, ours, same_step_sizes, name):
+def test_plant_trajectories_match_ours(theirs, ours, name):
+    """Same step sizes, same exchanged values: every plant variable is bit-identical from the first step on."""
     plant = [v for v in ours[name] if v != "time" and v not in CONTROLLER]
-    if same_step_sizes:  # our master passes libcosim's step sizes: nothing is left to differ
-        exact = compare_series(ours[name], theirs[name].series, plant, first_row=1)
-        assert _failures(exact, {v: 0.0 for v in plant}) == []
-        return
-    # Round-off, before the closed loop amplifies it, in every recorded variable ...
-    early = compare_series(_until(ours[name], ROUND_OFF_UNTIL), _until(theirs[name].series, ROUND_OFF_UNTIL), plant,
-                           first_row=1)
-    assert _failures(early, TOLERANCE) == []
-    # ... and within the physical tolerances to the end.
-    physical = [v for v in PHYSICAL_TOLERANCE if v not in CONTROLLER]
-    assert _failures(compare_series(ours[name], theirs[name].series, physical, first_row=1), PHYSICAL_TOLERANCE) == []
+    exact = compare_series(ours[name], theirs[name].series, plant, first_row=1)
+    assert _failures(exact, {v: 0.0 for v in plant}) == []
 
 
 @pytest.mark.parametrize("name", SYSTEMS)
-def test_controller_commands_are_ours_delayed_by_three_base_steps(theirs, ours, same_step_sizes, name):
-    if same_step_sizes:
-        shifted = compare_series(ours[name], theirs[name].series, CONTROLLER, shift=3)
-        assert _failures(shifted, {v: 0.0 for v in CONTROLLER}) == []
-    else:
-        early = compare_series(_until(ours[name], ROUND_OFF_UNTIL), _until(theirs[name].series, ROUND_OFF_UNTIL),
-                               CONTROLLER, shift=3)
-        assert _failures(early, TOLERANCE) == []
-        shifted = compare_series(ours[name], theirs[name].series, CONTROLLER, shift=3)
-        assert _failures(shifted, PHYSICAL_TOLERANCE) == []
+def test_controller_commands_are_ours_delayed_by_three_base_steps(theirs, ours, name):
+    shifted = compare_series(ours[name], theirs[name].series, CONTROLLER, shift=3)
+    assert _failures(shifted, {v: 0.0 for v in CONTROLLER}) == []
     unshifted = compare_series(ours[name], theirs[name].series, CONTROLLER)
     assert max(d.max_abs for d in unshifted.values()) > 1e-3  # the shift is real, not a no-op
     for variable in CONTROLLER:  # before libcosim's first transfer the command is the initial one
@@ -219,9 +195,9 @@ def test_non_default_bindings_reach_libcosim(rebound):
     # The disturbance acts from t0 here, so vehicle.a_z at t0 depends on an input (libcosim: the start value
     # F_heave = 0, see test_initial_rows_...); the sensors step from t0 with it, so they differ in row 1 too.
     states = [v for v in plant if not v.startswith("sensors.") and v != "vehicle.a_z"]
-    assert [str(d) for d in compare_series(ours, theirs, states, first_row=1).values() if not d.within(TOLERANCE)] == []
+    assert [str(d) for d in compare_series(ours, theirs, states, first_row=1).values() if d.max_abs != 0.0] == []
     # the seeds too: same disturbances, same noise
-    assert [str(d) for d in compare_series(ours, theirs, plant, first_row=2).values() if not d.within(TOLERANCE)] == []
+    assert [str(d) for d in compare_series(ours, theirs, plant, first_row=2).values() if d.max_abs != 0.0] == []
     assert np.ptp(theirs["environment.F_heave"]) > 0       # the disturbances are on
 
 
@@ -258,26 +234,18 @@ def stamps(tmp_path_factory):
     return load_series(results / "results.csv"), run_libcosim_isolated(archive, folder / "libcosim").series
 
 
-@pytest.fixture(scope="module")
-def same_step_sizes(stamps):
-    """Whether our master passes the same communicationStepSize values as libcosim (then results are identical)."""
-    ours, theirs = stamps
-    return ours["a.dt"][1:].tolist() == theirs["a.dt"][1:].tolist()
-
-
-def test_communication_points_and_step_sizes(stamps, same_step_sizes):
-    """Both masters pass currentCommunicationPoint t_k = k*h correctly rounded; libcosim passes
-    communicationStepSize t_{k+n} - t_k (so that t + dt is the next point exactly), ours n*h."""
+def test_communication_points_and_step_sizes(stamps):
+    """Both masters pass currentCommunicationPoint t_k = k*h correctly rounded and communicationStepSize
+    t_{k+n} - t_k (so that t + dt is the next point exactly)."""
     ours, theirs = stamps
     n = len(ours["time"]) - 1
     points = [k * 5 / 1000 for k in range(n + 5)]  # correctly rounded k * 0.005
     steps = [points[k + 1] - points[k] for k in range(n)]
     assert ours["a.t"][1:].tolist() == theirs["a.t"][1:].tolist() == points[:n]
-    assert theirs["a.dt"][1:].tolist() == steps
+    assert ours["a.dt"][1:].tolist() == theirs["a.dt"][1:].tolist() == steps
     assert len(set(steps)) > 1  # 0.005 is not exact in binary: the differences vary by an ulp
-    assert theirs["b.dt"][4::4].tolist() == [points[k + 4] - points[k] for k in range(0, n, 4)]
-    if not same_step_sizes:
-        assert set(ours["a.dt"][1:]) == {H} and set(ours["b.dt"][1::4]) == {4 * H}
+    slow = [points[k + 4] - points[k] for k in range(0, n, 4)]
+    assert theirs["b.dt"][4::4].tolist() == slow and ours["b.dt"][1::4].tolist() == slow[:len(ours["b.dt"][1::4])]
 
 
 def _ticks(seconds):

@@ -45,10 +45,11 @@ def test_chain_matches_exact_jacobi_recurrence(test_fmus):
     h, tau = 0.005, 0.05
     outcome, s = run_in_memory(lag_chain(test_fmus, tau=tau))
     assert outcome.ok and outcome.steps == 200
-    a = math.exp(-h / tau)
     y1 = y2 = 0.0
     expected1, expected2 = [0.0], [0.0]
-    for _ in range(200):
+    for k in range(200):
+        # Each step over t_{k+1} - t_k (libcosim's convention: t + dt is exactly the next point).
+        a = math.exp(-(round((k + 1) * h, 12) - round(k * h, 12)) / tau)
         # Jacobi: lag2 sees source's output from the previous exchange.
         y1, y2 = 1.0 + (y1 - 1.0) * a, y1 + (y2 - y1) * a
         expected1.append(y1)
