@@ -263,7 +263,7 @@ def test_ledges_course_segment_errors(ledges):
     assert r.x[-1] == pytest.approx(107.5, abs=0.2)
     assert np.max(e[r.window(5.0, 11.6)]) < 0.005                 # flat start
     assert np.max(e[r.window(11.6, 43.1)]) < 0.12                 # 3.55° slope (was 0.58 m)
-    assert np.max(e[r.window(55.0, 69.2)]) < 0.01                 # plateau, settled (< 2 cm aim)
+    assert np.max(e[r.window(55.0, 69.2)]) < 0.02                 # plateau, settled: the paper's < 2 cm
     assert np.max(e[r.window(69.2, 80.0)]) < 0.75                 # 1 m downward ledge (was 1.2 m)
     assert np.max(e[r.window(90.0, 107.5)]) < 0.02                # flat after the ledge, settled
     assert np.max(np.abs(r.theta)) < 5 * DEG and np.max(np.abs(r.phi)) < 1 * DEG

@@ -88,8 +88,11 @@ PITCH_RATE_PER_SPEED = 2.0 * DEG
 PITCH_RATE_LIMIT = 10.0 * DEG
 #: Rate limit of the flap reference [rad/s] (the servos' top rate is 12 °/s).
 FLAP_REFERENCE_RATE = 10.0 * DEG
-#: Natural frequency of the critically damped second-order depth-rate reference prefilter [rad/s].
-PREFILTER_BANDWIDTH = 16.0
+#: Natural frequency of the critically damped second-order depth-rate reference prefilter, in units of the
+#: servos' bandwidth 1/τ_s: a faster reference only passes sensor noise (above all the sonar's) to flap
+#: commands the servos cannot follow; at 16 rad/s the default sensor noise made the flaps travel ~3x as far
+#: on a flat (docs/CONTROLLERS.md). :data:`PREFILTER_BANDWIDTH` [rad/s] follows from it.
+PREFILTER_SERVO_RATIO = 5.0
 #: Time constant of each of the two first-order stages of the seabed-rate estimator [s].
 SEABED_FILTER_TIME = 0.15
 
@@ -127,6 +130,10 @@ def servo_time_constant(params=None):
     P = params or ServoParameters()
     slope = (P.duty_limit - P.dead_zone_duty) / (P.duty_limit - P.remap_duty_min)
     return 1.0 / (P.duty_gain * slope * P.rate_per_duty)
+
+
+#: Natural frequency of the depth-rate reference prefilter [rad/s] (9.3 with the reference servo data).
+PREFILTER_BANDWIDTH = PREFILTER_SERVO_RATIO / servo_time_constant()
 
 
 def discretise(A, B, sample_time=SAMPLE_TIME):
