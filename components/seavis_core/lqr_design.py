@@ -90,8 +90,9 @@ PITCH_RATE_LIMIT = 10.0 * DEG
 FLAP_REFERENCE_RATE = 10.0 * DEG
 #: Natural frequency of the critically damped second-order depth-rate reference prefilter, in units of the
 #: servos' bandwidth 1/τ_s: a faster reference only passes sensor noise (above all the sonar's) to flap
-#: commands the servos cannot follow; at 16 rad/s the default sensor noise made the flaps travel ~3x as far
-#: on a flat (docs/CONTROLLERS.md). :data:`PREFILTER_BANDWIDTH` [rad/s] follows from it.
+#: commands the servos cannot follow; at 16 rad/s the default sensor noise made the flaps travel 1.9x as far
+#: on a settled flat, 3.45 against 2.37 rad over the ledges course (docs/CONTROLLERS.md).
+#: :data:`PREFILTER_BANDWIDTH` [rad/s] follows from it.
 PREFILTER_SERVO_RATIO = 5.0
 #: Time constant of each of the two first-order stages of the seabed-rate estimator [s].
 SEABED_FILTER_TIME = 0.15
@@ -132,7 +133,7 @@ def servo_time_constant(params=None):
     return 1.0 / (P.duty_gain * slope * P.rate_per_duty)
 
 
-#: Natural frequency of the depth-rate reference prefilter [rad/s] (9.3 with the reference servo data).
+#: Natural frequency of the depth-rate reference prefilter [rad/s] (11.7 with the reference servo data).
 PREFILTER_BANDWIDTH = PREFILTER_SERVO_RATIO / servo_time_constant()
 
 
