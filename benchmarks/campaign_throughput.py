@@ -42,14 +42,9 @@ if str(ROOT) not in sys.path:
 
 
 def machine():
-    model = "?"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                model = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
+    from machine import cpu_model
+
+    model = cpu_model()
     import dask
     import distributed
     import fmpy
