@@ -254,7 +254,8 @@ class FixedStepAlgorithm:
             lines = []
             # Step sizes t_{k+n} - t_k (libcosim's convention): t + dt is exactly the next point of the slave.
             for n in sorted({self.decimations[i] for i in due}):
-                lines.append(f"{pad}dt{n} = {time_of.format(k=f'(k + {n})')} - t")
+                end = "t1" if n == 1 else time_of.format(k=f"(k + {n})")
+                lines.append(f"{pad}dt{n} = {end} - t")
             if gather is not None:
                 # Every input of every slave at once (those not due are set again before their next step).
                 lines.append(f'{pad}take(OUT, GATHER, out=IN, mode="clip")')
@@ -283,7 +284,8 @@ class FixedStepAlgorithm:
         lines = ["def step():",
                  '    """Advance one base step; return the new time."""',
                  "    k = algorithm.tick",
-                 f"    t = {time_of.format(k='k')}"]
+                 f"    t = {time_of.format(k='k')}",
+                 f"    t1 = {time_of.format(k='(k + 1)')}"]
         # Group the phases of the rate pattern by the slaves due in them.
         groups = {}
         for phase, entries in enumerate(self._schedule):
@@ -308,15 +310,15 @@ class FixedStepAlgorithm:
             namespace["PERIOD"] = self._period
             dispatch = [None] * self._period
             for j, (due, phases) in enumerate(ordered):
-                group = [f"def group{j}(t, k):"] + body(due, 4)
+                group = [f"def group{j}(t, t1, k):"] + body(due, 4)
                 prelude.append("\n".join(group) + "\n")
                 exec(compile(prelude[-1], f"<FixedStepAlgorithm tick group {j}>", "exec"), namespace)
                 for phase in phases:
                     dispatch[phase] = namespace[f"group{j}"]
             namespace["GROUPS"] = tuple(dispatch)
-            lines.append("    GROUPS[k % PERIOD](t, k)")
+            lines.append("    GROUPS[k % PERIOD](t, t1, k)")
         lines += ["    algorithm.tick = k + 1",
-                  f"    return {time_of.format(k='(k + 1)')}"]
+                  "    return t1"]
         text = "\n".join(lines) + "\n"
         exec(compile(text, "<FixedStepAlgorithm.step>", "exec"), namespace)
         self.source = "".join(prelude) + text

@@ -199,7 +199,7 @@ def test_compiled_ticks_follow_the_multirate_jacobi_recurrence(test_fmus, hints)
         assert np.array_equal(series[f"lag{i}.y"], expected[:, i]), i
     assert np.array_equal(series["time"], [execution.algorithm.time_at(k) for k in range(121)])
     if len(hints) == 4:
-        assert "GROUPS[k % PERIOD](t, k)" in execution.algorithm.source  # the dispatch table
+        assert "GROUPS[k % PERIOD](t, t1, k)" in execution.algorithm.source  # the dispatch table
     elif any(hints):
         assert "phase = k % PERIOD" in execution.algorithm.source  # the if-chain
 
