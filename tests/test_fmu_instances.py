@@ -1,12 +1,13 @@
 """Many instances of our FMUs in one process: what a campaign worker or a second run in a session does.
 
-pythonfmu 0.7's binary drops one reference to the slave script's module
-globals at every instantiation (seavis_slavekit._hold_slave_module_globals).
-Unbalanced, our method-less slave scripts lose their globals at the second
-instance in a process: the instantiation fails ("module has no attribute ''")
-or the interpreter crashes in the garbage collector (the test fails both ways
-without the balancing references). The check runs in a child process, so a crash
-is a failed test, not a dead test session.
+pythonfmu 0.7's binary releases, at every instantiation, one reference to the
+slave script's module globals that it never took (docs/INTEROP.md, section 0).
+The functions a script defines hold references of their own; a script that
+defines none (as our LQR and PID scripts did once, with all their code in the
+shared ControllerSlave) loses its globals at the second instance: the
+instantiation fails ("module has no attribute ''") or the interpreter crashes
+in its garbage collector. The check runs in a child process, so a crash is a
+failed test, not a dead test session.
 """
 
 import subprocess

@@ -54,13 +54,18 @@ ONE_PROCESS = textwrap.dedent("""
                 continue
             finite = all(math.isfinite(float(row[i])) for row in result for i in range(1, len(row)))
             report.append([round_, name, len(result), finite, list(result.dtype.names)])
-    print(json.dumps(report))
+    print(json.dumps(report), flush=True)
+    # The results are out. Skip interpreter finalisation: once fmpy has unloaded pythonfmu 0.7 binaries
+    # (simulate_fmu calls freeLibrary after each run), glibc aborts about one such process in four at exit
+    # ("corrupted double-linked list"; none of 40 with freeLibrary disabled). docs/INTEROP.md, section 0.
+    import os
+    os._exit(0)
 """)
 
 
 def _run_in_one_process(paths, repeat, cwd):
-    done = subprocess.run([sys.executable, "-I", "-c", ONE_PROCESS, json.dumps(paths), str(repeat)], cwd=cwd,
-                          capture_output=True, text=True, timeout=300)
+    command = [sys.executable, "-I", "-c", ONE_PROCESS, json.dumps(paths), str(repeat)]
+    done = subprocess.run(command, cwd=cwd, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     return json.loads(done.stdout.strip().splitlines()[-1])
 

@@ -8,9 +8,6 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 for _module in [m for m in sys.modules if m.split(".")[0] in ("seavis_core", "seavis_slavekit")]:
     del sys.modules[_module]
-# pythonfmu 0.7 drops one reference to these globals per instantiation: this one covers the first,
-# SeaVisSlave takes one per instance for the next (seavis_slavekit._hold_slave_module_globals).
-_GLOBALS_HELD = [globals()]
 
 from seavis_slavekit import ControllerSlave
 
@@ -30,3 +27,9 @@ class LQR(ControllerSlave):
     table_file = TABLE_FILE
     load_table = staticmethod(load_gain_table)
     inputs, outputs = CONTROLLER_INPUTS, CONTROLLER_OUTPUTS
+
+    # Defined in this script, not only in the base: pythonfmu 0.7 releases one reference to this script's
+    # globals at every instantiation that it never took (docs/INTEROP.md, section 0); the functions a script
+    # defines hold them, and a script without any loses its globals at the second instance in a process.
+    def do_step(self, current_time, step_size):
+        return super().do_step(current_time, step_size)

@@ -8,9 +8,6 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 for _module in [m for m in sys.modules if m.split(".")[0] in ("seavis_core", "seavis_slavekit")]:
     del sys.modules[_module]
-# pythonfmu 0.7 drops one reference to these globals per instantiation: this one covers the first,
-# SeaVisSlave takes one per instance for the next (seavis_slavekit._hold_slave_module_globals).
-_GLOBALS_HELD = [globals()]
 
 from seavis_slavekit import SeaVisSlave
 

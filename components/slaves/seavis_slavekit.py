@@ -21,7 +21,6 @@ pythonfmu's methods, so values, types and errors are the same.
 """
 
 import os
-import sys
 from operator import attrgetter
 from xml.etree.ElementTree import Element, SubElement
 
@@ -41,30 +40,6 @@ def _is_default_accessor(function):
     return getattr(function, "__qualname__", "") in ("Fmi2Slave.register_variable.<locals>.<lambda>",)
 
 
-def _hold_slave_module_globals(slave_class):
-    """Take one reference to the slave script's module globals, for the one pythonfmu drops.
-
-    pythonfmu 0.7's binary finds the slave class at every instantiation by
-    re-executing the script (``findClass`` in PySlaveInstance.cpp) and ends
-    with ``Py_DECREF`` on the module's ``__dict__``, a borrowed reference. A
-    script whose classes define methods hides this: each re-execution leaves
-    new functions that hold the dict. Ours define none (their code lives in
-    this module), so the dict would lose a reference per instance and be freed
-    under the live module at the second instantiation in a process: "module
-    has no attribute ''", or a crash later in the garbage collector. One
-    reference per instance balances the next lookup (each slave script holds
-    one more for the first). The list lives on pythonfmu's ``Fmi2Slave``,
-    which no SeaVis script re-imports.
-    """
-    module = sys.modules.get(slave_class.__module__)
-    if module is None:
-        return
-    held = Fmi2Slave.__dict__.get("_seavis_held_globals")
-    if held is None:
-        held = Fmi2Slave._seavis_held_globals = []
-    held.append(vars(module))
-
-
 class SeaVisSlave(Fmi2Slave):
     """pythonfmu slave with unit declarations and named parameter errors."""
 
@@ -74,7 +49,6 @@ class SeaVisSlave(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        _hold_slave_module_globals(type(self))
         self._unit_of = {}
         self._real_getters = {}  # tuple of value references -> (attrgetter or None, single value?)
         self._real_setters = {}  # tuple of value references -> attribute name(s), or None (pythonfmu's path)
