@@ -60,3 +60,29 @@ def test_fmus(tmp_path_factory):
     paths["KitFault"] = Path(FmuBuilder.build_FMU(TEST_FMU_SOURCES / "seavis_test_kitfault.py",
                                                   dest=dest / "KitFault.fmu", project_files=kit))
     return paths
+
+
+# -- process exit ---------------------------------------------------------------------------------------------------
+# fmpy.simulate_fmu unloads each FMU's binary after its run; after that, a process that ran pythonfmu 0.7 FMUs
+# sometimes aborts in interpreter finalisation ("corrupted double-linked list", docs/INTEROP.md section 0, known
+# issue), i.e. after every test has passed and been reported. So that this cannot turn a green run red, the
+# session ends like a script that has written its results: the exit handlers run (temporary folders are removed),
+# then the process exits with pytest's status without finalising the interpreter.
+_EXIT_STATUS = {}
+
+
+def pytest_sessionfinish(session, exitstatus):
+    _EXIT_STATUS["status"] = int(exitstatus)
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_unconfigure(config):
+    import atexit
+    import os
+
+    if "status" not in _EXIT_STATUS or hasattr(config, "workerinput"):
+        return
+    sys.stdout.flush()
+    sys.stderr.flush()
+    atexit._run_exitfuncs()
+    os._exit(_EXIT_STATUS["status"])
