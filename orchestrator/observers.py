@@ -18,7 +18,7 @@ Speed (see docs/PERFORMANCE.md): a row is recorded by memory copies
 (``memoryview`` slice assignments from the output buffers into the block, no
 Python floats created). Turning a block into text is the expensive part
 (``repr`` of a 17-digit float takes ~0.4 µs): :func:`format_rows` makes the
-text of a whole block in one ``repr`` call.
+text of each distinct value of a block once.
 """
 
 import ctypes
@@ -36,17 +36,19 @@ def format_rows(rows):
     """CSV text of a 2-D block of floats: one line per row, values as ``repr``, joined by commas.
 
     Equal to ``"".join(",".join(map(repr, row)) + "\\n" for row in rows.tolist())``,
-    but the ``repr`` of every value comes from one C call (``repr`` of the
-    block as one flat list) and the lines are assembled by slicing and
-    ``str.join``: about a quarter faster on distinct values, as fast as
-    formatting each distinct value once (an earlier version) on the ledges
-    results, where about a third of the values repeat.
+    but each distinct value is turned into text once (outputs that hold between
+    a slow component's steps, constant references and converged signals repeat
+    a lot): values are told apart by their bits (so ``-0.0`` stays ``-0.0``),
+    the ``repr`` of the list of distinct values gives every value's ``repr``
+    in one C call, and the lines are assembled by indexing and ``str.join``.
     """
     if not len(rows):
         return ""
-    width = rows.shape[1]
-    texts = repr(np.ascontiguousarray(rows, dtype=np.float64).ravel().tolist())[1:-1].split(", ")
-    return "\n".join([",".join(texts[i:i + width]) for i in range(0, len(texts), width)]) + "\n"
+    bits = np.ascontiguousarray(rows, dtype=np.float64).view(np.int64)
+    distinct, where = np.unique(bits, return_inverse=True)
+    texts = np.array(repr(distinct.view(np.float64).tolist())[1:-1].split(", "), dtype=object)
+    table = texts[where.reshape(rows.shape)]
+    return "\n".join(map(",".join, table.tolist())) + "\n"
 
 
 def _adjacent(buffers):
