@@ -56,8 +56,8 @@ ONE_PROCESS = textwrap.dedent("""
             report.append([round_, name, len(result), finite, list(result.dtype.names)])
     print(json.dumps(report), flush=True)
     # The results are out. Skip interpreter finalisation: once fmpy has unloaded pythonfmu 0.7 binaries
-    # (simulate_fmu calls freeLibrary after each run), glibc aborts about one such process in four at exit
-    # ("corrupted double-linked list"; none of 40 with freeLibrary disabled). docs/INTEROP.md, section 0.
+    # (simulate_fmu calls freeLibrary after each run), glibc sometimes aborts such a process at exit
+    # ("corrupted double-linked list"; up to one in four, at times none). docs/INTEROP.md, section 0.
     import os
     os._exit(0)
 """)
