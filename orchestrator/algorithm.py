@@ -151,9 +151,10 @@ class FixedStepAlgorithm:
         self.base_step = base_step
         self.start_time = start_time
         self.outputs, self.inputs = _pack_buffers(slaves)
-        # Precomputed plan: per slave, (input buffer, [(source buffer, source index, input index)]).
+        # Precomputed plan: per slave, (slave, decimation, input buffer,
+        # [(source buffer, source index, input index)]).
         self._plan = [
-            (slave, decimation, decimation * base_step, slave.input_values,
+            (slave, decimation, slave.input_values,
              tuple((slaves[src].output_values, src_index, dst_index) for src, src_index, dst_index in feeds))
             for slave, decimation, feeds in zip(slaves, decimations, exchange)
         ]
@@ -182,7 +183,7 @@ class FixedStepAlgorithm:
 
     def feed_inputs(self, index):
         """Copy the current outputs into slave ``index``'s inputs and pass them to the FMU."""
-        slave, _, _, inputs, feeds = self._plan[index]
+        slave, _, inputs, feeds = self._plan[index]
         for source, source_index, input_index in feeds:
             inputs[input_index] = source[source_index]
         slave.set_inputs()

@@ -187,7 +187,7 @@ class FmuSlave:
 
 
 _EXTRACTED = {}
-#: Folder the FMUs are extracted into (None: the system's temporary folder); see :func:`set_extract_root`.
+#: Folder the FMUs are extracted into (None: the platform's temporary directory); see :func:`set_extract_root`.
 _EXTRACT_ROOT = None
 
 

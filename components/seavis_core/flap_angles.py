@@ -66,6 +66,10 @@ class FlapFeedbackController:
     flap_model = None
     command = None
 
+    def _use_flap_angle_source(self, source):
+        """Set :attr:`flap_model` for ``flap_angle_source`` ``source`` (validated by the parameters)."""
+        self.flap_model = FlapAngleModel() if source == "model" else None
+
     def update(self, time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref,
                delta_port=0.0, delta_stbd=0.0, delta_tail=0.0):
         """Commanded deflections for the step ``[time, time + dt)``.

@@ -54,7 +54,7 @@ from bisect import bisect_right
 from dataclasses import dataclass, fields
 
 from .errors import ParameterError, require_finite, require_non_negative, require_positive
-from .flap_angles import FlapAngleModel, FlapFeedbackController, check_flap_angle_source
+from .flap_angles import FlapFeedbackController, check_flap_angle_source
 from .parameters import param
 from .units import DEG
 
@@ -220,7 +220,7 @@ class LQRController(FlapFeedbackController):
 
     def __init__(self, table, params=None):
         self.params = (params or LQRParameters()).validate()
-        self.flap_model = FlapAngleModel() if self.params.flap_angle_source == "model" else None
+        self._use_flap_angle_source(self.params.flap_angle_source)
         # Inner gains per flap: K (6) | K_servo (3) | K_delay (3) | n_u (1): one 3×13 schedule.
         inner = [[list(k) + list(ks) + list(kd) + [nu] for k, ks, kd, nu in zip(K, K_s, K_d, n_u)]
                  for K, K_s, K_d, n_u in zip(table["K"], table["K_servo"], table["K_delay"], table["n_u"])]

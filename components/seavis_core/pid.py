@@ -31,7 +31,7 @@ U, exactly like the LQR (:class:`seavis_core.lqr.GainSchedule`).
 
 import json
 
-from .flap_angles import FlapAngleModel, FlapFeedbackController
+from .flap_angles import FlapFeedbackController
 from .lqr import ControllerParameters, GainSchedule, check_speed_range
 
 #: Identifier of the table format written by :mod:`seavis_core.pid_design`.
@@ -81,7 +81,7 @@ class PIDController(FlapFeedbackController):
 
     def __init__(self, table, params=None):
         self.params = (params or PIDParameters()).validate()
-        self.flap_model = FlapAngleModel() if self.params.flap_angle_source == "model" else None
+        self._use_flap_angle_source(self.params.flap_angle_source)
         # One 3×6 matrix per speed: [T | (P, I, D) of the channel in that row], one interpolation;
         # the altitude demand limit rides in a 1×1 schedule.
         matrices = [[list(T[i]) + [P[i], I[i], D[i]] for i in range(3)]
