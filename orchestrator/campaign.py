@@ -635,8 +635,8 @@ SEAVIS_COLUMNS = ("environment.altitude_ref", "environment.seabed_depth", "vehic
 
 def case_metrics(series):
     """The metric columns of one completed run."""
-    from .metrics import compute_metrics
-    from .runner import SETTLE_TIME
+    from .seavis.metrics import compute_metrics
+    from .seavis.application import SETTLE_TIME
 
     if all(name in series for name in SEAVIS_COLUMNS):
         return flatten_metrics(compute_metrics(series, settle_time=SETTLE_TIME))

@@ -16,8 +16,8 @@ import numpy as np
 
 from .campaign import CAMPAIGN_FILE, COMPLETED, TABLE_PARQUET, _missing, rerun_command
 from .display import DISPLAY_ANGLE_UNIT, to_display_angle
-from .metrics import FLAPS
-from .report import _fmt, _svg, figure_section, page, plt
+from .seavis.icd import FLAPS
+from .html import figure_section, format_number as _fmt, page, plt, svg_of as _svg
 
 #: How many worst cases the report lists.
 WORST_CASES = 10

@@ -13,7 +13,8 @@ import sys
 import tempfile
 from pathlib import Path
 
-from .errors import InputError, Problem, SeaVisError
+from .application import installed_applications
+from .errors import InputError, Problem, MasterError
 
 EXIT_OK, EXIT_RUN_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_TERMINATED = 0, 1, 2, 130, 143
 
@@ -21,12 +22,14 @@ EXIT_OK, EXIT_RUN_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_TERMINATED = 0,
 def _parser():
     parser = argparse.ArgumentParser(
         prog="python -m orchestrator",
-        description="SeaVis co-simulation master: run SSP systems of FMUs, compare runs, build SSPs.")
+        description="Fixed-step multi-rate co-simulation master for SSP systems of FMI 2.0 co-simulation FMUs: "
+                    "run systems, compare runs, sweep parameters; installed applications add their own commands.")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     run = sub.add_parser("run", help="run a system (.ssp archive, .ssd file or unpacked folder)",
                          description="Run a system with the fixed-step multi-rate master and write "
-                                     "results.csv, run.json, metrics.json and report.html.")
+                                     "results.csv, run.json, report.html and, for a system an installed "
+                                     "application knows, metrics.json.")
     run.add_argument("system", help="an .ssp archive, a SystemStructure.ssd file or an unpacked SSP folder")
     run.add_argument("--out", help="results folder (default: reports/<system name>/)")
     run.add_argument("--param", action="append", default=[], metavar="INSTANCE.NAME=VALUE",
@@ -41,10 +44,6 @@ def _parser():
     compare.add_argument("folders", nargs="+", help="results folders written by `run`")
     compare.add_argument("--out", default="reports/compare", help="output folder (default: reports/compare)")
 
-    build = sub.add_parser("build-ssp", help="write ssp/<name>/ sources and pack ssp/<name>.ssp archives")
-    build.add_argument("--fmus", default="fmus", help="folder with the built FMUs (default: fmus)")
-    build.add_argument("--ssp-dir", default="ssp", help="where to write (default: ssp)")
-
     check = sub.add_parser("check", help="validate a system without running it (exit 2 on problems)")
     check.add_argument("system")
     check.add_argument("--fmu-dir", default="fmus", help="for an SSP folder or .ssd: where to find FMUs")
@@ -53,8 +52,10 @@ def _parser():
     describe.add_argument("fmu")
     _add_export_parser(sub)
     _add_sweep_parser(sub)
-    _add_paper_parser(sub)
-    return parser
+    commands = dict(COMMANDS)
+    for application in installed_applications():
+        commands.update(application.add_commands(sub))
+    return parser, commands
 
 
 def _add_sweep_parser(sub):
@@ -136,7 +137,7 @@ def loaded_system(path, fmu_dir="fmus"):
     if not Path(path).exists():
         raise InputError([Problem(path, "-", "no such file or folder; give an .ssp, an .ssd or an SSP folder "
                                              "(run `make fmus` to build ssp/*.ssp)")])
-    work_dir = tempfile.mkdtemp(prefix="seavis_ssp_")
+    work_dir = tempfile.mkdtemp(prefix="orchestrator_ssp_")
     try:
         yield read_system(path, work_dir=work_dir, fmu_dir=fmu_dir if Path(fmu_dir).is_dir() else None)
     finally:
@@ -165,7 +166,8 @@ def cmd_run(args):
 
 
 def cmd_compare(args):
-    from .report import load_run, write_report
+    from .application import GENERIC, application_named
+    from .results import load_run
 
     problems = [Problem(folder, "results.csv", "missing; give folders written by `python -m orchestrator run`")
                 for folder in args.folders if not (Path(folder) / "results.csv").exists()]
@@ -178,16 +180,11 @@ def cmd_compare(args):
             run.label = f"{run.label} ({Path(args.folders[i]).name})"
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    path = write_report(out / "report.html", runs)
+    application = application_named(runs[0].info.get("application", GENERIC.name))
+    if not all(application.applies_to_columns(run.series) for run in runs):
+        application = GENERIC
+    path = application.write_report(out / "report.html", runs)
     print(f"comparison report: {path}")
-    return EXIT_OK
-
-
-def cmd_build_ssp(args):
-    from .scenarios import build_all
-
-    for path in build_all(fmu_dir=args.fmus, ssp_dir=args.ssp_dir):
-        print(f"wrote {path}")
     return EXIT_OK
 
 
@@ -237,39 +234,6 @@ def cmd_sweep(args):
     return EXIT_OK
 
 
-def _add_paper_parser(sub):
-    paper = sub.add_parser(
-        "paper", help="reproduce the paper's Sec. V experiments (six runs) in one report (see docs/PAPER.md)",
-        description="Run the nominal, disturbed and gain-scheduling systems with LQR and PID into OUT/<name>/ and "
-                    "write OUT/index.html: the paper's figures, its quantitative claims beside our measurements, "
-                    "the qualitative results, a linearisation check and every difference from the paper.")
-    paper.add_argument("--out", default="reports/paper", help="output folder (default: reports/paper)")
-    paper.add_argument("--ssp-dir", default="ssp", help="folder with the packed systems (default: ssp)")
-    paper.add_argument("--stop-time-scale", type=float, default=1.0, metavar="S",
-                       help="multiply every run's stop time by S (quick checks; most claims then become "
-                            "'not comparable')")
-    paper.add_argument("--jobs", type=int, metavar="N", help="runs at a time (default: 2, or 1 on one CPU)")
-    paper.add_argument("--no-run", action="store_true", help="rebuild index.html from the results already in OUT")
-    paper.add_argument("--quiet", action="store_true", help="no progress and no summary")
-
-
-def cmd_paper(args):
-    from .paper import FAILS, HOLDS, NOT_COMPARABLE, reproduce
-
-    result = reproduce(args.out, args.ssp_dir, args.stop_time_scale, args.jobs, args.quiet, run=not args.no_run)
-    if not args.quiet:
-        print(f"paper: {len(result.claims)} claims: {result.count(HOLDS)} hold, {result.count(FAILS)} do not hold, "
-              f"{result.count(NOT_COMPARABLE)} not comparable; report {result.path}")
-    failed = [name for name, run in result.runs.items() if run.status != "completed"]
-    if failed:
-        print(f"paper: run(s) not completed: {', '.join(failed)} (see {args.out}/<name>/run.json)", file=sys.stderr)
-        return EXIT_RUN_FAILED
-    return EXIT_OK
-
-
-COMMANDS = {"run": cmd_run, "compare": cmd_compare, "build-ssp": cmd_build_ssp, "check": cmd_check,
-            "describe": cmd_describe, "sweep": cmd_sweep}
-COMMANDS["paper"] = cmd_paper
 
 
 def _add_export_parser(sub):
@@ -298,7 +262,7 @@ def _add_export_parser(sub):
 
 
 def cmd_export(args):
-    from .interop import export_system, load_system_description
+    from .export import export_system, load_system_description
 
     system = load_system_description(args.name, args.fmus)
     path = export_system(system, args.out, sources=args.sources)
@@ -307,18 +271,20 @@ def cmd_export(args):
     return EXIT_OK
 
 
-COMMANDS["export"] = cmd_export
+COMMANDS = {"run": cmd_run, "compare": cmd_compare, "check": cmd_check, "describe": cmd_describe,
+            "sweep": cmd_sweep, "export": cmd_export}
 
 
 def main(argv=None):
-    args = _parser().parse_args(argv)
+    parser, commands = _parser()
+    args = parser.parse_args(argv)
     try:
-        return COMMANDS[args.command](args)
+        return commands[args.command](args)
     except InputError as error:
         for line in error.lines():
             print(line, file=sys.stderr)
         return EXIT_BAD_INPUT
-    except SeaVisError as error:
+    except MasterError as error:
         print(str(error), file=sys.stderr)
         return EXIT_RUN_FAILED
     except KeyboardInterrupt:

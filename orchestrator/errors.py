@@ -10,7 +10,7 @@ Two kinds of failure reach the user:
 * :class:`RunError` -- the inputs were accepted but the run failed (an FMU
   returned an error status, a value became NaN, ...).
 
-Both derive from :class:`SeaVisError`, so ``except SeaVisError`` catches every
+Both derive from :class:`MasterError`, so ``except MasterError`` catches every
 error the project raises on purpose; anything else is a bug.
 """
 
@@ -19,8 +19,8 @@ from os import PathLike
 from typing import Iterable, Optional, Union
 
 
-class SeaVisError(Exception):
-    """Base class of the errors the SeaVis master raises on purpose."""
+class MasterError(Exception):
+    """Base class of the errors the master raises on purpose."""
 
 
 def _one_line(text):
@@ -57,7 +57,7 @@ class Problem:
         return _one_line(text)
 
 
-class InputError(SeaVisError):
+class InputError(MasterError):
     """Bad user input: one or more :class:`Problem`.
 
     ``str(error)`` is the problems, one per line. ``error.problems`` is the list.
@@ -79,7 +79,7 @@ class InputError(SeaVisError):
         return [str(problem) for problem in self.problems]
 
 
-class RunError(SeaVisError):
+class RunError(MasterError):
     """A failure during a co-simulation run.
 
     Parameters

@@ -52,8 +52,6 @@ the transfer at ``t0`` both masters exchange the same values.
 """
 
 import ctypes
-import importlib.util
-import inspect
 import math
 import sys
 from dataclasses import dataclass, field
@@ -63,13 +61,6 @@ from typing import Dict, Mapping, Optional, Sequence
 import numpy as np
 
 from .errors import InputError, Problem
-
-#: The variables the interoperability tests compare (ICD names).
-TRAJECTORY_VARIABLES = (
-    "vehicle.x", "vehicle.z", "vehicle.theta", "vehicle.phi",
-    "controller.u_port", "controller.u_stbd", "controller.u_tail",
-    "servos.delta_port", "servos.delta_stbd", "servos.delta_tail",
-)
 
 OSP_NS = "http://opensimulationplatform.com/SSP/OSPAnnotations"
 SSD_NS = "http://ssp-standard.org/SSP1/SystemStructureDescription"
@@ -343,93 +334,6 @@ def compare_series(reference: Mapping[str, np.ndarray], other: Mapping[str, np.n
     return out
 
 
-# -- export: a system described in Python -> .ssp ----------------------------------
-
-def _load_user_function(spec, where):
-    file_part, colon, function_name = spec.partition(":")
-    if not colon:
-        file_part, function_name = spec, "system"
-    path = Path(file_part)
-    if not path.is_file():
-        raise InputError.single(where, spec, f"no such Python file '{path}'",
-                                "give FILE.py or FILE.py:FUNCTION, or a scenario name")
-    module_name = f"seavis_user_system_{abs(hash(str(path.resolve())))}"
-    loader_spec = importlib.util.spec_from_file_location(module_name, path)
-    module = importlib.util.module_from_spec(loader_spec)
-    sys.modules[module_name] = module
-    try:
-        loader_spec.loader.exec_module(module)
-    except Exception as error:  # noqa: BLE001 - the user's file: report, don't crash
-        sys.modules.pop(module_name, None)
-        raise InputError.single(str(path), "-", f"importing it failed: {type(error).__name__}: {error}") from None
-    function = getattr(module, function_name, None)
-    if not callable(function):
-        raise InputError.single(str(path), function_name, "is not a function defined in the file",
-                                f"define `def {function_name}(fmu_dir): ...` returning a System, "
-                                "a SystemBuilder or a Scenario, or name another function with FILE.py:FUNCTION")
-    return path, function
-
-
-def load_system_description(name, fmu_dir="fmus"):
-    """The :class:`~orchestrator.system.System` called ``name`` (see ``python -m orchestrator export --help``).
-
-    ``name`` is a scenario registered in :data:`orchestrator.scenarios.SCENARIOS`
-    (``ledges``, ``ledges_pid``), or ``FILE.py[:FUNCTION]``: a Python file whose
-    function (default ``system``) returns a
-    :class:`~orchestrator.system.System`, a
-    :class:`~orchestrator.scenarios.SystemBuilder` (built here) or a
-    :class:`~orchestrator.scenarios.Scenario` (the ICD system with the FMUs of
-    ``fmu_dir``). The function is called with ``fmu_dir`` (a
-    :class:`~pathlib.Path`) if it has a parameter of that name, else with no
-    arguments.
-    """
-    from .scenarios import SCENARIOS, Scenario, SystemBuilder, build_system, icd_system
-    from .system import System
-
-    fmu_dir = Path(fmu_dir)
-    if name in SCENARIOS:
-        return build_system(name, fmu_dir)
-    if not (name.endswith(".py") or ".py:" in name):
-        raise InputError.single("export", name, "is neither a scenario nor a Python file",
-                                f"use one of: {', '.join(sorted(SCENARIOS))}, or FILE.py[:FUNCTION]")
-    path, function = _load_user_function(name, "export")
-    try:
-        takes_dir = "fmu_dir" in inspect.signature(function).parameters
-        result = function(fmu_dir=fmu_dir) if takes_dir else function()
-    except InputError:
-        raise
-    except Exception as error:  # noqa: BLE001 - the user's code
-        raise InputError.single(str(path), function.__name__,
-                                f"raised {type(error).__name__}: {error}") from None
-    if isinstance(result, SystemBuilder):
-        result = result.build()
-    elif isinstance(result, Scenario):
-        result = icd_system(result, fmu_dir)
-    if not isinstance(result, System):
-        raise InputError.single(str(path), function.__name__,
-                                f"returned {type(result).__name__}, not a System, SystemBuilder or Scenario")
-    return result
-
-
-def export_system(system, out, sources=None):
-    """Check ``system`` and write it as the ``.ssp`` archive ``out`` (and the sources folder ``sources``).
-
-    Returns the archive path. Every problem (missing FMUs, bad connections,
-    units, step sizes, algebraic loops) is raised as one :class:`InputError`
-    before anything is written.
-    """
-    from .ssp import check_system, unit_definitions_from_fmus, write_sources, write_ssp
-
-    out = Path(out)
-    if out.suffix.lower() != ".ssp":
-        raise InputError([Problem("--out", str(out), "must end in .ssp")])
-    check_system(system)
-    units = unit_definitions_from_fmus(system)
-    if sources is not None:
-        write_sources(system, sources, units)
-    return write_ssp(system, out, units=units)
-
-
 # -- libcosim in a process of its own --------------------------------------------------
 
 def libcosim_version():
@@ -477,7 +381,7 @@ def load_libcosim_run(folder) -> LibcosimRun:
     """The :class:`LibcosimRun` that :func:`save_libcosim_run` wrote into ``folder``."""
     import json
 
-    from .report import load_series
+    from .results import load_series
 
     folder = Path(folder)
     info = json.loads((folder / "libcosim.json").read_text())

@@ -8,8 +8,13 @@ output folder:
   whatever happens);
 * ``run.json`` — system, FMU GUIDs and versions, parameters, seeds, step
   sizes, wall time, real-time factor, and how and where the run ended;
-* ``metrics.json`` and ``report.html`` — from the results, also for a run
-  that stopped early.
+* ``metrics.json`` (when the system's application computes metrics) and
+  ``report.html`` — from the results, also for a run that stopped early.
+
+Which report and metrics a system gets is decided by
+:func:`~orchestrator.application.application_for`: the generic ones, or
+those of an installed application that knows the system; ``run.json`` says
+which (``"application"``).
 """
 
 import json
@@ -18,12 +23,9 @@ import signal
 import sys
 from pathlib import Path
 
+from .application import GENERIC, application_for, application_named
 from .execution import Execution
-from .metrics import compute_metrics
 from .observers import CsvObserver
-
-#: Metrics leave out the first second: the tow-speed ramp, before the controller is on.
-SETTLE_TIME = 1.0
 
 
 def _fmu_info(execution):
@@ -40,11 +42,27 @@ def _fmu_info(execution):
     return info
 
 
+def variable_unit(variable):
+    """An FMU variable's unit: its own, else its declared type's, else ``""``."""
+    return variable.unit or (variable.declaredType.unit if variable.declaredType else None) or ""
+
+
+def column_info(execution):
+    """``run.json``'s ``columns``: every result column with its unit, description and FMU."""
+    columns = [{"name": "time", "unit": "s", "description": "simulation time", "fmu": None}]
+    for component, slave in zip(execution.system.components, execution.slaves):
+        for name in slave.output_names:
+            variable = slave.variables[name]
+            columns.append({"name": f"{slave.name}.{name}", "unit": variable_unit(variable),
+                            "description": variable.description or "", "fmu": component.source or str(component.fmu)})
+    return columns
+
+
 def _seeds(parameters):
     return {instance: values["seed"] for instance, values in parameters.items() if "seed" in values}
 
 
-def run_info(execution, outcome, stop_time):
+def run_info(execution, outcome, stop_time, application=GENERIC):
     """The content of ``run.json``."""
     import fmpy
 
@@ -52,6 +70,7 @@ def run_info(execution, outcome, stop_time):
     simulated = outcome.end_time - system.start_time
     return {
         "system": system.name,
+        "application": application.name,
         "origin": str(system.origin) if system.origin else None,
         "description": system.description,
         "status": outcome.status,
@@ -70,6 +89,7 @@ def run_info(execution, outcome, stop_time):
         "seeds": _seeds(execution.parameters),
         "fmus": _fmu_info(execution),
         "parameters": execution.parameters,
+        "columns": column_info(execution),
         "python": platform.python_version(),
         "fmpy": fmpy.__version__,
     }
@@ -139,7 +159,7 @@ def run_system(system, out_dir, overrides=None, stop_time=None, progress=None, r
     progress : bool, optional
         Show a progress bar (default: only when stderr is a terminal).
     report : bool
-        Also write ``metrics.json`` and ``report.html``.
+        Also write ``metrics.json`` (if the application has metrics) and ``report.html``.
 
     Returns
     -------
@@ -162,7 +182,7 @@ def run_system(system, out_dir, overrides=None, stop_time=None, progress=None, r
             outcome = execution.run(stop, progress=callback)
     finally:
         close()
-    info = run_info(execution, outcome, stop)
+    info = run_info(execution, outcome, stop, application_for(system))
     (out_dir / "run.json").write_text(json.dumps(info, indent=2, default=str) + "\n")
     if report and outcome.steps > 1:
         write_metrics_and_report(out_dir, info)
@@ -170,13 +190,22 @@ def run_system(system, out_dir, overrides=None, stop_time=None, progress=None, r
 
 
 def write_metrics_and_report(out_dir, info=None):
-    """(Re)compute ``metrics.json`` and ``report.html`` from a results folder."""
-    from .report import RunData, load_series, write_report
+    """(Re)compute ``metrics.json`` and ``report.html`` from a results folder; return the metrics (or None).
+
+    The application named in ``run.json`` makes them; a results table without
+    the columns that application needs gets the generic report.
+    """
+    from .results import RunData, load_series
 
     out_dir = Path(out_dir)
     info = info or json.loads((out_dir / "run.json").read_text())
     series = load_series(out_dir / "results.csv")
-    metrics = compute_metrics(series, settle_time=SETTLE_TIME)
-    (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
-    write_report(out_dir / "report.html", [RunData(info.get("system", out_dir.name), series, info, metrics)])
+    application = application_named(info.get("application", GENERIC.name))
+    if not application.applies_to_columns(series):
+        application = GENERIC
+    metrics = application.metrics(series)
+    if metrics is not None:
+        (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    application.write_report(out_dir / "report.html", [RunData(info.get("system", out_dir.name), series, info,
+                                                               metrics or {})])
     return metrics

@@ -214,7 +214,7 @@ def _extract_once(fmu_path):
     key = (os.path.realpath(fmu_path), stat.st_size, stat.st_mtime_ns)
     folder = _EXTRACTED.get(key)
     if folder is None or not os.path.isdir(folder):
-        folder = tempfile.mkdtemp(prefix="seavis_fmu_", dir=_EXTRACT_ROOT)
+        folder = tempfile.mkdtemp(prefix="orchestrator_fmu_", dir=_EXTRACT_ROOT)
         atexit.register(shutil.rmtree, folder, True)
         extract(fmu_path, unzipdir=folder)
         _EXTRACTED[key] = folder

@@ -38,7 +38,7 @@ def fmu_dir(tmp_path_factory):
 @pytest.fixture(scope="session")
 def ssp_dir(fmu_dir, tmp_path_factory):
     """Folder holding the packed project SSPs (``ssp/`` if built, else a fresh build)."""
-    from orchestrator.scenarios import build_all
+    from orchestrator.seavis.scenarios import build_all
 
     if fmu_dir == ROOT / "fmus" and (ROOT / "ssp" / "ledges.ssp").exists():
         return ROOT / "ssp"

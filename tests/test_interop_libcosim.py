@@ -47,11 +47,13 @@ from fmpy import read_model_description
 # pythonfmu package (without the binaries the builder needs) first on sys.path.
 from pythonfmu.builder import FmuBuilder
 
-from orchestrator.interop import (TRAJECTORY_VARIABLES, compare_series, export_system, libcosim_version,
-                                  run_libcosim_isolated)
-from orchestrator.report import load_series
+from orchestrator.builder import SystemBuilder
+from orchestrator.export import export_system
+from orchestrator.interop import compare_series, libcosim_version, run_libcosim_isolated
+from orchestrator.results import load_series
 from orchestrator.runner import run_system
-from orchestrator.scenarios import Scenario, SystemBuilder, icd_system
+from orchestrator.seavis.icd import TRAJECTORY_COLUMNS as TRAJECTORY_VARIABLES
+from orchestrator.seavis.scenarios import Scenario, icd_system
 from orchestrator.ssp import read_system
 
 pytest.importorskip("libcosimpy")

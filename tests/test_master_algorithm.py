@@ -16,7 +16,7 @@ from orchestrator.algorithm import decimation_factor
 from orchestrator.errors import InputError
 from orchestrator.execution import Execution
 from orchestrator.observers import BLOCK_ROWS, CsvObserver, MemoryObserver
-from orchestrator.report import load_series
+from orchestrator.results import load_series
 from orchestrator.runner import run_system
 from orchestrator.system import Component, Connection, System
 

@@ -8,13 +8,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestrator import paper
+from orchestrator.seavis import paper
 from orchestrator.cli import main
-from orchestrator.paper import (FAILS, HOLDS, MEASUREMENT_ERROR, NOT_COMPARABLE, EXPERIMENTS, Run,
+from orchestrator.seavis.paper import (FAILS, HOLDS, MEASUREMENT_ERROR, NOT_COMPARABLE, EXPERIMENTS, Run,
                                 evaluate, step_responses)
-from orchestrator.report import load_series
+from orchestrator.results import load_series
 from orchestrator.runner import run_system
-from orchestrator.scenarios import LEDGES_PROFILE, build_all
+from orchestrator.seavis.scenarios import LEDGES_PROFILE, build_all
 from orchestrator.ssp import read_system
 
 DEG = math.pi / 180

@@ -19,10 +19,10 @@ from pythonfmu.builder import FmuBuilder
 
 from conftest import TEST_FMU_SOURCES
 from orchestrator.errors import InputError
-from orchestrator.interop import export_system
-from orchestrator.report import load_series
+from orchestrator.export import export_system
+from orchestrator.results import load_series
 from orchestrator.runner import run_system
-from orchestrator.scenarios import build_system
+from orchestrator.seavis.scenarios import build_system
 from orchestrator.system import Connection
 from orchestrator.ssp import read_system, validate_system
 

@@ -18,8 +18,9 @@ from fmpy.ssp.ssd import read_ssd
 from lxml import etree
 
 from orchestrator.errors import InputError
-from orchestrator.scenarios import (COURSE_STOP_TIME, ICD_CONNECTIONS, LEDGES_PROFILE, SCENARIOS, Scenario,
-                                    SystemBuilder, build_all, icd_system, seabed_depth_at)
+from orchestrator.builder import SystemBuilder
+from orchestrator.seavis.scenarios import (COURSE_STOP_TIME, ICD_CONNECTIONS, LEDGES_PROFILE, SCENARIOS, Scenario,
+                                           build_all, icd_system, seabed_depth_at)
 from orchestrator.ssp import read_system, ssd_bytes, ssp_bytes, ssv_bytes, write_sources, write_ssd, write_ssp
 from orchestrator.ssp.validate import NS, schema
 

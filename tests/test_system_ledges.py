@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestrator.metrics import altitude_error
-from orchestrator.report import load_series
+from orchestrator.seavis.metrics import altitude_error
+from orchestrator.results import load_series
 from orchestrator.runner import run_system
 from orchestrator.ssp import read_system
 

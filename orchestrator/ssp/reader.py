@@ -569,7 +569,7 @@ def read_system(path, *, work_dir=None, fmu_dir=None, limits=DEFAULT_LIMITS, val
         else:
             if work_dir is not None:
                 Path(work_dir).mkdir(parents=True, exist_ok=True)
-            created = Path(tempfile.mkdtemp(prefix="ssp_" if work_dir else "seavis_ssp_",
+            created = Path(tempfile.mkdtemp(prefix="ssp_" if work_dir else "orchestrator_ssp_",
                                             dir=str(work_dir) if work_dir is not None else None))
             extract_archive(path, created, shown, limits)
             if work_dir is None:  # the caller owns no folder: the FMUs must stay until the process ends

@@ -222,7 +222,7 @@ def load_model_description(fmu, display=None, limits=DEFAULT_LIMITS):
         data = read_member(fmu, "modelDescription.xml", shown, limits)
         where = f"{shown} (modelDescription.xml)"
     parse_xml(data, where, limits, "fmiModelDescription")
-    with tempfile.TemporaryDirectory(prefix="seavis_md_") as folder:
+    with tempfile.TemporaryDirectory(prefix="orchestrator_md_") as folder:
         copy = Path(folder) / "modelDescription.xml"
         copy.write_bytes(data)
         try:

@@ -111,7 +111,7 @@ def unit_definitions_from_fmus(system, limits=None) -> Dict[str, UnitDefinition]
                 problems.append(Problem(str(fmu), f"Unit '{unit.name}'",
                                         f"is defined as {definition.describe()} but {origin[unit.name]} defines it as "
                                         f"{units[unit.name].describe()}",
-                                        "make the FMUs agree (seavis_core/units.py)"))
+                                        "make the FMUs declare the same unit definition"))
                 continue
             units.setdefault(unit.name, definition)
             origin.setdefault(unit.name, str(fmu))
@@ -242,7 +242,7 @@ def ssd_bytes(system, units: Optional[Mapping[str, UnitDefinition]] = None) -> b
         units = unit_definitions_from_fmus(system)
     root = etree.Element(_q("ssd", "SystemStructureDescription"),
                          nsmap={"ssc": NS["ssc"], "ssd": NS["ssd"], "ssv": NS["ssv"], "osp": NS["osp"]},
-                         version="1.0", name=system.name, generationTool="SeaVis orchestrator.ssp")
+                         version="1.0", name=system.name, generationTool="orchestrator.ssp")
     system_element = etree.SubElement(root, _q("ssd", "System"), name=system.name)
     if system.description:
         system_element.set("description", system.description)

@@ -24,7 +24,7 @@ FLAT_SLOPE = 0.003
 LEDGE_SLOPE_DEG = 10.0
 #: Features or flats shorter than this [m] are merged into their neighbour.
 MIN_SEGMENT_LENGTH = 1.0
-FLAPS = ("port", "stbd", "tail")
+from .icd import FLAPS
 
 
 def altitude_error(series):

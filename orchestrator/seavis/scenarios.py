@@ -48,12 +48,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Dict, List, Mapping, Optional, Sequence
 
-from .errors import InputError, Problem
-from .ssp.validate import load_model_description, validate_system
-from .ssp.writer import write_sources, write_ssp, unit_definitions_from_fmus
-from .system import Component, Connection, Connector, System
+from ..errors import InputError, Problem
+from ..ssp.writer import write_sources, write_ssp, unit_definitions_from_fmus
+from ..builder import SystemBuilder
+from ..system import System
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 #: The shipped seabed profile of the ledges course (x [m], seabed depth [m]).
 LEDGES_PROFILE = ROOT / "components" / "seavis_core" / "data" / "seabed_ledges.csv"
 
@@ -109,101 +109,6 @@ def seabed_depth_at(x, profile="ledges", flat_depth=29.84):
     i = bisect.bisect_right(xs, x)
     x0, x1, d0, d1 = xs[i - 1], xs[i], depths[i - 1], depths[i]
     return d0 + (d1 - d0) * (x - x0) / (x1 - x0)
-
-
-# -- building a system ----------------------------------------------------------
-
-@dataclass
-class _Planned:
-    name: str
-    fmu: Path
-    step_size: Optional[float]
-    parameters: Dict[str, object]
-
-
-class SystemBuilder:
-    """Build a :class:`~orchestrator.system.System` from FMUs in a few lines.
-
-    >>> system = (SystemBuilder("demo", stop_time=1.0)
-    ...           .add("vehicle", "fmus/ROTV.fmu", parameters={"x0": 5.0})
-    ...           .connect("environment.U", "vehicle.U")
-    ...           .build())                                   # doctest: +SKIP
-
-    Connectors come from each FMU's model description: all inputs and outputs
-    (with units) and the parameters that are bound. ``build()`` reports every
-    problem at once (missing FMUs, unknown parameters, bad connections ...) as
-    an :class:`InputError`.
-    """
-
-    def __init__(self, name, *, description="", start_time=0.0, stop_time=COURSE_STOP_TIME, base_step=BASE_STEP):
-        self.name = name
-        self.description = description
-        self.start_time = start_time
-        self.stop_time = stop_time
-        self.base_step = base_step
-        self._components: List[_Planned] = []
-        self._connections: List[Connection] = []
-
-    def add(self, instance, fmu, *, step_size=None, parameters=None):
-        """Add the instance ``instance`` of the FMU file ``fmu``."""
-        self._components.append(_Planned(instance, Path(fmu), step_size, dict(parameters or {})))
-        return self
-
-    def connect(self, source, *targets):
-        """Connect the output ``"instance.connector"`` to each input in ``targets``."""
-        start_element, _, start_connector = source.partition(".")
-        for target in targets:
-            end_element, _, end_connector = target.partition(".")
-            self._connections.append(Connection(start_element, start_connector, end_element, end_connector))
-        return self
-
-    def build(self, check=True) -> System:
-        """The system; with ``check`` also every problem of :func:`~orchestrator.ssp.validate_system`."""
-        problems, components, descriptions = [], [], {}
-        where = f"scenario '{self.name}'"
-        for planned in self._components:
-            component = Component(name=planned.name, fmu=planned.fmu, source=f"resources/{planned.fmu.name}",
-                                  step_size=planned.step_size)
-            components.append(component)
-            try:
-                description = load_model_description(planned.fmu)
-            except InputError as error:
-                problems.extend(error.problems)
-                descriptions[planned.name] = None  # reported; validate_system skips it
-                continue
-            descriptions[planned.name] = description
-            variables = {v.name: v for v in description.modelVariables}
-            for variable in description.modelVariables:
-                if variable.causality in ("input", "output"):
-                    component.connectors.append(Connector(variable.name, variable.causality, variable.type,
-                                                          variable.unit if variable.type == "Real" else None))
-            for name, value in planned.parameters.items():
-                variable = variables.get(name)
-                if variable is None or variable.causality != "parameter":
-                    problems.append(Problem(where, f"{planned.name}.{name}",
-                                            f"the FMU {planned.fmu} has no parameter '{name}'",
-                                            "fix the name (see the FMU's modelDescription.xml)"))
-                    continue
-                component.parameters[name] = _coerce(value, variable.type)
-                component.connectors.append(Connector(name, "parameter", variable.type,
-                                                      variable.unit if variable.type == "Real" else None))
-        system = System(name=self.name, components=components, connections=list(self._connections),
-                        base_step=self.base_step, start_time=self.start_time, stop_time=self.stop_time,
-                        description=self.description)
-        if any(description is None for description in descriptions.values()):
-            raise InputError(problems)  # without the FMU's connectors every connection to it would be reported
-        if check:
-            problems += validate_system(system, descriptions=descriptions)
-        if problems:
-            raise InputError(problems)
-        return system
-
-
-def _coerce(value, fmi_type):
-    """A scenario value in the FMU variable's type (5 -> 5.0 for a Real)."""
-    if fmi_type == "Real" and isinstance(value, int) and not isinstance(value, bool):
-        return float(value)
-    return value
 
 
 # -- the scenarios --------------------------------------------------------------
@@ -272,7 +177,8 @@ def icd_system(scenario: Scenario, fmu_dir="fmus") -> System:
     """The five-instance ICD system of ``scenario`` with its FMUs from ``fmu_dir``."""
     fmu_dir = Path(fmu_dir)
     values = scenario.parameter_values()
-    builder = SystemBuilder(scenario.name, description=scenario.description, stop_time=scenario.stop_time)
+    builder = SystemBuilder(scenario.name, description=scenario.description, stop_time=scenario.stop_time,
+                            base_step=BASE_STEP)
     builder.add("environment", fmu_dir / "Environment.fmu", parameters=values["environment"])
     builder.add("vehicle", fmu_dir / "ROTV.fmu", parameters=values["vehicle"])
     builder.add("sensors", fmu_dir / "Sensors.fmu", parameters=values["sensors"])

@@ -1,0 +1,116 @@
+"""``python -m orchestrator export``: a system described in Python, checked and written as an ``.ssp``.
+
+A system comes from ``FILE.py[:FUNCTION]``, a user's function that returns a
+:class:`~orchestrator.system.System` (or something an installed application
+turns into one), or from a name an application registers (see
+:meth:`~orchestrator.application.GenericApplication.named_systems`).
+"""
+
+import importlib.util
+import inspect
+import sys
+from pathlib import Path
+
+from .application import installed_applications
+from .errors import InputError, Problem
+from .system import System
+
+
+def _load_user_function(spec, where):
+    file_part, colon, function_name = spec.partition(":")
+    if not colon:
+        file_part, function_name = spec, "system"
+    path = Path(file_part)
+    if not path.is_file():
+        raise InputError.single(where, spec, f"no such Python file '{path}'",
+                                "give FILE.py or FILE.py:FUNCTION, or a registered system name")
+    module_name = f"orchestrator_user_system_{abs(hash(str(path.resolve())))}"
+    loader_spec = importlib.util.spec_from_file_location(module_name, path)
+    module = importlib.util.module_from_spec(loader_spec)
+    sys.modules[module_name] = module
+    try:
+        loader_spec.loader.exec_module(module)
+    except Exception as error:  # noqa: BLE001 - the user's file: report, don't crash
+        sys.modules.pop(module_name, None)
+        raise InputError.single(str(path), "-", f"importing it failed: {type(error).__name__}: {error}") from None
+    function = getattr(module, function_name, None)
+    if not callable(function):
+        raise InputError.single(str(path), function_name, "is not a function defined in the file",
+                                f"define `def {function_name}(fmu_dir): ...` returning a System, "
+                                "or a SystemBuilder, or name another function with FILE.py:FUNCTION")
+    return path, function
+
+
+def named_systems(applications=None):
+    """``{name: build(fmu_dir) -> System}`` of every system the installed applications register."""
+    systems = {}
+    for application in installed_applications() if applications is None else applications:
+        systems.update(application.named_systems())
+    return systems
+
+
+def _as_system(result, fmu_dir, applications):
+    """A function's result as a System: as it is, ``.build()`` of a builder, or an application's conversion."""
+    if hasattr(result, "build") and not isinstance(result, System):
+        result = result.build()
+    for application in installed_applications() if applications is None else applications:
+        if isinstance(result, System):
+            break
+        result = application.as_system(result, fmu_dir)
+    return result
+
+
+def load_system_description(name, fmu_dir="fmus", applications=None):
+    """The :class:`~orchestrator.system.System` called ``name`` (see ``python -m orchestrator export --help``).
+
+    ``name`` is a system an installed application registers (``named_systems``),
+    or ``FILE.py[:FUNCTION]``: a Python file whose function (default
+    ``system``) returns a :class:`~orchestrator.system.System`, a
+    :class:`~orchestrator.builder.SystemBuilder` (built here) or an object an
+    application turns into a system. The function is called with ``fmu_dir``
+    (a :class:`~pathlib.Path`) if it has a parameter of that name, else with no
+    arguments.
+    """
+    fmu_dir = Path(fmu_dir)
+    registered = named_systems(applications)
+    if name in registered:
+        return registered[name](fmu_dir)
+    if not (name.endswith(".py") or ".py:" in name):
+        known = ", ".join(sorted(registered)) or "(none installed)"
+        raise InputError.single("export", name, "is neither a registered system nor a Python file",
+                                f"use one of: {known}, or FILE.py[:FUNCTION]")
+    path, function = _load_user_function(name, "export")
+    try:
+        takes_dir = "fmu_dir" in inspect.signature(function).parameters
+        result = function(fmu_dir=fmu_dir) if takes_dir else function()
+        result = _as_system(result, fmu_dir, applications)
+    except InputError:
+        raise
+    except Exception as error:  # noqa: BLE001 - the user's code
+        raise InputError.single(str(path), function.__name__,
+                                f"raised {type(error).__name__}: {error}") from None
+    if not isinstance(result, System):
+        raise InputError.single(str(path), function.__name__,
+                                f"returned {type(result).__name__}, not a System or a SystemBuilder")
+    return result
+
+
+def export_system(system, out, sources=None):
+    """Check ``system`` and write it as the ``.ssp`` archive ``out`` (and the sources folder ``sources``).
+
+    Returns the archive path. Every problem (missing FMUs, bad connections,
+    units, step sizes, algebraic loops) is raised as one :class:`InputError`
+    before anything is written.
+    """
+    from .ssp import check_system, unit_definitions_from_fmus, write_sources, write_ssp
+
+    out = Path(out)
+    if out.suffix.lower() != ".ssp":
+        raise InputError([Problem("--out", str(out), "must end in .ssp")])
+    check_system(system)
+    units = unit_definitions_from_fmus(system)
+    if sources is not None:
+        write_sources(system, sources, units)
+    return write_ssp(system, out, units=units)
+
+

@@ -1,0 +1,53 @@
+"""The SeaVis application's subcommands: ``build-ssp`` and ``paper``."""
+
+import sys
+
+from ..cli import EXIT_OK, EXIT_RUN_FAILED
+
+
+def cmd_build_ssp(args):
+    from .scenarios import build_all
+
+    for path in build_all(fmu_dir=args.fmus, ssp_dir=args.ssp_dir):
+        print(f"wrote {path}")
+    return EXIT_OK
+
+
+def _add_paper_parser(sub):
+    paper = sub.add_parser(
+        "paper", help="reproduce the paper's Sec. V experiments (six runs) in one report (see docs/PAPER.md)",
+        description="Run the nominal, disturbed and gain-scheduling systems with LQR and PID into OUT/<name>/ and "
+                    "write OUT/index.html: the paper's figures, its quantitative claims beside our measurements, "
+                    "the qualitative results, a linearisation check and every difference from the paper.")
+    paper.add_argument("--out", default="reports/paper", help="output folder (default: reports/paper)")
+    paper.add_argument("--ssp-dir", default="ssp", help="folder with the packed systems (default: ssp)")
+    paper.add_argument("--stop-time-scale", type=float, default=1.0, metavar="S",
+                       help="multiply every run's stop time by S (quick checks; most claims then become "
+                            "'not comparable')")
+    paper.add_argument("--jobs", type=int, metavar="N", help="runs at a time (default: 2, or 1 on one CPU)")
+    paper.add_argument("--no-run", action="store_true", help="rebuild index.html from the results already in OUT")
+    paper.add_argument("--quiet", action="store_true", help="no progress and no summary")
+
+
+def cmd_paper(args):
+    from .paper import FAILS, HOLDS, NOT_COMPARABLE, reproduce
+
+    result = reproduce(args.out, args.ssp_dir, args.stop_time_scale, args.jobs, args.quiet, run=not args.no_run)
+    if not args.quiet:
+        print(f"paper: {len(result.claims)} claims: {result.count(HOLDS)} hold, {result.count(FAILS)} do not hold, "
+              f"{result.count(NOT_COMPARABLE)} not comparable; report {result.path}")
+    failed = [name for name, run in result.runs.items() if run.status != "completed"]
+    if failed:
+        print(f"paper: run(s) not completed: {', '.join(failed)} (see {args.out}/<name>/run.json)", file=sys.stderr)
+        return EXIT_RUN_FAILED
+    return EXIT_OK
+
+
+
+def add_commands(sub):
+    """Add ``build-ssp`` and ``paper`` to the CLI's subparsers; return their handlers."""
+    build = sub.add_parser("build-ssp", help="write ssp/<name>/ sources and pack ssp/<name>.ssp archives")
+    build.add_argument("--fmus", default="fmus", help="folder with the built FMUs (default: fmus)")
+    build.add_argument("--ssp-dir", default="ssp", help="where to write (default: ssp)")
+    _add_paper_parser(sub)
+    return {"build-ssp": cmd_build_ssp, "paper": cmd_paper}
