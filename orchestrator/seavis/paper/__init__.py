@@ -66,11 +66,11 @@ from typing import Callable, List, Optional
 
 import numpy as np
 
-from ..errors import InputError, Problem
-from .metrics import FLAPS, altitude_error, find_segments
-from .scenarios import DISTURBED_STOP_TIME, GAIN_SCHEDULE_STOP_TIME, LEDGES_PROFILE, PAPER_COURSE_STOP_TIME
+from ...errors import InputError, Problem
+from ..metrics import FLAPS, altitude_error, find_segments
+from ..scenarios import DISTURBED_STOP_TIME, GAIN_SCHEDULE_STOP_TIME, LEDGES_PROFILE, PAPER_COURSE_STOP_TIME
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 #: The model cores (numpy only); not installed with the orchestrator, see :func:`_seavis_core`.
 COMPONENTS = ROOT / "components"
 
@@ -192,7 +192,7 @@ class Run:
 
 def load_runs(out):
     """``{name: Run}`` for the six experiments in ``out`` (missing results give ``series=None``)."""
-    from ..results import load_series
+    from ...results import load_series
 
     runs = {}
     for experiment in EXPERIMENTS:
@@ -352,7 +352,7 @@ def overshoot(e, mask):
 
 
 def deg(value_rad):
-    from ..display import to_display_angle
+    from ...display import to_display_angle
 
     return float(to_display_angle(value_rad))
 
@@ -1055,8 +1055,8 @@ def figure_course(runs_pair, title, disturbed=None):
     """The paper's nominal / disturbed figure: track, altitude error, roll, pitch, flaps (and disturbances) along x."""
     import matplotlib.pyplot as plt
 
-    from ..display import DISPLAY_ANGLE_UNIT, to_display_angle
-    from ..html import svg_of as _svg
+    from ...display import DISPLAY_ANGLE_UNIT, to_display_angle
+    from ...html import svg_of as _svg
 
     rows = 8 if disturbed else 7
     fig, axes = plt.subplots(rows, 1, figsize=(10, 1.55 * rows + 0.6), sharex=True)
@@ -1103,8 +1103,8 @@ def figure_course(runs_pair, title, disturbed=None):
 def figure_gain_schedule(runs_pair, title="Gain scheduling: LQR and PID while accelerating 0 → 5 m/s"):
     import matplotlib.pyplot as plt
 
-    from ..display import DISPLAY_ANGLE_UNIT, to_display_angle
-    from ..html import svg_of as _svg
+    from ...display import DISPLAY_ANGLE_UNIT, to_display_angle
+    from ...html import svg_of as _svg
 
     fig, axes = plt.subplots(7, 1, figsize=(10, 12), sharex=True)
     present = [r for r in runs_pair if r.series is not None]
@@ -1138,7 +1138,7 @@ def figure_gain_schedule(runs_pair, title="Gain scheduling: LQR and PID while ac
 def figure_settling(step_tables, title="Settling time and flap deflection per reference step against speed"):
     import matplotlib.pyplot as plt
 
-    from ..html import svg_of as _svg
+    from ...html import svg_of as _svg
 
     fig, (ax_s, ax_d) = plt.subplots(1, 2, figsize=(10, 3.6))
     styles = {"depth_settling": "-", "pitch_settling": "--", "roll_settling": ":"}
@@ -1165,7 +1165,7 @@ def figure_settling(step_tables, title="Settling time and flap deflection per re
 def figure_linearisation(responses):
     import matplotlib.pyplot as plt
 
-    from ..html import svg_of as _svg
+    from ...html import svg_of as _svg
 
     fig, axes = plt.subplots(2, len(responses), figsize=(11, 5), sharex=True)
     axes = np.atleast_2d(axes).reshape(2, len(responses))
@@ -1376,7 +1376,7 @@ def differences_html(out):
 
 def write_index(out, runs, records=None, linear=True) -> PaperReport:
     """Write ``out/index.html`` (and ``out/claims.json``) from the loaded ``runs``."""
-    from ..html import figure_section, page
+    from ...html import figure_section, page
 
     out = Path(out)
     claims = evaluate(runs)
