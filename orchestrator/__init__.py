@@ -1,4 +1,4 @@
-"""SeaVis co-simulation master: SSP systems of FMI 2.0 co-simulation FMUs, run with fmpy.
+"""A generic co-simulation master: SSP systems of FMI 2.0 co-simulation FMUs, run with fmpy.
 
 Modules, after libcosim's concepts:
 

@@ -1,4 +1,4 @@
-"""Command line: ``python -m orchestrator COMMAND …`` (also installed as ``seavis``).
+"""Command line: ``python -m orchestrator COMMAND …`` (also installed as a console script, see pyproject.toml).
 
 Exit status: 0 success; 1 a run failed (results up to the failure are kept);
 2 bad input (one line per problem: file, element, what to do); 130 Ctrl-C;
@@ -16,7 +16,7 @@ from pathlib import Path
 from .application import installed_applications
 from .errors import InputError, Problem, MasterError
 
-EXIT_OK, EXIT_RUN_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_TERMINATED = 0, 1, 2, 130, 143
+from .exit_status import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_OK, EXIT_RUN_FAILED, EXIT_TERMINATED
 
 
 def _parser():
@@ -33,7 +33,7 @@ def _parser():
     run.add_argument("system", help="an .ssp archive, a SystemStructure.ssd file or an unpacked SSP folder")
     run.add_argument("--out", help="results folder (default: reports/<system name>/)")
     run.add_argument("--param", action="append", default=[], metavar="INSTANCE.NAME=VALUE",
-                     help="override a parameter, e.g. --param environment.disturbance_sigma=0.4 (repeatable)")
+                     help="override a parameter, e.g. --param lag.tau=0.5 (repeatable)")
     run.add_argument("--stop-time", type=float, help="stop time [s] (default: the SSD's DefaultExperiment)")
     run.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
     run.add_argument("--no-report", action="store_true", help="write results.csv and run.json only")
@@ -72,7 +72,7 @@ def _add_sweep_parser(sub):
     sweep.add_argument("--base-seed", type=int, default=0, metavar="B", help="base of the derived seeds (default 0)")
     sweep.add_argument("--seed-param", action="extend", nargs="+", default=[], metavar="INSTANCE.PARAM",
                        help="parameters set per replicate (default: every parameter named 'seed', e.g. "
-                            "environment.seed and sensors.seed)")
+                            "every instance's seed)")
     sweep.add_argument("--grid", action="append", default=[], metavar="INSTANCE.PARAM=V1,V2,...",
                        help="sweep a parameter over values (repeatable; the cases are the product)")
     sweep.add_argument("--param", action="append", default=[], metavar="INSTANCE.NAME=VALUE",

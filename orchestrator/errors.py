@@ -87,7 +87,7 @@ class RunError(MasterError):
     message : str
         What failed, naming the instance and, where known, the time.
     instance : str, optional
-        The instance (``vehicle``, ...) that failed.
+        The instance that failed.
     variable : str, optional
         The variable concerned, if any.
     time : float, optional

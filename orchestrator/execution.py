@@ -8,9 +8,9 @@ record every output at every base step.
 
 Initialisation is one pass in the SSD's component order: before each
 instance leaves initialisation mode its inputs are set from the outputs of the
-instances already initialised, so a feed-forward chain (environment → vehicle
-→ sensors → controller → servos) starts consistent; a value fed backwards
-(``vehicle.x`` into the environment) is seen from the first step on.
+instances already initialised, so a feed-forward chain (a → b → c in SSD
+order) starts consistent; a value fed backwards (from c into a) is seen
+from the first step on.
 
 However a run ends — stop time, an FMU error, a NaN output, Ctrl-C or
 SIGTERM — every observer is finished (the CSV keeps every completed row) and
@@ -72,7 +72,7 @@ def parse_override(text):
     target, sep, value = text.partition("=")
     instance, dot, name = target.strip().partition(".")
     if not sep or not dot or not instance or not name:
-        raise InputError([Problem("--param", text, "expected instance.name=value, e.g. controller.start_time=2")])
+        raise InputError([Problem("--param", text, "expected instance.name=value, e.g. lag.tau=0.5")])
     return instance, name.strip(), value.strip()
 
 

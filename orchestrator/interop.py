@@ -13,42 +13,20 @@ The project's FMUs and SSPs are meant to run unchanged in other masters
   ``python -m orchestrator export`` does: a registered scenario's system, or a
   user's Python function returning one, written as an ``.ssp``.
 
-How libcosim runs our systems (libcosim 0.11, in libcosimpy 0.0.6)
------------------------------------------------------------------
+How libcosim runs a system (libcosim 0.11, in libcosimpy 0.0.6)
+---------------------------------------------------------------
 libcosim reads the base step from
 ``osp:Algorithm/osp:FixedStepAlgorithm/@baseStepSize`` (the ``osp:Algorithm``
 wrapper is required) and each component's ``osp:StepSizeHint``. Its
 ``fixed_step_algorithm`` steps a component with hint ``n·h`` at base steps
-``k = 0, n, 2n, ...`` over ``n·h``, like ours, but it transfers an output over
-a connection only when the *step counter after the step* is a multiple of
-``lcm(n_source, n_target)``. For a slow producer (the controller, ``n = 4``)
-that is at the **end** of its macro step: a command computed in the step from
-``t_k`` reaches the servos at ``t_{k+4}``, whereas our master (Jacobi, see
-``docs/MASTER.md``) hands it over at ``t_{k+1}``. The servos sample their
-command at 50 Hz instants aligned with the controller's steps
-(``seavis_core.servo``), so both masters feed them the same command at every
-sample instant and the plant trajectories agree to round-off; only the
-*recorded* ``controller.u_*`` columns differ: libcosim's observer samples a
-component when it finishes a step (``t_{k+4}``), ours after every base step
-(``t_{k+1}``), so libcosim's column is ours delayed by ``n - 1 = 3`` base
-steps.
-
-Both pass the same ``currentCommunicationPoint`` (``k·h`` correctly rounded),
-but libcosim passes ``communicationStepSize = t_{k+n} - t_k`` (a difference of
-rounded time points) where ours passes ``n·h``: that ulp is the only source of
-the remaining (round-off) differences; with libcosim's step sizes our master's
-results are bit-identical (docs/INTEROP.md, section 2.3).
-
-libcosim initialises by iterating ``do_iteration`` (set inputs, read outputs)
-in initialisation mode and then leaving it, all instances at once; our
-pythonfmu slaves compute their outputs only when they leave initialisation
-mode, so in libcosim every instance leaves it with inputs set from the
-producers' *start* values, while ours initialises in SSD order with the
-producers' initialised outputs. Outputs computed from inputs at ``t0``
-(``sensors.*``; ``vehicle.a_z`` when a disturbance acts at ``t0``) therefore
-differ in libcosim's first row, and a consumer that steps from ``t0`` with
-such a value (the sensors, from ``vehicle.a_z``) differs in the second; after
-the transfer at ``t0`` both masters exchange the same values.
+``k = 0, n, 2n, ...`` over ``t_{k+n} - t_k``, like ours, but it transfers an
+output over a connection only when the *step counter after the step* is a
+multiple of ``lcm(n_source, n_target)``, and its observer samples a component
+when it finishes a step: the recorded outputs of a slow component are ours
+delayed by ``n - 1`` base steps. It initialises all instances at once with
+inputs from the producers' start values, where ours initialises in SSD order.
+docs/INTEROP.md (section 2) gives what this means for the shipped systems and
+shows their results bit-identical to ours.
 """
 
 import ctypes

@@ -11,7 +11,7 @@ class OutputOverride:
     """From ``start_time`` on (until ``stop_time``), force an output to ``value``.
 
     Useful to inject a fault or a step without touching a model, e.g. hold
-    ``environment.altitude_ref`` at 1.5 m from t = 10 s.
+    a set-point output at 1.5 from t = 10 s.
 
     Parameters
     ----------

@@ -42,7 +42,7 @@ class Component:
     Attributes
     ----------
     name : str
-        Instance name (``environment``, ``vehicle``, ... per the ICD).
+        Instance name, unique in the system.
     fmu : Path
         Path of the FMU file on disk (resolved by the reader; the source
         string inside the SSD is kept in ``source``).

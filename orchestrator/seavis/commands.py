@@ -2,7 +2,7 @@
 
 import sys
 
-from ..cli import EXIT_OK, EXIT_RUN_FAILED
+from ..exit_status import EXIT_OK, EXIT_RUN_FAILED
 
 
 def cmd_build_ssp(args):

@@ -48,8 +48,6 @@ are refused all the same.
 """
 
 import atexit
-import math
-import re
 import shutil
 import tempfile
 from copy import deepcopy
@@ -61,49 +59,13 @@ from lxml import etree
 from ..errors import InputError, Problem
 from ..system import Component, Connection, Connector, System
 from .archive import DEFAULT_LIMITS, entry_name_problem, extract_archive, parse_xml, read_file_bounded
+from .xmlvalues import BOOLEAN_WORDS, INTEGER_PATTERN, element_children, parse_double, parse_finite, prefixed_tag, q
 from .validate import (FMU_TYPE, NS, OSP_ANNOTATION, PARAMETER_SET_TYPE, SSD_NAME, SourceInfo, UnitDefinition,
                        attach_source_info, schema_problems, validate_system, BASE_UNITS)
-
-_DOUBLE = re.compile(r"^\s*(?:[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?|[+-]?INF|NaN)\s*$")
-_INTEGER = re.compile(r"^\s*[+-]?\d+\s*$")
-_BOOLEAN = {"true": True, "1": True, "false": False, "0": False}
 
 BASE_STEP_SNIPPET = ('<ssd:Annotations><ssc:Annotation type="com.opensimulationplatform"><osp:Algorithm>'
                      '<osp:FixedStepAlgorithm baseStepSize="0.005"/></osp:Algorithm></ssc:Annotation>'
                      '</ssd:Annotations> in ssd:DefaultExperiment')
-
-
-def q(prefix, name):
-    """The Clark name ``{namespace}name`` of ``prefix:name``."""
-    return f"{{{NS[prefix]}}}{name}"
-
-
-def _prefixed(tag):
-    if not isinstance(tag, str):
-        return str(tag)
-    for prefix, uri in NS.items():
-        if tag.startswith(f"{{{uri}}}"):
-            return f"{prefix}:{tag[len(uri) + 2:]}"
-    return tag
-
-
-def _children(element, tag=None):
-    """Element children (no comments or processing instructions), optionally only ``tag``."""
-    return [child for child in element if isinstance(child.tag, str) and (tag is None or child.tag == tag)]
-
-
-def parse_double(text):
-    """An ``xs:double`` lexical value as ``float``, or ``None``."""
-    if text is None or not _DOUBLE.match(text):
-        return None
-    text = text.strip()
-    return float(text.replace("INF", "inf"))
-
-
-def parse_finite(text):
-    """An ``xs:double`` that is finite, or ``None``."""
-    value = parse_double(text)
-    return value if value is not None and math.isfinite(value) else None
 
 
 class _Reader:
@@ -160,11 +122,11 @@ class _Reader:
     # -- document --------------------------------------------------------------
     def read(self, root):
         if root.tag != q("ssd", "SystemStructureDescription"):
-            self.problem(self.at(root, _prefixed(root.tag)), "is not an ssd:SystemStructureDescription",
+            self.problem(self.at(root, prefixed_tag(root.tag)), "is not an ssd:SystemStructureDescription",
                          "give an SSP 1.0 SystemStructure.ssd")
             return None
         name = root.get("name") or ""
-        for child in _children(root):
+        for child in element_children(root):
             if child.tag == q("ssd", "Enumerations"):
                 self.problem(self.at(child, "ssd:Enumerations"), "enumerations are not supported",
                              "use Real, Integer, Boolean or String connectors")
@@ -187,7 +149,7 @@ class _Reader:
     def unit(self, element):
         name = element.get("name")
         base = element.find("ssc:BaseUnit", NS)
-        exponents = tuple(int(base.get(key, "0")) if base is not None and _INTEGER.match(base.get(key, "0")) else 0
+        exponents = tuple(int(base.get(key, "0")) if base is not None and INTEGER_PATTERN.match(base.get(key, "0")) else 0
                           for key in BASE_UNITS)
         factor = parse_finite(base.get("factor", "1")) if base is not None else 1.0
         offset = parse_finite(base.get("offset", "0")) if base is not None else 0.0
@@ -220,9 +182,9 @@ class _Reader:
         for annotation in element.findall("ssd:Annotations/ssc:Annotation", NS):
             if annotation.get("type") != OSP_ANNOTATION:
                 continue
-            for child in _children(annotation):
+            for child in element_children(annotation):
                 if child.tag == q("osp", "Algorithm"):
-                    algorithms = _children(child)
+                    algorithms = element_children(child)
                     if not algorithms:
                         self.problem(self.at(child, "osp:Algorithm"), "names no algorithm",
                                      'put <osp:FixedStepAlgorithm baseStepSize="0.005"/> in it')
@@ -230,7 +192,7 @@ class _Reader:
                         if algorithm.tag == q("osp", "FixedStepAlgorithm"):
                             steps.append(algorithm)
                         else:
-                            self.problem(self.at(algorithm, _prefixed(algorithm.tag)),
+                            self.problem(self.at(algorithm, prefixed_tag(algorithm.tag)),
                                          "is not supported (only osp:FixedStepAlgorithm is)",
                                          'use <osp:FixedStepAlgorithm baseStepSize="0.005"/>')
                 elif child.tag == q("osp", "FixedStepAlgorithm"):
@@ -238,7 +200,7 @@ class _Reader:
                                  "is not inside an osp:Algorithm element (libcosim reads it only there)",
                                  "wrap it: <osp:Algorithm><osp:FixedStepAlgorithm .../></osp:Algorithm>")
                 else:
-                    self.problem(self.at(child, _prefixed(child.tag)),
+                    self.problem(self.at(child, prefixed_tag(child.tag)),
                                  "is not a supported element of a com.opensimulationplatform annotation here",
                                  "use osp:Algorithm/osp:FixedStepAlgorithm")
         if not steps:
@@ -265,17 +227,17 @@ class _Reader:
     def osp_annotations(self, annotations, owner, allowed):
         """Check the OSP annotations of an element; the allowed OSP elements found, by Clark name."""
         found = {}
-        for annotation in _children(annotations, q("ssc", "Annotation")):
+        for annotation in element_children(annotations, q("ssc", "Annotation")):
             if annotation.get("type") != OSP_ANNOTATION:
                 continue
-            for child in _children(annotation):
+            for child in element_children(annotation):
                 if child.tag in allowed:
                     if child.tag in found:
-                        self.problem(self.at(child, _prefixed(child.tag)), f"is given twice for {owner}",
+                        self.problem(self.at(child, prefixed_tag(child.tag)), f"is given twice for {owner}",
                                      "give it once")
                     found[child.tag] = child
                 else:
-                    self.problem(self.at(child, _prefixed(child.tag)),
+                    self.problem(self.at(child, prefixed_tag(child.tag)),
                                  f"is not a supported com.opensimulationplatform annotation of {owner}",
                                  "only osp:StepSizeHint (components) and osp:Algorithm (DefaultExperiment) are")
         return found
@@ -284,7 +246,7 @@ class _Reader:
     def system(self, element):
         name = element.get("name")
         owner = f"ssd:System '{name}'"
-        for child in _children(element):
+        for child in element_children(element):
             tag = child.tag
             if tag == q("ssd", "Connectors"):
                 self.problem(self.at(child, f"ssd:Connectors of {owner}"),
@@ -301,7 +263,7 @@ class _Reader:
                 self.osp_annotations(child, owner, allowed=())
         components = []
         elements = element.find("ssd:Elements", NS)
-        for child in _children(elements) if elements is not None else []:
+        for child in element_children(elements) if elements is not None else []:
             if child.tag == q("ssd", "Component"):
                 component = self.component(child)
                 if component is not None:
@@ -310,11 +272,11 @@ class _Reader:
                 self.problem(self.at(child, f"ssd:System '{child.get('name')}'"),
                              "nested systems are not supported", "flatten the system into one ssd:System")
             else:
-                self.problem(self.at(child, _prefixed(child.tag)), "is not supported",
+                self.problem(self.at(child, prefixed_tag(child.tag)), "is not supported",
                              "use ssd:Component elements only")
         connections = []
         container = element.find("ssd:Connections", NS)
-        for child in _children(container, q("ssd", "Connection")) if container is not None else []:
+        for child in element_children(container, q("ssd", "Connection")) if container is not None else []:
             connection = self.connection(child, len(connections))
             if connection is not None:
                 connections.append(connection)
@@ -329,10 +291,10 @@ class _Reader:
             self.problem(where, "connects a connector of the system itself (no startElement/endElement)",
                          "connect component connectors: give startElement and endElement")
             ok = False
-        for child in _children(element):
+        for child in element_children(element):
             if child.tag in (q("ssc", "LinearTransformation"), q("ssc", "BooleanMappingTransformation"),
                              q("ssc", "IntegerMappingTransformation"), q("ssc", "EnumerationMappingTransformation")):
-                self.problem(where, f"has an {_prefixed(child.tag)}, which is not supported",
+                self.problem(where, f"has an {prefixed_tag(child.tag)}, which is not supported",
                              "connect signals 1:1 in SI units; scale inside an FMU")
                 ok = False
         if not ok:
@@ -392,7 +354,7 @@ class _Reader:
             self.problem(where, f"has kind '{kind}', which is not supported",
                          "use input, output or parameter")
             return None
-        types = [child for child in _children(element) if child.tag.startswith(f"{{{NS['ssc']}}}")]
+        types = [child for child in element_children(element) if child.tag.startswith(f"{{{NS['ssc']}}}")]
         if not types:
             self.problem(where, "has no type", 'add e.g. <ssc:Real unit="m"/> (libcosim requires a type)')
             return None
@@ -458,7 +420,7 @@ class _Reader:
                 return
         else:
             display = self.file
-            sets = _children(inline)
+            sets = element_children(inline)
             if len(sets) != 1 or sets[0].tag != q("ssv", "ParameterSet"):
                 self.problem(self.at(inline, f"ssd:ParameterValues of '{component.name}'"),
                              "must contain exactly one ssv:ParameterSet", "put one ssv:ParameterSet inside")
@@ -470,7 +432,7 @@ class _Reader:
                 self.problems.extend(problems)
                 return
         if root.tag != q("ssv", "ParameterSet"):
-            self.problem(self.at(root, _prefixed(root.tag)), "is not an ssv:ParameterSet",
+            self.problem(self.at(root, prefixed_tag(root.tag)), "is not an ssv:ParameterSet",
                          "give an SSP 1.0 parameter set", file=display)
             return
         self.parameter_set(root, component, display)
@@ -481,12 +443,12 @@ class _Reader:
         for parameter in root.findall("ssv:Parameters/ssv:Parameter", NS):
             name = parameter.get("name")
             where = self.at(parameter, f"ssv:Parameter '{component.name}.{name}'")
-            values = _children(parameter)
+            values = element_children(parameter)
             value_element = next((v for v in values if v.tag != q("ssv", "Annotations")), None)
             if value_element is None:
                 self.problem(where, "has no value", 'add e.g. <ssv:Real value="1.0"/>', file=display)
                 continue
-            type_name = _prefixed(value_element.tag)
+            type_name = prefixed_tag(value_element.tag)
             text = value_element.get("value")
             value = None
             if value_element.tag == q("ssv", "Real"):
@@ -502,12 +464,12 @@ class _Reader:
                                      "define it in ssv:Units", file=display)
                     self.info.parameter_units[(component.name, name)] = unit
             elif value_element.tag == q("ssv", "Integer"):
-                if text is None or not _INTEGER.match(text):
+                if text is None or not INTEGER_PATTERN.match(text):
                     self.problem(where, f"value {text!r} is not a whole number", "give a whole number", file=display)
                     continue
                 value = int(text)
             elif value_element.tag == q("ssv", "Boolean"):
-                value = _BOOLEAN.get((text or "").strip())
+                value = BOOLEAN_WORDS.get((text or "").strip())
                 if value is None:
                     self.problem(where, f"value {text!r} is not a boolean", "give true or false", file=display)
                     continue

@@ -26,7 +26,7 @@ step-size annotations in the form libcosim reads::
         </ssc:Annotation>
       </ssd:Annotations>
     </ssd:DefaultExperiment>
-    ... <ssd:Component name="controller" ...>
+    ... <ssd:Component name="slow" ...>
           ...
           <ssd:Annotations>
             <ssc:Annotation type="com.opensimulationplatform"><osp:StepSizeHint value="0.02"/></ssc:Annotation>
