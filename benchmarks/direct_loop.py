@@ -130,9 +130,9 @@ class DirectLedges:
         rows of :data:`COLUMNS` (the master's column order).
         """
         try:
-            from orchestrator.algorithm import _decimal_ticks  # the master's exact tick times
+            from orchestrator.algorithm import decimal_ticks  # the master's exact tick times
         except ImportError:  # an older master: round(t0 + k*h, 12)
-            def _decimal_ticks(t0, h):
+            def decimal_ticks(t0, h):
                 return None
 
         c = core()
@@ -158,7 +158,7 @@ class DirectLedges:
         commands, angles, duties = bank.commands, bank.angles, bank.duties
         dport, dstbd, dtail = angles
         pwm_port, pwm_stbd, pwm_tail = duties
-        ticks = _decimal_ticks(t0, h)
+        ticks = decimal_ticks(t0, h)
         n0, dd, pp = ticks if ticks else (0, 0, 1)
         env_outputs, vehicle_step, vehicle_outputs = env.outputs, vehicle.step, vehicle.outputs
         measure, update, bank_step = sensors.measure, controller.update, bank.step

@@ -97,7 +97,7 @@ def _pack_buffers(slaves):
     return packed
 
 
-def _decimal_ticks(start_time, base_step):
+def decimal_ticks(start_time, base_step):
     """``(N0, D, 10**p)`` with ``t0 = N0/10**p`` and ``h = D/10**p`` exactly as written (``repr``), or None.
 
     None when either has more than :data:`TIME_DECIMALS` decimals or is not finite.
@@ -164,7 +164,7 @@ class FixedStepAlgorithm:
             period = period * decimation // math.gcd(period, decimation)
         self._schedule = [tuple(entry for entry in self._plan if phase % entry[1] == 0) for phase in range(period)]
         self._period = period
-        self._ticks = _decimal_ticks(start_time, base_step)
+        self._ticks = decimal_ticks(start_time, base_step)
         self.tick = 0
         # The compiled tick function shadows the method below (one call, no bound-method indirection).
         self.step = self._compile(exchange)

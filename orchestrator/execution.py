@@ -109,10 +109,14 @@ class Execution:
     system : System
     overrides : dict, optional
         ``{(instance, name): value}`` applied over the SSP's bindings.
+    algorithm : type, optional
+        The algorithm class: :class:`~orchestrator.algorithm.FixedStepAlgorithm` (compiled, the
+        default) or :class:`~orchestrator.reference_algorithm.ReferenceAlgorithm` (plain; same results).
     """
 
-    def __init__(self, system, overrides=None):
+    def __init__(self, system, overrides=None, algorithm=FixedStepAlgorithm):
         self.system = system
+        self.algorithm_class = algorithm
         self.overrides = dict(overrides or {})
         self.observers = []
         self.manipulators = []
@@ -155,7 +159,8 @@ class Execution:
                 feeds.append((index[source], source_slave.output_names.index(output),
                               slave.input_names.index(input_name)))
             exchange.append(feeds)
-        self.algorithm = FixedStepAlgorithm(self.slaves, decimations, exchange, system.base_step, system.start_time)
+        self.algorithm = self.algorithm_class(self.slaves, decimations, exchange, system.base_step,
+                                              system.start_time)
         self.decimations = dict(zip((c.name for c in system.components), decimations))
 
     def _check_parameters(self, descriptions):

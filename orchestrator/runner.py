@@ -144,7 +144,7 @@ def _progress_bar(total, enabled):
     return update, bar.close
 
 
-def run_system(system, out_dir, overrides=None, stop_time=None, progress=None, report=True):
+def run_system(system, out_dir, overrides=None, stop_time=None, progress=None, report=True, algorithm=None):
     """Run ``system`` and write its results folder.
 
     Parameters
@@ -160,6 +160,8 @@ def run_system(system, out_dir, overrides=None, stop_time=None, progress=None, r
         Show a progress bar (default: only when stderr is a terminal).
     report : bool
         Also write ``metrics.json`` (if the application has metrics) and ``report.html``.
+    algorithm : type, optional
+        The algorithm class (default: the compiled :class:`~orchestrator.algorithm.FixedStepAlgorithm`).
 
     Returns
     -------
@@ -168,7 +170,7 @@ def run_system(system, out_dir, overrides=None, stop_time=None, progress=None, r
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     stop = system.stop_time if stop_time is None else float(stop_time)
-    execution = Execution(system, overrides)
+    execution = Execution(system, overrides) if algorithm is None else Execution(system, overrides, algorithm)
     execution.add_observer(CsvObserver(out_dir / "results.csv"))
     show = sys.stderr.isatty() if progress is None else progress
     update, close = _progress_bar(stop - system.start_time, show)
