@@ -1,8 +1,8 @@
 """The speed-ups of docs/PERFORMANCE.md change nothing but speed.
 
-* the vehicle's scalar derivatives, RK4 step and outputs are bit-identical to
-  the sum of :meth:`VehicleModel.generalised_forces` and the list-based RK4
-  they replace;
+* the vehicle's RK4 step on scalars is bit-identical to classical RK4 in
+  vector form on the same derivatives, and a model variant's force terms are
+  what its step and outputs use;
 * the slave kit's ``get_real``/``set_real`` give what pythonfmu's give, with
   the same errors, and fall back to pythonfmu's for anything unusual;
 * the master's compiled tick function follows the multi-rate Jacobi
@@ -21,8 +21,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from orchestrator.algorithm import FixedStepAlgorithm, _decimal_ticks
+from orchestrator.algorithm import FixedStepAlgorithm, decimal_ticks
 from orchestrator.execution import Execution
 from orchestrator.observers import CsvObserver, MemoryObserver, format_rows
 from orchestrator.system import Component, Connection, System
@@ -37,57 +39,60 @@ def bits(values):
 
 # -- vehicle ------------------------------------------------------------------------------
 
-def reference_derivatives(model, state, inputs):
-    """The derivatives as first written: the terms of generalised_forces summed from 0.0, then kinematics."""
-    _, _, w, phi, p, theta, q = state
-    U = inputs[0]
-    heave = roll = pitch = 0.0
-    for term_heave, term_roll, term_pitch in model.generalised_forces(w, phi, p, theta, q, *inputs).values():
-        heave += term_heave
-        roll += term_roll
-        pitch += term_pitch
-    w_dot = heave * model._inv_heave_mass
-    i11, i12, i22 = model._inv_rp
-    p_dot = i11 * roll + i12 * pitch
-    q_dot = i12 * roll + i22 * pitch
-    sin_theta, cos_theta = math.sin(theta), math.cos(theta)
-    sin_phi, cos_phi = math.sin(phi), math.cos(phi)
-    return (U * cos_theta + w * cos_phi * sin_theta, -U * sin_theta + w * cos_phi * cos_theta, w_dot,
-            p + q * sin_phi * math.tan(theta), p_dot, q * cos_phi, q_dot, w_dot - U * q)
-
-
 def reference_step(model, state, inputs, dt):
+    """Classical RK4 in vector form (lists per stage) on :meth:`VehicleModel.derivatives`."""
     h = dt / model.substeps
     s = list(state)
     for _ in range(model.substeps):
-        k1 = reference_derivatives(model, s, inputs)
-        k2 = reference_derivatives(model, [s[i] + 0.5 * h * k1[i] for i in range(7)], inputs)
-        k3 = reference_derivatives(model, [s[i] + 0.5 * h * k2[i] for i in range(7)], inputs)
-        k4 = reference_derivatives(model, [s[i] + h * k3[i] for i in range(7)], inputs)
+        k1 = model.derivatives(s, inputs)
+        k2 = model.derivatives([s[i] + 0.5 * h * k1[i] for i in range(7)], inputs)
+        k3 = model.derivatives([s[i] + 0.5 * h * k2[i] for i in range(7)], inputs)
+        k4 = model.derivatives([s[i] + h * k3[i] for i in range(7)], inputs)
         s = [s[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]) for i in range(7)]
     return s
 
 
-def _value(rng):
-    return rng.choice([0.0, -0.0, 1e-300, rng.gauss(0.0, 1.0), rng.gauss(0.0, 0.3), rng.uniform(-5.0, 5.0)])
+# Values where the last bit and the sign of zero matter, and ordinary magnitudes.
+edge_or_ordinary = st.one_of(st.sampled_from([0.0, -0.0, 1e-300, -1e-300]),
+                             st.floats(-5.0, 5.0, allow_nan=False, allow_infinity=False))
+vehicle_states = st.lists(edge_or_ordinary, min_size=7, max_size=7)
+vehicle_inputs = st.tuples(st.one_of(st.sampled_from([0.0, 5.0]), st.floats(0.0, 6.0)),
+                           *[edge_or_ordinary] * 6).map(list)
 
 
-@pytest.mark.parametrize("substeps", [1, 3])
-def test_vehicle_fast_paths_are_bit_identical(substeps):
-    rng = random.Random(substeps)
-    for _ in range(3000):
-        parameters = VehicleParameters(mass=rng.uniform(20.0, 40.0), inertia_xy=rng.uniform(-0.5, 0.5))
-        model = VehicleModel(parameters, substeps=substeps, x0=5.0, depth0=28.84)
-        state = [_value(rng) for _ in range(7)]
-        inputs = [rng.choice([0.0, 5.0, rng.uniform(0.0, 6.0)])] + [_value(rng) for _ in range(6)]
-        assert bits(model.derivatives(state, inputs)) == bits(reference_derivatives(model, state, inputs))
+@settings(max_examples=500, deadline=None)
+@given(state=vehicle_states, inputs=vehicle_inputs, substeps=st.sampled_from([1, 3]),
+       dt=st.sampled_from([0.005, 0.02]), mass=st.floats(20.0, 40.0), inertia_xy=st.floats(-0.5, 0.5))
+def test_vehicle_scalar_rk4_is_bit_identical_to_vector_rk4(state, inputs, substeps, dt, mass, inertia_xy):
+    model = VehicleModel(VehicleParameters(mass=mass, inertia_xy=inertia_xy), substeps=substeps)
+    model.state, model.inputs = list(state), list(inputs)
+    expected = reference_step(model, state, inputs, dt)
+    assert bits(model.step(dt)) == bits(expected)
+    assert bits(model.state) == bits(expected)
+    rates = model.derivatives(expected, inputs)
+    assert bits(model.outputs()) == bits((rates[1], rates[7]))
+
+
+class StiffCableModel(VehicleModel):
+    """A variant: twice the cable moment, nothing else changed."""
+
+    def force_terms(self, *args):
+        lift, damping, coriolis_rigid_body, M_munk, M_cable = super().force_terms(*args)
+        return lift, damping, coriolis_rigid_body, M_munk, 2.0 * M_cable
+
+
+def test_vehicle_variant_overriding_force_terms_is_what_steps_and_outputs_use():
+    state, inputs = [0.0, 3.0, 0.1, 0.02, -0.1, 0.2, 0.05], [5.0, 0.01, -0.02, 0.03, 1.0, -2.0, 3.0]
+    base, stiff = VehicleModel(), StiffCableModel()
+    for model in (base, stiff):
         model.state, model.inputs = list(state), list(inputs)
-        reference = reference_derivatives(model, state, inputs)
-        assert bits(model.outputs()) == bits((reference[1], reference[7]))
-        dt = rng.choice([0.005, 0.02])
-        expected = reference_step(model, state, inputs, dt)
-        assert bits(model.step(dt)) == bits(expected)
-        assert bits(model.state) == bits(expected)
+    terms = stiff.generalised_forces(*state[2:], *inputs)
+    assert terms["cable"][2] == 2.0 * base.generalised_forces(*state[2:], *inputs)["cable"][2] != 0.0
+    assert stiff.derivatives(state, inputs)[6] != base.derivatives(state, inputs)[6]
+    expected = reference_step(stiff, state, inputs, 0.005)
+    assert bits(stiff.step(0.005)) == bits(expected) != bits(base.step(0.005))
+    rates = stiff.derivatives(expected, inputs)
+    assert bits(stiff.outputs()) == bits((rates[1], rates[7])) != bits(base.outputs())
 
 
 # -- slave kit ----------------------------------------------------------------------------
@@ -209,7 +214,7 @@ def test_compiled_ticks_follow_the_multirate_jacobi_recurrence(test_fmus, hints)
 def test_times_are_those_of_rounding_t0_plus_k_h(t0, h):
     algorithm = FixedStepAlgorithm([], [], [], h, t0)
     if h != 1 / 3:
-        assert _decimal_ticks(t0, h) is not None
+        assert decimal_ticks(t0, h) is not None
     rng = random.Random(1)
     ticks = list(range(2000)) + [rng.randrange(int(4000 / h)) for _ in range(2000)]  # up to 4000 s
     for k in ticks:

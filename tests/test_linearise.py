@@ -30,10 +30,10 @@ class PrintedThetaModel(VehicleModel):
     The parent's lift is evaluated at w' = U tan θ, where atan2(w', U) = θ.
     """
 
-    def generalised_forces(self, w, phi, p, theta, q, U, *rest, **kw):
-        terms = super().generalised_forces(w, phi, p, theta, q, U, *rest, **kw)
-        terms["lift"] = super().generalised_forces(U * math.tan(theta), phi, p, theta, q, U, *rest, **kw)["lift"]
-        return terms
+    def force_terms(self, w, phi, p, theta, q, U, *flaps):
+        _, damping, coriolis_rigid_body, M_munk, M_cable = super().force_terms(w, phi, p, theta, q, U, *flaps)
+        lift = super().force_terms(U * math.tan(theta), phi, p, theta, q, U, *flaps)[0]
+        return lift, damping, coriolis_rigid_body, M_munk, M_cable
 
 
 def body_jacobian(model, U, h=1e-6):
@@ -282,10 +282,9 @@ def test_printed_theta_lift_is_open_loop_unstable(U):
 def test_printed_instability_is_the_munk_moment_on_undamped_heave():
     """D1: without the Munk moment the printed form is no longer unstable."""
     class PrintedWithoutMunk(PrintedThetaModel):
-        def generalised_forces(self, *args, **kw):
-            terms = super().generalised_forces(*args, **kw)
-            terms["coriolis_added_mass"] = (0.0, 0.0, 0.0)
-            return terms
+        def force_terms(self, *args):
+            lift, damping, coriolis_rigid_body, _, M_cable = super().force_terms(*args)
+            return lift, damping, coriolis_rigid_body, 0.0, M_cable
 
     for U in SPEEDS:
         assert np.max(np.linalg.eigvals(body_jacobian(PrintedWithoutMunk(), U)).real) < 1e-9
@@ -298,15 +297,13 @@ class LiterallyPrintedModel(PrintedThetaModel):
     θ in the lift, the lift added with + in heave (D11), −m U q in heave (D3),
     and the printed roll/pitch Coriolis terms q(I_yz q − I_xz p), p(I_yz q + I_xz p) (D5)."""
 
-    def generalised_forces(self, w, phi, p, theta, q, U, *rest, **kw):
-        terms = super().generalised_forces(w, phi, p, theta, q, U, *rest, **kw)
-        heave, roll, pitch = terms["lift"]
-        terms["lift"] = (-heave, roll, pitch)
+    def force_terms(self, w, phi, p, theta, q, U, *flaps):
+        (heave, roll, pitch), damping, _, M_munk, M_cable = super().force_terms(w, phi, p, theta, q, U, *flaps)
         P_ = self.params
-        terms["coriolis_rigid_body"] = (-P_.mass * U * q,
-                                        q * (P_.inertia_yz * q - P_.inertia_xz * p),
-                                        p * (P_.inertia_yz * q + P_.inertia_xz * p))
-        return terms
+        coriolis_rigid_body = (-P_.mass * U * q,
+                               q * (P_.inertia_yz * q - P_.inertia_xz * p),
+                               p * (P_.inertia_yz * q + P_.inertia_xz * p))
+        return (-heave, roll, pitch), damping, coriolis_rigid_body, M_munk, M_cable
 
 
 @pytest.mark.parametrize("U, pole", [(1.0, 2.635), (3.0, 8.002), (5.0, 13.369)])

@@ -38,11 +38,11 @@ class PrintedThetaModel(VehicleModel):
     only swaps the angle (deviation D1 in docs/MODEL.md).
     """
 
-    def generalised_forces(self, w, phi, p, theta, q, U, *rest, **kw):
-        terms = super().generalised_forces(w, phi, p, theta, q, U, *rest, **kw)
+    def force_terms(self, w, phi, p, theta, q, U, *flaps):
+        _, damping, coriolis_rigid_body, M_munk, M_cable = super().force_terms(w, phi, p, theta, q, U, *flaps)
         level_w = U * math.tan(theta)
-        terms["lift"] = super().generalised_forces(level_w, phi, p, theta, q, U, *rest, **kw)["lift"]
-        return terms
+        lift = super().force_terms(level_w, phi, p, theta, q, U, *flaps)[0]
+        return lift, damping, coriolis_rigid_body, M_munk, M_cable
 
 
 def forces(model=None, w=0.0, phi=0.0, p=0.0, theta=0.0, q=0.0, U=5.0, port=0.0, stbd=0.0, tail=0.0):

@@ -133,90 +133,117 @@ class VehicleModel:
         self.state = [float(x0), float(depth0), 0.0, float(phi0), 0.0, float(theta0), 0.0]
         self.inputs = [0.0] * 7
         self._precompute()
-        self._fast_forces = type(self).generalised_forces is VehicleModel.generalised_forces
-        if not self._fast_forces:
-            # A subclass changes the forces (e.g. to study a variant): use its terms, not the fast path.
-            self._rates = self._rates_from_terms
 
     def _precompute(self):
-        """Constant coefficients, so that :meth:`derivatives` is scalar arithmetic only."""
+        """Constant coefficients, so that the physics per call is scalar arithmetic only."""
         P = self.params
         half_rho_cl = 0.5 * P.water_density * LIFT_SLOPE_PER_RAD
         # Lift per unit U^2 and per radian of effective angle, summed over the
         # sections that share an angle: two fixed inner and two outer wing
-        # sections (θ), one flap per side (β_l, β_r), two tail halves (β_t).
-        self._k_wing = half_rho_cl * 2.0 * (P.area_wing_inner + P.area_wing_outer)
-        self._k_wing_pitch = half_rho_cl * 2.0 * (
-            P.area_wing_inner * P.arm_wing_inner + P.area_wing_outer * P.arm_wing_outer)
-        self._k_flap = half_rho_cl * P.area_flap
-        self._k_tail = half_rho_cl * 2.0 * P.area_tail
-        self._half_rho_cda = 0.5 * P.water_density * P.drag_area
-        # Paper Eq. (Total_mass) restricted to [w, p, q]: heave decoupled, roll/pitch coupled by I_xy.
-        self._inv_heave_mass = 1.0 / (P.mass + P.added_mass_heave)
+        # sections (α), one flap per side (β_l, β_r), two tail halves (β_t).
+        k_wing = half_rho_cl * 2.0 * (P.area_wing_inner + P.area_wing_outer)
+        k_wing_pitch = half_rho_cl * 2.0 * (P.area_wing_inner * P.arm_wing_inner + P.area_wing_outer * P.arm_wing_outer)
+        k_flap = half_rho_cl * P.area_flap
+        k_tail = half_rho_cl * 2.0 * P.area_tail
+        #: Everything :meth:`force_terms` reads, in one tuple (one unpacking per call).
+        self._force_coefficients = (
+            k_wing, k_flap, k_tail, k_wing_pitch, P.flap_lateral_arm, P.arm_flap, P.arm_tail,
+            P.damping_heave, P.damping_heave_quadratic, P.damping_roll, P.damping_roll_quadratic,
+            P.damping_pitch, P.damping_pitch_quadratic, P.mass, P.inertia_xz, P.inertia_yz, P.added_mass_heave,
+            0.5 * P.water_density * P.drag_area, P.cable_arm,
+        )
+        # Paper Eq. (Total_mass) restricted to [w, p, q]: heave decoupled, roll/pitch coupled by I_xy;
+        # the symmetric 2x2 roll/pitch block inverted in closed form (entries 11, 12, 22).
         a = P.inertia_roll + P.added_inertia_roll
         d = P.inertia_pitch + P.added_inertia_pitch
         b = -P.inertia_xy
         det = a * d - b * b
-        self._inv_rp = (d / det, -b / det, a / det)  # symmetric 2x2 inverse (11, 12, 22)
-        # Everything the per-step code reads, in one tuple (see _rates).
-        self._coefficients = (
-            self._k_wing, self._k_flap, self._k_tail, self._k_wing_pitch, P.flap_lateral_arm, P.arm_flap,
-            P.arm_tail, P.damping_heave, P.damping_heave_quadratic, P.damping_roll, P.damping_roll_quadratic,
-            P.damping_pitch, P.damping_pitch_quadratic, P.mass, P.inertia_xz, P.inertia_yz, P.added_mass_heave,
-            self._half_rho_cda, P.cable_arm, self._inv_heave_mass, *self._inv_rp,
-        )
+        self._inverse_mass = (1.0 / (P.mass + P.added_mass_heave), d / det, -b / det, a / det)
 
-    # -- physics -------------------------------------------------------------
+    # -- physics: the one source ---------------------------------------------
+    def force_terms(self, w, phi, p, theta, q, U, delta_port, delta_stbd, delta_tail):
+        """The generalised forces on the active DOFs [w, p, q], term by term (paper Eq. 1).
+
+        The only place the vehicle's forces and moments are written: :meth:`derivatives`,
+        :meth:`step` and :meth:`outputs` sum these terms, and :meth:`generalised_forces`
+        shows them by name. A variant of the model (e.g. the printed paper's lift, see
+        docs/MODEL.md) overrides this method, and everything else follows it.
+
+        Parameters
+        ----------
+        w, p, q : float
+            Body-frame heave velocity [m/s], roll and pitch rates [rad/s].
+        phi, theta : float
+            Roll and pitch angles [rad] (no force depends on φ; it is here for variants).
+        U : float
+            Flow speed along the body x axis [m/s].
+        delta_port, delta_stbd, delta_tail : float
+            Flap deflections u1, u2, u3 [rad], trailing edge up positive.
+
+        Returns
+        -------
+        tuple
+            ``(lift, damping, coriolis_rigid_body, M_munk, M_cable)``: the first three
+            ``(Z, K, M)`` triples [N, N*m, N*m] (heave force, roll and pitch moments), the
+            last two pitch moments [N*m] (they have no heave or roll part).
+        """
+        (k_wing, k_flap, k_tail, k_wing_pitch, r1, d2, d4, Z_w, Z_ww, K_p, K_pp, M_q, M_qq, m, I_xz, I_yz, Z_wdot,
+         half_rho_cda, l_cable) = self._force_coefficients
+        U2 = U * U
+
+        # Lift, positive up (Eqs. Lift_force, Lift_coefficient with C_L = α/8 in degrees), and the
+        # sections' effective angles β_l = α − u1, β_r = α − u2, β_t = α − u3. The angle of attack is
+        # the body-frame α = atan2(w, U); the paper's θ is the same angle on a level path (deviation D1).
+        alpha = math.atan2(w, U)
+        L_wing = k_wing * U2 * alpha
+        L_port = k_flap * U2 * (alpha - delta_port)
+        L_stbd = k_flap * U2 * (alpha - delta_stbd)
+        L_tail = k_tail * U2 * (alpha - delta_tail)
+        # τ_heave, τ_roll, τ_pitch lift terms: lift acts as −L in heave, r1·(L_port − L_stbd) in roll, x·L in pitch.
+        lift = (-(L_wing + L_port + L_stbd + L_tail),
+                r1 * (L_port - L_stbd),
+                k_wing_pitch * U2 * alpha + d2 * (L_port + L_stbd) + d4 * L_tail)
+
+        # Eq. (Damping matrix): linear plus quadratic, opposing the motion.
+        damping = (-(Z_w + Z_ww * abs(w)) * w,
+                   -(K_p + K_pp * abs(p)) * p,
+                   -(M_q + M_qq * abs(q)) * q)
+
+        # Eq. (Reduced_force_Coriolis_RB) derived again for ν = [U, 0, w, p, q, 0] (deviations D3, D5):
+        # heave m·U·q from m(ẇ − U q) = Z, roll/pitch the components of −ω × (I ω).
+        I_omega = I_xz * p + I_yz * q
+        coriolis_rigid_body = (m * U * q, q * I_omega, -p * I_omega)
+
+        # Eq. (Force_Coriolis_A): the Munk moment Z_ẇ·w·U, destabilising, in pitch only (D6).
+        M_munk = Z_wdot * w * U
+
+        # Eqs. (Restoring moment, drag equation): M_cable = −F_drag·sin θ·l_cable, restoring (D4, D9).
+        M_cable = -half_rho_cda * U2 * math.sin(theta) * l_cable
+
+        return lift, damping, coriolis_rigid_body, M_munk, M_cable
+
     def generalised_forces(self, w, phi, p, theta, q, U, delta_port, delta_stbd, delta_tail,
                            F_heave=0.0, M_roll=0.0, M_pitch=0.0):
-        """Heave force, roll and pitch moments [N, N*m, N*m] on the active DOFs.
+        """The terms of :meth:`force_terms` by name, each a (heave, roll, pitch) triple [N, N*m, N*m].
 
-        Returns a dict of the named terms, each a ``(heave, roll, pitch)`` triple,
-        for inspection and tests; :meth:`derivatives` sums the same terms.
+        For inspection and tests (arguments as in :meth:`force_terms`, plus the disturbance
+        generalised force n [N, N*m, N*m]); the sum of the terms is what :meth:`derivatives` uses.
+
+        Returns
+        -------
+        dict
+            ``lift``, ``damping``, ``coriolis_rigid_body``, ``coriolis_added_mass``, ``cable``,
+            ``disturbance``.
         """
-        P = self.params
-        U2 = U * U
-        # Section lifts, positive up (paper Eq. Lift_force with C_L = α/8 in degrees).
-        alpha = math.atan2(w, U)              # angle of attack; = θ on a level path (deviation D1)
-        beta_l = alpha - delta_port           # paper β_l = θ − u1
-        beta_r = alpha - delta_stbd           # paper β_r = θ − u2
-        beta_t = alpha - delta_tail           # paper β_t = θ − u3
-        lift_wing = self._k_wing * U2 * alpha
-        lift_port = self._k_flap * U2 * beta_l
-        lift_stbd = self._k_flap * U2 * beta_r
-        lift_tail = self._k_tail * U2 * beta_t
-        tau_lift = (
-            -(lift_wing + lift_port + lift_stbd + lift_tail),                  # τ_heave lift terms
-            P.flap_lateral_arm * (lift_port - lift_stbd),                      # τ_roll
-            self._k_wing_pitch * U2 * alpha
-            + P.arm_flap * (lift_port + lift_stbd) + P.arm_tail * lift_tail,   # τ_pitch lift terms
-        )
-        # Paper Eq. (Damping matrix): linear plus quadratic, opposing the motion.
-        tau_damping = (
-            -(P.damping_heave + P.damping_heave_quadratic * abs(w)) * w,
-            -(P.damping_roll + P.damping_roll_quadratic * abs(p)) * p,
-            -(P.damping_pitch + P.damping_pitch_quadratic * abs(q)) * q,
-        )
-        # Rigid-body Coriolis −C_RB(ν)ν for ν = [U, 0, w, p, q, 0] (paper Eq. Reduced_force_Coriolis_RB,
-        # derived again: heave m·U·q from m(ẇ − Uq) = Z, roll/pitch −ω × (I ω)).
-        inertia_xz_yz = P.inertia_xz * p + P.inertia_yz * q
-        tau_coriolis_rb = (
-            P.mass * U * q,
-            q * inertia_xz_yz,
-            -p * inertia_xz_yz,
-        )
-        # Added-mass Coriolis F_CA (paper Eq. Force_Coriolis_A): the Munk moment Z_ẇ·w·U in pitch.
-        tau_coriolis_added = (0.0, 0.0, P.added_mass_heave * w * U)
-        # Paper Eqs. (Restoring moment, drag equation): M_cable = −F_drag·sin θ·l_cable, restoring.
-        tau_cable = (0.0, 0.0, -self._half_rho_cda * U2 * math.sin(theta) * P.cable_arm)
-        disturbance = (F_heave, M_roll, M_pitch)
+        lift, damping, coriolis_rigid_body, M_munk, M_cable = self.force_terms(
+            w, phi, p, theta, q, U, delta_port, delta_stbd, delta_tail)
         return {
-            "lift": tau_lift,
-            "damping": tau_damping,
-            "coriolis_rigid_body": tau_coriolis_rb,
-            "coriolis_added_mass": tau_coriolis_added,
-            "cable": tau_cable,
-            "disturbance": disturbance,
+            "lift": lift,
+            "damping": damping,
+            "coriolis_rigid_body": coriolis_rigid_body,
+            "coriolis_added_mass": (0.0, 0.0, M_munk),
+            "cable": (0.0, 0.0, M_cable),
+            "disturbance": (F_heave, M_roll, M_pitch),
         }
 
     def derivatives(self, state, inputs):
@@ -225,71 +252,27 @@ class VehicleModel:
         Returns
         -------
         tuple of float
-            ``(ẋ, ż, ẇ, φ̇, ṗ, θ̇, q̇)`` and, last, the body-frame heave
-            acceleration ``a_z = ẇ − U q`` felt by an IMU [m/s^2].
+            ``(ẋ, ż, ẇ, φ̇, ṗ, θ̇, q̇)`` [m/s, m/s, m/s^2, rad/s, rad/s^2, rad/s, rad/s^2] and,
+            last, the body-frame heave acceleration ``a_z = ẇ − U q`` felt by an IMU [m/s^2].
         """
         _, _, w, phi, p, theta, q = state
         return self._rates(w, phi, p, theta, q, *inputs)
 
-    def _rates_from_terms(self, w, phi, p, theta, q, *inputs):
-        """:meth:`derivatives` from the terms of :meth:`generalised_forces` (what :meth:`_rates` computes fast)."""
-        U = inputs[0]
-        terms = self.generalised_forces(w, phi, p, theta, q, *inputs)
-        heave = roll = pitch = 0.0
-        for term_heave, term_roll, term_pitch in terms.values():
-            heave += term_heave
-            roll += term_roll
-            pitch += term_pitch
-        # M_total ν̇ = Σ τ  (paper Eq. 1 with Eq. Total_mass).
-        w_dot = heave * self._inv_heave_mass
-        i11, i12, i22 = self._inv_rp
-        p_dot = i11 * roll + i12 * pitch
-        q_dot = i12 * roll + i22 * pitch
-        # Kinematics η̇ = J(η)ν for ν = [U, 0, w, p, q, 0] (Fossen), NED, z down.
-        sin_theta, cos_theta = math.sin(theta), math.cos(theta)
-        sin_phi, cos_phi = math.sin(phi), math.cos(phi)
-        x_dot = U * cos_theta + w * cos_phi * sin_theta
-        z_dot = -U * sin_theta + w * cos_phi * cos_theta
-        phi_dot = p + q * sin_phi * math.tan(theta)
-        theta_dot = q * cos_phi
-        a_z = w_dot - U * q
-        return x_dot, z_dot, w_dot, phi_dot, p_dot, theta_dot, q_dot, a_z
-
     def _rates(self, w, phi, p, theta, q, U, delta_port, delta_stbd, delta_tail, F_heave, M_roll, M_pitch):
-        """:meth:`derivatives` in scalar arithmetic.
-
-        The same operations, in the same order, as summing the terms of
-        :meth:`generalised_forces` (lift, damping, rigid-body Coriolis,
-        added-mass Coriolis, cable, disturbance) from 0.0 and applying the
-        mass matrix and kinematics, so the result is bit-identical to that
-        sum (tests/test_fast_paths.py checks it), without the dict and tuples.
-        """
-        (k_wing, k_flap, k_tail, k_wing_pitch, flap_arm, arm_flap, arm_tail, d_heave, d_heave_q, d_roll, d_roll_q,
-         d_pitch, d_pitch_q, mass, i_xz, i_yz, z_wdot, half_rho_cda, cable_arm, inv_heave_mass,
-         i11, i12, i22) = self._coefficients
-        U2 = U * U
-        alpha = math.atan2(w, U)
-        lift_wing = k_wing * U2 * alpha
-        lift_port = k_flap * U2 * (alpha - delta_port)
-        lift_stbd = k_flap * U2 * (alpha - delta_stbd)
-        lift_tail = k_tail * U2 * (alpha - delta_tail)
-        inertia_xz_yz = i_xz * p + i_yz * q
-        sin_theta = math.sin(theta)
-        # Σ τ in the order of generalised_forces' terms (the + 0.0 of the zero entries included).
-        heave = (((((0.0 + -(lift_wing + lift_port + lift_stbd + lift_tail))
-                    + -(d_heave + d_heave_q * abs(w)) * w)
-                   + mass * U * q) + 0.0) + 0.0) + F_heave
-        roll = (((((0.0 + flap_arm * (lift_port - lift_stbd))
-                   + -(d_roll + d_roll_q * abs(p)) * p)
-                  + q * inertia_xz_yz) + 0.0) + 0.0) + M_roll
-        pitch = (((((0.0 + (k_wing_pitch * U2 * alpha + arm_flap * (lift_port + lift_stbd) + arm_tail * lift_tail))
-                    + -(d_pitch + d_pitch_q * abs(q)) * q)
-                   + -p * inertia_xz_yz) + z_wdot * w * U)
-                 + -half_rho_cda * U2 * sin_theta * cable_arm) + M_pitch
-        w_dot = heave * inv_heave_mass
-        p_dot = i11 * roll + i12 * pitch
-        q_dot = i12 * roll + i22 * pitch
-        cos_theta = math.cos(theta)
+        """:meth:`derivatives` on scalars (the form :meth:`step` calls)."""
+        (Z_lift, K_lift, M_lift), (Z_damping, K_damping, M_damping), (Z_coriolis, K_coriolis, M_coriolis), \
+            M_munk, M_cable = self.force_terms(w, phi, p, theta, q, U, delta_port, delta_stbd, delta_tail)
+        # τ of paper Eq. 1 on [w, p, q], with the disturbance n of §V-C.
+        Z = Z_lift + Z_damping + Z_coriolis + F_heave
+        K = K_lift + K_damping + K_coriolis + M_roll
+        M = M_lift + M_damping + M_coriolis + M_munk + M_cable + M_pitch
+        # M_total ν̇_a = τ (Eq. Total_mass).
+        inv_heave_mass, i11, i12, i22 = self._inverse_mass
+        w_dot = Z * inv_heave_mass
+        p_dot = i11 * K + i12 * M
+        q_dot = i12 * K + i22 * M
+        # Kinematics η̇ = J(η)ν for ν = [U, 0, w, p, q, 0] (Fossen), NED, z down (D8).
+        sin_theta, cos_theta = math.sin(theta), math.cos(theta)
         sin_phi, cos_phi = math.sin(phi), math.cos(phi)
         return (U * cos_theta + w * cos_phi * sin_theta,
                 -U * sin_theta + w * cos_phi * cos_theta,
@@ -302,7 +285,22 @@ class VehicleModel:
 
     # -- integration ---------------------------------------------------------
     def step(self, dt):
-        """Advance :attr:`state` by ``dt`` seconds with RK4 sub-steps, inputs held."""
+        """Advance :attr:`state` by ``dt`` seconds with RK4 sub-steps, inputs held.
+
+        Classical RK4 written out on the seven scalars (no lists per stage); each update is
+        ``s + h/6·(k1 + 2 k2 + 2 k3 + k4)`` as in the vector form, so the result is the same
+        to the last bit (tests/test_fast_paths.py checks it against a list-based RK4).
+
+        Parameters
+        ----------
+        dt : float
+            Step [s].
+
+        Returns
+        -------
+        list of float
+            The new :attr:`state`.
+        """
         h = dt / self.substeps
         half = 0.5 * h
         sixth = h / 6.0
@@ -310,7 +308,6 @@ class VehicleModel:
         U, d_port, d_stbd, d_tail, F_heave, M_roll, M_pitch = self.inputs
         x, z, w, phi, p, theta, q = self.state
         for _ in range(self.substeps):
-            # RK4 on the scalars; each update is s[i] + c*k[i] as in the list form (bit-identical).
             a = rates(w, phi, p, theta, q, U, d_port, d_stbd, d_tail, F_heave, M_roll, M_pitch)
             b = rates(w + half * a[2], phi + half * a[3], p + half * a[4], theta + half * a[5], q + half * a[6],
                       U, d_port, d_stbd, d_tail, F_heave, M_roll, M_pitch)
@@ -330,27 +327,10 @@ class VehicleModel:
         return s
 
     def outputs(self):
-        """Derived outputs at the current state: ``(z_dot, a_z)`` [m/s, m/s^2]."""
-        if not self._fast_forces:
-            d = self.derivatives(self.state, self.inputs)  # the forces of a subclass
-            return d[1], d[7]
+        """Derived outputs at the current state and inputs: ``(z_dot, a_z)`` [m/s, m/s^2]."""
         _, _, w, phi, p, theta, q = self.state
-        (U, delta_port, delta_stbd, delta_tail, F_heave, _, _) = self.inputs
-        # Only the heave equation and ż of :meth:`_rates` (same operations, bit-identical).
-        (k_wing, k_flap, k_tail, _, _, _, _, d_heave, d_heave_q, _, _, _, _, mass, _, _, _, _, _,
-         inv_heave_mass, _, _, _) = self._coefficients
-        U2 = U * U
-        alpha = math.atan2(w, U)
-        lift_wing = k_wing * U2 * alpha
-        lift_port = k_flap * U2 * (alpha - delta_port)
-        lift_stbd = k_flap * U2 * (alpha - delta_stbd)
-        lift_tail = k_tail * U2 * (alpha - delta_tail)
-        heave = (((((0.0 + -(lift_wing + lift_port + lift_stbd + lift_tail))
-                    + -(d_heave + d_heave_q * abs(w)) * w)
-                   + mass * U * q) + 0.0) + 0.0) + F_heave
-        w_dot = heave * inv_heave_mass
-        z_dot = -U * math.sin(theta) + w * math.cos(phi) * math.cos(theta)
-        return z_dot, w_dot - U * q
+        d = self._rates(w, phi, p, theta, q, *self.inputs)
+        return d[1], d[7]
 
     def kinetic_energy(self):
         """½ ν_aᵀ M_total ν_a [J] of the active DOFs (rigid body plus added mass)."""
