@@ -48,6 +48,31 @@ class GenericApplication:
         """Flat ``{column: float}`` of one campaign case (default: none beyond the generic ones)."""
         return {}
 
+    def campaign_seed_namespace(self):
+        """Namespace of the replicate seeds a campaign derives (:mod:`orchestrator.campaign.seeds`).
+
+        Every derived seed depends on it, so an application keeps its own for good.
+        """
+        return "orchestrator-campaign"
+
+    def campaign_column_title(self, column):
+        """``(title, convert)`` of a campaign metric column for reports (default: the name, values unchanged).
+
+        ``convert`` maps the column's SI values (scalar or array) to the unit the title names.
+        """
+        return column, lambda value: value
+
+    def campaign_headline_columns(self, columns):
+        """The metric columns (of ``columns``, table order) a campaign report leads with (default: the first four)."""
+        return list(columns)[:4]
+
+    def campaign_column_sections(self, columns):
+        """``[(heading, columns)]``: metric columns a campaign report shows in sections of their own (default: none).
+
+        The columns in neither the headline nor a section are listed as the other metrics.
+        """
+        return []
+
     def write_report(self, path, runs, title=None):
         """Write the HTML report of one or more :class:`~orchestrator.results.RunData`; return its path."""
         from .report import write_report

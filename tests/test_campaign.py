@@ -1,4 +1,5 @@
-"""Campaigns on Dask: distributed equals serial, failures recorded, resume, determinism, seeds, CLI."""
+"""Campaigns on Dask: distributed equals serial, failures recorded, resume, determinism, seeds, metrics from the
+application (SeaVis columns for SeaVis systems, the generic columns only for others), CLI."""
 
 import json
 import logging
@@ -9,12 +10,22 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from orchestrator import campaign as campaign_module
-from orchestrator.campaign import (CASES_FILE, Campaign, GridAxis, derive_seed, label_systems, parse_grid,
-                                   rerun_command, run_campaign)
+from orchestrator.application import GenericApplication
+from orchestrator.builder import SystemBuilder
+from orchestrator.campaign import (CASES_FILE, NON_METRIC_COLUMNS, Campaign, GridAxis, derive_seed, label_systems,
+                                   parse_grid, rerun_command, run_campaign)
+from orchestrator.campaign import engine, worker
 from orchestrator.cli import main
 from orchestrator.errors import InputError
+from orchestrator.seavis.campaign import SEED_NAMESPACE
 from orchestrator.system import Component, Connection, System
+
+#: The columns a campaign of a system no application knows has, grid columns aside (no seeds).
+GENERIC_COLUMNS = ["case_id", "case_index", "system", "status", "error", "end_time_s", "wall_time_s"]
+
+
+def seavis_seed(k, target):
+    return derive_seed(SEED_NAMESPACE, 0, k, target)
 
 
 @pytest.fixture(scope="module")
@@ -67,8 +78,9 @@ def test_distributed_campaign_equals_serial_in_process(test_fmus, clients, tmp_p
     assert list(a["case_id"]) == ["0000", "0001", "0002", "0003", "0004", "0005"]
     assert list(a["source.tau"]) == [0.05, 0.05, 0.1, 0.1, 0.2, 0.2]
     assert list(a["lag2.tau"]) == [0.05, 0.1] * 3
-    # The metrics are the run's: a slower source lag ends lower.
-    assert a["final.source.y"].is_monotonic_decreasing
+    # No application knows the lag chain: the generic columns and the grid, no metrics.
+    assert list(a.columns) == GENERIC_COLUMNS[:3] + ["source.tau", "lag2.tau"] + GENERIC_COLUMNS[3:6]
+    assert list(a["end_time_s"]) == [2.0] * 6
     # CSV table too (wall time aside), and each kept results.csv byte for byte.
     csv_a = pd.read_csv(tmp_path / "serial" / "metrics.csv").drop(columns="wall_time_s")
     csv_b = pd.read_csv(tmp_path / "dask" / "metrics.csv").drop(columns="wall_time_s")
@@ -78,10 +90,15 @@ def test_distributed_campaign_equals_serial_in_process(test_fmus, clients, tmp_p
         serial_csv = tmp_path / "serial" / "runs" / case_id / "results.csv"
         assert (kept / "results.csv").read_bytes() == serial_csv.read_bytes()
         assert json.loads((kept / "run.json").read_text())["status"] == "completed"
+    # The overrides reached the runs: a slower source lag ends lower.
+    finals = [pd.read_csv(tmp_path / "dask" / "runs" / c / "results.csv")["source.y"].iloc[-1] for c in a["case_id"]]
+    assert finals[0] == finals[1] > finals[2] == finals[3] > finals[4] == finals[5]
     info = json.loads((tmp_path / "dask" / "campaign.json").read_text())
     assert info["status"] == "done" and info["cases_completed"] == 6 and info["cluster"]["workers"] == 2
     assert info["timing"]["runs_per_minute"] > 0
-    assert (tmp_path / "dask" / "report.html").read_text().count("<svg") >= 1
+    assert all(s["application"] == "generic" for s in info["systems"])
+    report = (tmp_path / "dask" / "report.html").read_text()
+    assert "Every case completed." in report and "<svg" not in report  # no metrics, no distributions
 
 
 def test_failed_cases_are_recorded_and_the_rest_complete(test_fmus, clients, tmp_path):
@@ -95,9 +112,8 @@ def test_failed_cases_are_recorded_and_the_rest_complete(test_fmus, clients, tmp
     assert all(failed[failed["faulty.mode"] == 3.0]["error"] == "faulty.y became nan")
     assert all("fmi2DoStep returned" in e for e in failed[failed["faulty.mode"] == 2.0]["error"])
     assert np.allclose(failed["end_time_s"], 0.5)
-    assert failed["max_abs.faulty.y"].isna().all()  # partial runs stay out of the distributions
     completed = frame[frame["status"] == "completed"]
-    assert len(completed) == 2 and completed["max_abs.faulty.y"].notna().all() and completed["error"].isna().all()
+    assert len(completed) == 2 and completed["error"].isna().all() and np.allclose(completed["end_time_s"], 1.0)
     report = (tmp_path / "report.html").read_text()
     assert "faulty.y became nan" in report and "Failed cases" in report
 
@@ -129,11 +145,12 @@ def test_resume_skips_done_cases_and_retries_lost_ones(test_fmus, clients, tmp_p
 
 
 def test_seeds_derive_from_base_replicate_and_parameter_only():
-    assert derive_seed(0, 0, "environment.seed") == 3850410165  # pinned: changing the rule changes campaigns
-    seeds = [derive_seed(0, k, "environment.seed") for k in range(50)]
+    assert seavis_seed(0, "environment.seed") == 3850410165  # pinned: changing the rule changes campaigns
+    seeds = [seavis_seed(k, "environment.seed") for k in range(50)]
     assert len(set(seeds)) == 50 and all(0 <= s < 2 ** 32 for s in seeds)
-    assert derive_seed(0, 3, "environment.seed") != derive_seed(0, 3, "sensors.seed")
-    assert derive_seed(1, 3, "environment.seed") != derive_seed(0, 3, "environment.seed")
+    assert seavis_seed(3, "environment.seed") != seavis_seed(3, "sensors.seed")
+    assert derive_seed(SEED_NAMESPACE, 1, 3, "environment.seed") != seavis_seed(3, "environment.seed")
+    assert derive_seed("other", 0, 3, "environment.seed") != seavis_seed(3, "environment.seed")
 
 
 @pytest.fixture(scope="module")
@@ -158,16 +175,23 @@ def test_ledges_campaign_is_the_same_on_one_or_two_workers(ledges_systems, clien
     assert list(a["system"]) == ["ledges"] * 3 + ["ledges_pid"] * 3
     # Default seed parameters: both seeds, per replicate, the same for LQR and PID (common random numbers).
     assert list(a["seed_index"]) == [0, 1, 2, 0, 1, 2]
-    assert list(a["environment.seed"]) == [derive_seed(0, k, "environment.seed") for k in (0, 1, 2)] * 2
-    assert list(a["sensors.seed"]) == [derive_seed(0, k, "sensors.seed") for k in (0, 1, 2)] * 2
+    assert list(a["environment.seed"]) == [seavis_seed(k, "environment.seed") for k in (0, 1, 2)] * 2
+    assert list(a["sensors.seed"]) == [seavis_seed(k, "sensors.seed") for k in (0, 1, 2)] * 2
     # The seeds matter (sensor noise), and the table carries the SeaVis metrics and segment columns.
     assert a["total_variation_delta_tail_rad"][:3].nunique() == 3
     for column in ("max_abs_altitude_error_m", "rms_altitude_error_m", "max_abs_roll_rad", "max_abs_pitch_rad",
                    "max_abs_delta_port_rad", "total_variation_delta_stbd_rad"):
         assert a[column].notna().all()
     assert any(c.startswith("segment.") for c in a.columns)
+    metrics = [c for c in a.columns if c not in NON_METRIC_COLUMNS and c not in ("environment.seed", "sensors.seed")]
+    assert metrics[:4] == ["max_abs_altitude_error_m", "rms_altitude_error_m", "max_abs_roll_rad",
+                           "max_abs_pitch_rad"]
+    assert all(c.startswith("segment.") for c in metrics[13:]) and len(metrics) > 13
     report = (tmp_path / "two" / "report.html").read_text()
     assert "ledges_pid" in report and "p95" in report and "python -m orchestrator run" in report
+    # The SeaVis presentation: altitude errors in cm, segments in their own section.
+    assert "Worst cases: peak |altitude error| [cm]" in report
+    assert "Peak altitude error per terrain segment (completed cases)" in report
 
 
 def test_rerun_command_repeats_a_case_exactly(ledges_systems, tmp_path):
@@ -226,9 +250,63 @@ def test_bad_sweep_input_is_one_line_naming_the_option(ssp_dir, tmp_path, capsys
 
 
 def test_unreachable_scheduler_is_bad_input(ssp_dir, tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(campaign_module, "CONNECT_TIMEOUT", 1.0)
+    monkeypatch.setattr(engine, "CONNECT_TIMEOUT", 1.0)
     address = f"tcp://127.0.0.1:{_free_port()}"
     code = main(["sweep", str(ssp_dir / "ledges.ssp"), "--scheduler", address, "--out", str(tmp_path), "--quiet"])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1
     assert err[0].startswith(f"--scheduler: {address}: cannot connect") and "dask scheduler" in err[0]
+
+
+def lag_pair(test_fmus, name="lags"):
+    """A system no installed application knows, built in Python: two lags in a row."""
+    return (SystemBuilder(name, stop_time=1.0, base_step=0.01)
+            .add("first", test_fmus["Lag"], parameters={"tau": 0.1})
+            .add("second", test_fmus["Lag"], step_size=0.02, parameters={"tau": 0.2})
+            .connect("first.y", "second.u")
+            .build())
+
+
+def test_a_system_no_application_knows_gets_the_generic_columns_only(test_fmus, clients, tmp_path):
+    from orchestrator.export import export_system
+
+    archive = export_system(lag_pair(test_fmus), tmp_path / "lags.ssp")
+    code = main(["sweep", str(archive), "--grid", "second.tau=0.1,0.3", "--workers", "0", "--out",
+                 str(tmp_path / "cli"), "--quiet"])
+    assert code == 0
+    frame = table(tmp_path / "cli", drop=())
+    assert list(frame.columns) == GENERIC_COLUMNS[:3] + ["second.tau"] + GENERIC_COLUMNS[3:]
+    assert list(frame["status"]) == ["completed"] * 2 and list(frame["second.tau"]) == [0.1, 0.3]
+    info = json.loads((tmp_path / "cli" / "campaign.json").read_text())
+    assert info["systems"][0]["application"] == "generic"
+    assert "Every case completed." in (tmp_path / "cli" / "report.html").read_text()
+    # The same on Dask workers, which look the application up themselves.
+    campaign = Campaign(label_systems([lag_pair(test_fmus)]), grid=parse_grid(["second.tau=0.1,0.3"]))
+    run_campaign(campaign, tmp_path / "dask", client=clients[2], progress=False)
+    pd.testing.assert_frame_equal(table(tmp_path / "cli"), table(tmp_path / "dask"))
+
+
+class FinalValues(GenericApplication):
+    """A metrics provider of the tests: the final value of every output."""
+
+    name = "final-values"
+
+    def campaign_metrics(self, series):
+        return {f"final.{k}": float(v[-1]) for k, v in series.items() if k != "time"}
+
+    def campaign_column_title(self, column):
+        return f"{column} ×1000", lambda value: value * 1000.0
+
+
+def test_metrics_come_from_the_case_application_and_failed_cases_have_none(test_fmus, tmp_path, monkeypatch):
+    monkeypatch.setattr(worker, "PROCESS", worker.WorkerProcess())  # no application cached from other tests
+    monkeypatch.setattr(worker, "application_for", lambda system: FinalValues())
+    run_campaign(faulty_campaign(test_fmus), tmp_path, workers=0, progress=False)
+    frame = table(tmp_path)
+    assert list(frame.columns[-2:]) == ["final.source.y", "final.faulty.y"]
+    completed = frame[frame["status"] == "completed"]
+    failed = frame[frame["status"] == "failed"]
+    assert len(completed) == 2 and completed["final.faulty.y"].notna().all()
+    assert len(failed) == 4 and failed[["final.source.y", "final.faulty.y"]].isna().all().all()  # partial runs
+    # The report titles come from the application that campaign.json names (generic here: not installed).
+    assert "final.source.y</th>" in (tmp_path / "report.html").read_text()

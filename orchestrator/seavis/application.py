@@ -28,6 +28,31 @@ class SeaVisApplication(GenericApplication):
 
         return compute_metrics(series, settle_time=SETTLE_TIME)
 
+    def campaign_metrics(self, series):
+        from .campaign import case_metrics
+
+        return case_metrics(series, settle_time=SETTLE_TIME)
+
+    def campaign_seed_namespace(self):
+        from .campaign import SEED_NAMESPACE
+
+        return SEED_NAMESPACE
+
+    def campaign_column_title(self, column):
+        from .campaign import column_title
+
+        return column_title(column)
+
+    def campaign_headline_columns(self, columns):
+        from .campaign import headline_columns
+
+        return headline_columns(columns)
+
+    def campaign_column_sections(self, columns):
+        from .campaign import column_sections
+
+        return column_sections(columns)
+
     def write_report(self, path, runs, title=None):
         from .report import write_report
 

@@ -2,10 +2,14 @@
 
 Distributions of the headline metrics grouped by the swept dimensions
 (system and grid values; the seeds make the spread): box plots (box: quartiles,
-whiskers: p5–p95, every case as a dot), a p5/p50/p95 table, per-segment peak
-altitude error, and the worst cases and failures with their seeds and the
-exact command to rerun each alone. Self-contained (inline SVG), like the run
-reports it reuses (:func:`orchestrator.report.page`, ``figure_section``, ``_svg``).
+whiskers: p5–p95, every case as a dot), a p5/p50/p95 table, the application's
+further sections of metrics, and the worst cases and failures with their seeds
+and the exact command to rerun each alone. Self-contained (inline SVG), built
+from the blocks of :mod:`orchestrator.html`.
+
+Which metrics lead and how each is titled and converted for display is the
+application's (:meth:`~orchestrator.application.GenericApplication.campaign_column_title`,
+``campaign_headline_columns``, ``campaign_column_sections``); the table stays SI.
 """
 
 import html
@@ -14,52 +18,30 @@ from pathlib import Path
 
 import numpy as np
 
-from .campaign import CAMPAIGN_FILE, COMPLETED, TABLE_PARQUET, _missing, rerun_command
-from .display import DISPLAY_ANGLE_UNIT, to_display_angle
-from .seavis.icd import FLAPS
-from .html import figure_section, format_number as _fmt, page, plt, svg_of as _svg
+from ..application import GENERIC, application_named
+from ..html import figure_section, format_number, page, plt, svg_of
+from .rerun import is_missing, rerun_command
+from .table import CAMPAIGN_FILE, COMPLETED, NON_METRIC_COLUMNS, TABLE_PARQUET
 
 #: How many worst cases the report lists.
 WORST_CASES = 10
 PERCENTILES = (5, 50, 95)
 
 
-def metric_title(column):
-    """``(title, converter)`` for display: altitude errors in cm, angles in degrees."""
-    if column == "max_abs_altitude_error_m":
-        return "peak |altitude error| [cm]", lambda v: v * 100.0
-    if column == "rms_altitude_error_m":
-        return "RMS altitude error [cm]", lambda v: v * 100.0
-    if column.startswith("segment.") and column.endswith("_m"):
-        return f"{column.split('.')[1].replace('_', ' ')}: peak |e| [cm]", lambda v: v * 100.0
-    for flap in FLAPS:
-        if column == f"total_variation_delta_{flap}_rad":
-            return f"total variation δ {flap} [{DISPLAY_ANGLE_UNIT}]", to_display_angle
-        if column == f"max_abs_delta_{flap}_rad":
-            return f"max |δ {flap}| [{DISPLAY_ANGLE_UNIT}]", to_display_angle
-        if column == f"rms_delta_{flap}_rad":
-            return f"RMS δ {flap} [{DISPLAY_ANGLE_UNIT}]", to_display_angle
-    if column == "max_abs_roll_rad":
-        return f"max |roll φ| [{DISPLAY_ANGLE_UNIT}]", to_display_angle
-    if column == "max_abs_pitch_rad":
-        return f"max |pitch θ| [{DISPLAY_ANGLE_UNIT}]", to_display_angle
-    return column, lambda v: v
+def report_application(info):
+    """The application that presents the metrics: the first system's that is not the generic one."""
+    for system in info.get("systems", []):
+        application = application_named(system.get("application"))
+        if application is not GENERIC:
+            return application
+    return GENERIC
 
 
 def metric_columns(frame):
     """Metric columns in table order (everything after the case description)."""
-    from .campaign import NON_METRIC_COLUMNS
-
     fixed = set(NON_METRIC_COLUMNS)
     start = list(frame.columns).index("wall_time_s") + 1 if "wall_time_s" in frame.columns else 0
     return [c for c in list(frame.columns)[start:] if c not in fixed]
-
-
-def headline_columns(frame):
-    """The metrics shown as distributions: peak altitude error and flap total variation (else the first four)."""
-    wanted = ["max_abs_altitude_error_m"] + [f"total_variation_delta_{flap}_rad" for flap in FLAPS]
-    present = [c for c in wanted if c in frame.columns]
-    return present or metric_columns(frame)[:4]
 
 
 def group_columns(frame, info):
@@ -92,7 +74,7 @@ def _groups(frame, labels):
     return [(label, np.flatnonzero(labels == label)) for label in order]
 
 
-def figure_distributions(frame, labels, columns):
+def figure_distributions(frame, labels, columns, application=GENERIC):
     """Box plots (quartiles, whiskers p5–p95, cases as dots) of ``columns`` per group, completed cases only."""
     ok = (frame["status"] == COMPLETED).to_numpy()
     groups = _groups(frame, labels)
@@ -104,7 +86,7 @@ def figure_distributions(frame, labels, columns):
     for ax in axes.flat[n:]:
         ax.set_visible(False)
     for ax, column in zip(axes.flat, columns):
-        title, convert = metric_title(column)
+        title, convert = application.campaign_column_title(column)
         data = []
         for _, positions in groups:
             values = convert(frame[column].to_numpy(dtype=float)[positions][ok[positions]])
@@ -121,24 +103,25 @@ def figure_distributions(frame, labels, columns):
         ax.set_xticklabels([label for label, _ in groups], rotation=20 if len(groups) > 3 else 0,
                            ha="right" if len(groups) > 3 else "center", fontsize=8)
     fig.tight_layout()
-    return "Distributions per swept setting (box: quartiles, whiskers: p5–p95, dots: cases)", _svg(fig)
+    return "Distributions per swept setting (box: quartiles, whiskers: p5–p95, dots: cases)", svg_of(fig)
 
 
-def percentile_table(frame, labels, columns):
+def percentile_table(frame, labels, columns, application=GENERIC):
     """HTML: per group and metric, completed cases' p5 / p50 / p95 (display units) and counts."""
     ok = (frame["status"] == COMPLETED).to_numpy()
-    head = "".join(f"<th colspan=\"3\">{html.escape(metric_title(c)[0])}</th>" for c in columns)
+    titles = [application.campaign_column_title(c)[0] for c in columns]
+    head = "".join(f"<th colspan=\"3\">{html.escape(title)}</th>" for title in titles)
     sub = "".join("<th>p5</th><th>p50</th><th>p95</th>" for _ in columns)
     rows = []
     for label, positions in _groups(frame, labels):
         good = positions[ok[positions]]
         cells = []
         for column in columns:
-            convert = metric_title(column)[1]
+            convert = application.campaign_column_title(column)[1]
             values = convert(frame[column].to_numpy(dtype=float)[good])
             values = values[np.isfinite(values)]
             if len(values):
-                cells += [f"<td>{_fmt(float(v))}</td>" for v in np.percentile(values, PERCENTILES)]
+                cells += [f"<td>{format_number(float(v))}</td>" for v in np.percentile(values, PERCENTILES)]
             else:
                 cells += ["<td>–</td>"] * 3
         rows.append(f"<tr><th>{html.escape(label)}</th><td>{len(good)}</td><td>{len(positions) - len(good)}</td>"
@@ -152,8 +135,8 @@ def _case_cells(row, info, group_cols):
     seeds = list(dict.fromkeys(seeds))
     cells = [f"<td>{html.escape(str(row['case_id']))}</td>"]
     cells += [f"<td>{html.escape(_value(row[c]))}</td>" for c in group_cols]
-    if "seed_index" in row and not _missing(row["seed_index"]):
-        seed_text = ", ".join(f"{s}={int(row[s])}" for s in seeds if s in row and not _missing(row[s]))
+    if "seed_index" in row and not is_missing(row["seed_index"]):
+        seed_text = ", ".join(f"{s}={int(row[s])}" for s in seeds if s in row and not is_missing(row[s]))
         cells.append(f"<td>{int(row['seed_index'])}: {html.escape(seed_text)}</td>")
     else:
         cells.append("<td>SSP seeds</td>")
@@ -165,16 +148,17 @@ def _command_cell(info, row):
     return f"<td><code>{html.escape(command)}</code></td>" if command else "<td>(system built in Python)</td>"
 
 
-def worst_cases_table(frame, info, group_cols, column):
+def worst_cases_table(frame, info, group_cols, column, application=GENERIC):
     """HTML: the completed cases with the largest ``column``, with seeds and rerun commands."""
     completed = frame[(frame["status"] == COMPLETED) & frame[column].notna()]
     worst = completed.sort_values([column, "case_index"], ascending=[False, True], kind="stable").head(WORST_CASES)
-    title, convert = metric_title(column)
+    title, convert = application.campaign_column_title(column)
     head = "".join(f"<th>{html.escape(c)}</th>" for c in group_cols)
     rows = []
     for _, row in worst.iterrows():
         cells = _case_cells(row, info, group_cols)
-        rows.append(f"<tr>{''.join(cells)}<td>{_fmt(float(convert(row[column])))}</td>{_command_cell(info, row)}</tr>")
+        value = format_number(float(convert(row[column])))
+        rows.append(f"<tr>{''.join(cells)}<td>{value}</td>{_command_cell(info, row)}</tr>")
     return (f"<table><tr><th>case</th>{head}<th>seed index: seeds</th><th>{html.escape(title)}</th>"
             f"<th>rerun alone</th></tr>{''.join(rows)}</table>")
 
@@ -188,7 +172,7 @@ def failures_table(frame, info, group_cols):
     for _, row in failed.iterrows():
         cells = _case_cells(row, info, group_cols)
         end = row.get("end_time_s")
-        end_text = "–" if _missing(end) else f"{float(end):.3f}"
+        end_text = "–" if is_missing(end) else f"{float(end):.3f}"
         error = html.escape(str(row["error"]))
         rows.append(f"<tr>{''.join(cells)}<td class=\"bad\">{html.escape(str(row['status']))}</td><td>{end_text}</td>"
                     f"<td style=\"text-align:left\">{error}</td>{_command_cell(info, row)}</tr>")
@@ -234,25 +218,31 @@ def write_campaign_report(out_dir, frame=None, info=None, path=None):
     frame = frame if frame is not None else pd.read_parquet(out_dir / TABLE_PARQUET)
     info = info if info is not None else json.loads((out_dir / CAMPAIGN_FILE).read_text())
     path = Path(path) if path else out_dir / "report.html"
+    application = report_application(info)
     group_cols = group_columns(frame, info)
     labels = group_labels(frame, group_cols)
-    headline = headline_columns(frame)
-    title = "SeaVis campaign: " + " vs ".join(s["label"] for s in info["systems"])
+    metrics = metric_columns(frame)
+    headline = application.campaign_headline_columns(metrics)
+    sections = application.campaign_column_sections(metrics)
+    title = "Campaign: " + " vs ".join(s["label"] for s in info["systems"])
     parts = [f"<h2>Campaign</h2>{summary_table(frame, info)}"]
     ok = frame["status"] == COMPLETED
     if ok.any() and headline:
-        parts.append(figure_section(*figure_distributions(frame, labels, headline)))
-        parts.append(f"<h2>Percentiles (completed cases)</h2>{percentile_table(frame, labels, headline)}")
-        others = [c for c in metric_columns(frame) if c not in headline and not c.startswith("segment.")]
+        parts.append(figure_section(*figure_distributions(frame, labels, headline, application)))
+        parts.append("<h2>Percentiles (completed cases)</h2>"
+                     f"{percentile_table(frame, labels, headline, application)}")
+        in_sections = {c for _, columns in sections for c in columns}
+        others = [c for c in metrics if c not in headline and c not in in_sections]
         if others:
             parts.append("<details><summary>Other metrics</summary>"
-                         f"{percentile_table(frame, labels, others)}</details>")
-        segments = [c for c in metric_columns(frame) if c.startswith("segment.")]
-        if segments:
-            parts.append("<h2>Peak altitude error per terrain segment (completed cases)</h2>"
-                         f"{percentile_table(frame, labels, segments)}")
-        parts.append(f"<h2>Worst cases: {html.escape(metric_title(headline[0])[0])}</h2>"
-                     f"{worst_cases_table(frame, info, group_cols, headline[0])}")
+                         f"{percentile_table(frame, labels, others, application)}</details>")
+        for heading, columns in sections:
+            if columns:
+                parts.append(f"<h2>{html.escape(heading)} (completed cases)</h2>"
+                             f"{percentile_table(frame, labels, columns, application)}")
+        worst_title = application.campaign_column_title(headline[0])[0]
+        parts.append(f"<h2>Worst cases: {html.escape(worst_title)}</h2>"
+                     f"{worst_cases_table(frame, info, group_cols, headline[0], application)}")
     parts.append(f"<h2>Failed cases</h2>{failures_table(frame, info, group_cols)}")
     parts.append("<p>Full table: <code>metrics.parquet</code> / <code>metrics.csv</code> (SI units) next to this "
                  "report; definition and timing in <code>campaign.json</code>.</p>")

@@ -1,0 +1,144 @@
+"""The campaign's rows and tables: ``cases.jsonl`` (one line per finished case), ``metrics.parquet`` / ``.csv``.
+
+A row has the case's description (id, index, system label, one column per
+grid parameter, the seed index and the seeds), its outcome (status, error,
+end time [s], wall time [s]) and the metric columns of the case's
+application, in that order. The table is rebuilt from the rows sorted by case
+index, so the same campaign gives the same table, except ``wall_time_s``,
+whatever the worker count, cluster or completion order.
+"""
+
+import gzip
+import json
+import math
+import os
+from pathlib import Path
+
+CASES_FILE = "cases.jsonl"
+CAMPAIGN_FILE = "campaign.json"
+TABLE_PARQUET = "metrics.parquet"
+TABLE_CSV = "metrics.csv"
+RUNS_DIR = "runs"
+
+#: Status of a case: it ran to the stop time / it ran and failed / its task never returned.
+COMPLETED, FAILED, LOST = "completed", "failed", "lost"
+#: Columns every row has, before the swept values (``system``, grid columns, seeds) and the metrics.
+NON_METRIC_COLUMNS = ("case_id", "case_index", "system", "seed_index", "status", "error", "end_time_s",
+                      "wall_time_s")
+#: Columns that are allowed to differ between two runs of the same campaign.
+NONDETERMINISTIC_COLUMNS = ("wall_time_s",)
+#: The outcome columns, after the case's description.
+OUTCOME_COLUMNS = ("status", "error", "end_time_s", "wall_time_s")
+
+
+def case_row(campaign, case, result):
+    """The table row of ``case`` from its worker ``result`` (:func:`~.worker.run_case`)."""
+    row = {"case_id": case.case_id, "case_index": case.index, "system": campaign.systems[case.system].label}
+    for axis, value in zip(campaign.grid, case.grid_values):
+        row[axis.label] = value
+    if campaign.seeds is not None:
+        row["seed_index"] = case.seed_index
+        row.update(case.seeds)
+    row.update({"status": result["status"], "error": result.get("error"), "end_time_s": result.get("end_time_s"),
+                "wall_time_s": round(float(result.get("wall_time_s", math.nan)), 4)})
+    row.update(result.get("metrics", {}))
+    return row
+
+
+def write_case_files(out_dir, case, result, row):
+    """``OUT/runs/<case id>/``: the case's ``results.csv`` and ``run.json``, and ``metrics.json`` if completed."""
+    folder = Path(out_dir) / RUNS_DIR / case.case_id
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "results.csv").write_bytes(gzip.decompress(result["csv_gz"]))
+    (folder / "run.json").write_text(result["run_info"])
+    if result["status"] == COMPLETED:
+        (folder / "metrics.json").write_text(json.dumps(
+            {k: v for k, v in row.items() if k not in ("error",)}, indent=2, default=str) + "\n")
+
+
+class CaseLog:
+    """The rows done so far: ``cases.jsonl``, appended and flushed to disk per case.
+
+    Parameters
+    ----------
+    path : str or Path
+    fresh : bool
+        Start the file empty (else append to it).
+    """
+
+    def __init__(self, path, fresh):
+        self.path = Path(path)
+        self.rows = {}
+        self._file = open(self.path, "w" if fresh else "a", encoding="utf-8")
+
+    @staticmethod
+    def read(path):
+        """``{case id: row}`` of a ``cases.jsonl`` (the last line for a case wins; a cut-off line is skipped)."""
+        rows = {}
+        path = Path(path)
+        for line in path.read_text(encoding="utf-8").splitlines() if path.exists() else []:
+            try:
+                row = json.loads(line)
+            except ValueError:  # the line an interruption cut short
+                continue
+            if isinstance(row, dict) and "case_id" in row:
+                rows[row["case_id"]] = row
+        return rows
+
+    def add(self, row):
+        """Record one row; it is on disk when this returns (an interruption keeps it)."""
+        self.rows[row["case_id"]] = row
+        self._file.write(json.dumps(row, allow_nan=True) + "\n")
+        self._file.flush()
+        os.fsync(self._file.fileno())
+
+    def close(self):
+        self._file.close()
+
+
+def seed_columns(campaign):
+    """``instance.param`` of every seed parameter of any of the campaign's systems."""
+    return {f"{a}.{b}" for s in range(len(campaign.systems)) for a, b in campaign.seed_targets(s)}
+
+
+def build_frame(rows, campaign=None):
+    """The table as a pandas DataFrame, sorted by case index, columns in a fixed order.
+
+    Metric columns come in the order they first appear in case order; every
+    case of an application gives its metrics in one order, so the table's
+    order does not depend on completion order.
+    """
+    import pandas as pd
+
+    rows = sorted(rows, key=lambda r: r["case_index"])
+    columns = []
+    for row in rows:
+        for key in row:
+            if key not in columns:
+                columns.append(key)
+    leading = [c for c in ("case_id", "case_index", "system") if c in columns]
+    seeds = seed_columns(campaign) if campaign is not None else set()
+    if campaign is not None:
+        leading += [axis.label for axis in campaign.grid]
+        if campaign.seeds is not None:
+            leading += ["seed_index"] + sorted(seeds)
+    leading += [c for c in OUTCOME_COLUMNS if c in columns]
+    metrics = [c for c in columns if c not in leading]
+    frame = pd.DataFrame([{c: row.get(c) for c in leading + metrics} for row in rows], columns=leading + metrics)
+    for column in frame.columns:
+        if column in ("case_id", "system", "status", "error"):
+            frame[column] = frame[column].astype(object)
+        elif column == "seed_index" or column in seeds:
+            frame[column] = frame[column].astype("Int64")
+        elif column == "case_index":
+            frame[column] = frame[column].astype("int64")
+        elif column in metrics or column in ("end_time_s", "wall_time_s"):
+            frame[column] = pd.to_numeric(frame[column], errors="coerce").astype("float64")
+    return frame.reset_index(drop=True)
+
+
+def write_tables(frame, out_dir):
+    """``metrics.parquet`` and ``metrics.csv`` of ``frame`` into ``out_dir``."""
+    out_dir = Path(out_dir)
+    frame.to_parquet(out_dir / TABLE_PARQUET, index=False)
+    frame.to_csv(out_dir / TABLE_CSV, index=False)
