@@ -1,5 +1,6 @@
-"""The paper reproduction (orchestrator/paper.py): qualitative results on short real runs, the claim
-measurements on canned results, and the `paper` command end to end (shortened)."""
+"""The paper reproduction (orchestrator/seavis/paper/): qualitative results on short real runs, the claim
+measurements and the page on canned results, the linearisation check in its child process, and the
+`paper` command end to end (shortened)."""
 
 import json
 import math
@@ -8,10 +9,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestrator.seavis import paper
 from orchestrator.cli import main
-from orchestrator.seavis.paper import (FAILS, HOLDS, MEASUREMENT_ERROR, NOT_COMPARABLE, EXPERIMENTS, Run,
-                                evaluate, step_responses)
+from orchestrator.seavis import paper
+from orchestrator.seavis.paper import (EXPERIMENTS, FAILS, HOLDS, MEASUREMENT_ERROR, NOT_COMPARABLE, Run, evaluate,
+                                       step_responses)
+from orchestrator.seavis.paper.experiments import GROUPS, members
+from orchestrator.seavis.paper.linearisation import LINEARISATION_FILE, load_linearisation, run_linearisation
+from orchestrator.seavis.paper.page import differences_html, write_index
 from orchestrator.results import load_series
 from orchestrator.runner import run_system
 from orchestrator.seavis.scenarios import LEDGES_PROFILE, build_all
@@ -238,10 +242,69 @@ def test_measurement_helpers():
     assert b["rms_rate"] == pytest.approx(0.01 * 2 * np.pi * 3.0 / np.sqrt(2), rel=0.01)
 
 
-def test_linearisation_check_agrees_for_small_steps():
-    for r in paper.linearisation_responses(duration=2.0):
+def test_every_experiment_is_drawn_in_one_known_group():
+    assert sorted(e.name for g in GROUPS for e in members(g)) == sorted(NAMES)
+    assert {g.kind for g in GROUPS} <= {"course", "gain_schedule"}
+    assert all(len(members(g)) >= 1 for g in GROUPS)
+
+
+# -- the linearisation check (a child process) and the page ------------------------------------------------------------
+
+def test_linearisation_check_agrees_for_small_steps(tmp_path):
+    """The check runs in its own process (components/ on its path only) and its JSON reads back as arrays."""
+    result = run_linearisation(tmp_path, quiet=True)
+    assert result.returncode == 0, result.stderr
+    responses, _ = load_linearisation(tmp_path / LINEARISATION_FILE)
+    assert [r["U"] for r in responses] == [1.0, 3.0, 5.0]
+    for r in responses:
         assert r["z_error"] < 0.01 and r["theta_error"] < 0.01
         assert np.max(np.abs(r["theta"])) > 0.1 * DEG   # a visible response, not a trivial one
+        assert r["eigenvalues"].dtype.kind == "c" and len(r["eigenvalues"]) == 6
+        assert np.all(r["eigenvalues"].real < 1e-9)    # no unstable mode (docs/MODEL.md D1; zeros: depth, roll)
+
+
+def _canned_linearisation(path, sensitivity=True):
+    t = [0.0, 0.005, 0.01]
+    entry = {"U": 1.0, "delta": 0.1 * DEG, "t": t, "z": [0.0, 1e-4, 3e-4], "theta": [0.0, 1e-3, 2e-3],
+             "z_lin": [0.0, 1e-4, 3e-4], "theta_lin": [0.0, 1e-3, 2e-3], "z_error": 0.001, "theta_error": 0.002,
+             "eigenvalues": [[-1.5, 2.0], [-1.5, -2.0], [-0.25, 0.0]]}
+    data = {"responses": [entry]}
+    if sensitivity:
+        data["pitch_sensitivity"] = {"U": 5.0, "pitch_deg": 1.0, "printed_force": 663.3, "printed_accel": 5.70,
+                                     "ours_force": 0.0, "climb": 0.0873}
+    path.write_text(json.dumps(data), encoding="utf-8")
+
+
+def test_linearisation_json_reads_back(tmp_path):
+    _canned_linearisation(tmp_path / "lin.json")
+    (r,), sensitivity = load_linearisation(tmp_path / "lin.json")
+    assert isinstance(r["t"], np.ndarray) and r["t"][-1] == 0.01 and r["U"] == 1.0
+    assert list(r["eigenvalues"]) == [complex(-1.5, 2.0), complex(-1.5, -2.0), -0.25]
+    assert sensitivity["printed_force"] == 663.3
+    _canned_linearisation(tmp_path / "lin.json", sensitivity=False)
+    assert load_linearisation(tmp_path / "lin.json")[1] is None
+
+
+def test_differences_template_is_filled(tmp_path):
+    text = differences_html(tmp_path, {"printed_force": 663.3, "printed_accel": 5.70, "climb": 0.0873})
+    assert "gives 663 N of heave force" in text and "5.7 m/s²" in text and "climb of 0.087 m/s" in text
+    assert "{" not in text and "No tuning was done to hit the paper" in text
+    assert "MODEL.md" in text and "CONTROLLERS.md" in text
+    assert "gives – N" in differences_html(tmp_path)  # without the check's numbers, a dash, not a made-up value
+
+
+def test_page_from_canned_results(canned_runs, tmp_path):
+    """The page with every section; the linearisation section says why when the check left no results."""
+    _canned_linearisation(tmp_path / LINEARISATION_FILE)
+    report = write_index(tmp_path, canned_runs)
+    text = report.path.read_text(encoding="utf-8")
+    assert report.count(HOLDS) + report.count(FAILS) + report.count(NOT_COMPARABLE) == len(paper.CLAIMS)
+    assert "-1.5+2j" in text and "0.10%" in text and "gives 663 N" in text
+    assert text.count("<svg") == 5
+    (tmp_path / LINEARISATION_FILE).unlink()
+    text = write_index(tmp_path, canned_runs, linear_failure="exit 1: ModuleNotFoundError").path.read_text("utf-8")
+    assert "The linearisation check gave no results: exit 1: ModuleNotFoundError" in text
+    assert "<h2>Differences from the paper" in text and text.count("<svg") == 4
 
 
 # -- the command ---------------------------------------------------------------------------------------------------------

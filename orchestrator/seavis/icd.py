@@ -41,3 +41,8 @@ REQUIRED_COLUMNS = (ALTITUDE_REF, SEABED_DEPTH, X, DEPTH, ROLL, PITCH) + tuple(d
 
 #: The trajectory other masters' results are compared on: position, depth, attitude, commands, deflections.
 TRAJECTORY_COLUMNS = (X, DEPTH, PITCH, ROLL) + tuple(command(f) for f in FLAPS) + tuple(deflection(f) for f in FLAPS)
+
+#: Disturbance generalised forces of the environment: heave force [N], roll and pitch moments [N·m].
+DISTURBANCE_HEAVE = f"{ENVIRONMENT}.F_heave"
+DISTURBANCE_ROLL = f"{ENVIRONMENT}.M_roll"
+DISTURBANCE_PITCH = f"{ENVIRONMENT}.M_pitch"

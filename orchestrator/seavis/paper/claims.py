@@ -1,0 +1,166 @@
+"""The claim framework: a claim of the paper, its measurement, the verdict, and how values read.
+
+A :class:`Claim` pairs the paper's statement with a function ``runs -> (measured text, verdict,
+reason)``; the claim modules (``claims_nominal``, ``claims_disturbed``, ``claims_gain_schedule``,
+``qualitative``) register theirs with :func:`claim`, and :mod:`.registry` collects them.
+
+Verdicts: a bound ("< 2 cm") holds if the measured value is below it (:func:`bound_verdict`);
+a point value ("0.51 deg") holds within +/- :data:`APPROX_TOLERANCE` of it (:func:`approx_verdict`);
+a comparison holds if the order is the paper's; "not comparable" when the run does not cover the
+window or failed, with the reason.
+"""
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+from ..icd import PITCH, ROLL, TIME
+from .course import Course, NotComparable
+from .measures import deg, max_abs, step_responses
+
+HOLDS, FAILS, NOT_COMPARABLE = "holds", "does not hold", "not comparable"
+#: Reason prefix of a measurement that raised (a bug; the tests require there is none).
+MEASUREMENT_ERROR = "measurement failed"
+#: Point values of the paper ("0.51 deg") hold within this relative tolerance.
+APPROX_TOLERANCE = 0.25
+#: One degree [rad].
+DEG = math.pi / 180.0
+
+
+@dataclass
+class ClaimResult:
+    """One row of the claims table (all text, as ``claims.json`` stores it)."""
+
+    id: str
+    section: str
+    statement: str
+    paper: str
+    definition: str
+    measured: str = ""
+    verdict: str = NOT_COMPARABLE
+    reason: str = ""
+
+
+@dataclass(frozen=True)
+class Claim:
+    """A statement of the paper and how we measure it.
+
+    Attributes
+    ----------
+    id, section : str
+        Our id ("B-L1") and the paper's section.
+    statement : str
+        The paper's words (abridged).
+    paper : str
+        The paper's number or relation.
+    definition : str
+        What we measure, precisely.
+    measure : callable
+        ``runs -> (measured text, verdict, reason)``; may raise :class:`NotComparable`.
+    """
+
+    id: str
+    section: str
+    statement: str
+    paper: str
+    definition: str
+    measure: Callable
+
+    def evaluate(self, runs) -> ClaimResult:
+        """Measure on ``runs`` (``{name: Run}``); a measurement that raises gives "not comparable" with why."""
+        result = ClaimResult(self.id, self.section, self.statement, self.paper, self.definition)
+        try:
+            result.measured, result.verdict, result.reason = self.measure(runs)
+        except NotComparable as why:
+            result.measured, result.verdict, result.reason = "–", NOT_COMPARABLE, str(why)
+        except Exception as error:  # noqa: BLE001 - a bug in one measurement must not cost the whole report
+            result.measured, result.verdict = "–", NOT_COMPARABLE
+            result.reason = f"{MEASUREMENT_ERROR}: {type(error).__name__}: {error}"
+        return result
+
+
+def claim(registry, id, section, statement, paper, definition):
+    """Decorator: append a :class:`Claim` measured by the decorated function to the list ``registry``."""
+    def register(function):
+        registry.append(Claim(id, section, statement, paper, definition, function))
+        return function
+    return register
+
+
+# -- values as text ---------------------------------------------------------------------------------------------
+
+def length(value_m):
+    """A depth error [m] for people: cm below 1 m, else m; an en dash for nan."""
+    if value_m != value_m:
+        return "–"
+    if abs(value_m) < 0.01:
+        return f"{value_m * 100:.2f} cm"
+    if abs(value_m) < 1.0:
+        return f"{value_m * 100:.1f} cm"
+    return f"{value_m:.2f} m"
+
+
+def angle(value_rad):
+    """An angle [rad] in degrees, three decimals below 0.1°."""
+    d = deg(value_rad)
+    return f"{d:.3f}°" if abs(d) < 0.1 else f"{d:.2f}°"
+
+
+def seconds(value):
+    """A settling time [s], or "not settled" for None."""
+    return "not settled" if value is None else f"{value:.1f} s"
+
+
+# -- verdicts ---------------------------------------------------------------------------------------------------
+
+def ratio(a, b):
+    """a / b, infinite for b = 0 (nan for 0 / 0)."""
+    if b == 0:
+        return math.nan if a == 0 else math.copysign(math.inf, a)
+    return a / b
+
+
+def bound_verdict(value, limit):
+    """``(verdict, reason)`` of "below ``limit``"."""
+    return (HOLDS, "") if value < limit else (FAILS, f"{ratio(value, limit):.3g}× the paper's bound")
+
+
+def approx_verdict(value, target):
+    """``(verdict, reason)`` of "about ``target``" (within :data:`APPROX_TOLERANCE`)."""
+    r = ratio(value, target)
+    if abs(r - 1.0) <= APPROX_TOLERANCE:
+        return HOLDS, f"{r:.2f}× the paper's value"
+    return FAILS, f"{r:.2f}× the paper's value (tolerance ±{APPROX_TOLERANCE:.0%})"
+
+
+def roll_pitch_bound(c, mask, limit):
+    """``(text, verdict, reason)`` of "max |phi| and max |theta| in ``mask`` below ``limit`` [rad]" on course ``c``."""
+    roll, pitch = max_abs(c.s[ROLL], mask), max_abs(c.s[PITCH], mask)
+    text = f"roll {angle(roll)}, pitch {angle(pitch)}"
+    if max(roll, pitch) < limit:
+        return text, HOLDS, ""
+    return text, FAILS, " and ".join(n for n, v in (("roll", roll), ("pitch", pitch)) if v >= limit) + " above"
+
+
+# -- the runs a claim measures ------------------------------------------------------------------------------------
+
+def course_of(runs, name):
+    """The :class:`Course` of run ``name`` (:class:`NotComparable` if it was not run)."""
+    run = runs.get(name)
+    if run is None:
+        raise NotComparable(f"{name}: not run")
+    return Course(run)
+
+
+def steps_of(runs, name):
+    """The reference-step responses of completed run ``name`` (at least two, else :class:`NotComparable`)."""
+    run = runs.get(name)
+    if run is None or run.series is None:
+        raise NotComparable(f"{name}: no results")
+    if run.status != "completed":
+        raise NotComparable(f"{name}: the run {run.status} at t = {run.info.get('end_time', float('nan')):.1f} s")
+    steps = step_responses(run.series)
+    if len(steps) < 2:
+        raise NotComparable(f"{name}: {len(steps)} reference step(s) in the run (ends at t = "
+                            f"{run.series[TIME][-1]:.1f} s); at least 2 needed")
+    return steps

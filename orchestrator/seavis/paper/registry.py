@@ -1,0 +1,25 @@
+"""Every claim of the report, in its order, and evaluating them.
+
+A new section's claims are one more module with a ``CLAIMS`` list and one more entry here.
+"""
+
+from .claims_disturbed import CLAIMS as DISTURBED
+from .claims_gain_schedule import CLAIMS as GAIN_SCHEDULE
+from .claims_nominal import CLAIMS as NOMINAL
+from .qualitative import CLAIMS as QUALITATIVE_RESULTS
+
+#: The quantitative claims of Sec. V: nominal (B-), disturbed (C-), gain scheduling (D-).
+CLAIMS = NOMINAL + DISTURBED + GAIN_SCHEDULE
+#: The qualitative results (Q-).
+QUALITATIVE = list(QUALITATIVE_RESULTS)
+
+
+def evaluate(runs, registry=None):
+    """Evaluate ``registry`` (default :data:`CLAIMS`) on ``runs`` (``{name: Run}``).
+
+    Returns
+    -------
+    list of ClaimResult
+        One per claim, in ``registry`` order.
+    """
+    return [c.evaluate(runs) for c in (CLAIMS if registry is None else registry)]
