@@ -13,10 +13,11 @@ import pytest
 from orchestrator.application import GenericApplication
 from orchestrator.builder import SystemBuilder
 from orchestrator.campaign import (CASES_FILE, NON_METRIC_COLUMNS, Campaign, GridAxis, derive_seed, label_systems,
-                                   parse_grid, rerun_command, run_campaign)
+                                   parse_grid, parse_options, rerun_command, run_campaign)
 from orchestrator.campaign import engine, worker
 from orchestrator.cli import main
 from orchestrator.errors import InputError
+from orchestrator.html import format_number
 from orchestrator.seavis.campaign import SEED_NAMESPACE
 from orchestrator.system import Component, Connection, System
 
@@ -224,6 +225,18 @@ def test_sweep_command_line(ssp_dir, tmp_path, capsys):
         assert (tmp_path / name).is_file()
 
 
+def test_options_parse_into_axes_overrides_and_seed_targets_with_every_problem_at_once():
+    axes, fixed, seeds = parse_options(["lag.tau=0.1,0.2", "lag.mode=fast,slow"], ["lag.u=2", "lag.name=a b"],
+                                       ["lag.seed", "other.seed", "lag.seed"])
+    assert [(a.label, a.values) for a in axes] == [("lag.tau", [0.1, 0.2]), ("lag.mode", ["fast", "slow"])]
+    assert fixed == {("lag", "u"): 2.0, ("lag", "name"): "a b"}
+    assert seeds == [("lag", "seed"), ("other", "seed")]  # repeats dropped, order kept
+    assert parse_options() == ([], {}, None)
+    with pytest.raises(InputError) as caught:
+        parse_options(["lag.tau=1,1"], ["lag.tau"], ["seed=3"])
+    assert [p.file for p in caught.value.problems] == ["--grid", "--param", "--seed-param"]
+
+
 def _free_port():
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -299,8 +312,13 @@ class FinalValues(GenericApplication):
 
 
 def test_metrics_come_from_the_case_application_and_failed_cases_have_none(test_fmus, tmp_path, monkeypatch):
+    from orchestrator.application import GENERIC
+    from orchestrator.campaign import definition, report
+
     monkeypatch.setattr(worker, "PROCESS", worker.WorkerProcess())  # no application cached from other tests
     monkeypatch.setattr(worker, "application_for", lambda system: FinalValues())
+    monkeypatch.setattr(definition, "application_for", lambda system: FinalValues())
+    monkeypatch.setattr(report, "application_named", lambda name: FinalValues() if name == "final-values" else GENERIC)
     run_campaign(faulty_campaign(test_fmus), tmp_path, workers=0, progress=False)
     frame = table(tmp_path)
     assert list(frame.columns[-2:]) == ["final.source.y", "final.faulty.y"]
@@ -308,5 +326,10 @@ def test_metrics_come_from_the_case_application_and_failed_cases_have_none(test_
     failed = frame[frame["status"] == "failed"]
     assert len(completed) == 2 and completed["final.faulty.y"].notna().all()
     assert len(failed) == 4 and failed[["final.source.y", "final.faulty.y"]].isna().all().all()  # partial runs
-    # The report titles come from the application that campaign.json names (generic here: not installed).
-    assert "final.source.y</th>" in (tmp_path / "report.html").read_text()
+    # The report leads with the application's headline columns, titled and converted by it.
+    info = json.loads((tmp_path / "campaign.json").read_text())
+    assert info["systems"][0]["application"] == "final-values"
+    html = (tmp_path / "report.html").read_text()
+    assert "<svg" in html and "Worst cases: final.source.y ×1000" in html
+    worst = completed["final.source.y"].max()
+    assert f"<td>{format_number(worst * 1000.0)}</td><td>(system built in Python)</td>" in html  # worst case
