@@ -6,7 +6,6 @@ Exit status: 0 success; 1 a run failed (results up to the failure are kept);
 """
 
 import argparse
-import atexit
 import contextlib
 import shutil
 import sys
@@ -14,9 +13,9 @@ import tempfile
 from pathlib import Path
 
 from .application import installed_applications
-from .errors import InputError, Problem, MasterError
-
+from .errors import InputError, MasterError, Problem
 from .exit_status import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_OK, EXIT_RUN_FAILED, EXIT_TERMINATED
+from .overrides import overrides_from
 
 
 def _parser():
@@ -88,40 +87,6 @@ def _add_sweep_parser(sub):
     sweep.add_argument("--stop-time", type=float, help="stop time [s] (default: each SSD's DefaultExperiment)")
     sweep.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
     sweep.add_argument("--fmu-dir", default="fmus", help="for an SSP folder or .ssd: where to find FMUs")
-
-
-def parse_value(text):
-    """Command-line parameter value: a number if it reads as one, else the string."""
-    try:
-        return float(text)
-    except ValueError:
-        return text
-
-
-def overrides_from(params):
-    """``["instance.name=value", ...]`` → ``{(instance, name): value}``."""
-    from .execution import parse_override
-
-    overrides = {}
-    problems = []
-    for text in params:
-        try:
-            instance, name, value = parse_override(text)
-        except InputError as error:
-            problems.extend(error.problems)
-            continue
-        overrides[(instance, name)] = parse_value(value)
-    if problems:
-        raise InputError(problems)
-    return overrides
-
-
-def load_system(path, fmu_dir="fmus"):
-    """Read and validate a system that stays usable until the process exits."""
-    context = loaded_system(path, fmu_dir)
-    system = context.__enter__()
-    atexit.register(context.__exit__, None, None, None)
-    return system
 
 
 @contextlib.contextmanager
