@@ -6,7 +6,7 @@ BIN    := $(VENV)/bin
 PY     := $(BIN)/python
 FMU_NAMES := Environment ROTV Sensors Servos LQR PID
 FMU_FILES := $(FMU_NAMES:%=fmus/%.fmu)
-CORE_SOURCES := $(wildcard components/seavis_core/*.py components/seavis_core/data/*) components/slaves/seavis_slavekit.py components/build_fmus.py
+CORE_SOURCES := $(wildcard components/seavis_core/*.py components/seavis_core/data/* components/seavis_design/*.py) components/slaves/seavis_slavekit.py components/slaves/seavis_resources.py components/build_fmus.py
 
 .PHONY: setup fmus ssp report paper test benchmark clean
 

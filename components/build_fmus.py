@@ -2,19 +2,28 @@
 
 Usage: ``python components/build_fmus.py [--dest fmus] [NAME ...]``
 
-Each FMU carries, in its ``resources/``: its slave script (a unique file name,
-since pythonfmu FMUs sharing a script name collide in one process), the shared
-``seavis_slavekit.py``, the whole ``seavis_core`` package (numpy-only model
-code, with the shipped seabed profile) and any build-time artefacts such as the
-LQR gain table. Nothing that is only needed at build time (python-control,
-scipy) is imported by the slaves at run time.
+An FMU's ``resources/`` hold only what it runs: its slave script (a unique
+file name, since pythonfmu FMUs sharing a script name collide in one process),
+the slave kit (:data:`KIT`), the ``seavis_core`` modules that script imports
+(directly or through other cores, found by reading the imports, see
+:func:`core_modules`), the data files it reads and its build artefacts (the
+controllers' gain tables, designed here at build time with ``seavis_design``,
+scipy and python-control, none of which is shipped).
+
+To add an FMU: write its script in ``components/slaves/`` and add one row to
+:data:`FMUS`.
 """
 
 import argparse
+import ast
+import shutil
 import subprocess
 import sys
 import tempfile
+from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable, Optional, Tuple
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
@@ -22,46 +31,176 @@ sys.path.insert(0, str(HERE))
 from pythonfmu.builder import FmuBuilder  # noqa: E402
 
 CORE = HERE / "seavis_core"
-KIT = HERE / "slaves" / "seavis_slavekit.py"
+SLAVES = HERE / "slaves"
+#: The slave kit every FMU carries next to its script: the import header and the base classes.
+KIT = ("seavis_resources.py", "seavis_slavekit.py")
 
 
-def _lqr_artefacts(workdir):
-    from seavis_core.lqr_design import write_gain_table
+def lqr_gain_table(workdir):
+    """Design the scheduled LQR and write ``lqr_gains.json`` into ``workdir``; return its path."""
+    from seavis_design.lqr_design import write_gain_table
 
-    return [write_gain_table(Path(workdir) / "lqr_gains.json")]
-
-
-def _pid_artefacts(workdir):
-    from seavis_core.pid_design import write_pid_table
-
-    return [write_pid_table(Path(workdir) / "pid_gains.json")]
+    return write_gain_table(Path(workdir) / "lqr_gains.json")
 
 
-#: FMU name -> (slave script, function making build-time resource files)
+def pid_gain_table(workdir):
+    """Design the scheduled PID and write ``pid_gains.json`` into ``workdir``; return its path."""
+    from seavis_design.pid_design import write_pid_table
+
+    return write_pid_table(Path(workdir) / "pid_gains.json")
+
+
+@dataclass(frozen=True)
+class FmuSpec:
+    """What goes into one FMU besides pythonfmu itself.
+
+    Attributes
+    ----------
+    script : str
+        Slave script in ``components/slaves/``.
+    data : tuple of str
+        Data files it reads, relative to ``seavis_core/`` (shipped at the same place).
+    artefacts : tuple of callable
+        Functions ``f(workdir) -> Path`` writing a build-time file into ``workdir``; each file goes
+        to the top of ``resources/``.
+    """
+
+    script: str
+    data: Tuple[str, ...] = ()
+    artefacts: Tuple[Callable[[Path], Path], ...] = ()
+
+
+#: The FMUs, by model name (the ``.fmu`` file name).
 FMUS = {
-    "Environment": ("seavis_environment_fmu.py", None),
-    "ROTV": ("seavis_rotv_fmu.py", None),
-    "Sensors": ("seavis_sensors_fmu.py", None),
-    "Servos": ("seavis_servos_fmu.py", None),
-    "LQR": ("seavis_lqr_fmu.py", _lqr_artefacts),
-    "PID": ("seavis_pid_fmu.py", _pid_artefacts),
+    "Environment": FmuSpec("seavis_environment_fmu.py", data=("data/seabed_ledges.csv",)),
+    "ROTV": FmuSpec("seavis_rotv_fmu.py"),
+    "Sensors": FmuSpec("seavis_sensors_fmu.py"),
+    "Servos": FmuSpec("seavis_servos_fmu.py"),
+    "LQR": FmuSpec("seavis_lqr_fmu.py", artefacts=(lqr_gain_table,)),
+    "PID": FmuSpec("seavis_pid_fmu.py", artefacts=(pid_gain_table,)),
 }
 
 
+def imported_cores(path, package=None):
+    """Names of the ``seavis_core`` modules that the Python file ``path`` imports, anywhere in it.
+
+    Parameters
+    ----------
+    path : Path
+        A slave script, kit module or core module.
+    package : str, optional
+        ``"seavis_core"`` if ``path`` is one of its modules (relative imports are then resolved).
+
+    Returns
+    -------
+    set of str
+        Module names inside ``seavis_core`` (``"vehicle"``, ...).
+    """
+    names = set()
+    for node in ast.walk(ast.parse(Path(path).read_text(encoding="utf-8"), str(path))):
+        if isinstance(node, ast.Import):
+            names.update(alias.name.split(".")[1] for alias in node.names
+                         if alias.name.startswith("seavis_core."))
+        elif isinstance(node, ast.ImportFrom):
+            if node.level == 1 and package == "seavis_core":
+                base = node.module
+            elif node.level == 0 and node.module and node.module.split(".")[0] == "seavis_core":
+                base = node.module.partition(".")[2]
+            else:
+                continue
+            if base:
+                names.add(base.split(".")[0])
+            else:  # from seavis_core import vehicle, or from . import vehicle
+                names.update(alias.name for alias in node.names if (CORE / f"{alias.name}.py").exists())
+    return names
+
+
+def core_modules(script):
+    """The ``seavis_core`` modules an FMU with slave script ``script`` needs: what it and the kit import, transitively.
+
+    Parameters
+    ----------
+    script : str
+        Slave script in ``components/slaves/``.
+
+    Returns
+    -------
+    list of str
+        File names in ``seavis_core/``, sorted, ``__init__.py`` included.
+    """
+    wanted = set()
+    for path in (SLAVES / script, *(SLAVES / name for name in KIT)):
+        wanted |= imported_cores(path)
+    done = set()
+    while wanted - done:
+        name = min(wanted - done)
+        done.add(name)
+        wanted |= imported_cores(CORE / f"{name}.py", package="seavis_core")
+    return sorted(["__init__.py", *(f"{name}.py" for name in done)])
+
+
+def stage_resources(name, workdir):
+    """Assemble, in ``workdir``, the project files of FMU ``name`` (everything but its script and pythonfmu).
+
+    Returns
+    -------
+    list of Path
+        The kit's files, a ``seavis_core`` folder with only the needed modules and data, and the artefacts.
+    """
+    spec = FMUS[name]
+    workdir = Path(workdir)
+    core = workdir / "seavis_core"
+    for relative in (*core_modules(spec.script), *spec.data):
+        (core / relative).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(CORE / relative, core / relative)
+    artefacts = workdir / "artefacts"
+    artefacts.mkdir()
+    return [*(SLAVES / kit for kit in KIT), core, *(Path(make(artefacts)) for make in spec.artefacts)]
+
+
+@contextmanager
+def _imports_from_the_source_tree(script):
+    """Import the shared modules from ``components/`` while building, and give back the caller's afterwards.
+
+    pythonfmu imports the slave script to describe it, in this process. In a process that has run
+    FMUs, ``sys.path`` starts with their resources folders and the module cache holds their copies
+    (each with only its own cores); the build must see the source tree's instead. The script's
+    header then points the shared modules at the build's temporary folder, which is deleted
+    afterwards, so the caller's modules and path are restored when the build is done.
+    """
+    names = {"seavis_core", "seavis_design", "seavis_resources", "seavis_slavekit", Path(script).stem}
+
+    def ours(module_name):
+        return module_name.split(".")[0] in names
+
+    saved_path = list(sys.path)
+    saved_modules = {module_name: module for module_name, module in sys.modules.items() if ours(module_name)}
+    for module_name in saved_modules:
+        del sys.modules[module_name]
+    sys.path.insert(0, str(HERE))
+    try:
+        yield
+    finally:
+        sys.path[:] = saved_path
+        for module_name in [m for m in sys.modules if ours(m)]:
+            del sys.modules[module_name]
+        sys.modules.update(saved_modules)
+
+
 def build(name, dest):
-    """Build one FMU and return its path."""
-    script, artefacts = FMUS[name]
-    with tempfile.TemporaryDirectory(prefix=f"seavis_{name}_") as workdir:
-        extra = artefacts(workdir) if artefacts else []
+    """Build FMU ``name`` into the folder ``dest``; return the ``.fmu`` path."""
+    script = FMUS[name].script
+    with _imports_from_the_source_tree(script), tempfile.TemporaryDirectory(prefix=f"seavis_{name}_") as workdir:
         return FmuBuilder.build_FMU(
-            HERE / "slaves" / script,
+            SLAVES / script,
             dest=Path(dest) / f"{name}.fmu",
-            project_files=[CORE, KIT, *extra],
+            project_files=stage_resources(name, workdir),
             needsExecutionTool="true",
         )
 
 
-def main(argv=None):
+def main(argv: Optional[list] = None):
+    """Build the FMUs named in ``argv`` (default: all of :data:`FMUS`)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("names", nargs="*", choices=[*FMUS, []], help="FMUs to build (default: all)")
     parser.add_argument("--dest", default="fmus", help="output folder (default: fmus)")
@@ -71,8 +210,8 @@ def main(argv=None):
     if len(names) == 1:
         print(f"built {build(names[0], args.dest)}")
         return
-    # One process per FMU: building imports the slave script, which re-points the shared
-    # modules at the FMU's temporary build folder (see the slaves' import header).
+    # One process per FMU: building imports the slave script, whose import header re-points the
+    # shared modules at the FMU's temporary build folder.
     for name in names:
         subprocess.run([sys.executable, __file__, "--dest", args.dest, name], check=True)
 

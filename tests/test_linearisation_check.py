@@ -12,7 +12,7 @@ import pytest
 
 from seavis_core.units import DEG
 from seavis_design import linearisation_check as check
-from seavis_core.linearise import linearise
+from seavis_design.linearise import linearise
 
 ROOT = Path(__file__).resolve().parents[1]
 

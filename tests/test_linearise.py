@@ -1,4 +1,4 @@
-"""The linearisation A(U), B(U) (components/seavis_core/linearise.py).
+"""The linearisation A(U), B(U) (components/seavis_design/linearise.py).
 
 A and B are numerical Jacobians of the nonlinear model, mapped from the body
 rates [z, w, φ, p, θ, q] to the paper's state [z, ż, φ, φ̇, θ, θ̇] with the
@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from seavis_core.linearise import INPUT_NAMES, LINEAR_STATE_NAMES, linearise
+from seavis_design.linearise import INPUT_NAMES, LINEAR_STATE_NAMES, linearise
 from seavis_core.units import DEG
 from seavis_core.vehicle import VehicleModel, VehicleParameters
 

@@ -5,13 +5,13 @@ import math
 import numpy as np
 import pytest
 
-from seavis_core import closed_loop as cl
-from seavis_core import lqr_design as ld
 from seavis_core.environment import EnvironmentModel, EnvironmentParameters
 from seavis_core.errors import ParameterError
-from seavis_core.linearise import linearise
 from seavis_core.lqr import GainSchedule, LQRController, LQRParameters
 from seavis_core.units import DEG
+from seavis_design import closed_loop as cl
+from seavis_design import lqr_design as ld
+from seavis_design.linearise import linearise
 
 DT = ld.SAMPLE_TIME
 

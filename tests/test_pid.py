@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 
-from seavis_core import closed_loop as cl
-from seavis_core import lqr_design as ld
-from seavis_core import pid_design as pdz
 from seavis_core.lqr import LQRController
 from seavis_core.pid import PIDController, PIDParameters
 from seavis_core.units import DEG
+from seavis_design import closed_loop as cl
+from seavis_design import lqr_design as ld
+from seavis_design import pid_design as pdz
 
 DT = 0.02
 

@@ -3,7 +3,7 @@
 Plain Python, no numpy: :meth:`LQRController.update` is called 50 times per
 simulated second in large campaigns, so it does scalar arithmetic on
 preallocated lists only. Everything it uses comes from a table written at
-build time by :func:`seavis_core.lqr_design.write_gain_table` (python-control,
+build time by :func:`seavis_design.lqr_design.write_gain_table` (python-control,
 discrete LQR with the paper's Q and R, loop-shaped outer PI); nothing here
 solves a Riccati equation. The design and its evidence: docs/CONTROLLERS.md.
 
@@ -58,7 +58,7 @@ from .flap_angles import FlapFeedbackController, check_flap_angle_source
 from .parameters import param
 from .units import DEG
 
-#: Identifier of the gain-table format written by :mod:`seavis_core.lqr_design`.
+#: Identifier of the gain-table format written by :mod:`seavis_design.lqr_design`.
 TABLE_FORMAT = "seavis-lqr-gains/2"
 #: File name of the gain table inside an FMU's resources.
 TABLE_FILE = "lqr_gains.json"
@@ -160,7 +160,7 @@ class GainSchedule:
 
 
 def load_gain_table(path):
-    """Read a gain table written by :func:`seavis_core.lqr_design.write_gain_table`.
+    """Read a gain table written by :func:`seavis_design.lqr_design.write_gain_table`.
 
     Returns
     -------

@@ -3,7 +3,7 @@
 Plain Python, no numpy, for the 50 Hz ``do_step``. Three decoupled PID
 channels produce *acceleration demands* v = [z̈, φ̈, θ̈] (SI: m/s², rad/s²,
 rad/s²); an allocation matrix T(U), derived from our model's control
-effectiveness at build time (:mod:`seavis_core.pid_design`), maps them to
+effectiveness at build time (:mod:`seavis_design.pid_design`), maps them to
 flap demands, and a proportional flap-angle loop on the flap angles drives
 the servos. Per step of length ``dt``:
 
@@ -34,7 +34,7 @@ import json
 from .flap_angles import FlapFeedbackController
 from .lqr import ControllerParameters, GainSchedule, check_speed_range
 
-#: Identifier of the table format written by :mod:`seavis_core.pid_design`.
+#: Identifier of the table format written by :mod:`seavis_design.pid_design`.
 TABLE_FORMAT = "seavis-pid-gains/2"
 #: File name of the table inside an FMU's resources.
 TABLE_FILE = "pid_gains.json"
@@ -45,7 +45,7 @@ class PIDParameters(ControllerParameters):
 
 
 def load_pid_table(path):
-    """Read a table written by :func:`seavis_core.pid_design.write_pid_table` (JSON dict)."""
+    """Read a table written by :func:`seavis_design.pid_design.write_pid_table` (JSON dict)."""
     with open(path, encoding="utf-8") as handle:
         table = json.load(handle)
     if table.get("format") != TABLE_FORMAT:

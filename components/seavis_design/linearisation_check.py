@@ -20,9 +20,10 @@ import json
 
 import numpy as np
 
-from seavis_core.linearise import linearise
 from seavis_core.units import DEG
 from seavis_core.vehicle import VehicleModel
+
+from .linearise import linearise
 
 #: Tail-flap step at 1 m/s [deg]; scaled with 1/U^2 (the same lift at every speed).
 LINEAR_STEP_DEG_AT_1 = 0.1

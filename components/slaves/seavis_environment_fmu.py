@@ -1,13 +1,10 @@
 """Environment FMU: seabed profile, tow speed, altitude reference, disturbances, ICD instance ``environment``."""
 
 import os
-import sys
 
-# pythonfmu runs every FMU in one interpreter: import this FMU's own copy of the
-# shared modules, never one left by another FMU (possibly deleted or another version).
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-for _module in [m for m in sys.modules if m.split(".")[0] in ("seavis_core", "seavis_slavekit")]:
-    del sys.modules[_module]
+from seavis_resources import use_own_copy
+
+use_own_copy(__file__)  # this FMU's seavis_core and kit, not another FMU's (seavis_resources.py)
 
 from seavis_slavekit import SeaVisSlave
 

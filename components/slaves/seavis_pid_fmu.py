@@ -1,13 +1,8 @@
 """PID FMU: gain-scheduled PID baseline (paper Sec. V), ICD instance ``controller``."""
 
-import os
-import sys
+from seavis_resources import use_own_copy
 
-# pythonfmu runs every FMU in one interpreter: import this FMU's own copy of the
-# shared modules, never one left by another FMU (possibly deleted or another version).
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-for _module in [m for m in sys.modules if m.split(".")[0] in ("seavis_core", "seavis_slavekit")]:
-    del sys.modules[_module]
+use_own_copy(__file__)  # this FMU's seavis_core and kit, not another FMU's (seavis_resources.py)
 
 from seavis_slavekit import ControllerSlave
 

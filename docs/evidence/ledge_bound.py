@@ -1,6 +1,6 @@
 """Lower bound on the peak altitude error at the downward ledge (docs/CONTROLLERS.md, section 6).
 
-The 5 m/s linear model (``seavis_core.linearise``) with three flap integrators,
+The 5 m/s linear model (``seavis_design.linearise``) with three flap integrators,
 sampled at 50 Hz, starts at rest at the first point of the drop (x = 69.3 m)
 and knows the whole seabed ahead (a preview no real controller has). A linear
 program (``scipy.optimize.linprog``) finds the flap-rate sequence that keeps
@@ -18,8 +18,8 @@ sys.path.insert(0, str(ROOT / "components"))
 import numpy as np, scipy.sparse as sp
 from scipy.linalg import expm
 from scipy.optimize import linprog
-from seavis_core.linearise import linearise
 from seavis_core.units import DEG
+from seavis_design.linearise import linearise
 U=5.0; Ts=0.02; H=4.0; N=int(H/Ts)
 d=np.genfromtxt(ROOT/'components'/'seavis_core'/'data'/'seabed_ledges.csv',delimiter=',',names=True)
 t=np.arange(N+1)*Ts

@@ -14,12 +14,12 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "components"))
 
-from seavis_core import closed_loop as cl  # noqa: E402
-from seavis_core import pid_design as pdz  # noqa: E402
 from seavis_core.lqr import LQRController  # noqa: E402
-from seavis_core.lqr_design import DEFAULT_SPEEDS, gain_table  # noqa: E402
 from seavis_core.pid import PIDController  # noqa: E402
 from seavis_core.units import DEG  # noqa: E402
+from seavis_design import closed_loop as cl  # noqa: E402
+from seavis_design import pid_design as pdz  # noqa: E402
+from seavis_design.lqr_design import DEFAULT_SPEEDS, gain_table  # noqa: E402
 
 DERIVATIVE_TIMES = (0.0, 0.1, 0.2, 0.3, 0.4)
 SCALES = 13

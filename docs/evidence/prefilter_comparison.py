@@ -2,7 +2,7 @@
 
 Designs the gain table with the shipped prefilter bandwidth, or with the one
 given (e.g. 16 for the previous value), and runs the plain-Python closed loop
-(``seavis_core.closed_loop.simulate_ledges``, noisy sensors, seed 0, 25 s):
+(``seavis_design.closed_loop.simulate_ledges``, noisy sensors, seed 0, 25 s):
 flap travel, tracking, recovery after the ledge, command rates on the plateau.
 
 Run: .venv/bin/python docs/evidence/prefilter_comparison.py [BANDWIDTH_RAD_PER_S]
@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "components"))
-from seavis_core import lqr_design as L, closed_loop as CL
+from seavis_design import lqr_design as L, closed_loop as CL
 from seavis_core.lqr import LQRController
 from seavis_core.sensors import SensorSuite, SensorParameters
 D = 180 / math.pi

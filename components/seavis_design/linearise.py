@@ -14,7 +14,7 @@ inside an FMU's ``do_step``.
 
 import numpy as np
 
-from .vehicle import VehicleModel, VehicleParameters
+from seavis_core.vehicle import VehicleModel, VehicleParameters
 
 #: Paper state names, SI units: m, m/s, rad, rad/s, rad, rad/s.
 LINEAR_STATE_NAMES = ("z", "z_dot", "phi", "phi_dot", "theta", "theta_dot")

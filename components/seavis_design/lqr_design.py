@@ -58,10 +58,11 @@ import control
 import numpy as np
 from scipy.linalg import expm
 
+from seavis_core.lqr import TABLE_FORMAT
+from seavis_core.servo import ServoParameters
+from seavis_core.units import DEG
+
 from .linearise import INPUT_NAMES, LINEAR_STATE_NAMES, linearise
-from .lqr import TABLE_FORMAT
-from .servo import ServoParameters
-from .units import DEG
 
 #: Paper Q, diagonal, for x = [z, ż, φ, φ̇, θ, θ̇] in m, m/s, deg, deg/s, deg, deg/s.
 PAPER_Q_DEG = (500.0, 30.0, 20.0, 10.0, 50.0, 30.0)
@@ -405,7 +406,7 @@ def gain_table(speeds=DEFAULT_SPEEDS, Q_deg=PAPER_Q_DEG, R_deg=PAPER_R_DEG, samp
                   "duty updates) + one-step command delay, state [x, delta, d], Q on x, 0 on delta and d, R on u; "
                   "reference x_r = [z_r, zdot_r, 0, 0, N_theta zdot_r, N_theta zdot_r'], u_r = N_u zdot_r "
                   "(least-cost steady state); outer loop: zdot_c = seabed_rate - k_p e - k_i int(e), PI by loop "
-                  "shaping (largest crossover with the phase and gain margins); see seavis_core.lqr_design",
+                  "shaping (largest crossover with the phase and gain margins); see seavis_design.lqr_design",
         "state": list(LINEAR_STATE_NAMES),
         "inputs": list(INPUT_NAMES),
         "units": {

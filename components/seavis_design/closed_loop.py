@@ -40,10 +40,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .environment import EnvironmentModel, EnvironmentParameters
-from .sensors import SensorParameters, SensorSuite
-from .servo import ServoBank
-from .vehicle import VehicleModel, VehicleParameters
+from seavis_core.environment import EnvironmentModel, EnvironmentParameters
+from seavis_core.sensors import SensorParameters, SensorSuite
+from seavis_core.servo import ServoBank
+from seavis_core.vehicle import VehicleModel, VehicleParameters
 
 #: The ledges course as the paper runs it (x0 = 5 m, 1 m altitude, 1 s ramp to 5 m/s; 21 s = the 100 m course).
 LEDGES_X0 = 5.0

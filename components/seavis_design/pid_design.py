@@ -1,7 +1,7 @@
 """Build-time design and tuning of the scheduled PID baseline (paper §V), reproducible.
 
 Allocation. The flap effectiveness on the accelerations [z̈, φ̈, θ̈] are the rows
-1, 3, 5 of our B(U) (:func:`seavis_core.linearise.linearise`); T(U) is their
+1, 3, 5 of our B(U) (:func:`seavis_design.linearise.linearise`); T(U) is their
 inverse (square and well conditioned, so the pseudo-inverse is the inverse):
 a demand v = [z̈, φ̈, θ̈] becomes the flap demands T(U) v. At 5 m/s a pure roll
 demand gives antisymmetric forward flaps and no tail, a pure pitch demand
@@ -16,14 +16,14 @@ it the 0.2° servo dead band leaves the pitch uncontrolled (module doc of
 
 Gains (acceleration units: P [1/s²], I [1/s³], D [1/s] per m or rad), at every
 grid speed by loop shaping on the sampled design model of the LQR
-(:func:`seavis_core.lqr_design.design_model`: vehicle, servo lag, command
+(:func:`seavis_design.lqr_design.design_model`: vehicle, servo lag, command
 delay) with the flap-angle loop closed and the 5 ms sensor delay:
 
 * roll and pitch: PD (derivative on the measured rate), zero at ω_c/:data:`PD_RATIO`,
   the largest crossover ω_c with :data:`PHASE_MARGIN` and :data:`GAIN_MARGIN`
   (:func:`loop_shape_pd`); no integral, as the reference's baseline;
 * altitude, with roll and pitch closed: PI by the same rule as the LQR's outer
-  loop (:func:`seavis_core.lqr_design.loop_shape`), D = 0 (the heave damping
+  loop (:func:`seavis_design.lqr_design.loop_shape`), D = 0 (the heave damping
   of the vehicle supplies it).
 
 The altitude demand is limited to ±v_max(U), where the altitude channel alone
@@ -34,7 +34,7 @@ the pitch is lost).
 Tuning (the paper's rule). One scale factor s on the altitude channel (P, I
 together, all speeds) is chosen from a scan of :data:`SCALE_BRACKET` so that
 the 5 cm settling time of a 0.5 m altitude-reference step at 5 m/s on flat
-terrain (:mod:`seavis_core.closed_loop`, servo model, σ = 0 sensors) matches the
+terrain (:mod:`seavis_design.closed_loop`, servo model, σ = 0 sensors) matches the
 LQR's within :data:`SETTLING_TOLERANCE`. The bracket's upper end 1 keeps the
 loop-shaped margins; if the LQR's settling time cannot be reached inside it,
 the closest scale of the scan is kept and the tuning record says so (with the
@@ -48,13 +48,14 @@ from pathlib import Path
 import control
 import numpy as np
 
+from seavis_core.lqr import LQRController
+from seavis_core.pid import TABLE_FORMAT, PIDController
+from seavis_core.units import DEG
+
 from . import closed_loop
 from . import lqr_design
 from .linearise import linearise
-from .lqr import LQRController
 from .lqr_design import DEFAULT_SPEEDS, SAMPLE_TIME, SENSOR_DELAY, design_model, gain_table
-from .pid import TABLE_FORMAT, PIDController
-from .units import DEG
 
 #: Gain of the flap-angle loop [1].
 FLAP_LOOP_GAIN = 8.0

@@ -1,0 +1,172 @@
+"""Each FMU carries only what it runs (components/build_fmus.py).
+
+Every built FMU is extracted and its slave script imported from its resources
+in a clean child interpreter (``python -I -S``): on its path only the FMU's
+``resources/``, the standard library and numpy's site folder, where a finder
+refuses scipy, python-control and ``seavis_design``. The child instantiates the
+slave, initialises it (which builds the core and reads its data) and takes one
+step, then reports every module it loaded. The ``seavis_core`` modules shipped
+must be exactly those it loaded, and every other file in ``resources/`` must be
+one the FMU needs: its script, the slave kit, pythonfmu's own copy, its data and
+its build artefacts.
+"""
+
+import ast
+import json
+import subprocess
+import sys
+import textwrap
+import zipfile
+from pathlib import Path
+
+import numpy
+import pytest
+import pythonfmu
+
+import build_fmus  # components/ is on pytest's path (pyproject.toml)
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: Files besides the script, the kit, pythonfmu and the core modules: data and build artefacts.
+EXTRA_FILES = {
+    "Environment": {"seavis_core/data/seabed_ledges.csv"},
+    "ROTV": set(),
+    "Sensors": set(),
+    "Servos": set(),
+    "LQR": {"lqr_gains.json"},
+    "PID": {"pid_gains.json"},
+}
+SCRIPTS = {
+    "Environment": "seavis_environment_fmu.py", "ROTV": "seavis_rotv_fmu.py", "Sensors": "seavis_sensors_fmu.py",
+    "Servos": "seavis_servos_fmu.py", "LQR": "seavis_lqr_fmu.py", "PID": "seavis_pid_fmu.py",
+}
+KIT = {"seavis_resources.py", "seavis_slavekit.py"}
+REFUSED = ("scipy", "control", "seavis_design")
+
+CHILD = textwrap.dedent("""
+    import importlib, importlib.abc, json, os, sys, sysconfig
+
+    resources, numpy_site, refused = sys.argv[1], sys.argv[2], tuple(sys.argv[3].split(","))
+
+    class Refuse(importlib.abc.MetaPathFinder):
+        def find_spec(self, name, path=None, target=None):
+            if name.split(".")[0] in refused:
+                raise ImportError(f"{name} refused: not available to an FMU at run time")
+            return None
+
+    sys.meta_path.insert(0, Refuse())
+    for name in refused:
+        try:
+            importlib.import_module(name)
+        except ImportError:
+            pass
+        else:
+            raise SystemExit(f"{name} was importable")
+    sys.path.insert(0, resources)  # as pythonfmu does when it instantiates the FMU
+    sys.path.append(numpy_site)
+    module_name = open(os.path.join(resources, "slavemodule.txt")).read().strip()
+    module = importlib.import_module(module_name)
+    from pythonfmu import Fmi2Slave
+    (cls,) = [c for c in vars(module).values()
+              if isinstance(c, type) and issubclass(c, Fmi2Slave) and c.__module__ == module_name]
+    slave = cls(instance_name="probe", resources=resources)
+    slave.setup_experiment(0.0, None, None)
+    slave.enter_initialization_mode()
+    slave.exit_initialization_mode()
+    assert slave.do_step(0.0, 0.02) is True
+    files = sorted({os.path.realpath(m.__file__) for m in list(sys.modules.values())
+                    if getattr(m, "__file__", None)})
+    print(json.dumps({"class": cls.__name__, "files": files, "stdlib": sysconfig.get_paths()["stdlib"],
+                      "platstdlib": sysconfig.get_paths()["platstdlib"]}))
+""")
+
+
+@pytest.fixture(scope="module")
+def extracted(fmu_dir, tmp_path_factory):
+    """``{name: (extracted folder, files in the archive's resources/)}`` of the six project FMUs."""
+    root = tmp_path_factory.mktemp("fmu_resources")
+    fmus = {}
+    for name in SCRIPTS:
+        with zipfile.ZipFile(Path(fmu_dir) / f"{name}.fmu") as archive:
+            archive.extractall(root / name)
+            files = {member[len("resources/"):] for member in archive.namelist()
+                     if member.startswith("resources/") and not member.endswith("/")}
+        fmus[name] = (root / name, files)
+    return fmus
+
+
+def run_child(resources):
+    numpy_site = str(Path(numpy.__file__).resolve().parents[1])
+    done = subprocess.run([sys.executable, "-I", "-S", "-B", "-c", CHILD, str(resources), numpy_site, ",".join(REFUSED)],
+                          capture_output=True, text=True, timeout=120, cwd=resources)
+    assert done.returncode == 0, done.stderr
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+@pytest.mark.parametrize("name", list(SCRIPTS))
+def test_resources_hold_exactly_what_the_fmu_runs(extracted, name):
+    folder, files = extracted[name]
+    resources = folder / "resources"
+    out = run_child(resources)
+    real_resources = str(resources.resolve())
+    numpy_dir = str(Path(numpy.__file__).resolve().parent)
+    outside = [f for f in out["files"] if not (f.startswith(real_resources + "/") or f.startswith(numpy_dir)
+                                                  or f.startswith(out["stdlib"] + "/")
+                                                  or f.startswith(out["platstdlib"] + "/"))]
+    assert outside == [], f"{name} imported code from outside its resources, numpy and the standard library"
+    loaded_cores = {Path(f).relative_to(real_resources).as_posix() for f in out["files"]
+                    if f.startswith(real_resources + "/seavis_core/")}
+
+    shipped_cores = {f for f in files if f.startswith("seavis_core/") and f.endswith(".py")}
+    assert shipped_cores == loaded_cores, "shipped seavis_core modules must be exactly those the FMU imports"
+    pythonfmu_files = {f for f in files if f.startswith("pythonfmu/")}
+    assert pythonfmu_files == {f"pythonfmu/{p.name}" for p in Path(pythonfmu.__file__).parent.glob("*.py")}
+    assert files - shipped_cores - pythonfmu_files == {SCRIPTS[name], *KIT, "slavemodule.txt", *EXTRA_FILES[name]}
+    assert not any("seavis_design" in f or "__pycache__" in f for f in files)
+
+
+def test_the_build_script_ships_what_the_slaves_import(extracted):
+    """The build's computed core set is what each real import loaded (here: what was shipped and checked above)."""
+    for name, spec in build_fmus.FMUS.items():
+        assert spec.script == SCRIPTS[name]
+        shipped = {f for f in extracted[name][1] if f.startswith("seavis_core/") and f.endswith(".py")}
+        assert shipped == {f"seavis_core/{module}" for module in build_fmus.core_modules(spec.script)}, name
+
+
+def test_imported_cores_reads_every_import_form(tmp_path):
+    script = tmp_path / "script.py"
+    script.write_text(textwrap.dedent("""
+        import os
+        import seavis_core.vehicle
+        from seavis_core import servo, units
+        from seavis_core.errors import ParameterError
+        from seavis_slavekit import SeaVisSlave
+
+        def later():
+            from seavis_core.sensors import SensorSuite
+    """))
+    assert build_fmus.imported_cores(script) == {"vehicle", "servo", "units", "errors", "sensors"}
+    core_module = tmp_path / "module.py"
+    core_module.write_text("from . import lqr\nfrom .units import DEG\nfrom seavis_core.pid import PIDController\n")
+    assert build_fmus.imported_cores(core_module, package="seavis_core") == {"lqr", "units", "pid"}
+    assert build_fmus.imported_cores(core_module) == {"pid"}  # relative imports only count inside seavis_core
+
+
+def test_core_modules_follow_the_cores_own_imports():
+    # the PID script imports seavis_core.lqr and .pid; lqr needs flap_angles, which needs servo
+    assert build_fmus.core_modules("seavis_pid_fmu.py") == [
+        "__init__.py", "errors.py", "flap_angles.py", "lqr.py", "parameters.py", "pid.py", "servo.py", "units.py"]
+    assert build_fmus.core_modules("seavis_rotv_fmu.py") == [
+        "__init__.py", "errors.py", "parameters.py", "units.py", "vehicle.py"]
+
+
+def test_seavis_core_is_numpy_only():
+    """No run-time core imports scipy, python-control or the design package (they are build-time only)."""
+    for path in sorted((ROOT / "components" / "seavis_core").glob("*.py")):
+        imported = set()
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Import):
+                imported.update(alias.name.split(".")[0] for alias in node.names)
+            elif isinstance(node, ast.ImportFrom) and node.level == 0:
+                imported.add(node.module.split(".")[0])
+        assert imported <= {"numpy", "seavis_core", *sys.stdlib_module_names}, (path.name, imported)
