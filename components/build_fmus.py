@@ -10,8 +10,11 @@ the slave kit (:data:`KIT`), the ``seavis_core`` modules that script imports
 controllers' gain tables, designed here at build time with ``seavis_design``,
 scipy and python-control, none of which is shipped).
 
-To add an FMU: write its script in ``components/slaves/`` and add one row to
-:data:`FMUS`.
+To add an FMU: write its script in ``components/slaves/`` (starting with the
+kit's two-line import header, see ``slaves/seavis_resources.py``), add one row
+to :data:`FMUS`, its name to ``FMU_NAMES`` in the Makefile and
+``tests/conftest.py``, and its expected data and artefacts to
+``tests/test_fmu_resources.py``.
 """
 
 import argparse

@@ -7,7 +7,7 @@ import pytest
 
 from seavis_core.environment import EnvironmentModel, EnvironmentParameters
 from seavis_core.errors import ParameterError
-from seavis_core.lqr import GainSchedule, LQRController, LQRParameters
+from seavis_core.lqr import GainSchedule, LQRController, LQRParameters, load_gain_table
 from seavis_core.units import DEG
 from seavis_design import closed_loop as cl
 from seavis_design import lqr_design as ld
@@ -107,8 +107,6 @@ def test_the_literal_continuous_lqr_is_unstable_in_the_50_hz_loop():
 
 
 def test_table_round_trip(tmp_path):
-    from seavis_core.lqr import load_gain_table
-
     t = load_gain_table(ld.write_gain_table(tmp_path / "g.json"))
     assert t["speeds"] == list(ld.DEFAULT_SPEEDS) and t["Q_deg"] == list(ld.PAPER_Q_DEG)
     assert np.array(t["K"]).shape == (10, 3, 6) and np.array(t["K_servo"]).shape == (10, 3, 3)

@@ -111,8 +111,8 @@ class VehicleModel:
         Physical parameters (validated on construction).
     substeps : int
         RK4 sub-steps per :meth:`step` call (≥ 1).
-    depth0, theta0 : float
-        Initial depth [m] and pitch [rad]; all rates start at zero.
+    depth0, theta0, phi0 : float
+        Initial depth [m], pitch and roll [rad]; all rates start at zero.
     x0 : float
         Initial along-track position [m].
 
