@@ -170,3 +170,15 @@ def test_seavis_core_is_numpy_only():
             elif isinstance(node, ast.ImportFrom) and node.level == 0:
                 imported.add(node.module.split(".")[0])
         assert imported <= {"numpy", "seavis_core", *sys.stdlib_module_names}, (path.name, imported)
+
+
+def test_run_time_code_imports_only_at_module_level():
+    """No import inside a function in the cores or the slaves: run later, in a process where several FMUs
+    run, it would resolve against whichever FMU last pointed ``seavis_core`` at its own (partial) copy."""
+    folders = (ROOT / "components" / "seavis_core", ROOT / "components" / "slaves")
+    for path in sorted(p for folder in folders for p in folder.glob("*.py")):
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        top_level = {id(node) for node in tree.body}
+        for node in ast.walk(tree):
+            if isinstance(node, (ast.Import, ast.ImportFrom)):
+                assert id(node) in top_level, f"{path.name}:{node.lineno} imports inside a function or block"
