@@ -23,6 +23,7 @@ from seavis_core.vehicle import LIFT_SLOPE_PER_RAD, STATE_NAMES, VehicleModel, V
 P = VehicleParameters()
 DT = 0.005  # the project's physics step (200 Hz)
 
+# Hypothesis deadlines are off throughout (deadline=None): a shared machine's timing is not what is tested.
 speeds = st.floats(min_value=0.0, max_value=5.0, allow_nan=False)
 positive_speeds = st.floats(min_value=0.1, max_value=5.0, allow_nan=False)
 small_angles = st.floats(min_value=-0.5, max_value=0.5, allow_nan=False)
@@ -62,6 +63,7 @@ def simulate(model, duration, dt=DT):
 
 # -- trim -------------------------------------------------------------------
 
+@settings(deadline=None)
 @given(U=speeds, x0=st.floats(-100, 100), depth0=st.floats(0, 100))
 def test_zero_state_zero_flaps_is_an_equilibrium_for_every_speed(U, x0, depth0):
     model = VehicleModel(x0=x0, depth0=depth0)
@@ -121,6 +123,7 @@ def test_printed_theta_helper_swaps_only_the_angle():
     assert not np.allclose(forces(PrintedThetaModel(), **off_path)[0], forces(**off_path)[0])
 
 
+@settings(deadline=None)
 @given(U=positive_speeds, theta=st.floats(-1.2, 1.2).filter(lambda t: abs(t) > 1e-6))
 def test_cable_moment_opposes_pitch(U, theta):
     _, terms = forces(theta=theta, U=U)
@@ -210,6 +213,7 @@ def test_positive_tail_flap_pitches_nose_up():
     assert d[6] > 0.0
 
 
+@settings(deadline=None)
 @given(U=positive_speeds, delta=flaps, w=st.floats(-0.3, 0.3))
 def test_symmetric_flap_deflection_gives_no_roll(U, delta, w):
     _, terms = forces(w=w, U=U, port=delta, stbd=delta)
@@ -251,6 +255,7 @@ def test_every_lift_term_carries_the_water_density():
     np.testing.assert_allclose(doubled, 2 * base, rtol=1e-12)
 
 
+@settings(deadline=None)
 @given(U=positive_speeds, w=st.floats(-0.5, 0.5), port=flaps, stbd=flaps, tail=flaps)
 def test_lift_scales_with_speed_squared(U, w, port, stbd, tail):
     # Same angle of attack at both speeds (w scales with U), so only U² changes.
@@ -325,6 +330,7 @@ def test_accelerations_solve_the_mass_matrix_for_applied_forces():
         np.testing.assert_allclose(d[2:7:2], np.linalg.solve(M, n), rtol=1e-12)
 
 
+@settings(deadline=None)
 @given(w=st.floats(-1, 1), p=st.floats(-2, 2), q=st.floats(-2, 2), theta=small_angles,
        U=speeds, port=flaps, stbd=flaps, tail=flaps)
 def test_accelerations_solve_the_mass_matrix_in_any_state(w, p, q, theta, U, port, stbd, tail):
@@ -345,6 +351,7 @@ def test_pitch_moment_couples_into_roll_only_through_I_xy():
 
 # -- kinematics and outputs --------------------------------------------------
 
+@settings(deadline=None)
 @given(w=st.floats(-1, 1), phi=small_angles, p=st.floats(-1, 1), theta=small_angles, q=st.floats(-1, 1), U=speeds)
 def test_kinematics_match_fossens_rotation_matrices(w, phi, p, theta, q, U):
     """D8 and the depth rate: η̇ = J(η) ν with ψ = 0, v = r = 0."""
@@ -358,6 +365,7 @@ def test_kinematics_match_fossens_rotation_matrices(w, phi, p, theta, q, U):
     np.testing.assert_allclose([d[0], d[1], d[3], d[5]], [x_dot, z_dot, phi_dot, theta_dot], rtol=1e-12, atol=1e-14)
 
 
+@settings(deadline=None)
 @given(w=st.floats(-1, 1), phi=small_angles, p=st.floats(-1, 1), theta=small_angles, q=st.floats(-1, 1),
        U=speeds, port=flaps, stbd=flaps, tail=flaps)
 def test_a_z_is_w_dot_minus_U_q(w, phi, p, theta, q, U, port, stbd, tail):
