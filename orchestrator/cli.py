@@ -30,7 +30,9 @@ def _parser():
                                      "results.csv, run.json, report.html and, for a system an installed "
                                      "application knows, metrics.json.")
     run.add_argument("system", help="an .ssp archive, a SystemStructure.ssd file or an unpacked SSP folder")
-    run.add_argument("--out", help="results folder (default: reports/<system name>/)")
+    run.add_argument("--out", help="results folder (default: reports/<system name>/, the name made safe)")
+    run.add_argument("--overwrite", action="store_true",
+                     help="replace the results of an earlier run in the folder (default: refuse a used folder)")
     run.add_argument("--param", action="append", default=[], metavar="INSTANCE.NAME=VALUE",
                      help="override a parameter, e.g. --param lag.tau=0.5 (repeatable)")
     run.add_argument("--stop-time", type=float, help="stop time [s] (default: the SSD's DefaultExperiment)")
@@ -42,6 +44,7 @@ def _parser():
     compare = sub.add_parser("compare", help="one report setting several results folders side by side")
     compare.add_argument("folders", nargs="+", help="results folders written by `run`")
     compare.add_argument("--out", default="reports/compare", help="output folder (default: reports/compare)")
+    compare.add_argument("--overwrite", action="store_true", help="replace an earlier comparison in the folder")
 
     check = sub.add_parser("check", help="validate a system without running it (exit 2 on problems)")
     check.add_argument("system")
@@ -110,19 +113,25 @@ def loaded_system(path, fmu_dir="fmus"):
 
 
 def cmd_run(args):
+    from .results_folder import safe_name
     from .runner import run_system
 
     overrides = overrides_from(args.param)
     with loaded_system(args.system, args.fmu_dir) as system:
-        out = Path(args.out) if args.out else Path("reports") / system.name
+        out = Path(args.out) if args.out else Path("reports") / safe_name(system.name)
         outcome, out = run_system(system, out, overrides, stop_time=args.stop_time,
-                                  progress=False if args.quiet else None, report=not args.no_report)
-    if outcome.status == "completed":
+                                  progress=False if args.quiet else None, report=not args.no_report,
+                                  overwrite=args.overwrite, option="--out" if args.out else "results folder")
+    if outcome.status == "completed" and not outcome.report_error:
         if not args.quiet:
             rtf = (outcome.end_time - system.start_time) / outcome.wall_time if outcome.wall_time else float("inf")
             print(f"{system.name}: {outcome.steps} steps to t = {outcome.end_time:g} s in "
                   f"{outcome.wall_time:.2f} s ({rtf:.0f}x real time); results in {out}/")
         return EXIT_OK
+    if outcome.status == "completed":
+        print(f"{system.name}: run completed; {outcome.report_error}; results.csv and run.json are in {out}/",
+              file=sys.stderr)
+        return EXIT_RUN_FAILED
     print(f"{system.name}: run {outcome.status} at t = {outcome.end_time:g} s: {outcome.error}; "
           f"results up to then are in {out}/", file=sys.stderr)
     if outcome.status == "interrupted":
@@ -132,30 +141,60 @@ def cmd_run(args):
 
 def cmd_compare(args):
     from .application import GENERIC, application_named
-    from .results import load_run
+    from .results import read_run
+    from .results_folder import ResultsFolder
 
-    problems = [Problem(folder, "results.csv", "missing; give folders written by `python -m orchestrator run`")
-                for folder in args.folders if not (Path(folder) / "results.csv").exists()]
+    out = Path(args.out)
+    problems = [Problem("--out", str(out), f"is the results folder {folder} being compared; writing the "
+                        "comparison there would replace its own report", "choose another --out")
+                for folder in args.folders if Path(folder).resolve() == out.resolve()]
     if problems:
         raise InputError(problems)
-    runs = [load_run(folder) for folder in args.folders]
+    folder = ResultsFolder(out, ("report.html",), "--out", args.overwrite)
+    folder.check()
+    runs = read_run_folders(args.folders, read_run)
     labels = [run.label for run in runs]
     for i, run in enumerate(runs):  # same system twice: tell them apart by folder
         if labels.count(run.label) > 1:
             run.label = f"{run.label} ({Path(args.folders[i]).name})"
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     application = application_named(runs[0].info.get("application", GENERIC.name))
     if not all(application.applies_to_columns(run.series) for run in runs):
         application = GENERIC
-    path = application.write_report(out / "report.html", runs)
+    with folder:
+        try:
+            path = application.write_report(out / "report.html", runs)
+        except OSError as error:
+            (out / "report.html").unlink(missing_ok=True)
+            raise InputError([Problem("--out", str(out / "report.html"), f"cannot be written: {error.strerror}",
+                                      "choose a folder you can write to")]) from None
     print(f"comparison report: {path}")
     return EXIT_OK
 
 
+def read_run_folders(folders, read_run):
+    """Every folder read with ``read_run``; :class:`InputError` with the problems of all of them."""
+    runs, problems = [], []
+    for folder in folders:
+        try:
+            runs.append(read_run(folder))
+        except InputError as error:
+            problems.extend(error.problems)
+    if problems:
+        raise InputError(problems)
+    return runs
+
+
 def cmd_check(args):
+    from fmpy import read_model_description
+
+    from .execution import component_file
+    from .probe import probe_fmus
+
     with loaded_system(args.system, args.fmu_dir) as system:
-            print(f"{args.system}: system '{system.name}' is valid ({len(system.components)} components, "
+        # Valid on paper is not enough: load and instantiate every FMU (in child processes, see orchestrator.probe).
+        probe_fmus((c.fmu, component_file(system, c), c.name,
+                    read_model_description(str(c.fmu)).coSimulation.modelIdentifier) for c in system.components)
+        print(f"{args.system}: system '{system.name}' is valid ({len(system.components)} components, "
               f"{len(system.connections)} connections)")
     return EXIT_OK
 
@@ -165,7 +204,7 @@ def cmd_describe(args):
 
     if not Path(args.fmu).is_file():
         raise InputError([Problem(args.fmu, "-", "no such FMU file")])
-    print(describe_fmu(args.fmu))
+    print(describe_fmu(args.fmu))  # read with the hardened archive and XML readers
     return EXIT_OK
 
 
@@ -241,6 +280,18 @@ COMMANDS = {"run": cmd_run, "compare": cmd_compare, "check": cmd_check, "describ
 
 
 def main(argv=None):
+    """Run one command; return its exit status (see :mod:`orchestrator.exit_status`).
+
+    Called without ``argv`` (``python -m orchestrator``, the console script)
+    the process then ends here, with that status, through :func:`end_process`.
+    """
+    status = _main(argv)
+    if argv is None:
+        end_process(status)
+    return status
+
+
+def _main(argv):
     parser, commands = _parser()
     args = parser.parse_args(argv)
     try:
@@ -255,3 +306,26 @@ def main(argv=None):
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+
+
+def end_process(status):
+    """End the process like a program that has written its results: exit handlers run, then ``os._exit``.
+
+    Finalising the interpreter is skipped on purpose: after pythonfmu FMUs ran
+    in this process, interpreter finalisation sometimes aborts
+    ("corrupted double-linked list", exit 134) after every result has been
+    written (docs/MASTER.md, "Exit status"). Every file the master writes is
+    closed before this point; standard output and error are flushed here.
+    """
+    import atexit
+    import os
+
+    try:
+        atexit._run_exitfuncs()  # noqa: SLF001 - the handlers (temporary folders) must still run
+    finally:
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except Exception:  # noqa: BLE001 - a closed pipe must not change the status
+                pass
+        os._exit(status)

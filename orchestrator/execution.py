@@ -25,6 +25,7 @@ from typing import Optional
 
 from .algorithm import FixedStepAlgorithm, decimation_factor
 from .errors import InputError, Problem, RunError
+from .probe import probe_fmus
 from .slave import FmuSlave
 from .ssp.archive import check_fmu_archive
 
@@ -61,6 +62,8 @@ class RunOutcome:
     instance: Optional[str] = None
     variable: Optional[str] = None
     init_wall_time: float = 0.0
+    #: Why the report and metrics could not be written after the run (the results are kept), if so.
+    report_error: Optional[str] = None
 
     @property
     def ok(self):
@@ -124,6 +127,7 @@ class Execution:
         self.parameters = {}
         #: Set (e.g. by a signal handler) to stop the run after the current base step.
         self.stop_reason = None
+        self._prepared = None  # seconds :meth:`prepare` took, once it has run
         self._build()
 
     # -- construction -------------------------------------------------------
@@ -137,10 +141,14 @@ class Execution:
             check_fmu_archive(fmu)  # zip-slip, symlinks, zip bombs: before fmpy extracts anything
         descriptions = {c.name: read_model_description(str(c.fmu)) for c in system.components}
         self._check_parameters(descriptions)
+        # A binary that crashes when loaded would take the master with it: load each FMU in a child first.
+        probe_fmus((c.fmu, component_file(system, c), c.name, descriptions[c.name].coSimulation.modelIdentifier)
+                   for c in system.components)
         self.plan = plan_exchange(system, descriptions)
         try:
             for component in system.components:
-                slave = FmuSlave(component.name, component.fmu, self.plan.inputs[component.name], self.plan.outputs[component.name])
+                slave = FmuSlave(component.name, component.fmu, self.plan.inputs[component.name],
+                                 self.plan.outputs[component.name], display=component_file(system, component))
                 self.slaves.append(slave)
                 parameters = dict(component.parameters)
                 parameters.update({name: value for (instance, name), value in self.overrides.items()
@@ -164,18 +172,39 @@ class Execution:
         self.decimations = dict(zip((c.name for c in system.components), decimations))
 
     def _check_parameters(self, descriptions):
-        """Every override names a known instance and variable; all problems in one pass."""
+        """Every override names a parameter of a known instance, with a value of its type; all problems at once.
+
+        Problems name the system's file and the FMU inside it (never a
+        temporary extraction folder) and suggest the closest names.
+        """
         problems = []
-        for instance, name in self.overrides:
+        for (instance, name), value in self.overrides.items():
+            element = f"--param {instance}.{name}"
             if instance not in descriptions:
-                problems.append(Problem("--param", f"{instance}.{name}",
-                                        f"no instance '{instance}' in system '{self.system.name}'; instances: "
+                problems.append(Problem(_system_file(self.system), element,
+                                        f"no instance '{instance}' in system '{self.system.name}'"
+                                        f"{did_you_mean(instance, descriptions)}; instances: "
                                         f"{', '.join(sorted(descriptions))}"))
-            elif name not in {v.name for v in descriptions[instance].modelVariables}:
-                component = self.system.component(instance)
-                problems.append(Problem("--param", f"{instance}.{name}",
-                                        f"{component.fmu} has no variable '{name}'; list them with "
-                                        f"`python -m orchestrator describe {component.fmu}`"))
+                continue
+            component = self.system.component(instance)
+            file = component_file(self.system, component)
+            variables = {v.name: v for v in descriptions[instance].modelVariables}
+            parameters = [v for v, variable in variables.items() if variable.causality == "parameter"
+                          and variable.variability != "constant"]
+            variable = variables.get(name)
+            if variable is None:
+                problems.append(Problem(file, element, f"the FMU has no variable '{name}'"
+                                        f"{did_you_mean(name, parameters)}",
+                                        f"its parameters: {', '.join(sorted(parameters)) or 'none'}"))
+            elif variable.causality != "parameter" or variable.variability == "constant":
+                what = "a constant" if variable.variability == "constant" else f"of causality {variable.causality}"
+                problems.append(Problem(file, element, f"'{name}' is {what} in the FMU, not a parameter"
+                                        f"{did_you_mean(name, parameters)}",
+                                        f"its parameters: {', '.join(sorted(parameters)) or 'none'}"))
+            else:
+                error = value_problem(variable, value)
+                if error:
+                    problems.append(Problem(file, element, f"{error}", f"give a {variable.type} value"))
         if problems:
             raise InputError(problems)
 
@@ -198,8 +227,32 @@ class Execution:
             slave.initialize(self.system.start_time, stop_time)
             slave.get_outputs()
 
+    def prepare(self, stop_time=None):
+        """Initialise the instances now (:meth:`run` then starts stepping); :class:`InputError` if one refuses.
+
+        A runner calls this before it writes anything, so that an FMU that
+        refuses its parameters (bad input, exit 2) leaves no results behind.
+        Every instance is freed when this raises.
+        """
+        stop_time = self.system.stop_time if stop_time is None else stop_time
+        began = wallclock.perf_counter()
+        try:
+            self.initialize(stop_time)
+        except RunError as error:  # the FMU refused its parameters: bad input, not a failed run
+            self.close()
+            component = self.system.component(error.instance) if error.instance else None
+            message = str(error)
+            if error.instance and message.startswith(f"{error.instance}: "):
+                message = message[len(error.instance) + 2:]  # the element column names it already
+            raise InputError([Problem(component_file(self.system, component), error.instance or "-",
+                                      f"{message}; check its parameter values")]) from None
+        except BaseException:
+            self.close()
+            raise
+        self._prepared = wallclock.perf_counter() - began
+
     def run(self, stop_time=None, progress=None, progress_every=200):
-        """Initialise, step to ``stop_time`` and finish; return a :class:`RunOutcome`.
+        """Initialise (unless :meth:`prepare` did), step to ``stop_time`` and finish; return a :class:`RunOutcome`.
 
         Parameters
         ----------
@@ -218,15 +271,9 @@ class Execution:
         init_wall = 0.0
         outcome = None
         try:
-            try:
-                self.initialize(stop_time)
-            except RunError as error:  # the FMU refused its parameters: bad input, not a failed run
-                component = self.system.component(error.instance) if error.instance else None
-                message = str(error)
-                if error.instance and message.startswith(f"{error.instance}: "):
-                    message = message[len(error.instance) + 2:]  # the element column names it already
-                raise InputError([Problem(_component_file(self.system, component), error.instance or "-",
-                                          f"{message}; check its parameter values")]) from None
+            earlier = self._prepared  # initialised by prepare() before this call, taking that long
+            if earlier is None:
+                self.prepare(stop_time)
             buffers = [s.output_values for s in self.slaves]
             for observer in self.observers:
                 observer.start(self.columns, buffers)
@@ -236,7 +283,7 @@ class Execution:
             manipulate = [m.apply for m in self.manipulators]
             for observer in observe:
                 observer(t)
-            init_wall = wallclock.perf_counter() - began
+            init_wall = wallclock.perf_counter() - began + (earlier or 0.0)
             began = wallclock.perf_counter()
             step = algorithm.step
             for steps in range(1, n_steps + 1):
@@ -275,7 +322,39 @@ class Execution:
             slave.close()
 
 
-def _component_file(system, component):
+def did_you_mean(name, candidates):
+    """``"; did you mean 'x'?"`` for the closest of ``candidates`` to ``name``, or ``""``."""
+    import difflib
+
+    close = difflib.get_close_matches(name, list(candidates), n=3, cutoff=0.6)
+    return f" (did you mean {' or '.join(repr(c) for c in close)}?)" if close else ""
+
+
+def value_problem(variable, value):
+    """Why ``value`` cannot be given to ``variable`` (text), or ``""``."""
+    import math
+
+    try:
+        if variable.type == "Real":
+            number = float(value)
+            if not math.isfinite(number):
+                return f"{value!r} is not a finite number"
+        elif variable.type in ("Integer", "Enumeration"):
+            if float(value) != int(float(value)):
+                return f"{value!r} is not a whole number"
+        elif variable.type == "Boolean":
+            if str(value).strip().lower() not in ("true", "false", "1", "0", "1.0", "0.0"):
+                return f"{value!r} is not true or false"
+    except (TypeError, ValueError, OverflowError):
+        return f"{value!r} is not a {variable.type} value"
+    return ""
+
+
+def _system_file(system):
+    return str(system.origin) if system.origin is not None else f"system '{system.name}'"
+
+
+def component_file(system, component):
     """The file to name for a component's problem: ``ssp/ledges.ssp (resources/LQR.fmu)`` for an archive
     (not the temporary folder it was unpacked into), else the FMU's path; the system's name without one."""
     if component is None:

@@ -10,7 +10,10 @@ whatever the run's length: a one-hour run at 200 Hz holds one block, not
 * :class:`CsvObserver` writes ``results.csv`` (``time`` first, then
   ``instance.connector``) as the run goes; an interrupted run keeps every
   completed row. Floats are written with ``repr`` (shortest round-trip form),
-  so a seeded run gives byte-identical files.
+  so a seeded run gives byte-identical files. The header is UTF-8 with CSV
+  quoting where a name needs it (a comma, a quote, a line break). When a
+  block cannot be written (a full disk), the file is cut back to the end of
+  the last complete block and :class:`RecordingError` stops the run.
 * :class:`MemoryObserver` keeps the columns in memory as numpy arrays, for
   tests, reports and campaign workers that only need metrics.
 
@@ -21,9 +24,14 @@ Python floats created). Turning a block into text is the expensive part
 text of each distinct value of a block once.
 """
 
+import csv
 import ctypes
+import io
+import os
 
 import numpy as np
+
+from .errors import RunError
 
 #: Rows per block (1000 rows = 5 s simulated at 200 Hz).
 BLOCK_ROWS = 1000
@@ -121,30 +129,88 @@ class BlockObserver:
         raise NotImplementedError
 
 
+def csv_header(columns):
+    """The header line of ``results.csv``: the names joined by commas, quoted only where CSV needs it."""
+    text = io.StringIO()
+    csv.writer(text, lineterminator="\n").writerow(columns)
+    return text.getvalue()
+
+
+class RecordingError(RunError):
+    """Results could not be written (e.g. a full disk); ``kept_time`` is the time of the last row kept."""
+
+    def __init__(self, message, kept_time=None):
+        super().__init__(message)
+        self.kept_time = kept_time
+
+
+def os_reason(error):
+    """A few words for an :class:`OSError`: "the disk is full", "the file system is read-only", ..."""
+    import errno
+
+    return {errno.ENOSPC: "the disk is full", errno.EDQUOT: "the disk quota is exceeded",
+            errno.EROFS: "the file system is read-only", errno.EACCES: "permission denied",
+            errno.EPERM: "permission denied"}.get(error.errno, error.strerror or str(error))
+
+
 class CsvObserver(BlockObserver):
-    """Writes ``results.csv`` block by block (flushed to disk after each block)."""
+    """Writes ``results.csv`` block by block, each block straight to the file (no buffer held back).
+
+    The file only ever ends after a complete block: if a write fails, it is
+    cut back to the end of the last complete block and :class:`RecordingError`
+    says so.
+    """
 
     def __init__(self, path, block_rows=BLOCK_ROWS):
         super().__init__(block_rows)
         self.path = path
-        self._file = None
+        self._fd = None
+        self._good = 0  # bytes of the header and complete blocks
+        self._kept_time = None
+        self.failed = False
 
     def start(self, columns, buffers):
         super().start(columns, buffers)
-        self._file = open(self.path, "w", encoding="ascii", newline="\n")
-        self._file.write(",".join(self.columns) + "\n")
-        self._file.flush()
+        try:
+            self._fd = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o666)
+        except OSError as error:
+            self.failed = True
+            raise RecordingError(f"cannot create {self.path}: {os_reason(error)}") from None
+        self._write(csv_header(self.columns).encode("utf-8"))
+        self._good = os.lseek(self._fd, 0, os.SEEK_CUR)
+
+    def _write(self, data):
+        try:
+            view = memoryview(data)
+            while len(view):
+                view = view[os.write(self._fd, view):]
+        except OSError as error:
+            self.failed = True
+            try:
+                os.ftruncate(self._fd, self._good)
+            except OSError:
+                pass
+            kept = "only the header" if self._kept_time is None else f"every row up to t = {self._kept_time!r} s"
+            raise RecordingError(f"cannot write {self.path}: {os_reason(error)}; it holds {kept}",
+                                 self._kept_time) from None
+
+    def flush(self):
+        if not self.failed:
+            super().flush()
 
     def write_block(self, rows):
         for first in range(0, len(rows), TEXT_ROWS):
-            self._file.write(format_rows(rows[first:first + TEXT_ROWS]))
-        self._file.flush()
+            self._write(format_rows(rows[first:first + TEXT_ROWS]).encode("ascii"))
+        self._good = os.lseek(self._fd, 0, os.SEEK_CUR)
+        self._kept_time = float(rows[-1, 0])
 
     def finish(self):
-        super().finish()
-        if self._file is not None:
-            self._file.close()
-            self._file = None
+        try:
+            super().finish()
+        finally:
+            if self._fd is not None:
+                os.close(self._fd)
+                self._fd = None
 
 
 class MemoryObserver(BlockObserver):

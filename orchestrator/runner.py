@@ -4,9 +4,11 @@
 :class:`~orchestrator.observers.CsvObserver`, runs it, and writes into the
 output folder:
 
-* ``results.csv`` — as the run goes (complete up to the last finished step
+* ``run.json`` — first with status ``"running"`` and the process id, then
+  rewritten in place with the outcome (see :mod:`orchestrator.results_folder`);
+* ``results.csv`` — as the run goes (complete up to the last finished block
   whatever happens);
-* ``run.json`` — system, FMU GUIDs and versions, parameters, seeds, step
+* ``run.json`` (final) — system, FMU GUIDs and versions, parameters, seeds, step
   sizes, wall time, real-time factor, and how and where the run ended;
 * ``metrics.json`` (when the system's application computes metrics) and
   ``report.html`` — from the results, also for a run that stopped early.
@@ -18,14 +20,18 @@ which (``"application"``).
 """
 
 import json
+import os
 import platform
 import signal
 import sys
 from pathlib import Path
 
 from .application import GENERIC, application_for, application_named
-from .execution import Execution
-from .observers import CsvObserver
+from .errors import InputError, MasterError, Problem
+from .execution import Execution, RunOutcome
+from .experiment import base_steps
+from .observers import CsvObserver, os_reason
+from .results_folder import ResultsFolder
 
 
 def _fmu_info(execution):
@@ -144,33 +150,93 @@ def _progress_bar(total, enabled):
     return update, bar.close
 
 
-def run_system(system, out_dir, overrides=None, stop_time=None, progress=None, report=True, algorithm=None):
+#: What a run's results folder holds (what ``overwrite`` replaces; see :mod:`orchestrator.results_folder`).
+RUN_FILES = ("results.csv", "run.json", "metrics.json", "report.html")
+
+
+def run_system(system, out_dir, overrides=None, stop_time=None, progress=None, report=True, algorithm=None,
+               overwrite=True, option="--out"):
     """Run ``system`` and write its results folder.
 
     Parameters
     ----------
     system : System
     out_dir : str or Path
-        Created if needed.
+        Created if needed; locked while the run writes it (see
+        :class:`~orchestrator.results_folder.ResultsFolder`).
     overrides : dict, optional
         ``{(instance, name): value}``.
     stop_time : float, optional
-        Overrides the DefaultExperiment stop time [s].
+        Overrides the DefaultExperiment stop time [s]; checked as
+        :mod:`orchestrator.experiment` says.
     progress : bool, optional
         Show a progress bar (default: only when stderr is a terminal).
     report : bool
         Also write ``metrics.json`` (if the application has metrics) and ``report.html``.
     algorithm : type, optional
         The algorithm class (default: the compiled :class:`~orchestrator.algorithm.FixedStepAlgorithm`).
+    overwrite : bool
+        Replace an earlier run's files in ``out_dir`` (the command line's
+        ``--overwrite``; the default of this function, whose callers choose
+        their folders); without it a used folder is an :class:`InputError`.
+    option : str
+        How problems name where ``out_dir`` came from.
 
     Returns
     -------
     RunOutcome, Path
+
+    Raises
+    ------
+    InputError
+        Bad input or a place results cannot go; nothing is written then and
+        no folder is left behind.
     """
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
     stop = system.stop_time if stop_time is None else float(stop_time)
+    if stop_time is not None:
+        base_steps(system.start_time, stop, system.base_step, "--stop-time", repr(stop),
+                   f"baseStepSize of {system.origin or system.name}")
+    folder = ResultsFolder(out_dir, RUN_FILES, option, overwrite)
+    folder.check()
     execution = Execution(system, overrides) if algorithm is None else Execution(system, overrides, algorithm)
+    execution.prepare(stop)  # an FMU refusing its parameters is bad input: before anything is written
+    try:
+        folder.open()
+    except BaseException:
+        execution.close()
+        raise
+    try:
+        return _run_into(folder, execution, stop, progress, report), out_dir
+    finally:
+        folder.close()
+
+
+def _start_record(folder, execution, stop, application):
+    """``run.json`` with status "running" (and this process's id) before any result is written."""
+    system = execution.system
+    info = run_info(execution, RunOutcome("running", system.start_time, 0, 0.0), stop, application)
+    info["pid"] = os.getpid()
+    try:
+        folder.write_record(info)
+    except OSError as error:
+        try:
+            (folder.path / "run.json").unlink(missing_ok=True)
+        except OSError:  # a read-only place: nothing was written there either
+            pass
+        folder.close()
+        folder.abandon()
+        execution.close()
+        raise InputError([Problem(folder.option, str(folder.path / "run.json"),
+                                  f"cannot be written: {os_reason(error)}",
+                                  "choose a folder you can write to")]) from None
+
+
+def _run_into(folder, execution, stop, progress, report):
+    system = execution.system
+    out_dir = folder.path
+    application = application_for(system)
+    _start_record(folder, execution, stop, application)
     execution.add_observer(CsvObserver(out_dir / "results.csv"))
     show = sys.stderr.isatty() if progress is None else progress
     update, close = _progress_bar(stop - system.start_time, show)
@@ -184,11 +250,22 @@ def run_system(system, out_dir, overrides=None, stop_time=None, progress=None, r
             outcome = execution.run(stop, progress=callback)
     finally:
         close()
-    info = run_info(execution, outcome, stop, application_for(system))
-    (out_dir / "run.json").write_text(json.dumps(info, indent=2, default=str) + "\n")
+    info = run_info(execution, outcome, stop, application)
+    try:
+        folder.write_record(info)
+    except OSError as error:
+        raise MasterError(f"{out_dir / 'run.json'}: cannot record how the run ended ({outcome.status} at "
+                          f"t = {outcome.end_time:g} s): {os_reason(error)}; results.csv is kept") from None
     if report and outcome.steps > 1:
-        write_metrics_and_report(out_dir, info)
-    return outcome, out_dir
+        try:
+            write_metrics_and_report(out_dir, info)
+        except OSError as error:  # e.g. the disk filled up: the results stay, the report does not
+            for name in ("metrics.json", "report.html"):
+                (out_dir / name).unlink(missing_ok=True)
+            outcome.report_error = f"cannot write the report into {out_dir}: {os_reason(error)}"
+            info["report_error"] = outcome.report_error
+            folder.write_record(info)
+    return outcome
 
 
 def write_metrics_and_report(out_dir, info=None):

@@ -39,23 +39,29 @@ class FmuSlave:
         Everything the FMU logged (its status messages explain failures).
     """
 
-    def __init__(self, name, fmu_path, inputs, outputs):
+    def __init__(self, name, fmu_path, inputs, outputs, display=None):
         self.name = name
         self.fmu_path = str(fmu_path)
+        self.display = str(display) if display is not None else self.fmu_path
         self.model_description = read_model_description(self.fmu_path)
         self.variables = {v.name: v for v in self.model_description.modelVariables}
         self.messages = []
         self._check_names(inputs, outputs)
         unzipdir = _extract_once(self.fmu_path)
-        self._callbacks = _make_callbacks(self.messages)
-        self.fmu = FMU2Slave(
-            guid=self.model_description.guid,
-            unzipDirectory=unzipdir,
-            modelIdentifier=self.model_description.coSimulation.modelIdentifier,
-            instanceName=name,
-        )
-        # Logging on: pythonfmu passes an exception's text to the logger only then.
-        self.fmu.instantiate(loggingOn=True, callbacks=self._callbacks)
+        self._callbacks = fmi_callbacks(self.messages)
+        self.alive = False
+        try:
+            self.fmu = FMU2Slave(
+                guid=self.model_description.guid,
+                unzipDirectory=unzipdir,
+                modelIdentifier=self.model_description.coSimulation.modelIdentifier,
+                instanceName=name,
+            )
+            # Logging on: pythonfmu passes an exception's text to the logger only then.
+            self.fmu.instantiate(loggingOn=True, callbacks=self._callbacks)
+        except Exception as error:  # fmpy raises bare Exception (no library, NULL instance); OSError from dlopen
+            raise InputError([Problem(self.display, name, f"cannot be instantiated: {' '.join(str(error).split())}"
+                                      f"{self._last_messages()}", "fix or rebuild the FMU")]) from None
         self.input_names = list(inputs)
         self.output_names = list(outputs)
         self._input_refs = _refs([self.variables[n].valueReference for n in inputs])
@@ -77,10 +83,10 @@ class FmuSlave:
         for name, kind in [(n, "input") for n in inputs] + [(n, "output") for n in outputs]:
             variable = self.variables.get(name)
             if variable is None:
-                problems.append(Problem(self.fmu_path, f"{self.name}.{name}",
+                problems.append(Problem(self.display, f"{self.name}.{name}",
                                         f"the FMU has no variable '{name}'; check the SSD connectors against the FMU"))
             elif variable.causality != kind:
-                problems.append(Problem(self.fmu_path, f"{self.name}.{name}",
+                problems.append(Problem(self.display, f"{self.name}.{name}",
                                         f"is a {variable.causality} in the FMU, not an {kind}"))
         if problems:
             raise InputError(problems)
@@ -92,14 +98,13 @@ class FmuSlave:
         for name, value in parameters.items():
             variable = self.variables.get(name)
             if variable is None:
-                problems.append(Problem(self.fmu_path, f"{self.name}.{name}",
-                                        f"the FMU has no parameter '{name}'; run `python -m orchestrator "
-                                        f"describe {self.fmu_path}` to list them"))
+                problems.append(Problem(self.display, f"{self.name}.{name}",
+                                        f"the FMU has no parameter '{name}'"))
                 continue
             try:
                 _set_value(self.fmu, variable, value)
             except (TypeError, ValueError) as error:
-                problems.append(Problem(self.fmu_path, f"{self.name}.{name}",
+                problems.append(Problem(self.display, f"{self.name}.{name}",
                                         f"cannot set {variable.type} to {value!r}: {error}"))
         if problems:
             raise InputError(problems)
@@ -252,7 +257,7 @@ def _as_bool(value):
     return bool(value)
 
 
-def _make_callbacks(messages):
+def fmi_callbacks(messages):
     """FMI callbacks whose logger appends every FMU message to ``messages``."""
     from fmpy import calloc, free
     from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
@@ -269,8 +274,14 @@ def _make_callbacks(messages):
 
 
 def describe_fmu(path):
-    """Human-readable list of an FMU's variables (name, causality, type, unit, start)."""
-    description = read_model_description(str(path))
+    """Human-readable list of an FMU's variables (name, causality, type, unit, start).
+
+    The FMU is read with the hardened readers (:func:`~orchestrator.ssp.load_model_description`):
+    a hostile archive or model description is an :class:`InputError`.
+    """
+    from .ssp import load_model_description
+
+    description = load_model_description(path)
     lines = [f"{description.modelName} ({path}): {description.description or ''}".rstrip()]
     for variable in description.modelVariables:
         unit = variable.unit or (variable.declaredType.unit if variable.declaredType else "") or ""

@@ -128,12 +128,15 @@ def test_cli_run_writes_the_report_and_bad_input_exits_2(ssp_dir, tmp_path):
     done = subprocess.run(command, cwd=ROOT, capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     assert (tmp_path / "cli" / "report.html").exists()
-    bad = subprocess.run(command + ["--param", "vehicle.mass=-1"], cwd=ROOT, capture_output=True, text=True)
+    # a rerun into the used folder needs --overwrite; bad input then leaves the earlier results as they were
+    bad = subprocess.run(command + ["--overwrite", "--param", "vehicle.mass=-1"], cwd=ROOT, capture_output=True,
+                         text=True)
     assert bad.returncode == 2
     assert len(bad.stderr.strip().splitlines()) == 1 and "parameter 'mass'" in bad.stderr
     # named by the archive the user gave and the FMU inside it, not the temporary folder it was unpacked into
     assert bad.stderr.startswith(f"{ssp_dir / 'ledges.ssp'} (resources/ROTV.fmu): vehicle: "), bad.stderr
-    unknown = subprocess.run(command + ["--param", "vehicle.nonsense=1", "--param", "nobody.x=2"], cwd=ROOT,
+    assert (tmp_path / "cli" / "report.html").exists()
+    unknown = subprocess.run(command + ["--overwrite", "--param", "vehicle.nonsense=1", "--param", "nobody.x=2"], cwd=ROOT,
                              capture_output=True, text=True)
     assert unknown.returncode == 2
     lines = unknown.stderr.strip().splitlines()
