@@ -1,9 +1,11 @@
 """The paper reproduction (orchestrator/seavis/paper/): qualitative results on short real runs, the claim
-measurements and the page on canned results, the linearisation check in its child process, and the
-`paper` command end to end (shortened)."""
+measurements, the tuning-record precondition, the ablations and the page on canned results, the
+linearisation check in its child process, and the `paper` command end to end (shortened)."""
 
+import io
 import json
 import math
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -11,11 +13,16 @@ import pytest
 
 from orchestrator.cli import main
 from orchestrator.seavis import paper
-from orchestrator.seavis.paper import (EXPERIMENTS, FAILS, HOLDS, MEASUREMENT_ERROR, NOT_COMPARABLE, Run, evaluate,
-                                       step_responses)
-from orchestrator.seavis.paper.experiments import GROUPS, members
+from orchestrator.seavis.metrics import actuation
+from orchestrator.seavis.paper import (ABLATIONS, EXPERIMENTS, FAILS, HOLDS, MEASUREMENT_ERROR, NOT_COMPARABLE, NOT_MATCHED,
+                                       PHYSICAL, PUBLISHED, STUDIES, Run, Tuning, evaluate, read_tuning, step_responses,
+                                       study_runs)
+from orchestrator.seavis.paper.ablations import ablation_experiments, flips
+from orchestrator.seavis.paper.disturbance import heave_sigma
+from orchestrator.seavis.paper.experiments import GROUPS
 from orchestrator.seavis.paper.linearisation import LINEARISATION_FILE, load_linearisation, run_linearisation
 from orchestrator.seavis.paper.page import differences_html, write_index
+from orchestrator.seavis.paper.studies import members
 from orchestrator.results import load_series
 from orchestrator.runner import run_system
 from orchestrator.seavis.scenarios import LEDGES_PROFILE, build_all
@@ -23,15 +30,31 @@ from orchestrator.ssp import read_system
 
 DEG = math.pi / 180
 NAMES = [e.name for e in EXPERIMENTS]
+#: Matched and not-matched tuning records, as the PID FMU carries them.
+MATCHED = Tuning("physical", "canned", {"matched": True, "pid_settling_time_s": 1.2, "lqr_settling_time_s": 1.1,
+                                        "tolerance": 0.10, "step_m": 0.5, "band_m": 0.05})
+NOT_MATCHED_RECORD = Tuning("physical", "canned", {"matched": False, "pid_settling_time_s": 1.84,
+                                                   "lqr_settling_time_s": 1.11, "tolerance": 0.10,
+                                                   "reason": "structure-limited"})
 
 
 @pytest.fixture(scope="module")
 def paper_ssp_dir(ssp_dir, fmu_dir, tmp_path_factory):
-    """A folder with all six paper systems (the session's ssp_dir, or a fresh build if some are missing)."""
-    if all((Path(ssp_dir) / f"{name}.ssp").is_file() for name in NAMES):
+    """A folder with every system of both studies (the session's ssp_dir, or a fresh build if some are missing)."""
+    return _systems(ssp_dir, fmu_dir, tmp_path_factory, NAMES)
+
+
+@pytest.fixture(scope="module")
+def physical_ssp_dir(ssp_dir, fmu_dir, tmp_path_factory):
+    """A folder with the physical study's systems."""
+    return _systems(ssp_dir, fmu_dir, tmp_path_factory, [e.name for e in PHYSICAL.experiments])
+
+
+def _systems(ssp_dir, fmu_dir, tmp_path_factory, names):
+    if all((Path(ssp_dir) / f"{name}.ssp").is_file() for name in names):
         return Path(ssp_dir)
     dest = tmp_path_factory.mktemp("paper_ssp")
-    build_all(fmu_dir=fmu_dir, ssp_dir=dest, names=NAMES)
+    build_all(fmu_dir=fmu_dir, ssp_dir=dest, names=names)
     return dest
 
 
@@ -45,30 +68,44 @@ def _run(ssp_dir, name, tmp_path, overrides, stop_time):
 
 # -- qualitative results on short runs through our master with the real FMUs ------------------------------------------
 
-@pytest.mark.xfail(strict=True, reason="refuted by our reproduction (reports/paper, docs/PAPER.md): the PID tuned "
-                   "to the LQR's settling time is the gentler controller; strict, so a change that makes the claim "
-                   "hold fails here and the report's account must be updated")
-def test_lqr_moves_its_flaps_less_than_the_pid_under_disturbances(paper_ssp_dir, tmp_path):
-    """Sec. V-C / abstract: under the same disturbance draws the LQR's flap activity is lower than the PID's."""
-    overrides = {("environment", "disturbance_x_start"): 0.0}  # disturbed from the start: a 12 s run suffices
+@pytest.fixture(scope="module")
+def disturbed_flap_travel(physical_ssp_dir, tmp_path_factory):
+    """Total flap travel [rad] of the physical LQR and PID under the same draws (disturbed from the start, 12 s).
+
+    The disturbances must really act (as accelerations, the reference's reading): checked here, outside the
+    expected failure below, so that a run without them is an error and not an expected failure.
+    """
+    tmp_path = tmp_path_factory.mktemp("disturbed")
+    overrides = {("environment", "disturbance_x_start"): 0.0}
     tv = {}
     for name in ("ledges_disturbed", "ledges_disturbed_pid"):
-        s = _run(paper_ssp_dir, name, tmp_path, overrides, 12.0)
-        assert np.any(s["environment.M_roll"] != 0.0)  # the disturbances really act
+        s = _run(physical_ssp_dir, name, tmp_path, overrides, 12.0)
+        if not np.any(s["environment.alpha_roll"] != 0.0):
+            raise RuntimeError(f"{name}: no roll disturbance acted")
         keep = s["time"] >= paper.CONTROL_START
         tv[name] = sum(paper.total_variation(v, keep) for v in paper.flap_signals(s).values())
+    return tv
+
+
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason="not the paper's order on the physical plant (reports/paper, docs/PAPER.md): "
+                   "there the PID is the gentler controller; its tuning record says it did not match the LQR's "
+                   "settling time (matched: false), so the report calls the claim 'not comparable: PID not matched'. "
+                   "Strict, so a change that makes the order hold fails here and the account must be updated")
+def test_lqr_moves_its_flaps_less_than_the_pid_under_disturbances(disturbed_flap_travel):
+    """Sec. V-C / abstract: under the same disturbance draws the LQR's flap activity is lower than the PID's."""
+    tv = disturbed_flap_travel
     assert tv["ledges_disturbed"] < tv["ledges_disturbed_pid"], tv
 
 
 @pytest.fixture(scope="module")
-def step_at_two_speeds(paper_ssp_dir, tmp_path_factory):
+def step_at_two_speeds(physical_ssp_dir, tmp_path_factory):
     """The scheduled LQR's response to a +0.5 m altitude-reference step at 2 and at 5 m/s."""
     tmp_path = tmp_path_factory.mktemp("gain_schedule")
     results = {}
     for speed in (2.0, 5.0):
         overrides = {("environment", "speed_mode"): "ramp", ("environment", "survey_speed"): speed,
                      ("environment", "altitude_steps"): "3:2.0"}
-        s = _run(paper_ssp_dir, "gain_schedule", tmp_path, overrides, 30.0)
+        s = _run(physical_ssp_dir, "gain_schedule", tmp_path, overrides, 30.0)
         (step,) = step_responses(s)
         assert step["size"] == pytest.approx(0.5) and step["U"] == pytest.approx(speed)
         results[speed] = step
@@ -82,8 +119,9 @@ def test_settling_after_a_reference_step_is_shorter_at_high_speed(step_at_two_sp
     assert slow["depth_settling"] is None or fast["depth_settling"] < slow["depth_settling"], step_at_two_speeds
 
 
-@pytest.mark.xfail(strict=True, reason="refuted by our reproduction (reports/paper, docs/PAPER.md): the depth-rate "
-                   "limit grows with U, so the faster manoeuvre at 5 m/s needs about the same peak deflection")
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason="does not hold on the physical plant (reports/paper, docs/PAPER.md): the "
+                   "depth-rate limit grows with U, so the faster manoeuvre at 5 m/s needs about the same peak "
+                   "deflection")
 def test_deflections_after_a_reference_step_are_smaller_at_high_speed(step_at_two_speeds):
     """Sec. V-D: ... with smaller deflections at 5 m/s than at 2 m/s."""
     fast, slow = step_at_two_speeds[5.0], step_at_two_speeds[2.0]
@@ -177,7 +215,8 @@ def canned_runs():
 
 
 def test_every_claim_computes_on_canned_results(canned_runs):
-    results = {r.id: r for r in evaluate(canned_runs) + evaluate(canned_runs, paper.QUALITATIVE)}
+    results = {r.id: r for r in evaluate(canned_runs, tuning=MATCHED) + evaluate(canned_runs, paper.QUALITATIVE,
+                                                                                  MATCHED)}
     assert len(results) == len(paper.CLAIMS) + len(paper.QUALITATIVE)
     assert not [r for r in results.values() if r.reason.startswith(MEASUREMENT_ERROR)]
     verdicts = {k: r.verdict for k, r in results.items()}
@@ -197,13 +236,121 @@ def test_every_claim_computes_on_canned_results(canned_runs):
     # Gain scheduling: settling ~ 1/U, deflection ~ 1/U^2; roll is never excited.
     assert verdicts["D-1"] == HOLDS and verdicts["D-3"] == HOLDS and verdicts["D-4"] == HOLDS
     assert verdicts["D-2"] == NOT_COMPARABLE and "hardly excites roll" in results["D-2"].reason
-    assert verdicts["Q-6"] == HOLDS
+    assert verdicts["Q-6"] == HOLDS and "matched: PID settles in 1.20 s, LQR in 1.10 s" in results["Q-6"].measured
+
+
+#: The claims that compare PID and LQR, and so need the PID tuned to the LQR's settling time.
+NEEDS_MATCH = {"B-P1", "B-P7", "C-P3", "Q-1", "Q-2", "Q-3"}
+
+
+def test_comparisons_need_the_pid_match_and_are_never_refuted_without_it(canned_runs):
+    """Item 3: without a record showing the match, a PID-against-LQR claim is "not comparable: PID not matched"
+    (its measurement still shown); the claims on one controller keep their verdicts; Q-6 reads the record."""
+    registry = paper.CLAIMS + paper.QUALITATIVE
+    assert {c.id for c in registry if c.needs_match} == NEEDS_MATCH
+    matched = {r.id: r for r in evaluate(canned_runs, registry, MATCHED)}
+    for tuning in (NOT_MATCHED_RECORD, None):
+        results = {r.id: r for r in evaluate(canned_runs, registry, tuning)}
+        for cid in NEEDS_MATCH:
+            assert results[cid].verdict == NOT_COMPARABLE and results[cid].reason.startswith(NOT_MATCHED), cid
+            assert results[cid].measured == matched[cid].measured and matched[cid].verdict in results[cid].reason
+        assert {cid: r.verdict for cid, r in results.items() if cid not in NEEDS_MATCH | {"Q-6"}} == \
+            {cid: r.verdict for cid, r in matched.items() if cid not in NEEDS_MATCH | {"Q-6"}}
+    q6 = {r.id: r for r in evaluate(canned_runs, registry, NOT_MATCHED_RECORD)}["Q-6"]
+    assert q6.verdict == FAILS and "not matched: PID settles in 1.84 s, LQR in 1.11 s" in q6.measured
+    assert "structure-limited" in q6.measured
+
+
+def _pid_fmu_ssp(path, files):
+    """A packed system holding resources/PID.fmu with the given ``{member: text}`` files."""
+    fmu = io.BytesIO()
+    with zipfile.ZipFile(fmu, "w") as archive:
+        for name, text in files.items():
+            archive.writestr(name, text)
+    with zipfile.ZipFile(path, "w") as archive:
+        archive.writestr("SystemStructure.ssd", "<ssd/>")
+        archive.writestr("resources/PID.fmu", fmu.getvalue())
+    return path
+
+
+def test_tuning_record_is_read_from_the_pid_fmu_in_the_system(tmp_path):
+    record = {"matched": False, "pid_settling_time_s": 1.84, "lqr_settling_time_s": 1.11, "tolerance": 0.1,
+              "step_m": 0.5, "band_m": 0.05, "structure_limited": True, "reason": "the demand limit"}
+    ssp = _pid_fmu_ssp(tmp_path / "ledges_pid.ssp", {
+        "resources/pid_gains.json": json.dumps({"P": [1], "tuning": record}),
+        "resources/pid_gains_reference.json": json.dumps({"tuning": dict(record, matched=True,
+                                                                         pid_settling_time_s=1.05)})})
+    physical, reference = read_tuning(ssp, "physical"), read_tuning(ssp, "reference")
+    assert not physical.matched and physical.pid_settling_time == 1.84 and physical.lqr_settling_time == 1.11
+    assert physical.describe().startswith("not matched: PID settles in 1.84 s, LQR in 1.11 s (rule: within 10%), "
+                                          "0.5 m step, 5 cm band; the demand limit")
+    assert reference.matched and reference.pid_settling_time == 1.05
+    missing = read_tuning(tmp_path / "absent.ssp", "physical")
+    assert not missing.matched and missing.error and missing.describe().startswith("no tuning record")
+    no_record = read_tuning(_pid_fmu_ssp(tmp_path / "old.ssp", {"resources/pid_gains.json": "{}"}), "reference")
+    assert not no_record.matched and "KeyError" in no_record.error
+
+
+def test_ablations_say_which_verdict_they_flip(canned_runs):
+    """An ablated run replaces its role in the physical study; the flips are the verdicts that change."""
+    tuning = Tuning("physical", "canned", dict(MATCHED.record, uncapped={"scale": 0.8, "matched": True,
+                                                                         "pid_settling_time_s": 1.15}))
+    experiments, skipped = ablation_experiments(tuning)
+    assert [e.name for e in experiments] == [a.folder for a in ABLATIONS] and not skipped
+    a4 = next(e for e in experiments if e.name.endswith("uncapped"))
+    assert a4.system == "ledges_pid" and a4.overrides == (("controller", "altitude_scale", 0.8),) and not a4.report
+    assert "A4" in ablation_experiments(MATCHED)[1]  # no uncapped tuning in the record: not run, and why
+    runs = dict(canned_runs)
+    tilted = {k: v.copy() for k, v in canned_runs["ledges"].series.items()}
+    tilted["servos.delta_tail"] = tilted["servos.delta_tail"] * 3.0   # 3 deg peak tail deflection: B-L6 holds
+    for e in experiments:
+        runs[e.name] = Run(e, tilted if e.role_name == "ledges" else canned_runs[e.role_name].series,
+                           canned_runs[e.role_name].info)
+    baseline = evaluate(canned_runs, paper.CLAIMS + paper.QUALITATIVE, tuning)
+    results = {r.ablation.name: r for r in flips(runs, baseline, tuning)}
+    assert ("B-L6", FAILS, HOLDS) in results["A1"].flipped and results["A1"].status == "completed"
+    assert results["A3"].flipped == []   # the same PID run: nothing changes
+
+
+def test_actuation_of_deflections_and_commands():
+    t = np.linspace(0.0, 2.0, 401)
+    s = {"time": t}
+    for i, flap in enumerate(paper.FLAPS):
+        s[f"servos.delta_{flap}"] = (i + 1) * 0.01 * np.sin(2 * np.pi * t)
+        s[f"controller.u_{flap}"] = np.where(t >= 1.0, (i + 1) * 0.02, 0.0)
+    a = actuation(s, t >= 0.0)
+    assert a["max_abs_delta_stbd_rad"] == pytest.approx(0.02, rel=1e-3)
+    assert a["total_variation_delta_port_rad"] == pytest.approx(4 * 0.01 * 2, rel=1e-3)  # two periods, 4 amplitudes
+    assert a["max_abs_u_tail_rad"] == pytest.approx(0.06) and a["total_variation_u_tail_rad"] == pytest.approx(0.06)
+    assert a["rms_delta_tail_rad"] == pytest.approx(0.03 / np.sqrt(2), rel=5e-3)
+    assert "max_abs_u_port_rad" not in actuation({"time": t, "servos.delta_port": t}, t >= 0)
+
+
+def test_heave_disturbance_sigma_is_stated_for_both_readings():
+    x = np.linspace(40.0, 160.0, 2401)
+    rng = np.random.default_rng(3)
+    draws = np.repeat(rng.normal(0.0, 0.4, 2401 // 100 + 1), 100)[:2401] * ((x >= 52) & (x <= 148))
+    experiment = next(e for e in EXPERIMENTS if e.name == "ledges_disturbed")
+    env = {"disturbance_sigma": 0.4, "disturbance_x_start": 52.0, "disturbance_x_end": 148.0}
+    accel = Run(experiment, {"vehicle.x": x, "environment.a_heave": 2.0 * draws},
+                {"parameters": {"environment": dict(env, disturbance_reading="acceleration")}})
+    force = Run(experiment, {"vehicle.x": x, "environment.F_heave": 2.0 * draws},
+                {"parameters": {"environment": dict(env, disturbance_reading="force"),
+                                "vehicle": {"mass": 30.0, "added_mass_heave": 70.0}}})
+    a, f = heave_sigma(accel), heave_sigma(force)
+    assert a["reading"] == "acceleration" and a["stated"] == pytest.approx(0.8)
+    assert f["reading"] == "force" and f["stated"] == pytest.approx(0.008)
+    assert a["measured"] == pytest.approx(100.0 * f["measured"]) and 0.3 < a["measured"] < 1.5
+    assert heave_sigma(Run(experiment, None, {"parameters": {"environment": {"disturbance_sigma": 0.0}}})) is None
 
 
 def test_claims_without_runs_are_not_comparable():
-    runs = {e.name: Run(e, None, {}) for e in EXPERIMENTS}
-    results = evaluate(runs) + evaluate(runs, paper.QUALITATIVE)
-    assert {r.verdict for r in results} == {NOT_COMPARABLE}
+    runs = {e.role_name: Run(e, None, {}) for e in PHYSICAL.experiments}
+    results = evaluate(runs, tuning=MATCHED) + evaluate(runs, paper.QUALITATIVE, MATCHED)
+    # Q-6 is the tuning record's own claim: it needs no run.
+    assert {r.verdict for r in results if r.id != "Q-6"} == {NOT_COMPARABLE}
+    q6 = next(r for r in results if r.id == "Q-6")
+    assert q6.verdict == HOLDS and "gain-schedule step: gain_schedule: no results" in q6.measured
     assert not [r for r in results if r.reason.startswith(MEASUREMENT_ERROR)]
 
 
@@ -242,10 +389,13 @@ def test_measurement_helpers():
     assert b["rms_rate"] == pytest.approx(0.01 * 2 * np.pi * 3.0 / np.sqrt(2), rel=0.01)
 
 
-def test_every_experiment_is_drawn_in_one_known_group():
-    assert sorted(e.name for g in GROUPS for e in members(g)) == sorted(NAMES)
+def test_every_experiment_is_drawn_in_one_known_group_of_its_study():
+    assert sorted(e.name for st in STUDIES for g in GROUPS for e in members(g, st)) == sorted(NAMES)
     assert {g.kind for g in GROUPS} <= {"course", "gain_schedule"}
-    assert all(len(members(g)) >= 1 for g in GROUPS)
+    assert all(len(members(g, st)) == 2 for g in GROUPS for st in STUDIES)
+    # Both studies run the same roles; the published one on the paper_* systems.
+    assert [e.role_name for e in PUBLISHED.experiments] == [e.role_name for e in PHYSICAL.experiments]
+    assert all(e.name == "paper_" + e.role_name for e in PUBLISHED.experiments)
 
 
 # -- the linearisation check (a child process) and the page ------------------------------------------------------------
@@ -293,51 +443,93 @@ def test_differences_template_is_filled(tmp_path):
     assert "gives – N" in differences_html(tmp_path)  # without the check's numbers, a dash, not a made-up value
 
 
+def _both_studies(canned_runs):
+    """``{name: Run}`` of both studies from the canned physical runs (the published study gets the same results)."""
+    runs = {e.name: canned_runs[e.role_name] for e in PHYSICAL.experiments}
+    runs.update({e.name: Run(e, canned_runs[e.role_name].series, canned_runs[e.role_name].info)
+                 for e in PUBLISHED.experiments})
+    return runs
+
+
 def test_page_from_canned_results(canned_runs, tmp_path):
-    """The page with every section; the linearisation section says why when the check left no results."""
+    """The page with every section, per plant; the linearisation section says why when the check left no results."""
     _canned_linearisation(tmp_path / LINEARISATION_FILE)
-    report = write_index(tmp_path, canned_runs)
+    runs = _both_studies(canned_runs)
+    report = write_index(tmp_path, runs, {"published": MATCHED, "physical": NOT_MATCHED_RECORD}, ablations=ABLATIONS,
+                         skipped={"A4": "no uncapped tuning"})
     text = report.path.read_text(encoding="utf-8")
-    assert report.count(HOLDS) + report.count(FAILS) + report.count(NOT_COMPARABLE) == len(paper.CLAIMS)
+    assert report.count(HOLDS) + report.count(FAILS) + report.count(NOT_COMPARABLE) == 2 * len(paper.CLAIMS)
     assert "-1.5+2j" in text and "0.10%" in text and "gives 663 N" in text
-    assert text.count("<svg") == 5
+    assert text.count("<svg") == 9   # per study: nominal, disturbed, gain schedule, settling; the linearisation
+    for heading in ("PID tuning records", "Claims of Sec. V, measured on both plants", "Ablations", "Actuation",
+                    "Disturbances met"):
+        assert f"<h2>{heading}" in text, heading
+    # The same results, matched on one plant only: the comparisons are verdicts there, "not comparable" on the other.
+    published, physical = ({r.id: r for r in report.studies[n].claims + report.studies[n].qualitative}
+                           for n in ("published", "physical"))
+    assert published["B-P1"].verdict == HOLDS and physical["B-P1"].verdict == NOT_COMPARABLE
+    assert physical["B-P1"].reason.startswith(NOT_MATCHED)
+    # The ablations not run are listed with why; the tuning table shows each record as it is.
+    assert "not run: no uncapped tuning" in text
+    assert "not matched: PID settles in 1.84 s, LQR in 1.11 s" in text and "matched: PID settles in 1.20 s" in text
+    data = json.loads((tmp_path / "claims.json").read_text(encoding="utf-8"))
+    assert set(data["studies"]) == {"published", "physical"}
+    assert data["studies"]["physical"]["tuning"]["matched"] is False
+    assert [a["id"] for a in data["ablations"]] == [a.name for a in ABLATIONS]
     (tmp_path / LINEARISATION_FILE).unlink()
-    text = write_index(tmp_path, canned_runs, linear_failure="exit 1: ModuleNotFoundError").path.read_text("utf-8")
+    text = write_index(tmp_path, runs, linear_failure="exit 1: ModuleNotFoundError").path.read_text("utf-8")
     assert "The linearisation check gave no results: exit 1: ModuleNotFoundError" in text
-    assert "<h2>Differences from the paper" in text and text.count("<svg") == 4
+    assert "<h2>Differences from the paper" in text and text.count("<svg") == 8
 
 
 # -- the command ---------------------------------------------------------------------------------------------------------
 
-def test_paper_command_writes_every_section(paper_ssp_dir, tmp_path):
+def test_paper_command_runs_both_studies_end_to_end(paper_ssp_dir, tmp_path):
+    """Item 7: `paper` at a tenth of the stop times runs both studies and the ablations and writes every section."""
     out = tmp_path / "paper"
     status = main(["paper", "--out", str(out), "--ssp-dir", str(paper_ssp_dir), "--stop-time-scale", "0.1",
                    "--quiet"])
     assert status == 0
-    for name in NAMES:
-        for file in ("results.csv", "run.json", "metrics.json", "report.html"):
+    for name in NAMES + [a.folder for a in ABLATIONS]:
+        for file in ("results.csv", "run.json"):
             assert (out / name / file).is_file(), (name, file)
-        assert json.loads((out / name / "run.json").read_text())["status"] == "completed"
+        assert json.loads((out / name / "run.json").read_text())["status"] == "completed", name
+    # Each run says which design ran: the paper's LQR on the reference plant, the cascaded one on the nonlinear.
+    parameters = {name: json.loads((out / name / "run.json").read_text())["parameters"]["controller"]
+                  for name in ("paper_ledges", "ledges", "paper_ledges_pid", "ledges_pid")}
+    assert parameters["paper_ledges"]["design"] == "paper" and parameters["ledges"]["design"] == "cascaded"
+    assert parameters["paper_ledges_pid"]["plant"] == "reference" and parameters["ledges_pid"]["plant"] == "physical"
     text = (out / "index.html").read_text(encoding="utf-8")
-    for heading in ("Runs", "Claims of Sec. V", "Qualitative results", "Nominal comparison", "Robustness to disturbances",
-                    "Gain scheduling (Sec. V-D)", "Settling time and flap deflection", "Reference steps",
-                    "Linearisation", "Differences from the paper"):
+    for heading in ("PID tuning records", "Runs", "Claims of Sec. V", "Qualitative results", "Ablations", "Actuation",
+                    "Disturbances met", "As published: Nominal comparison", "Physical: Robustness to disturbances",
+                    "Physical: Gain scheduling (Sec. V-D)", "As published: settling time and flap deflection",
+                    "Physical: reference steps", "Linearisation", "Differences from the paper"):
         assert f"<h2>{heading}" in text, heading
     assert "No tuning was done to hit the paper" in text and "D1" in text
-    assert text.count("<svg") >= 5
+    assert text.count("<svg") >= 9
     assert "<script" not in text and "src=\"http" not in text and "<link" not in text  # self-contained
     claims = json.loads((out / "claims.json").read_text(encoding="utf-8"))
-    assert [c["id"] for c in claims["claims"]] == [c.id for c in paper.CLAIMS]
-    assert not [c for c in claims["claims"] + claims["qualitative"] if c["reason"].startswith(MEASUREMENT_ERROR)]
-    # Short runs reach neither the ledge nor a reference step: those claims say why they cannot be compared.
-    by_id = {c["id"]: c for c in claims["claims"]}
-    assert by_id["B-L3"]["verdict"] == NOT_COMPARABLE and by_id["D-1"]["verdict"] == NOT_COMPARABLE
+    for study in ("published", "physical"):
+        results = claims["studies"][study]["claims"] + claims["studies"][study]["qualitative"]
+        assert [c["id"] for c in claims["studies"][study]["claims"]] == [c.id for c in paper.CLAIMS]
+        assert not [c for c in results if c["reason"].startswith(MEASUREMENT_ERROR)]
+        # Short runs reach neither the ledge nor a reference step: those claims say why they cannot be compared.
+        by_id = {c["id"]: c for c in results}
+        assert by_id["B-L3"]["verdict"] == NOT_COMPARABLE and by_id["D-1"]["verdict"] == NOT_COMPARABLE
+        tuning = claims["studies"][study]["tuning"]
+        assert tuning["error"] == "" and isinstance(tuning["matched"], bool)
+        if not tuning["matched"]:  # never "refuted" without the match
+            assert all(by_id[cid]["verdict"] == NOT_COMPARABLE for cid in NEEDS_MATCH)
+    assert {a["status"] for a in claims["ablations"]} == {"completed"}
+    # The disturbed runs read n as accelerations: sigma of the heave acceleration 2 * 0.4 m/s^2.
+    assert "acceleration</td><td>0.8</td>" in text
     # --no-run rebuilds the page from the results folders.
     (out / "index.html").unlink()
-    assert main(["paper", "--out", str(out), "--no-run", "--quiet"]) == 0
+    assert main(["paper", "--out", str(out), "--ssp-dir", str(paper_ssp_dir), "--no-run", "--quiet"]) == 0
     assert (out / "index.html").is_file()
 
 
 def test_paper_command_reports_missing_systems(tmp_path, capsys):
     assert main(["paper", "--out", str(tmp_path / "out"), "--ssp-dir", str(tmp_path), "--quiet"]) == 2
-    assert "ledges.ssp" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "ledges.ssp" in err and "paper_ledges.ssp" in err

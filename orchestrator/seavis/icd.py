@@ -46,3 +46,9 @@ TRAJECTORY_COLUMNS = (X, DEPTH, PITCH, ROLL) + tuple(command(f) for f in FLAPS) 
 DISTURBANCE_HEAVE = f"{ENVIRONMENT}.F_heave"
 DISTURBANCE_ROLL = f"{ENVIRONMENT}.M_roll"
 DISTURBANCE_PITCH = f"{ENVIRONMENT}.M_pitch"
+
+#: Disturbance accelerations of the environment (the reference's reading of n): heave [m/s^2], roll and pitch
+#: [rad/s^2]; zero in the force reading.
+DISTURBANCE_ACCEL_HEAVE = f"{ENVIRONMENT}.a_heave"
+DISTURBANCE_ACCEL_ROLL = f"{ENVIRONMENT}.alpha_roll"
+DISTURBANCE_ACCEL_PITCH = f"{ENVIRONMENT}.alpha_pitch"

@@ -7,6 +7,12 @@ The altitude error follows the ICD:
 
 (positive: the vehicle is lower than wanted, i.e. too close to the seabed).
 
+Actuation, as the paper means it (:func:`actuation`): for each flap, the
+maximum |·| and the total variation Σ|Δ·| of the actual servo deflection
+``servos.delta_*`` and of the controller's command ``controller.u_*``, and the
+RMS of each deflection (the paper's "tail deflection" is the RMS of
+``servos.delta_tail``).
+
 Terrain segments are found from the recorded seabed under the vehicle, so
 they work for any profile: stretches whose seabed slope stays under
 :data:`FLAT_SLOPE` are flat; the others are "slope" or, steeper than
@@ -18,13 +24,14 @@ import math
 
 import numpy as np
 
+from .icd import FLAPS, command, deflection
+
 #: Seabed slope [m/m] under which terrain counts as flat.
 FLAT_SLOPE = 0.003
 #: Steepest angle [deg] above which a feature is called a ledge rather than a slope.
 LEDGE_SLOPE_DEG = 10.0
 #: Features or flats shorter than this [m] are merged into their neighbour.
 MIN_SEGMENT_LENGTH = 1.0
-from .icd import FLAPS
 
 
 def altitude_error(series):
@@ -122,15 +129,51 @@ def _window_metrics(series, mask, error):
         "max_abs_roll_rad": _max_abs(series["vehicle.phi"][mask]),
         "max_abs_pitch_rad": _max_abs(series["vehicle.theta"][mask]),
     }
-    for flap in FLAPS:
-        delta = series.get(f"servos.delta_{flap}")
-        if delta is None:
-            continue
-        d = delta[mask]
-        result[f"max_abs_delta_{flap}_rad"] = _max_abs(d)
-        result[f"rms_delta_{flap}_rad"] = _rms(d)
-        result[f"total_variation_delta_{flap}_rad"] = float(np.sum(np.abs(np.diff(d)))) if len(d) > 1 else 0.0
+    # The commands stay out of the per-window metrics (and so out of the campaign's columns): the run's
+    # actuation, commands included, is compute_metrics' "actuation".
+    result.update(actuation(series, mask, commands=False))
     return result
+
+
+def actuation(series, mask, commands=True):
+    """Actuation of the three flaps in the rows ``mask``: actual deflections and commands.
+
+    Parameters
+    ----------
+    series : dict of ndarray
+        Result columns; a flap whose column is missing is left out.
+    mask : ndarray of bool
+        The rows to measure.
+    commands : bool
+        Include the commands' measures.
+
+    Returns
+    -------
+    dict
+        Per flap ``f`` with an actual deflection ``servos.delta_f``: ``max_abs_delta_f_rad``,
+        ``rms_delta_f_rad``, ``total_variation_delta_f_rad`` [rad]; with a command ``controller.u_f``:
+        ``max_abs_u_f_rad``, ``total_variation_u_f_rad`` [rad]. The command is recorded at the
+        master's base step and held between controller steps, so its total variation is that of
+        the controller's own samples.
+    """
+    result = {}
+    for flap in FLAPS:
+        delta = series.get(deflection(flap))
+        if delta is not None:
+            d = delta[mask]
+            result[f"max_abs_delta_{flap}_rad"] = _max_abs(d)
+            result[f"rms_delta_{flap}_rad"] = _rms(d)
+            result[f"total_variation_delta_{flap}_rad"] = _total_variation(d)
+        u = series.get(command(flap)) if commands else None
+        if u is not None:
+            c = u[mask]
+            result[f"max_abs_u_{flap}_rad"] = _max_abs(c)
+            result[f"total_variation_u_{flap}_rad"] = _total_variation(c)
+    return result
+
+
+def _total_variation(values):
+    return float(np.sum(np.abs(np.diff(values)))) if len(values) > 1 else 0.0
 
 
 def _max_abs(values):
@@ -154,13 +197,14 @@ def compute_metrics(series, settle_time=0.0):
     Returns
     -------
     dict
-        ``{"overall": {...}, "segments": [{"name", "kind", "x_start", "x_end", ...metrics}]}``.
+        ``{"overall": {...}, "segments": [{"name", "kind", "x_start", "x_end", ...metrics}],
+        "actuation": {...}}``; ``actuation`` is :func:`actuation` over the rows from ``settle_time`` on.
     """
     error = altitude_error(series)
     keep = series["time"] >= settle_time
     x = series["vehicle.x"]
     segments = find_segments(x[keep], series["environment.seabed_depth"][keep])
-    result = {"overall": _window_metrics(series, keep, error), "segments": []}
+    result = {"overall": _window_metrics(series, keep, error), "segments": [], "actuation": actuation(series, keep)}
     for i, segment in enumerate(segments):
         upper = x <= segment["x_end"] if i == len(segments) - 1 else x < segment["x_end"]
         mask = keep & (x >= segment["x_start"]) & upper

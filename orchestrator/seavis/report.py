@@ -107,6 +107,10 @@ METRIC_COLUMNS = [
     for flap in FLAPS
     for kind, title in (("max_abs", "max |·|"), ("rms", "RMS"), ("total_variation", "TV"))
 ]
+#: The actuation table's rows: (metrics key part, title); columns per flap: max |·| and TV of δ and of u.
+ACTUATION_ROWS = (("max_abs_delta", "max |δ| (actual)"), ("total_variation_delta", "TV δ (actual)"),
+                  ("rms_delta", "RMS δ (actual)"), ("max_abs_u", "max |u| (command)"),
+                  ("total_variation_u", "TV u (command)"))
 
 
 def metrics_table(run):
@@ -126,6 +130,20 @@ def metrics_table(run):
     return (f"<table><tr><th>segment</th><th>x [m]</th>{head}</tr>{''.join(rows)}</table>")
 
 
+def actuation_table(run):
+    """HTML table of one run's actuation (``metrics.json``'s ``actuation``), per flap, in display units."""
+    values = run.metrics.get("actuation", {})
+    if not values:
+        return "<p>No actuation metrics.</p>"
+    head = "".join(f"<th>{html.escape(flap)} [{DISPLAY_ANGLE_UNIT}]</th>" for flap in FLAPS)
+    rows = []
+    for key, title in ACTUATION_ROWS:
+        cells = "".join(f"<td>{format_number(to_display_angle(values[f'{key}_{flap}_rad']))}</td>"
+                        if f"{key}_{flap}_rad" in values else "<td>–</td>" for flap in FLAPS)
+        rows.append(f"<tr><th>{html.escape(title)}</th>{cells}</tr>")
+    return f"<table><tr><th>after the start</th>{head}</tr>{''.join(rows)}</table>"
+
+
 def write_report(path, runs, title=None, figures=STANDARD_FIGURES, intro=""):
     """Write a report of one or more runs to ``path`` and return the path."""
     title = title or ("SeaVis run: " + runs[0].label if len(runs) == 1 else
@@ -135,6 +153,7 @@ def write_report(path, runs, title=None, figures=STANDARD_FIGURES, intro=""):
         parts.append(figure_section(*make(runs)))
     for run in runs:
         parts.append(f"<h2>Metrics per terrain segment: {html.escape(run.label)}</h2>{metrics_table(run)}")
+        parts.append(f"<h2>Actuation: {html.escape(run.label)}</h2>{actuation_table(run)}")
     for run in runs:
         parts.append(f"<h2>Run metadata: {html.escape(run.label)}</h2>{metadata_table(run)}")
     Path(path).write_text(page(title, parts), encoding="utf-8")

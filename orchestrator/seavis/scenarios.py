@@ -3,8 +3,16 @@
 Every system has the five ICD instances (``/work/shared/ICD.md``), in the order
 the master initialises them::
 
-    environment (Environment.fmu) -> vehicle (ROTV.fmu) -> sensors (Sensors.fmu)
+    environment (Environment.fmu) -> vehicle (ROTV.fmu or ROTVReference.fmu) -> sensors (Sensors.fmu)
         -> controller (LQR.fmu or PID.fmu, osp:StepSizeHint 0.02 s) -> servos (Servos.fmu)
+
+Every controller says which design runs: the LQR binds ``design`` and
+``design_model`` ("cascaded" on "physical": the servo-aware design for the
+nonlinear ROTV; "paper" on "reference": the paper's LQR as written, on the
+reference's linear model), the PID binds ``plant`` (whose tuning it carries),
+so each run's ``run.json`` records it. The ``paper_*`` systems are the
+paper's study as published: the reference's linear model
+(``ROTVReference.fmu``) with the paper's LQR and the PID tuned on that plant.
 
 joined by all the ICD connections (:data:`ICD_CONNECTIONS`). Each component's
 connectors are read from its FMU's ``modelDescription.xml`` (all inputs and
@@ -60,6 +68,10 @@ LEDGES_PROFILE = ROOT / "components" / "seavis_core" / "data" / "seabed_ledges.c
 BASE_STEP = 0.005          #: 200 Hz (ICD)
 CONTROLLER_STEP = 0.02     #: 50 Hz (ICD)
 COURSE_STOP_TIME = 25.0    #: see the module docstring
+#: Prefix of the systems of the paper's study as published (reference plant, the paper's controllers).
+PAPER_PREFIX = "paper_"
+#: The vehicle FMUs: the nonlinear ROTV, and the reference implementation's linear model.
+PHYSICAL_VEHICLE, REFERENCE_VEHICLE = "ROTV", "ROTVReference"
 START_X = 5.0              #: the reference vehicle started at x = 5 m ...
 START_ALTITUDE = 1.0       #: ... 1 m above the seabed
 SURVEY_SPEED = 5.0         #: m/s
@@ -144,6 +156,9 @@ class Scenario:
         One line for reports.
     controller : str
         The controller FMU's name: ``"LQR"`` or ``"PID"``.
+    vehicle : str
+        The vehicle FMU's name: ``"ROTV"`` (nonlinear) or ``"ROTVReference"`` (the reference's linear
+        model); it also chooses the controller's design (:func:`controller_parameters`).
     stop_time : float
         ``DefaultExperiment`` stop time [s].
     parameters : mapping
@@ -156,12 +171,13 @@ class Scenario:
     name: str
     description: str
     controller: str = "LQR"
+    vehicle: str = PHYSICAL_VEHICLE
     stop_time: float = COURSE_STOP_TIME
     parameters: Mapping[str, Mapping[str, object]] = field(default_factory=dict)
     base: Mapping[str, object] = field(default_factory=dict)
 
     def parameter_values(self):
-        """``{instance: {parameter: value}}``: nominal values, then this scenario's, then ``z0``."""
+        """``{instance: {parameter: value}}``: nominal values, the controller's design, this scenario's, ``z0``."""
         values = nominal_parameters(**self.base)
         for instance, overrides in self.parameters.items():
             values.setdefault(instance, {}).update(overrides)
@@ -180,7 +196,7 @@ def icd_system(scenario: Scenario, fmu_dir="fmus") -> System:
     builder = SystemBuilder(scenario.name, description=scenario.description, stop_time=scenario.stop_time,
                             base_step=BASE_STEP)
     builder.add("environment", fmu_dir / "Environment.fmu", parameters=values["environment"])
-    builder.add("vehicle", fmu_dir / "ROTV.fmu", parameters=values["vehicle"])
+    builder.add("vehicle", fmu_dir / f"{scenario.vehicle}.fmu", parameters=values["vehicle"])
     builder.add("sensors", fmu_dir / "Sensors.fmu", parameters=values["sensors"])
     builder.add("controller", fmu_dir / f"{scenario.controller}.fmu", step_size=CONTROLLER_STEP,
                 parameters=values["controller"])
@@ -193,6 +209,23 @@ def icd_system(scenario: Scenario, fmu_dir="fmus") -> System:
     for source, targets in ICD_CONNECTIONS:
         builder.connect(source, *targets)
     return builder.build()
+
+
+def controller_parameters(controller, vehicle):
+    """The design parameters ``controller`` (``"LQR"``, ``"PID"``) binds on ``vehicle``'s plant.
+
+    On the nonlinear ROTV the LQR is the servo-aware cascaded design and the PID carries the gains
+    tuned on that plant; on the reference's linear model the LQR is the paper's as written, its
+    K(U) computed on the reference's A(U), B(U), and the PID carries the gains tuned by the paper's
+    rule on that plant (docs/CONTROLLERS.md).
+    """
+    reference = vehicle == REFERENCE_VEHICLE
+    if controller == "LQR":
+        return {"design": "paper" if reference else "cascaded", "design_model": "reference" if reference
+                else "physical"}
+    if controller == "PID":
+        return {"plant": "reference" if reference else "physical"}
+    return {}
 
 
 #: name -> Scenario; ``build_all`` writes every one.
@@ -220,6 +253,9 @@ PAPER_COURSE_STOP_TIME = 21.0
 
 #: Paper Sec. V-C: n = [0, 0, 2N, 15N, 5N, 0] with N ~ N(0, 0.4), from x = 52 m to 148 m; each draw held
 #: 2 s +/- 1 s (the reference held 1-3 s); one seed for both controllers, so both meet the same draws.
+#: Read as the reference applied them: added to the accelerations (``disturbance_reading``
+#: "acceleration"), 2N m/s^2 in heave and 15N, 5N deg/s^2 in roll and pitch (shared/reference/README.md,
+#: "Disturbance test"); the force gains are the older reading's (N, N.m), inactive in this one.
 DISTURBANCE_PARAMETERS = {
     "disturbance_sigma": 0.4,
     "disturbance_gain_heave": 2.0,
@@ -252,23 +288,42 @@ def gain_schedule_steps(times=GAIN_SCHEDULE_STEP_TIMES, start=GAIN_SCHEDULE_ALTI
     return ";".join(f"{t!r}:{start + (k + 1) * step!r}" for k, t in enumerate(times))
 
 
-for _controller, _suffix in (("LQR", ""), ("PID", "_pid")):
-    add_scenario(Scenario(
-        f"ledges_disturbed{_suffix}",
-        f"{'Gain-scheduled LQR' if _controller == 'LQR' else 'PID baseline'} on the ledges course at 5 m/s, "
-        f"paper Sec. V-C disturbances from x = 52 m to 148 m (sigma 0.4, held 2 s +/- 1 s, seed 1)",
-        controller=_controller, stop_time=DISTURBED_STOP_TIME,
-        parameters={"environment": dict(DISTURBANCE_PARAMETERS)}))
-for _controller, _suffix in (("LQR", ""), ("PID", "_pid")):
-    add_scenario(Scenario(
-        f"gain_schedule{_suffix}",
-        f"{'Gain-scheduled LQR' if _controller == 'LQR' else 'PID baseline'}, paper Sec. V-D: flat seabed, "
-        f"accelerating 0 -> 5 m/s, five +0.5 m altitude-reference steps (depth -0.5 m) at 1, 2, 3, 4, 5 m/s",
-        controller=_controller, stop_time=GAIN_SCHEDULE_STOP_TIME,
-        base={"profile": "flat", "altitude": GAIN_SCHEDULE_ALTITUDE_START},
-        parameters={"environment": {"speed_mode": "accelerate", "acceleration": GAIN_SCHEDULE_ACCELERATION,
-                                    "altitude_steps": gain_schedule_steps()}}))
-del _controller, _suffix
+def controller_label(controller, vehicle):
+    """How a description names the controller on ``vehicle``'s plant."""
+    if vehicle == REFERENCE_VEHICLE:
+        return "Paper LQR as written" if controller == "LQR" else "PID tuned on the reference plant"
+    return "Gain-scheduled LQR" if controller == "LQR" else "PID baseline"
+
+
+def add_paper_scenarios(vehicle, prefix):
+    """The paper's Sec. V experiments on ``vehicle`` (systems ``prefix + name``), LQR and PID each."""
+    plant = ", reference implementation's linear plant" if vehicle == REFERENCE_VEHICLE else ""
+    reading = ("added to the accelerations" if DISTURBANCE_PARAMETERS.get("disturbance_reading") == "acceleration"
+               else "as forces")
+    if prefix:
+        for controller, suffix in (("LQR", ""), ("PID", "_pid")):
+            add_scenario(Scenario(
+                f"{prefix}ledges{suffix}", f"{controller_label(controller, vehicle)} on the ledges course at 5 m/s, "
+                f"nominal (no disturbances){plant}", controller=controller, vehicle=vehicle))
+    for controller, suffix in (("LQR", ""), ("PID", "_pid")):
+        add_scenario(Scenario(
+            f"{prefix}ledges_disturbed{suffix}",
+            f"{controller_label(controller, vehicle)} on the ledges course at 5 m/s, paper Sec. V-C disturbances "
+            f"{reading} from x = 52 m to 148 m (sigma 0.4, held 2 s +/- 1 s, seed 1){plant}",
+            controller=controller, vehicle=vehicle, stop_time=DISTURBED_STOP_TIME,
+            parameters={"environment": dict(DISTURBANCE_PARAMETERS)}))
+    for controller, suffix in (("LQR", ""), ("PID", "_pid")):
+        add_scenario(Scenario(
+            f"{prefix}gain_schedule{suffix}",
+            f"{controller_label(controller, vehicle)}, paper Sec. V-D: flat seabed, accelerating 0 -> 5 m/s, five "
+            f"+0.5 m altitude-reference steps (depth -0.5 m) at 1, 2, 3, 4, 5 m/s{plant}",
+            controller=controller, vehicle=vehicle, stop_time=GAIN_SCHEDULE_STOP_TIME,
+            base={"profile": "flat", "altitude": GAIN_SCHEDULE_ALTITUDE_START},
+            parameters={"environment": {"speed_mode": "accelerate", "acceleration": GAIN_SCHEDULE_ACCELERATION,
+                                        "altitude_steps": gain_schedule_steps()}}))
+
+
+add_paper_scenarios(PHYSICAL_VEHICLE, "")
 
 
 def build_system(name, fmu_dir="fmus") -> System:

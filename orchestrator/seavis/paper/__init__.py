@@ -1,11 +1,15 @@
 """The paper's Sec. V experiments, its claims and one report (``python -m orchestrator paper``).
 
-Every experiment of :data:`EXPERIMENTS` runs through the normal run path
-(``python -m orchestrator run <ssp_dir>/<name>.ssp``, its own process) into ``<out>/<name>/``;
-the linearisation check runs as ``python -m seavis_design.linearisation_check``; then
-``<out>/index.html`` holds the paper's figures (LQR and PID overlaid), every quantitative claim
-of Sec. V (:data:`CLAIMS`) and the qualitative arguments (:data:`QUALITATIVE`) beside what we
-measured, with a verdict, the linearisation check, and every difference from the paper.
+Two studies (:data:`STUDIES`): the paper's simulation *as published* (the reference
+implementation's linear model with the paper's LQR as written) and the *physical* one (the
+nonlinear ROTV with the servo-aware designs), six runs each, plus the ablations
+(:data:`ABLATIONS`) of the physical study. Every run goes through the normal run path
+(``python -m orchestrator run <ssp_dir>/<system>.ssp``, its own process) into
+``<out>/<name>/``; the linearisation check runs as ``python -m seavis_design.linearisation_check``;
+then ``<out>/index.html`` holds, for every quantitative claim of Sec. V (:data:`CLAIMS`) and every
+qualitative argument (:data:`QUALITATIVE`), the measurement, verdict and cause on each plant, the
+table of which verdict each ablation flips, the actuation of every run, the paper's figures per
+study, the linearisation check and every difference from the paper.
 
 Nothing here depends on how the controllers work inside: only on the ICD columns of
 ``results.csv`` and the parameters in ``run.json``.
@@ -13,7 +17,15 @@ Nothing here depends on how the controllers work inside: only on the ICD columns
 Modules
 -------
 experiments
-    The runs as data (:data:`EXPERIMENTS`, the figure groups :data:`GROUPS`) and running them.
+    A run as data (:class:`Experiment`, the figure groups :data:`GROUPS`) and running them.
+studies
+    The two studies and their runs (:data:`STUDIES`, :data:`EXPERIMENTS`).
+ablations
+    The physical study's ablations and the verdicts they flip.
+tuning
+    The PID's tuning record, read from the PID FMU that ran.
+disturbance
+    The σ of the heave-acceleration disturbance a run met.
 processes
     Child processes with a chosen ``PYTHONPATH`` (runs and the linearisation check).
 runs
@@ -28,8 +40,8 @@ claims_nominal, claims_disturbed, claims_gain_schedule, qualitative
     The claims of Sec. V-B, V-C, V-D and the qualitative results; :mod:`.registry` collects them.
 linearisation
     Running the linearisation check and reading its JSON.
-figures, page
-    The figures; the page, its tables and the differences template ``differences.html``.
+figures, tables, page
+    The figures; the tables; the page and the differences template ``differences.html``.
 reproduction
     :func:`reproduce`, what the command runs.
 """
@@ -37,7 +49,10 @@ reproduction
 from .claims import (APPROX_TOLERANCE, FAILS, HOLDS, MEASUREMENT_ERROR, NOT_COMPARABLE, Claim, ClaimResult,
                      angle, length, seconds)
 from .course import CONTROL_START, STEADY_AFTER, Course, NotComparable, course_segments
-from .experiments import EXPERIMENTS, GROUP_TITLES, GROUPS, Experiment, Group, run_experiments
+from .ablations import ABLATIONS, Ablation
+from .experiments import GROUP_TITLES, GROUPS, Experiment, Group, run_experiments
+from .studies import EXPERIMENTS, PHYSICAL, PUBLISHED, STUDIES, Study, study_runs
+from .tuning import NOT_MATCHED, Tuning, read_tuning
 from .linearisation import LINEARISATION_FILE, load_linearisation, run_linearisation
 from .measures import (EXCITATION_RATIO, HIGH_FREQUENCY, SETTLING_FRACTION, flap_signals, is_decreasing, overshoot,
                        reference_steps, rms, settling_time, spectral_measures, step_responses, total_variation)
@@ -48,7 +63,8 @@ from .runs import Run, load_runs
 from ..icd import FLAPS
 
 __all__ = [
-    "APPROX_TOLERANCE", "CLAIMS", "CONTROL_START", "EXCITATION_RATIO", "EXPERIMENTS", "FAILS", "FLAPS",
+    "ABLATIONS", "Ablation", "NOT_MATCHED", "PHYSICAL", "PUBLISHED", "STUDIES", "Study", "Tuning", "read_tuning",
+    "study_runs", "APPROX_TOLERANCE", "CLAIMS", "CONTROL_START", "EXCITATION_RATIO", "EXPERIMENTS", "FAILS", "FLAPS",
     "GROUPS", "GROUP_TITLES", "HIGH_FREQUENCY", "HOLDS", "LINEARISATION_FILE", "MEASUREMENT_ERROR",
     "NOT_COMPARABLE", "QUALITATIVE", "SETTLING_FRACTION", "STEADY_AFTER", "Claim", "ClaimResult", "Course",
     "Experiment", "Group", "NotComparable", "PaperReport", "Run", "angle", "course_segments", "evaluate",

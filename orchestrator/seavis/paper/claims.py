@@ -8,6 +8,11 @@ Verdicts: a bound ("< 2 cm") holds if the measured value is below it (:func:`bou
 a point value ("0.51 deg") holds within +/- :data:`APPROX_TOLERANCE` of it (:func:`approx_verdict`);
 a comparison holds if the order is the paper's; "not comparable" when the run does not cover the
 window or failed, with the reason.
+
+A claim that compares the PID with the LQR (``needs_match``) rests on the paper's precondition
+that the PID was tuned to the LQR's depth settling time; unless the study's tuning record
+(:mod:`.tuning`) shows that match, it is "not comparable" with the reason "PID not matched", and
+the measurement is still shown (with what it alone would say) so that nothing is hidden.
 """
 
 import math
@@ -17,6 +22,7 @@ from typing import Callable
 from ..icd import PITCH, ROLL, TIME
 from .course import Course, NotComparable
 from .measures import deg, max_abs, step_responses
+from .tuning import NOT_MATCHED
 
 HOLDS, FAILS, NOT_COMPARABLE = "holds", "does not hold", "not comparable"
 #: Reason prefix of a measurement that raised (a bug; the tests require there is none).
@@ -57,6 +63,11 @@ class Claim:
         What we measure, precisely.
     measure : callable
         ``runs -> (measured text, verdict, reason)``; may raise :class:`NotComparable`.
+    needs_match : bool
+        The claim compares PID and LQR, so it needs the PID tuned to the LQR's settling time.
+    uses_tuning : bool
+        ``measure`` takes the study's :class:`~.tuning.Tuning` as a second argument (the claim about
+        the tuning rule itself).
     """
 
     id: str
@@ -65,24 +76,43 @@ class Claim:
     paper: str
     definition: str
     measure: Callable
+    needs_match: bool = False
+    uses_tuning: bool = False
 
-    def evaluate(self, runs) -> ClaimResult:
-        """Measure on ``runs`` (``{name: Run}``); a measurement that raises gives "not comparable" with why."""
+    def evaluate(self, runs, tuning=None) -> ClaimResult:
+        """Measure on ``runs`` (``{role: Run}``); a measurement that raises gives "not comparable" with why.
+
+        Parameters
+        ----------
+        runs : dict
+            ``{role: Run}`` of one study.
+        tuning : Tuning, optional
+            The study's PID tuning record; a :attr:`needs_match` claim is "not comparable" unless it
+            shows the match (no record: not shown).
+        """
         result = ClaimResult(self.id, self.section, self.statement, self.paper, self.definition)
         try:
-            result.measured, result.verdict, result.reason = self.measure(runs)
+            measured = self.measure(runs, tuning) if self.uses_tuning else self.measure(runs)
+            result.measured, result.verdict, result.reason = measured
         except NotComparable as why:
             result.measured, result.verdict, result.reason = "–", NOT_COMPARABLE, str(why)
         except Exception as error:  # noqa: BLE001 - a bug in one measurement must not cost the whole report
             result.measured, result.verdict = "–", NOT_COMPARABLE
             result.reason = f"{MEASUREMENT_ERROR}: {type(error).__name__}: {error}"
+        if self.needs_match and result.verdict != NOT_COMPARABLE and not (tuning is not None and tuning.matched):
+            record = tuning.describe() if tuning is not None else "no tuning record"
+            alone = result.verdict + (f", {result.reason}" if result.reason else "")
+            result.verdict, result.reason = NOT_COMPARABLE, f"{NOT_MATCHED}: {record} (the measurement alone: {alone})"
         return result
 
 
-def claim(registry, id, section, statement, paper, definition):
-    """Decorator: append a :class:`Claim` measured by the decorated function to the list ``registry``."""
+def claim(registry, id, section, statement, paper, definition, needs_match=False, uses_tuning=False):
+    """Decorator: append a :class:`Claim` measured by the decorated function to the list ``registry``.
+
+    ``needs_match``, ``uses_tuning``: see :class:`Claim`.
+    """
     def register(function):
-        registry.append(Claim(id, section, statement, paper, definition, function))
+        registry.append(Claim(id, section, statement, paper, definition, function, needs_match, uses_tuning))
         return function
     return register
 

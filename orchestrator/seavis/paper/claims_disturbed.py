@@ -71,7 +71,7 @@ def _c_p2(runs):
     return length(value), *approx_verdict(value, 0.64)
 
 
-@claim(CLAIMS, "C-P3", "V-C PID", "… slightly lower than the LQR's", "PID < LQR", "C-P2 against C-L2")
+@claim(CLAIMS, "C-P3", "V-C PID", "… slightly lower than the LQR's", "PID < LQR", "C-P2 against C-L2", needs_match=True)
 def _c_p3(runs):
     lqr, pid = course_of(runs, "ledges_disturbed"), course_of(runs, "ledges_disturbed_pid")
     a, b = (max_abs(c.e, c.ledge_window()) for c in (lqr, pid))

@@ -88,7 +88,7 @@ def _b_l6(runs):
 # PID ----------------------------------------------------------------------------------------------------------------
 
 @claim(CLAIMS, "B-P1", "V-B PID", "Slope: smaller steady-state depth error than the LQR", "PID < LQR",
-       "|mean e| over the slope window (as B-L2), PID against LQR")
+       "|mean e| over the slope window (as B-L2), PID against LQR", needs_match=True)
 def _b_p1(runs):
     lqr, pid = course_of(runs, "ledges"), course_of(runs, "ledges_pid")
     a, b = (abs(float(np.mean(c.e[c.slope_window()]))) for c in (lqr, pid))
@@ -138,7 +138,7 @@ def _b_p6(runs):
 
 
 @claim(CLAIMS, "B-P7", "V-B PID", "… approximately twice the LQR's tail deflection", "≈ 2×",
-       "max |δ_tail| of the PID over that of the LQR (as B-L6)")
+       "max |δ_tail| of the PID over that of the LQR (as B-L6)", needs_match=True)
 def _b_p7(runs):
     lqr, pid = course_of(runs, "ledges"), course_of(runs, "ledges_pid")
     a, b = (max_abs(c.s[TAIL], c.after_start()) for c in (lqr, pid))

@@ -1,8 +1,9 @@
-"""The paper's experiments as data, and running them (each ``python -m orchestrator run`` in its own process).
+"""The paper's runs as data, and running them (each ``python -m orchestrator run`` in its own process).
 
-:data:`EXPERIMENTS` lists every run and :data:`GROUPS` the figures they are
-drawn in; the report, the runs table and the loading follow these two tuples,
-so a new run (another plant, an ablation) is one more entry.
+An :class:`Experiment` is one run: a packed system, optional parameter overrides (an ablation is
+a physical system with overrides) and a stop time. The studies that group them
+(:mod:`.studies`) and the ablations (:mod:`.ablations`) are lists of experiments; the report,
+the runs table and the loading follow those lists, so a new run is one more entry.
 """
 
 import os
@@ -12,7 +13,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ...errors import InputError, Problem
-from ..scenarios import DISTURBED_STOP_TIME, GAIN_SCHEDULE_STOP_TIME, PAPER_COURSE_STOP_TIME
 from .processes import ROOT, report_child, run_python
 
 #: Files of a results folder; removed before a run so that the report never shows an older one.
@@ -21,20 +21,29 @@ RESULT_FILES = ("results.csv", "run.json", "metrics.json", "report.html")
 
 @dataclass(frozen=True)
 class Experiment:
-    """One run: the system ``<ssp_dir>/<name>.ssp`` run for ``stop_time`` into ``<out>/<name>/``.
+    """One run: the system ``<ssp_dir>/<system>.ssp`` run for ``stop_time`` into ``<out>/<name>/``.
 
     Attributes
     ----------
     name : str
-        System name, also the results folder's name.
+        The results folder's name (unique among all runs of the command).
     group : str
-        Name of the :class:`Group` (figure) the run is drawn in.
+        Name of the :class:`Group` (figure) the run is drawn in ("" for none).
     controller : str
         How the figures and tables label the run ("LQR", "PID").
     stop_time : float
         Simulated time [s].
     figure : str
         The paper's figure the run reproduces.
+    role : str
+        The part it plays in its study's claims: the name of the physical study's run it
+        corresponds to (``"ledges"``, ``"ledges_pid"``, ...); default: ``name``.
+    system : str
+        The packed system's name (default: ``name``).
+    overrides : tuple of (str, str, object)
+        ``(instance, parameter, value)`` passed as ``--param instance.parameter=value``.
+    report : bool
+        Write the run's own ``report.html`` and ``metrics.json`` (false: ``--no-report``, faster).
     """
 
     name: str
@@ -42,6 +51,20 @@ class Experiment:
     controller: str
     stop_time: float
     figure: str
+    role: str = ""
+    system: str = ""
+    overrides: tuple = ()
+    report: bool = True
+
+    @property
+    def role_name(self):
+        """The run's role in its study (:attr:`role`, or :attr:`name`)."""
+        return self.role or self.name
+
+    @property
+    def system_name(self):
+        """The packed system run (:attr:`system`, or :attr:`name`)."""
+        return self.system or self.name
 
 
 @dataclass(frozen=True)
@@ -70,15 +93,6 @@ class Group:
     disturbed: bool = False
 
 
-EXPERIMENTS = (
-    Experiment("ledges", "nominal", "LQR", PAPER_COURSE_STOP_TIME, "Fig. Benchmark (Sec. V-B)"),
-    Experiment("ledges_pid", "nominal", "PID", PAPER_COURSE_STOP_TIME, "Fig. Benchmark (Sec. V-B)"),
-    Experiment("ledges_disturbed", "disturbed", "LQR", DISTURBED_STOP_TIME, "Fig. test with noise (Sec. V-C)"),
-    Experiment("ledges_disturbed_pid", "disturbed", "PID", DISTURBED_STOP_TIME, "Fig. test with noise (Sec. V-C)"),
-    Experiment("gain_schedule", "gain_schedule", "LQR", GAIN_SCHEDULE_STOP_TIME, "Fig. gain scheduling (Sec. V-D)"),
-    Experiment("gain_schedule_pid", "gain_schedule", "PID", GAIN_SCHEDULE_STOP_TIME,
-               "Fig. gain scheduling (Sec. V-D)"),
-)
 GROUPS = (
     Group("nominal", "Nominal comparison (Sec. V-B)", "LQR and PID, no disturbances", "course"),
     Group("disturbed", "Robustness to disturbances (Sec. V-C)", "LQR and PID, same draws", "course", disturbed=True),
@@ -88,10 +102,11 @@ GROUPS = (
 GROUP_TITLES = {group.name: group.title for group in GROUPS}
 
 
-def members(group):
-    """The experiments of ``group`` (a :class:`Group` or its name), in :data:`EXPERIMENTS` order."""
-    name = getattr(group, "name", group)
-    return [e for e in EXPERIMENTS if e.group == name]
+def parameter_text(value):
+    """``value`` as the command line's ``--param`` reads it (booleans as ``true``/``false``)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return repr(value) if isinstance(value, float) else str(value)
 
 
 def run_one(experiment, ssp_dir, out, stop_time, quiet):
@@ -115,27 +130,34 @@ def run_one(experiment, ssp_dir, out, stop_time, quiet):
     folder = Path(out) / experiment.name
     for stale in RESULT_FILES:
         (folder / stale).unlink(missing_ok=True)
-    result = run_python(["-m", "orchestrator", "run", str(Path(ssp_dir) / f"{experiment.name}.ssp"),
-                         "--out", str(folder), "--stop-time", repr(float(stop_time)), "--quiet"], [ROOT])
+    arguments = ["-m", "orchestrator", "run", str(Path(ssp_dir) / f"{experiment.system_name}.ssp"),
+                 "--out", str(folder), "--stop-time", repr(float(stop_time)), "--quiet"]
+    for instance, parameter, value in experiment.overrides:
+        arguments += ["--param", f"{instance}.{parameter}={parameter_text(value)}"]
+    if not experiment.report:
+        arguments.append("--no-report")
+    result = run_python(arguments, [ROOT])
     report_child(experiment.name, result, quiet)
     return {"name": experiment.name, "exit": result.returncode, "wall_s": round(result.wall_s, 2),
             "stderr": result.stderr}
 
 
-def run_experiments(out, ssp_dir="ssp", stop_time_scale=1.0, jobs=None, quiet=False, experiments=EXPERIMENTS):
+def run_experiments(out, experiments, ssp_dir="ssp", stop_time_scale=1.0, jobs=None, quiet=False):
     """Run ``experiments`` into ``out/<name>/``, ``jobs`` at a time.
 
     Parameters
     ----------
-    out, ssp_dir : path-like
-        Output folder; folder of the packed systems.
+    out : path-like
+        Output folder.
+    experiments : sequence of Experiment
+    ssp_dir : path-like
+        Folder of the packed systems.
     stop_time_scale : float
         Multiplies every stop time (quick checks; the claims then mostly become "not comparable").
     jobs : int, optional
         Runs at a time (default 2, or 1 on one CPU).
     quiet : bool
         No progress on standard error.
-    experiments : sequence of Experiment
 
     Returns
     -------
@@ -148,9 +170,10 @@ def run_experiments(out, ssp_dir="ssp", stop_time_scale=1.0, jobs=None, quiet=Fa
         A system is missing, or ``stop_time_scale`` is not positive.
     """
     out, ssp_dir = Path(out), Path(ssp_dir)
-    missing = [Problem(str(ssp_dir / f"{e.name}.ssp"), "file", "does not exist",
+    systems = sorted({e.system_name for e in experiments})
+    missing = [Problem(str(ssp_dir / f"{name}.ssp"), "file", "does not exist",
                        "run `make fmus` (builds the FMUs and every ssp/<name>.ssp)")
-               for e in experiments if not (ssp_dir / f"{e.name}.ssp").is_file()]
+               for name in systems if not (ssp_dir / f"{name}.ssp").is_file()]
     if missing:
         raise InputError(missing)
     if not stop_time_scale > 0:
@@ -159,5 +182,10 @@ def run_experiments(out, ssp_dir="ssp", stop_time_scale=1.0, jobs=None, quiet=Fa
     jobs = jobs or min(2, os.cpu_count() or 1)
     if not quiet:
         print(f"paper: {len(experiments)} runs ({jobs} at a time) into {out}/", file=sys.stderr)
+    # Longest first, so that two at a time the last runs are short ones and both workers end together.
+    order = sorted(range(len(experiments)), key=lambda i: -experiments[i].stop_time)
     with ThreadPoolExecutor(max_workers=jobs) as pool:
-        return list(pool.map(lambda e: run_one(e, ssp_dir, out, e.stop_time * stop_time_scale, quiet), experiments))
+        done = dict(zip(order, pool.map(
+            lambda i: run_one(experiments[i], ssp_dir, out, experiments[i].stop_time * stop_time_scale, quiet),
+            order)))
+    return [done[i] for i in range(len(experiments))]

@@ -10,7 +10,8 @@ import numpy as np
 
 from ...display import DISPLAY_ANGLE_UNIT, to_display_angle
 from ...html import plt, svg_of
-from ..icd import (ALTITUDE_REF, DEPTH, DISTURBANCE_HEAVE, DISTURBANCE_PITCH, DISTURBANCE_ROLL, FLAPS, PITCH, ROLL,
+from ..icd import (ALTITUDE_REF, DEPTH, DISTURBANCE_ACCEL_HEAVE, DISTURBANCE_ACCEL_PITCH, DISTURBANCE_ACCEL_ROLL,
+                   DISTURBANCE_HEAVE, DISTURBANCE_PITCH, DISTURBANCE_ROLL, FLAPS, PITCH, ROLL,
                    SEABED_DEPTH, TIME, TOW_SPEED, X, deflection)
 from ..metrics import altitude_error
 from .course import course_segments
@@ -21,6 +22,12 @@ COLORS = {"LQR": "tab:blue", "PID": "tab:orange"}
 OFF_SCALE_RATIO = 5.0
 FLAP_LABELS = ("u1 port", "u2 stbd", "u3 tail")
 LINEARISATION_TITLE = "Linearisation: nonlinear model against A(U), B(U) after a tail-flap step"
+
+
+def fixed_layout(fig):
+    """Fixed margins for the tall multi-panel figures: tight_layout measures every tick label of every panel,
+    which costs more than drawing them (about 1 s of each 8-panel figure)."""
+    fig.subplots_adjust(left=0.08, right=0.92, top=0.95, bottom=0.06, hspace=0.12)
 
 
 def shade_course(ax, disturbed=None):
@@ -64,6 +71,22 @@ def state_panels(axes, abscissa, present):
               f"{name} [{DISPLAY_ANGLE_UNIT}]")
 
 
+def disturbance_panel(ax, s):
+    """The disturbances along x: the accelerations where the run has them (the reference's reading), else forces."""
+    accelerations = (DISTURBANCE_ACCEL_HEAVE, DISTURBANCE_ACCEL_ROLL, DISTURBANCE_ACCEL_PITCH)
+    if all(c in s for c in accelerations) and any(np.any(s[c] != 0.0) for c in accelerations):
+        ax.plot(s[X], s[DISTURBANCE_ACCEL_HEAVE], lw=0.8, label="a_heave [m/s²]")
+        ax.plot(s[X], to_display_angle(s[DISTURBANCE_ACCEL_ROLL]), lw=0.8, label=f"α_roll [{DISPLAY_ANGLE_UNIT}/s²]")
+        ax.plot(s[X], to_display_angle(s[DISTURBANCE_ACCEL_PITCH]), lw=0.8,
+                label=f"α_pitch [{DISPLAY_ANGLE_UNIT}/s²]")
+    else:
+        ax.plot(s[X], s[DISTURBANCE_HEAVE], lw=0.8, label="F_heave [N]")
+        ax.plot(s[X], s[DISTURBANCE_ROLL], lw=0.8, label="M_roll [N·m]")
+        ax.plot(s[X], s[DISTURBANCE_PITCH], lw=0.8, label="M_pitch [N·m]")
+    ax.set_ylabel("disturbance")
+    ax.legend(fontsize=7, ncol=3, loc="upper left")
+
+
 def figure_course(runs, title, disturbed=None):
     """The paper's nominal / disturbed figure: track, altitude error, roll, pitch, flaps (and disturbances) along x.
 
@@ -88,12 +111,7 @@ def figure_course(runs, title, disturbed=None):
         axes[0].plot(s[X], s[SEABED_DEPTH], color="saddlebrown", lw=2, label="seabed")
         axes[0].plot(s[X], s[SEABED_DEPTH] - s[ALTITUDE_REF], color="grey", ls=":", lw=1, label="reference")
         if disturbed:
-            ax = axes[7]
-            ax.plot(s[X], s[DISTURBANCE_HEAVE], lw=0.8, label="F_heave [N]")
-            ax.plot(s[X], s[DISTURBANCE_ROLL], lw=0.8, label="M_roll [N·m]")
-            ax.plot(s[X], s[DISTURBANCE_PITCH], lw=0.8, label="M_pitch [N·m]")
-            ax.set_ylabel("disturbance")
-            ax.legend(fontsize=7, ncol=3, loc="upper left")
+            disturbance_panel(axes[7], s)
         x_all = np.concatenate([xs[label] for label in xs])
         axes[0].set_xlim(float(x_all.min()), float(x_all.max()))
     axes[0].invert_yaxis()
@@ -105,7 +123,7 @@ def figure_course(runs, title, disturbed=None):
         ax.grid(alpha=0.3)
     axes[-1].set_xlabel("x along track [m] (grey: slope and ledges" + (", red tint: disturbed window)" if disturbed
                                                                         else ")"))
-    fig.tight_layout()
+    fixed_layout(fig)
     return title, svg_of(fig)
 
 
@@ -128,7 +146,7 @@ def figure_gain_schedule(runs, title="Gain scheduling: LQR and PID while acceler
     for ax in axes:
         ax.grid(alpha=0.3)
     axes[-1].set_xlabel("time [s] (dotted: altitude-reference steps of +0.5 m, i.e. depth −0.5 m)")
-    fig.tight_layout()
+    fixed_layout(fig)
     return title, svg_of(fig)
 
 

@@ -1,7 +1,10 @@
-"""The report page ``<out>/index.html`` (and ``<out>/claims.json``): tables, figures, differences from the paper.
+"""The report page ``<out>/index.html`` (and ``<out>/claims.json``): both studies, ablations, figures, differences.
 
-The section on the differences from the paper is the template ``differences.html`` of this
-package (its links and the computed pitch sensitivity filled in here).
+The page: the studies and their PID tuning records; the runs; the claims table with, per
+claim, the measurement, verdict and cause on each plant; the qualitative results likewise; the
+ablations and the verdicts they flip; the actuation of every run; the disturbances met; the
+figures of each study; the linearisation check; the differences from the paper (the package
+template ``differences.html``, its links and the computed pitch sensitivity filled in here).
 """
 
 import html
@@ -12,109 +15,24 @@ import time
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import List, Optional
-
-import numpy as np
+from typing import Dict, List, Optional
 
 from ...html import figure_section, page
-from ..icd import ENVIRONMENT
-from .claims import FAILS, HOLDS, NOT_COMPARABLE, ClaimResult, angle, length, seconds
-from .experiments import EXPERIMENTS, GROUPS, members
+from .ablations import cause, flips
+from .claims import FAILS, HOLDS, NOT_COMPARABLE, ClaimResult
+from .experiments import GROUPS
 from .figures import LINEARISATION_TITLE, figure_course, figure_gain_schedule, figure_linearisation, figure_settling
 from .linearisation import LINEARISATION_FILE, load_linearisation
 from .measures import deg, step_responses
 from .processes import ROOT
 from .registry import CLAIMS, QUALITATIVE, evaluate
+from .studies import PHYSICAL, STUDIES, members, study_runs
+from .tuning import Tuning
+from .tables import (ablation_table, actuation_table, claims_table, disturbance_table, esc, linearisation_table,
+                     runs_table, steps_table, summary, tuning_table)
 
 EXTRA_STYLE = (".na{color:#777}.verdict{font-weight:600;white-space:nowrap}td.text,th.text{text-align:left}"
                "td.def{font-size:.85em;color:#555;text-align:left;max-width:26em}.summary{font-size:1.05em}")
-VERDICT_CLASS = {HOLDS: "ok", FAILS: "bad", NOT_COMPARABLE: "na"}
-#: Environment parameters the runs table shows (the disturbance window only for a disturbed run).
-SHOWN_PARAMETERS = ("profile", "speed_mode", "survey_speed", "acceleration", "altitude_ref_start", "altitude_steps",
-                    "disturbance_sigma", "disturbance_hold", "disturbance_hold_jitter", "disturbance_x_start",
-                    "disturbance_x_end", "seed")
-
-
-def esc(text):
-    """``str(text)`` escaped for HTML."""
-    return html.escape(str(text))
-
-
-def claims_table(results):
-    """The claims (or qualitative results) table of a list of :class:`ClaimResult`."""
-    rows = []
-    for r in results:
-        rows.append(
-            f"<tr><th>{esc(r.id)}</th><td class=\"text\">{esc(r.section)}</td><td class=\"text\">{esc(r.statement)}"
-            f"</td><td>{esc(r.paper)}</td><td class=\"text\">{esc(r.measured)}</td>"
-            f"<td class=\"verdict {VERDICT_CLASS[r.verdict]}\">{esc(r.verdict)}</td>"
-            f"<td class=\"text\">{esc(r.reason)}</td><td class=\"def\">{esc(r.definition)}</td></tr>")
-    return ("<table><tr><th>id</th><th class=\"text\">section</th><th class=\"text\">paper says</th><th>paper</th>"
-            "<th class=\"text\">we measured</th><th>verdict</th><th class=\"text\">why</th>"
-            f"<th class=\"text\">measurement</th></tr>{''.join(rows)}</table>")
-
-
-def summary(results):
-    """"5 hold, 20 do not hold, 1 not comparable" with the verdicts' colours."""
-    counts = {v: sum(r.verdict == v for r in results) for v in (HOLDS, FAILS, NOT_COMPARABLE)}
-    plural = {HOLDS: "hold", FAILS: "do not hold", NOT_COMPARABLE: "not comparable"}
-    return ", ".join(f"<span class=\"{VERDICT_CLASS[v]}\">{n} {plural[v] if n != 1 else v}</span>"
-                     for v, n in counts.items())
-
-
-def runs_table(runs, records=None):
-    """One row per experiment: link to its report, controller, figure, status, times, environment parameters."""
-    records = {r["name"]: r for r in (records or [])}
-    rows = []
-    for experiment in EXPERIMENTS:
-        run = runs[experiment.name]
-        info = run.info
-        env = info.get("parameters", {}).get(ENVIRONMENT, {})
-        shown = {k: env[k] for k in SHOWN_PARAMETERS if k in env and not (k.startswith("disturbance_x") and
-                                                                          not env.get("disturbance_sigma"))}
-        status = run.status
-        cls = "ok" if status == "completed" else "bad"
-        record = records.get(experiment.name)
-        if record and record["exit"] != 0:
-            last = record["stderr"].strip().splitlines()[-1:] or [""]
-            status = f"{status} (exit {record['exit']}: {last[0][:200]})"
-        wall = info.get("wall_time_s")
-        link = f"<a href=\"{esc(experiment.name)}/report.html\">{esc(experiment.name)}</a>"
-        rows.append(f"<tr><th>{link}</th><td>{esc(experiment.controller)}</td><td class=\"text\">"
-                    f"{esc(experiment.figure)}</td><td class=\"{cls}\">{esc(status)}</td>"
-                    f"<td>{info.get('end_time', float('nan')):.1f}</td><td>{'' if wall is None else f'{wall:.1f}'}</td>"
-                    f"<td class=\"def\">{esc(json.dumps(shown))}</td></tr>")
-    return ("<table><tr><th>run (its own report)</th><th>controller</th><th class=\"text\">paper figure</th>"
-            "<th>status</th><th>simulated [s]</th><th>master wall time [s]</th><th class=\"text\">environment parameters</th></tr>"
-            f"{''.join(rows)}</table>")
-
-
-def steps_table(step_tables):
-    """The reference steps of the gain-scheduling runs, ``{label: step_responses}``."""
-    rows = []
-    for label, steps in step_tables.items():
-        for s in steps:
-            cells = [label, str(s["step"]), f"{s['t']:.1f}", f"{s['U']:.2f}", length(s["size"]), length(s["peak_e"]),
-                     seconds(s["depth_settling"]), angle(s["peak_pitch"]), seconds(s["pitch_settling"]),
-                     angle(s["peak_roll"]) + ("" if s["roll_excited"] else " (noise level)"),
-                     seconds(s["roll_settling"]), angle(s["deflection"])]
-            rows.append("<tr>" + "".join(f"<td>{esc(c)}</td>" for c in cells) + "</tr>")
-    head = ("controller", "step", "t [s]", "U [m/s]", "Δ altitude ref", "peak |e|", "depth settling", "peak |θ|",
-            "pitch settling", "peak |φ|", "roll settling", "largest flap change")
-    return ("<table><tr>" + "".join(f"<th>{esc(h)}</th>" for h in head) + "</tr>" + "".join(rows) + "</table>")
-
-
-def linearisation_table(responses):
-    """Per speed: the step, the relative differences nonlinear against linear, A(U)'s eigenvalues."""
-    rows = []
-    for r in responses:
-        eig = ", ".join(f"{v.real:.3g}{v.imag:+.3g}j" if abs(v.imag) > 1e-9 else f"{v.real:.3g}"
-                        for v in sorted(r["eigenvalues"], key=lambda v: (v.real, v.imag)))
-        rows.append(f"<tr><td>{r['U']:g}</td><td>{np.degrees(r['delta']):.4g}</td><td>{r['z_error']:.2%}</td>"
-                    f"<td>{r['theta_error']:.2%}</td><td class=\"text\">{esc(eig)}</td></tr>")
-    return ("<table><tr><th>U [m/s]</th><th>δ_tail [deg]</th><th>depth: max |nonlinear − linear| / max |nonlinear|"
-            "</th><th>pitch: same</th><th class=\"text\">eigenvalues of A(U) [1/s]</th></tr>" + "".join(rows)
-            + "</table>")
 
 
 def linearisation_section(responses):
@@ -164,42 +82,109 @@ def differences_html(out, pitch_sensitivity=None):
 
 
 @dataclass
-class PaperReport:
-    """What :func:`write_index` wrote: the page, and the claims and qualitative results in it."""
+class StudyResult:
+    """One study's verdicts: its claims, its qualitative results and the tuning record they used."""
 
-    path: Path
     claims: List[ClaimResult]
     qualitative: List[ClaimResult]
+    tuning: object = None
+
+
+@dataclass
+class PaperReport:
+    """What :func:`write_index` wrote: the page, and per study the claims and qualitative results in it."""
+
+    path: Path
+    studies: Dict[str, StudyResult]
+    ablations: list = field(default_factory=list)
     runs: dict = field(default_factory=dict)
     records: Optional[list] = None
 
-    def count(self, verdict):
-        """How many claims have ``verdict``."""
-        return sum(r.verdict == verdict for r in self.claims)
+    @property
+    def claims(self):
+        """Every study's quantitative claims, study after study."""
+        return [r for s in STUDIES if s.name in self.studies for r in self.studies[s.name].claims]
+
+    @property
+    def qualitative(self):
+        """Every study's qualitative results, study after study."""
+        return [r for s in STUDIES if s.name in self.studies for r in self.studies[s.name].qualitative]
+
+    def count(self, verdict, study=None):
+        """How many claims have ``verdict`` (in ``study``, a name, or in all)."""
+        claims = self.studies[study].claims if study else self.claims
+        return sum(r.verdict == verdict for r in claims)
+
+    def summary_line(self):
+        """"as published: 10 hold, …; physical: …" for the command's last line."""
+        return "; ".join(f"{s.title.lower()}: {len(self.studies[s.name].claims)} claims, "
+                         f"{self.count(HOLDS, s.name)} hold, {self.count(FAILS, s.name)} do not hold, "
+                         f"{self.count(NOT_COMPARABLE, s.name)} not comparable" for s in STUDIES
+                         if s.name in self.studies)
 
 
-def group_sections(group, runs):
-    """The figure(s) of one :class:`Group`, and the step table of a gain-scheduling group."""
-    pair = [runs[e.name] for e in members(group)]
-    title = f"{group.title}: {group.caption}"
+def group_sections(group, study, runs):
+    """The figure(s) of one :class:`Group` of ``study``, and the step table of a gain-scheduling group."""
+    pair = [runs[e.name] for e in members(group, study) if e.name in runs]
+    title = f"{study.title}: {group.title}: {group.caption}"
     if group.kind == "course":
-        window = pair[0].disturbance_range() if group.disturbed else None
+        window = pair[0].disturbance_range() if group.disturbed and pair else None
         return [figure_section(*figure_course(pair, title, disturbed=window))]
     tables = {r.label: (step_responses(r.series) if r.series is not None else []) for r in pair}
-    return [figure_section(*figure_gain_schedule(pair, title)), figure_section(*figure_settling(tables)),
-            "<h2>Reference steps of the gain-scheduling runs</h2>" + steps_table(tables)]
+    return [figure_section(*figure_gain_schedule(pair, title)),
+            figure_section(*figure_settling(tables, f"{study.title}: settling time and flap deflection per reference "
+                                                    "step against speed")),
+            f"<h2>{esc(study.title)}: reference steps of the gain-scheduling runs</h2>" + steps_table(tables)]
 
 
-def write_index(out, runs, records=None, linear=True, linear_failure=""):
+def evaluate_studies(runs, tunings):
+    """``{study name: StudyResult}`` of every study on ``runs`` (``{name: Run}``), with ``tunings`` per study."""
+    results = {}
+    for study in STUDIES:
+        roles = study_runs(runs, study)
+        tuning = tunings.get(study.name)
+        results[study.name] = StudyResult(evaluate(roles, CLAIMS, tuning), evaluate(roles, QUALITATIVE, tuning), tuning)
+    return results
+
+
+def table_rows(studies, kind, ablation_results):
+    """Rows of :func:`~.tables.claims_table` for ``kind`` ("claims" or "qualitative")."""
+    by_study = {name: getattr(result, kind) for name, result in studies.items()}
+    first = by_study[STUDIES[0].name]
+    rows = []
+    for i, head in enumerate(first):
+        per_study = {}
+        for study in STUDIES:
+            result = by_study[study.name][i]
+            others = {s.title: by_study[s.name][i] for s in STUDIES if s is not study}
+            per_study[study.name] = (result, cause(result, others, ablation_results if study is PHYSICAL else ()))
+        rows.append((head, per_study))
+    return rows
+
+
+def run_entries(runs, ablation_runs=()):
+    """``[(where, Run)]``: every study's runs, then the ablations'."""
+    entries = [(study.title, runs[e.name]) for study in STUDIES for e in study.experiments if e.name in runs]
+    return entries + [(f"ablation {a.name} ({PHYSICAL.title.lower()})", runs[a.folder]) for a in ablation_runs
+                      if a.folder in runs]
+
+
+def write_index(out, runs, tunings=None, records=None, ablations=(), skipped=None, linear=True, linear_failure=""):
     """Write ``out/index.html`` and ``out/claims.json`` from the loaded ``runs``.
 
     Parameters
     ----------
     out : path-like
     runs : dict
-        ``{name: Run}`` of every experiment.
+        ``{name: Run}`` of every study's runs and of the ablations that ran.
+    tunings : dict, optional
+        ``{study name: Tuning}``; a study without one has its PID-against-LQR claims "not comparable".
     records : list of dict, optional
         The run records of :func:`~orchestrator.seavis.paper.experiments.run_experiments` (exit status, stderr).
+    ablations : sequence of Ablation
+        The ablations of the command (run or not).
+    skipped : dict, optional
+        ``{ablation name: why}`` of those not run.
     linear : bool
         Include the linearisation check from ``out/linearisation.json``.
     linear_failure : str
@@ -210,21 +195,42 @@ def write_index(out, runs, records=None, linear=True, linear_failure=""):
     PaperReport
     """
     out = Path(out)
-    claims = evaluate(runs, CLAIMS)
-    qualitative = evaluate(runs, QUALITATIVE)
-    sensitivity = None
+    tunings = tunings or {}
+    studies = evaluate_studies(runs, tunings)
+    physical = studies[PHYSICAL.name]
+    ablation_results = flips(runs, physical.claims + physical.qualitative, tunings.get(PHYSICAL.name), ablations,
+                             skipped) if ablations else []
+    entries = run_entries(runs, ablations)
+    study_text = "".join(f"<li><b>{esc(s.title)}</b> (systems <code>{esc(s.system('ledges'))}</code>, …): "
+                         f"{esc(s.description)}.</li>" for s in STUDIES)
+    counts = "; ".join(f"{esc(s.title)}: {summary(studies[s.name].claims)}" for s in STUDIES)
+    qualitative_counts = "; ".join(f"{esc(s.title)}: {summary(studies[s.name].qualitative)}" for s in STUDIES)
     parts = [
-        f"<p>The experiments of the paper's Sec. V on our co-simulation: {len(EXPERIMENTS)} runs of "
-        f"<code>python -m orchestrator run</code> (systems from <code>orchestrator/seavis/scenarios.py</code>), "
-        f"measured by <code>orchestrator/seavis/paper/</code>. Code revision {esc(git_revision())}; generated "
-        f"{esc(time.strftime('%Y-%m-%d %H:%M:%S'))}. How to read it: <code>docs/PAPER.md</code>.</p>",
-        "<h2>Runs</h2>", runs_table(runs, records),
-        f"<h2>Claims of Sec. V, measured</h2><p class=\"summary\">{len(claims)} claims: {summary(claims)}.</p>",
-        claims_table(claims),
-        f"<h2>Qualitative results</h2><p class=\"summary\">{summary(qualitative)}.</p>", claims_table(qualitative),
+        f"<p>The experiments of the paper's Sec. V, twice: {len(entries)} runs of <code>python -m orchestrator run"
+        f"</code> (systems from <code>orchestrator/seavis/scenarios.py</code>), measured by "
+        f"<code>orchestrator/seavis/paper/</code>. Code revision {esc(git_revision())}; generated "
+        f"{esc(time.strftime('%Y-%m-%d %H:%M:%S'))}. How to read it: <code>docs/PAPER.md</code>.</p>"
+        f"<ul>{study_text}</ul>",
+        "<h2>PID tuning records (the paper's rule: match the LQR's depth settling time on flat terrain)</h2>"
+        + tuning_table(STUDIES, {s.name: tunings.get(s.name) or Tuning(s.plant, "–", error="not read") for s in STUDIES})
+        + "<p>A claim comparing PID and LQR is \"not comparable: PID not matched\" on a study whose record does not "
+          "show the match; its measurement is still shown.</p>",
+        "<h2>Runs</h2>", runs_table(entries, records),
+        f"<h2>Claims of Sec. V, measured on both plants</h2><p class=\"summary\">{len(CLAIMS)} claims. {counts}.</p>",
+        claims_table(table_rows(studies, "claims", ablation_results), STUDIES),
+        f"<h2>Qualitative results</h2><p class=\"summary\">{qualitative_counts}.</p>",
+        claims_table(table_rows(studies, "qualitative", ablation_results), STUDIES),
+        "<h2>Ablations: which verdict of the physical study each design choice decides</h2>"
+        "<p>Each ablation reruns one physical-study run (the nominal course) with one feature switched off, "
+        "and the physical study's claims are evaluated again with it in that run's place.</p>"
+        + ablation_table(ablation_results),
+        "<h2>Actuation of every run (after the controller start)</h2>" + actuation_table(entries),
+        "<h2>Disturbances met</h2>" + disturbance_table(entries),
     ]
-    for group in GROUPS:
-        parts += group_sections(group, runs)
+    for study in STUDIES:
+        for group in GROUPS:
+            parts += group_sections(group, study, runs)
+    sensitivity = None
     if linear:
         try:
             responses, sensitivity = load_linearisation(out / LINEARISATION_FILE)
@@ -234,10 +240,17 @@ def write_index(out, runs, records=None, linear=True, linear_failure=""):
             parts.append(f"<h2>{esc(LINEARISATION_TITLE)}</h2><p class=\"bad\">The linearisation check gave no "
                          f"results: {esc(why)}</p>")
     parts.append("<h2>Differences from the paper, and why</h2>" + differences_html(out, sensitivity))
-    document = page("SeaVis: the paper's experiments (Sec. V) reproduced", parts, style=EXTRA_STYLE)
+    document = page("SeaVis: the paper's experiments (Sec. V) reproduced, as published and on the physical model",
+                    parts, style=EXTRA_STYLE)
     path = out / "index.html"
     path.write_text(document, encoding="utf-8")
-    (out / "claims.json").write_text(json.dumps({"claims": [r.__dict__ for r in claims],
-                                                 "qualitative": [r.__dict__ for r in qualitative]},
-                                                indent=1, ensure_ascii=False) + "\n", encoding="utf-8")
-    return PaperReport(path, claims, qualitative, runs, records)
+    data = {"studies": {name: {"claims": [r.__dict__ for r in result.claims],
+                               "qualitative": [r.__dict__ for r in result.qualitative],
+                               "tuning": result.tuning.as_dict() if result.tuning is not None else None}
+                        for name, result in studies.items()},
+            "ablations": [{"id": r.ablation.name, "title": r.ablation.title, "run": r.ablation.folder,
+                           "status": r.status, "overrides": [list(o) for o in r.overrides],
+                           "flipped": [list(f) for f in (r.flipped or [])]} for r in ablation_results]}
+    (out / "claims.json").write_text(json.dumps(data, indent=1, ensure_ascii=False) + "\n", encoding="utf-8")
+    return PaperReport(path, studies, ablation_results, runs, records)
+

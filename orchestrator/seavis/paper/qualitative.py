@@ -3,8 +3,8 @@
 import math
 
 from ..icd import ROLL, deflection
-from .claims import (APPROX_TOLERANCE, FAILS, HOLDS, NOT_COMPARABLE, angle, approx_verdict, claim, course_of, length,
-                     ratio, seconds, steps_of)
+from .claims import (FAILS, HOLDS, angle, claim, course_of, length, ratio, seconds, steps_of)
+from .course import NotComparable
 from .claims_gain_schedule import SETTLING_TOLERANCE
 from .measures import (HIGH_FREQUENCY, SETTLING_FRACTION, deg, flap_signals, is_decreasing, rms, spectral_measures,
                        total_variation)
@@ -28,7 +28,7 @@ def actuation(c, mask):
 @claim(CLAIMS, "Q-1", "abstract, V-B, V-C, conclusion",
        "The LQR needs markedly less flap actuation than the PID", "LQR < PID",
        "total variation Σ|Δδ| summed over the three flaps, and RMS deflection √(Σ RMS(δ)²), actual deflections, "
-       "after the controller start; nominal and disturbed runs. Holds if the LQR is lower in all four")
+       "after the controller start; nominal and disturbed runs. Holds if the LQR is lower in all four", needs_match=True)
 def _q_1(runs):
     parts, lower = [], []
     for group, (a, b) in (("nominal", ("ledges", "ledges_pid")), ("disturbed", ("ledges_disturbed",
@@ -45,7 +45,7 @@ def _q_1(runs):
        "frequency content", "PID > LQR",
        f"in the disturbed window: RMS flap rate, spectral centroid of the flap rate and fraction of its power above "
        f"{HIGH_FREQUENCY:g} Hz (Hann periodogram, summed over the flaps), actual deflections at 200 Hz; commanded "
-       f"(controller output at its own rate) in brackets. Holds if the PID is higher in all three (actual)")
+       f"(controller output at its own rate) in brackets. Holds if the PID is higher in all three (actual)", needs_match=True)
 def _q_2(runs):
     values = {}
     for name in ("ledges_disturbed", "ledges_disturbed_pid"):
@@ -65,7 +65,7 @@ def _q_2(runs):
 
 
 @claim(CLAIMS, "Q-3", "abstract", "The LQR is markedly more robust to disturbances than the PID", "LQR < PID",
-       "RMS e and RMS φ in the disturbed window x = 52–148 m; holds if the LQR is lower in both")
+       "RMS e and RMS φ in the disturbed window x = 52–148 m; holds if the LQR is lower in both", needs_match=True)
 def _q_3(runs):
     lqr, pid = course_of(runs, "ledges_disturbed"), course_of(runs, "ledges_disturbed_pid")
     (e_l, r_l), (e_p, r_p) = ((rms(c.e, c.disturbed_window()), rms(c.s[ROLL], c.disturbed_window()))
@@ -107,14 +107,22 @@ def _q_5(runs):
 
 
 @claim(CLAIMS, "Q-6", "V-A", "The PID was tuned to the LQR's depth settling time on flat terrain", "equal",
-       f"depth settling (within {SETTLING_FRACTION:.0%} of the step) after the gain_schedule runs' step at 5 m/s, "
-       f"PID against LQR; holds within ±{APPROX_TOLERANCE:.0%}")
-def _q_6(runs):
-    a, b = steps_of(runs, "gain_schedule")[-1], steps_of(runs, "gain_schedule_pid")[-1]
-    if a["depth_settling"] is None or b["depth_settling"] is None:
-        return f"LQR {seconds(a['depth_settling'])}, PID {seconds(b['depth_settling'])}", FAILS, \
-            "a controller did not settle in the window"
-    text = f"LQR {seconds(a['depth_settling'])}, PID {seconds(b['depth_settling'])} (at {a['U']:.1f} m/s)"
-    if a["depth_settling"] == 0:
-        return text, NOT_COMPARABLE, "no settling to compare"
-    return text, *approx_verdict(b["depth_settling"], a["depth_settling"])
+       "the tuning record in the study's PID FMU (the rule's own experiment: a flat-terrain altitude-reference step "
+       "on the same plant, settling band and tolerance as recorded; holds if it says matched); beside it, the "
+       f"depth settling (within {SETTLING_FRACTION:.0%} of the step) after the gain_schedule runs' step at 5 m/s",
+       uses_tuning=True)
+def _q_6(runs, tuning):
+    if tuning is None:
+        raise NotComparable("no tuning record")
+    if tuning.error:
+        raise NotComparable(tuning.describe())
+    text = f"tuning record: {tuning.describe()}"
+    try:
+        a, b = steps_of(runs, "gain_schedule")[-1], steps_of(runs, "gain_schedule_pid")[-1]
+        text += (f"; gain-schedule step at {a['U']:.1f} m/s: LQR {seconds(a['depth_settling'])}, "
+                 f"PID {seconds(b['depth_settling'])}")
+    except NotComparable as why:
+        text += f"; gain-schedule step: {why}"
+    if tuning.matched:
+        return text, HOLDS, ""
+    return text, FAILS, "the tuning record says the PID did not meet the rule"

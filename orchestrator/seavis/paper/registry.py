@@ -14,12 +14,20 @@ CLAIMS = NOMINAL + DISTURBED + GAIN_SCHEDULE
 QUALITATIVE = list(QUALITATIVE_RESULTS)
 
 
-def evaluate(runs, registry=None):
-    """Evaluate ``registry`` (default :data:`CLAIMS`) on ``runs`` (``{name: Run}``).
+def evaluate(runs, registry=None, tuning=None):
+    """Evaluate ``registry`` (default :data:`CLAIMS`) on one study's ``runs`` (``{role: Run}``).
+
+    Parameters
+    ----------
+    runs : dict
+        ``{role: Run}``.
+    registry : list of Claim, optional
+    tuning : Tuning, optional
+        The study's PID tuning record; without one, a claim that needs the match is "not comparable".
 
     Returns
     -------
     list of ClaimResult
         One per claim, in ``registry`` order.
     """
-    return [c.evaluate(runs) for c in (CLAIMS if registry is None else registry)]
+    return [c.evaluate(runs, tuning) for c in (CLAIMS if registry is None else registry)]

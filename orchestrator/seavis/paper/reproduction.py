@@ -1,18 +1,26 @@
-"""``python -m orchestrator paper``: run the experiments and the linearisation check, then write the report."""
+"""``python -m orchestrator paper``: both studies, the ablations and the linearisation check, then the report."""
 
 from pathlib import Path
 
 from ...errors import InputError, Problem
+from .ablations import ABLATIONS, ablation_experiments
 from .experiments import run_experiments
 from .linearisation import LINEARISATION_FILE, run_linearisation
 from .page import PaperReport, write_index
 from .processes import COMPONENTS
 from .runs import load_runs
+from .studies import EXPERIMENTS, PHYSICAL, PID_ROLE, STUDIES
+from .tuning import read_tuning
+
+
+def study_tunings(ssp_dir):
+    """``{study name: Tuning}``: each study's PID tuning record, read from the PID FMU in its PID system."""
+    return {s.name: read_tuning(Path(ssp_dir) / f"{s.system(PID_ROLE)}.ssp", s.plant) for s in STUDIES}
 
 
 def reproduce(out="reports/paper", ssp_dir="ssp", stop_time_scale=1.0, jobs=None, quiet=False, run=True,
-              components=COMPONENTS) -> PaperReport:
-    """Run the experiments into ``out`` and write ``out/index.html``.
+              components=COMPONENTS, ablations=ABLATIONS) -> PaperReport:
+    """Run both studies and the ablations into ``out`` and write ``out/index.html``.
 
     Parameters
     ----------
@@ -28,6 +36,8 @@ def reproduce(out="reports/paper", ssp_dir="ssp", stop_time_scale=1.0, jobs=None
         False: reuse the results already in ``out`` (the linearisation check runs only if its file is missing).
     components : path-like
         Where the linearisation check's ``seavis_design`` and ``seavis_core`` are.
+    ablations : sequence of Ablation
+        The ablations to run (default: all).
 
     Returns
     -------
@@ -39,8 +49,11 @@ def reproduce(out="reports/paper", ssp_dir="ssp", stop_time_scale=1.0, jobs=None
         A system is missing, or (``run`` false) ``out`` holds no results.
     """
     out = Path(out)
-    records = run_experiments(out, ssp_dir, stop_time_scale, jobs, quiet) if run else None
-    runs = load_runs(out)
+    tunings = study_tunings(ssp_dir)
+    extra, skipped = ablation_experiments(tunings[PHYSICAL.name], ablations)
+    experiments = list(EXPERIMENTS) + extra
+    records = run_experiments(out, experiments, ssp_dir, stop_time_scale, jobs, quiet) if run else None
+    runs = load_runs(out, experiments)
     if not run and all(r.series is None for r in runs.values()):
         raise InputError([Problem(str(out), "-", "holds no results of the paper's runs",
                                   "run `python -m orchestrator paper` without --no-run first")])
@@ -49,4 +62,4 @@ def reproduce(out="reports/paper", ssp_dir="ssp", stop_time_scale=1.0, jobs=None
         check = run_linearisation(out, components, quiet)
         if check.returncode:
             failure = f"exit {check.returncode}: {check.last_line()}"
-    return write_index(out, runs, records, linear_failure=failure)
+    return write_index(out, runs, tunings, records, ablations, skipped, linear_failure=failure)

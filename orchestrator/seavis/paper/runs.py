@@ -7,7 +7,8 @@ from typing import Optional
 
 from ...results import load_series
 from ..icd import ENVIRONMENT, TIME
-from .experiments import EXPERIMENTS, Experiment
+from .experiments import Experiment
+from .studies import EXPERIMENTS
 
 #: The disturbed stretch [m] of the ledges course when a run's parameters do not say (the scenarios' default).
 DEFAULT_DISTURBANCE_RANGE = (52.0, 148.0)
@@ -69,5 +70,5 @@ def load_run(folder, experiment):
 
 
 def load_runs(out, experiments=EXPERIMENTS):
-    """``{name: Run}`` for ``experiments`` in ``out`` (missing results give ``series=None``)."""
+    """``{name: Run}`` for ``experiments`` (default: every study's) in ``out`` (missing results: ``series=None``)."""
     return {e.name: load_run(Path(out) / e.name, e) for e in experiments}

@@ -1,0 +1,97 @@
+"""The two studies the paper command runs: the paper's simulation as published, and the physical one.
+
+"as published"
+    The reference implementation's own linear model (``ROTVReference.fmu``: its hand-written
+    A(U), B(U) in degree units, docs/MODEL.md) with the paper's LQR as written (``design =
+    "paper"`` on the reference's A(U), B(U)) and the PID tuned by the paper's rule on that plant
+    (``plant = "reference"``). The systems are ``paper_<role>``.
+"physical"
+    The nonlinear ROTV (``ROTV.fmu``) with the servo-aware cascaded LQR and the PID tuned on it.
+    The systems are the project's ``ledges``, ``ledges_pid``, ... .
+
+Both run the same six roles (nominal, disturbed and gain-scheduling course, LQR and PID); a
+claim names a role ("ledges_pid") and is measured once per study on that study's run.
+"""
+
+from dataclasses import dataclass
+
+from ..scenarios import DISTURBED_STOP_TIME, GAIN_SCHEDULE_STOP_TIME, PAPER_COURSE_STOP_TIME, PAPER_PREFIX
+from .experiments import Experiment
+
+#: ``(role, group, controller, stop time [s], the paper's figure)`` of the six runs of a study.
+ROLES = (
+    ("ledges", "nominal", "LQR", PAPER_COURSE_STOP_TIME, "Fig. Benchmark (Sec. V-B)"),
+    ("ledges_pid", "nominal", "PID", PAPER_COURSE_STOP_TIME, "Fig. Benchmark (Sec. V-B)"),
+    ("ledges_disturbed", "disturbed", "LQR", DISTURBED_STOP_TIME, "Fig. test with noise (Sec. V-C)"),
+    ("ledges_disturbed_pid", "disturbed", "PID", DISTURBED_STOP_TIME, "Fig. test with noise (Sec. V-C)"),
+    ("gain_schedule", "gain_schedule", "LQR", GAIN_SCHEDULE_STOP_TIME, "Fig. gain scheduling (Sec. V-D)"),
+    ("gain_schedule_pid", "gain_schedule", "PID", GAIN_SCHEDULE_STOP_TIME, "Fig. gain scheduling (Sec. V-D)"),
+)
+#: The role whose system carries the study's PID (its tuning record is read from that system's PID FMU).
+PID_ROLE = "ledges_pid"
+
+
+@dataclass(frozen=True)
+class Study:
+    """A plant with its controllers, run over the paper's six experiments.
+
+    Attributes
+    ----------
+    name : str
+        Key in ``claims.json`` ("published", "physical").
+    title : str
+        How the report names it.
+    plant : str
+        The PID FMU's ``plant`` parameter in this study's systems: whose tuning record applies.
+    description : str
+        One sentence: plant and controllers.
+    prefix : str
+        The study's system names are ``prefix + role``.
+    """
+
+    name: str
+    title: str
+    plant: str
+    description: str
+    prefix: str = ""
+
+    @property
+    def experiments(self):
+        """The study's six :class:`Experiment` s, in :data:`ROLES` order."""
+        # No per-run report.html: drawing it costs more than the run itself (about 5 s of a 7.5 s child on
+        # this 2-core machine); the paper page draws its own figures, and `python -m orchestrator compare
+        # <out>/<name>` draws a run's report from its results folder.
+        return tuple(Experiment(self.prefix + role, group, controller, stop, figure, role=role, report=False)
+                     for role, group, controller, stop, figure in ROLES)
+
+    def system(self, role):
+        """The system name of ``role`` in this study."""
+        return self.prefix + role
+
+
+PUBLISHED = Study(
+    "published", "As published", "reference",
+    "the reference implementation's linear model A(U), B(U) as written (ROTVReference.fmu), the paper's LQR as "
+    "written, the PID tuned by the paper's rule on that plant", prefix=PAPER_PREFIX)
+PHYSICAL = Study(
+    "physical", "Physical", "physical",
+    "the nonlinear ROTV (ROTV.fmu), the servo-aware cascaded LQR, the PID tuned by the paper's rule on that plant")
+STUDIES = (PUBLISHED, PHYSICAL)
+#: Every study's runs.
+EXPERIMENTS = tuple(e for study in STUDIES for e in study.experiments)
+
+
+def study_of(experiment):
+    """The :class:`Study` whose runs include ``experiment`` (by name), or None."""
+    return next((s for s in STUDIES if experiment.name == s.system(experiment.role_name)), None)
+
+
+def study_runs(runs, study):
+    """``{role: Run}`` of ``study`` from ``runs`` (``{name: Run}``)."""
+    return {e.role_name: runs[e.name] for e in study.experiments if e.name in runs}
+
+
+def members(group, study):
+    """The experiments of ``group`` (a :class:`~.experiments.Group` or its name) in ``study``."""
+    name = getattr(group, "name", group)
+    return [e for e in study.experiments if e.group == name]

@@ -1,0 +1,122 @@
+"""The PID's tuning record, read from the PID FMU that ran: was the paper's tuning rule met?
+
+The paper tuned its PID "to match the LQR's depth settling time on flat terrain"; that match is
+its precondition for comparing the two controllers' actuation and robustness. The PID FMU
+carries the record of its own tuning (``resources/pid_gains.json`` for the physical plant,
+``resources/pid_gains_reference.json`` for the reference's linear plant, key ``"tuning"``,
+written at build time by ``seavis_design.pid_design``). We read it from the FMU packed in the
+study's PID system (``<ssp_dir>/<system>.ssp``, member ``resources/PID.fmu``), i.e. from exactly
+what ran, and a claim that needs the match is "not comparable: PID not matched" unless the
+record says ``"matched": true``.
+"""
+
+import io
+import json
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+#: The PID FMU inside a packed system.
+PID_MEMBER = "resources/PID.fmu"
+#: The tuning record inside the PID FMU, per value of its ``plant`` parameter.
+RECORD_FILES = {"physical": "resources/pid_gains.json", "reference": "resources/pid_gains_reference.json"}
+#: The verdict's reason prefix of a claim that needs the match when the record does not show it.
+NOT_MATCHED = "PID not matched"
+
+
+@dataclass(frozen=True)
+class Tuning:
+    """One tuning record (or why there is none).
+
+    Attributes
+    ----------
+    plant : str
+        The PID's ``plant`` ("physical", "reference").
+    source : str
+        Where the record was read ("ssp/ledges_pid.ssp → resources/PID.fmu → resources/pid_gains.json").
+    record : dict
+        The record's ``"tuning"`` object ({} if it could not be read); times in s, lengths in m.
+    error : str
+        Why the record could not be read ("" if it was).
+    """
+
+    plant: str
+    source: str
+    record: dict = field(default_factory=dict)
+    error: str = ""
+
+    @property
+    def matched(self):
+        """True only if the record says ``"matched": true``."""
+        return self.record.get("matched") is True
+
+    def value(self, *keys):
+        """The first of ``keys`` the record has (older records lack the ``_s`` suffix), else None."""
+        return next((self.record[k] for k in keys if k in self.record), None)
+
+    @property
+    def pid_settling_time(self):
+        """The PID's depth settling time in the tuning experiment [s], or None."""
+        return self.value("pid_settling_time_s", "pid_settling_time")
+
+    @property
+    def lqr_settling_time(self):
+        """The LQR's depth settling time in the tuning experiment [s], or None."""
+        return self.value("lqr_settling_time_s", "lqr_settling_time")
+
+    def describe(self):
+        """One sentence: what the record shows, with both times, tolerance and source."""
+        if self.error:
+            return f"no tuning record ({self.error})"
+        pid, lqr, tol = self.pid_settling_time, self.lqr_settling_time, self.value("tolerance")
+        times = (f"PID settles in {pid:.2f} s, LQR in {lqr:.2f} s" if pid is not None and lqr is not None
+                 else "settling times not recorded")
+        if tol is not None:
+            times += f" (rule: within {tol:.0%})"
+        step, band = self.value("step_m"), self.value("band_m")
+        if step is not None and band is not None:
+            times += f", {step:g} m step, {band * 100:g} cm band"
+        elif "experiment" in self.record:
+            times += f", {self.record['experiment']}"
+        verdict = "matched" if self.matched else "not matched"
+        reason = self.record.get("reason")
+        return f"{verdict}: {times}" + (f"; {reason}" if reason and not self.matched else "") + \
+            f" [{self.source}]"
+
+    def as_dict(self):
+        """The record for ``claims.json``."""
+        return {"plant": self.plant, "source": self.source, "matched": self.matched, "error": self.error,
+                "tuning": self.record}
+
+
+def read_tuning(ssp_path, plant):
+    """The tuning record of the PID FMU packed in ``ssp_path`` for ``plant``.
+
+    Parameters
+    ----------
+    ssp_path : path-like
+        A packed system with the PID controller.
+    plant : str
+        The PID's ``plant`` parameter in that system ("physical", "reference").
+
+    Returns
+    -------
+    Tuning
+        With ``error`` set (and ``matched`` false) if the system, the FMU or the record is missing.
+    """
+    ssp_path = Path(ssp_path)
+    member = RECORD_FILES.get(plant)
+    source = f"{ssp_path} → {PID_MEMBER} → {member}"
+    if member is None:
+        return Tuning(plant, source, error=f"unknown plant {plant!r}")
+    try:
+        with zipfile.ZipFile(ssp_path) as ssp:
+            fmu_bytes = ssp.read(PID_MEMBER)
+        with zipfile.ZipFile(io.BytesIO(fmu_bytes)) as fmu:
+            data = json.loads(fmu.read(member).decode("utf-8"))
+        record = data["tuning"]
+        if not isinstance(record, dict):
+            raise ValueError("'tuning' is not an object")
+    except (OSError, KeyError, ValueError, zipfile.BadZipFile) as error:
+        return Tuning(plant, source, error=f"{type(error).__name__}: {error}")
+    return Tuning(plant, source, record)
