@@ -100,17 +100,38 @@ def export_system(system, out, sources=None):
 
     Returns the archive path. Every problem (missing FMUs, bad connections,
     units, step sizes, algebraic loops) is raised as one :class:`InputError`
-    before anything is written.
+    before anything is written; so is a place that cannot be written (a
+    folder, a path under a file, a pseudo file system, a read-only or full
+    disk), naming the path. The archive is written to a temporary file and
+    renamed into place, so ``out`` is never left half written.
     """
+    from .results_folder import is_pseudo_path
     from .ssp import check_system, unit_definitions_from_fmus, write_sources, write_ssp
 
     out = Path(out)
+    problems = []
     if out.suffix.lower() != ".ssp":
-        raise InputError([Problem("--out", str(out), "must end in .ssp")])
+        problems.append(Problem("--out", str(out), "must end in .ssp"))
+    for option, path in (("--out", out), ("--sources", Path(sources) if sources is not None else None)):
+        if path is None:
+            continue
+        if is_pseudo_path(path):
+            problems.append(Problem(option, str(path), "is on a pseudo file system (/proc, /dev, /sys), not storage",
+                                    "choose a path on a disk"))
+        elif option == "--out" and out.is_dir():
+            problems.append(Problem(option, str(path), "is a folder", "give the path of the .ssp file to write"))
+        elif any(parent.exists() and not parent.is_dir() for parent in path.parents):
+            problems.append(Problem(option, str(path), "lies under a file, not a folder", "choose another path"))
+    if problems:
+        raise InputError(problems)
     check_system(system)
     units = unit_definitions_from_fmus(system)
-    if sources is not None:
-        write_sources(system, sources, units)
-    return write_ssp(system, out, units=units)
-
-
+    try:
+        if sources is not None:
+            write_sources(system, sources, units)
+        return write_ssp(system, out, units=units)
+    except OSError as error:
+        raise InputError([Problem("--sources" if sources is not None and str(sources) in str(error.filename or "")
+                                  else "--out", str(error.filename or out),
+                                  f"cannot be written: {error.strerror or error}",
+                                  "choose a path you can write to")]) from None

@@ -40,6 +40,17 @@ def svg_of(fig):
     return text[text.index("<svg"):]
 
 
+def figure_text(text):
+    """``text`` as matplotlib shows it literally: no ``$…$`` mathematics, and not hidden from a legend.
+
+    Names from files are untrusted: a ``$`` would start mathtext (a name such
+    as ``a$b`` makes rendering fail), and a label starting with ``_`` is left
+    out of legends.
+    """
+    text = str(text).replace("$", r"\$")
+    return "\u200b" + text if text.startswith("_") else text
+
+
 def figure_section(title, svg):
     """A titled section holding one figure."""
     return f"<h2>{html.escape(title)}</h2><div class=\"fig\">{svg}</div>"

@@ -12,7 +12,7 @@ import json
 from pathlib import Path
 
 from .display import DISPLAY_ANGLE_UNIT, to_display_angle
-from .html import figure_section, page, plt, svg_of
+from .html import figure_section, figure_text, page, plt, svg_of
 
 #: SI angle units shown in degrees, and the unit they are shown in.
 DISPLAY_UNITS = {"rad": DISPLAY_ANGLE_UNIT, "rad/s": f"{DISPLAY_ANGLE_UNIT}/s"}
@@ -54,8 +54,8 @@ def figure_instance(runs, instance, columns):
                     continue
                 values, shown_unit = _display(run.series[name], unit)
                 label = name.split(".", 1)[1] if len(runs) == 1 else f"{run.label}: {name.split('.', 1)[1]}"
-                ax.plot(run.series["time"], values, lw=1, label=label)
-        ax.set_ylabel(f"[{shown_unit}]" if shown_unit else "[-]")
+                ax.plot(run.series["time"], values, lw=1, label=figure_text(label))
+        ax.set_ylabel(figure_text(f"[{shown_unit}]") if shown_unit else "[-]")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="best")
     axes[-1, 0].set_xlabel("time [s]")

@@ -489,3 +489,71 @@ def test_random_edits_of_valid_ssd_and_ssv_trees_give_input_errors_or_systems(pl
         _read_or_input_error(folder)
     finally:
         ssv_path.write_bytes(original_ssv)
+
+
+# -- names and numbers (issue 13): whatever a file says, a system read is one the master can run and record ----------
+
+HOSTILE_NAMES = st.sampled_from(["a.b", "a,b", 'q"q', "<b>x</b>", "two\nlines", "tab\there", " padded ", "", "..",
+                                 "../x", "/abs", "größe", "a=b", "$x$", "_", "-", "ctrl", "plant", "y", "u"]) | st.text(
+    alphabet=st.characters(blacklist_categories=("Cs",), blacklist_characters="\x00"), max_size=6)
+HOSTILE_NUMBERS = st.sampled_from(["0", "-0", "1", "-1", "1e-300", "1e-12", "1e-9", "0.005", "0.0050000001", "0.013",
+                                   "0.02", "1e17", "1e308", "1e400", "-1e400", "NaN", "INF", "-INF", "nan", "0x10",
+                                   "1,5", " 1", "1_000", "١", "3.0000000000000004", ""]) | st.floats().map(repr)
+
+
+def _xml_text(value):
+    """``value`` as lxml accepts it in an attribute (XML cannot hold most control characters at all)."""
+    return "".join(c for c in value if c in "\t\n\r" or ord(c) >= 0x20)
+
+
+@settings(max_examples=150, deadline=5000, suppress_health_check=[HealthCheck.too_slow])
+@given(data=st.data())
+def test_hostile_names_and_numbers_give_input_errors_or_runnable_systems(playground, data):
+    from orchestrator.experiment import time_problems
+    from orchestrator.ssp.names import connector_name_problem, instance_name_problem
+
+    folder, valid = playground
+    ssv_path = folder / "resources" / "plant.ssv"
+    original_ssv = ssv_path.read_bytes()
+    ssd, ssv = etree.fromstring(valid), etree.fromstring(original_ssv)
+    components = ssd.findall(".//{*}Component")
+    for _ in range(data.draw(st.integers(1, 4))):
+        what = data.draw(st.sampled_from(["instance", "connector", "time", "step", "hint", "ssv"]))
+        if what == "instance":
+            component = data.draw(st.sampled_from(components))
+            old, new = component.get("name"), _xml_text(data.draw(HOSTILE_NAMES))
+            component.set("name", new)
+            for connection in ssd.iter("{*}Connection"):  # keep the connections pointing at it
+                for end in ("startElement", "endElement"):
+                    if connection.get(end) == old:
+                        connection.set(end, new)
+        elif what == "connector":
+            connector = data.draw(st.sampled_from(list(ssd.iter("{*}Connector"))))
+            connector.set("name", _xml_text(data.draw(HOSTILE_NAMES)))
+        elif what == "time":
+            experiment = ssd.find(".//{*}DefaultExperiment")
+            experiment.set(data.draw(st.sampled_from(["startTime", "stopTime"])), data.draw(HOSTILE_NUMBERS))
+        elif what == "step":
+            ssd.find(".//{*}FixedStepAlgorithm").set("baseStepSize", data.draw(HOSTILE_NUMBERS))
+        elif what == "hint":
+            for hint in ssd.iter("{*}StepSizeHint"):
+                hint.set("value", data.draw(HOSTILE_NUMBERS))
+        else:
+            for value in ssv.iter("{*}Real"):
+                value.set("value", data.draw(HOSTILE_NUMBERS))
+    (folder / "SystemStructure.ssd").write_bytes(etree.tostring(ssd))
+    ssv_path.write_bytes(etree.tostring(ssv))
+    try:
+        try:
+            system = read_system(folder)
+        except InputError as error:
+            assert error.problems and all("\n" not in str(p) for p in error.problems)
+            return
+        for component in system.components:
+            assert instance_name_problem(component.name) == ""
+            assert all(connector_name_problem(c.name) == "" for c in component.connectors)
+            assert all(v == v and abs(v) != float("inf") for v in component.parameters.values()
+                       if isinstance(v, float))
+        assert time_problems(system.start_time, system.stop_time, system.base_step, "f", "stop", "step") == []
+    finally:
+        ssv_path.write_bytes(original_ssv)

@@ -41,8 +41,10 @@ from typing import Dict, List, Optional, Tuple
 from lxml import etree
 
 from ..errors import InputError, Problem
+from ..experiment import time_problems
 from .archive import DEFAULT_LIMITS, check_fmu_archive, parse_xml, read_file_bounded, read_member
 from .loops import algebraic_loops
+from .names import connector_name_problem, instance_name_problem
 
 # -- the SSP vocabulary ---------------------------------------------------------
 SSD_NS = "http://ssp-standard.org/SSP1/SystemStructureDescription"
@@ -317,6 +319,9 @@ def _experiment_problems(system, names):
         problems.append(Problem(names.file, f"osp:FixedStepAlgorithm{names._line(('base_step',))}",
                                 f"baseStepSize {system.base_step!r} is not a positive finite number",
                                 'declare e.g. <osp:FixedStepAlgorithm baseStepSize="0.005"/>'))
+    if not problems and not reported & {"stop_time", "base_step"}:
+        problems += time_problems(system.start_time, system.stop_time, system.base_step, names.file,
+                                  f"{where} stopTime", f"osp:FixedStepAlgorithm{names._line(('base_step',))}")
     return problems
 
 
@@ -329,9 +334,15 @@ def _structure_problems(system, names):
                                     "give every component a unique name"))
             continue
         components[component.name] = component
+        wrong = instance_name_problem(component.name)
+        if wrong:
+            problems.append(Problem(names.file, names.component(component.name), wrong, "rename the component"))
         seen = set()
         for connector in component.connectors:
             where = names.connector(component.name, connector.name)
+            wrong = connector_name_problem(connector.name)
+            if wrong:
+                problems.append(Problem(names.file, where, wrong, "rename the connector"))
             if connector.name in seen:
                 problems.append(Problem(names.file, where, "is declared twice", "declare each connector once"))
             seen.add(connector.name)
