@@ -4,23 +4,34 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 PY     := $(BIN)/python
-FMU_NAMES := Environment ROTV Sensors Servos LQR PID
+FMU_NAMES := Environment ROTV ROTVReference Sensors Servos LQR PID
 FMU_FILES := $(FMU_NAMES:%=fmus/%.fmu)
 CORE_SOURCES := $(wildcard components/seavis_core/*.py components/seavis_core/data/* components/seavis_design/*.py) components/slaves/seavis_slavekit.py components/slaves/seavis_resources.py components/build_fmus.py
 
-.PHONY: setup fmus ssp report paper test benchmark clean
+.PHONY: setup fmus ssp report paper test benchmark lock clean
 
+# The exact versions CI used: requirements.lock (run time and tests), requirements-build.lock
+# (the build extra: scipy and python-control, for designing the gain tables). `make lock` rewrites both.
 setup: $(VENV)/.installed
 
-$(VENV)/.installed: pyproject.toml
+$(VENV)/.installed: pyproject.toml requirements.lock
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e '.[test]'
+	$(BIN)/pip install --quiet -r requirements.lock
+	$(BIN)/pip install --quiet --no-deps -e .
 	touch $@
+
+$(VENV)/.build-installed: $(VENV)/.installed requirements-build.lock
+	$(BIN)/pip install --quiet -r requirements-build.lock
+	touch $@
+
+lock: $(VENV)/.build-installed
+	$(BIN)/pip freeze --exclude-editable | grep -viE '^(scipy|control)==' > requirements.lock
+	$(BIN)/pip freeze --exclude-editable | grep -iE '^(scipy|control)==' > requirements-build.lock
 
 fmus: $(FMU_FILES) ssp
 
-fmus/%.fmu: $(VENV)/.installed $(CORE_SOURCES) components/slaves/seavis_*_fmu.py
+fmus/%.fmu: $(VENV)/.build-installed $(CORE_SOURCES) components/slaves/seavis_*_fmu.py
 	$(PY) components/build_fmus.py --dest fmus $*
 
 ssp: $(FMU_FILES)
