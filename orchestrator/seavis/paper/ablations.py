@@ -141,7 +141,15 @@ class AblationResult:
     flipped: list = None
 
 
-def flips(runs, baseline, tuning, ablations=ABLATIONS, skipped=None):
+def run_status(run, record):
+    """The run's status, with the child's exit status and last error line when it did not complete."""
+    if record and record.get("exit"):
+        last = (record.get("stderr") or "").strip().splitlines()[-1:] or [""]
+        return f"{run.status} (exit {record['exit']}: {last[0][:300]})"
+    return run.status
+
+
+def flips(runs, baseline, tuning, ablations=ABLATIONS, skipped=None, records=None):
     """Evaluate the physical study's claims with each ablated run in place of its role.
 
     Parameters
@@ -155,12 +163,15 @@ def flips(runs, baseline, tuning, ablations=ABLATIONS, skipped=None):
     ablations : sequence of Ablation
     skipped : dict, optional
         ``{ablation name: why}`` of ablations that were not run.
+    records : list of dict, optional
+        The child processes' records (for a failed run's exit status and error).
 
     Returns
     -------
     list of AblationResult
     """
     skipped = skipped or {}
+    records = {r["name"]: r for r in (records or [])}
     before = {r.id: r.verdict for r in baseline}
     results = []
     for ablation in ablations:
@@ -174,7 +185,8 @@ def flips(runs, baseline, tuning, ablations=ABLATIONS, skipped=None):
         after = evaluate(physical, CLAIMS + QUALITATIVE, ablation_tuning(ablation, tuning))
         flipped = [(r.id, before[r.id], r.verdict) for r in after
                    if r.verdict != before.get(r.id) and run.status == "completed"]
-        results.append(AblationResult(ablation, run.status, overrides or (), flipped))
+        results.append(AblationResult(ablation, run_status(run, records.get(ablation.folder)), overrides or (),
+                                      flipped))
     return results
 
 

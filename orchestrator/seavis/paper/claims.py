@@ -100,7 +100,7 @@ class Claim:
             result.measured, result.verdict = "–", NOT_COMPARABLE
             result.reason = f"{MEASUREMENT_ERROR}: {type(error).__name__}: {error}"
         if self.needs_match and result.verdict != NOT_COMPARABLE and not (tuning is not None and tuning.matched):
-            record = tuning.describe() if tuning is not None else "no tuning record"
+            record = tuning.evidence() if tuning is not None else "no tuning record"
             alone = result.verdict + (f", {result.reason}" if result.reason else "")
             result.verdict, result.reason = NOT_COMPARABLE, f"{NOT_MATCHED}: {record} (the measurement alone: {alone})"
         return result

@@ -131,7 +131,7 @@ def run_one(experiment, ssp_dir, out, stop_time, quiet):
     for stale in RESULT_FILES:
         (folder / stale).unlink(missing_ok=True)
     arguments = ["-m", "orchestrator", "run", str(Path(ssp_dir) / f"{experiment.system_name}.ssp"),
-                 "--out", str(folder), "--stop-time", repr(float(stop_time)), "--quiet"]
+                 "--out", str(folder), "--overwrite", "--stop-time", repr(float(stop_time)), "--quiet"]
     for instance, parameter, value in experiment.overrides:
         arguments += ["--param", f"{instance}.{parameter}={parameter_text(value)}"]
     if not experiment.report:

@@ -199,7 +199,7 @@ def write_index(out, runs, tunings=None, records=None, ablations=(), skipped=Non
     studies = evaluate_studies(runs, tunings)
     physical = studies[PHYSICAL.name]
     ablation_results = flips(runs, physical.claims + physical.qualitative, tunings.get(PHYSICAL.name), ablations,
-                             skipped) if ablations else []
+                             skipped, records) if ablations else []
     entries = run_entries(runs, ablations)
     study_text = "".join(f"<li><b>{esc(s.title)}</b> (systems <code>{esc(s.system('ledges'))}</code>, …): "
                          f"{esc(s.description)}.</li>" for s in STUDIES)

@@ -64,24 +64,30 @@ class Tuning:
         """The LQR's depth settling time in the tuning experiment [s], or None."""
         return self.value("lqr_settling_time_s", "lqr_settling_time")
 
-    def describe(self):
-        """One sentence: what the record shows, with both times, tolerance and source."""
+    def evidence(self):
+        """What the record shows, without the verdict: both times, the rule's tolerance, step, band, source."""
         if self.error:
             return f"no tuning record ({self.error})"
         pid, lqr, tol = self.pid_settling_time, self.lqr_settling_time, self.value("tolerance")
-        times = (f"PID settles in {pid:.2f} s, LQR in {lqr:.2f} s" if pid is not None and lqr is not None
-                 else "settling times not recorded")
+        text = (f"PID settles in {pid:.2f} s, LQR in {lqr:.2f} s" if pid is not None and lqr is not None
+                else "settling times not recorded")
         if tol is not None:
-            times += f" (rule: within {tol:.0%})"
+            text += f" (rule: within {tol:.0%})"
         step, band = self.value("step_m"), self.value("band_m")
         if step is not None and band is not None:
-            times += f", {step:g} m step, {band * 100:g} cm band"
+            text += f", {step:g} m step, {band * 100:g} cm band"
         elif "experiment" in self.record:
-            times += f", {self.record['experiment']}"
-        verdict = "matched" if self.matched else "not matched"
+            text += f", {self.record['experiment']}"
         reason = self.record.get("reason")
-        return f"{verdict}: {times}" + (f"; {reason}" if reason and not self.matched else "") + \
-            f" [{self.source}]"
+        if reason and not self.matched:
+            text += f"; {reason}"
+        return f"{text} [{self.source}]"
+
+    def describe(self):
+        """One sentence: "matched: …" or "not matched: …" with :meth:`evidence`."""
+        if self.error:
+            return self.evidence()
+        return f"{'matched' if self.matched else 'not matched'}: {self.evidence()}"
 
     def as_dict(self):
         """The record for ``claims.json``."""
