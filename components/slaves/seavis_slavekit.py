@@ -189,7 +189,18 @@ class SeaVisSlave(Fmi2Slave):
 
     # -- model description ---------------------------------------------------
     def to_xml(self, model_options=dict()):
+        """pythonfmu's model description, plus units and the outputs' (empty) input dependencies.
+
+        Every output of these slaves is computed in ``do_step`` and only read by
+        ``fmi2GetReal``: setting an input changes no output before the next step, so
+        each output declares ``dependencies=""`` (no direct feedthrough). Without the
+        attribute FMI means "depends on every input", and hosts that honour it
+        (OMSimulator) see one algebraic loop through the whole system.
+        ``tests/test_output_dependencies.py`` checks this against a numerical probe.
+        """
         root = super().to_xml(model_options)
+        for unknown in root.findall("ModelStructure/Outputs/Unknown"):
+            unknown.set("dependencies", "")
         used_units = sorted(set(self._unit_of.values()))
         if used_units:
             definitions = Element("UnitDefinitions")
