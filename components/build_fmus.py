@@ -77,6 +77,7 @@ class FmuSpec:
 FMUS = {
     "Environment": FmuSpec("seavis_environment_fmu.py", data=("data/seabed_ledges.csv",)),
     "ROTV": FmuSpec("seavis_rotv_fmu.py"),
+    "ROTVReference": FmuSpec("seavis_rotvref_fmu.py"),
     "Sensors": FmuSpec("seavis_sensors_fmu.py"),
     "Servos": FmuSpec("seavis_servos_fmu.py"),
     "LQR": FmuSpec("seavis_lqr_fmu.py", artefacts=(lqr_gain_table,)),

@@ -15,7 +15,7 @@ import pytest
 from pythonfmu.builder import FmuBuilder
 
 ROOT = Path(__file__).resolve().parents[1]
-FMU_NAMES = ("Environment", "ROTV", "Sensors", "Servos", "LQR", "PID")
+FMU_NAMES = ("Environment", "ROTV", "ROTVReference", "Sensors", "Servos", "LQR", "PID")
 TEST_FMU_SOURCES = Path(__file__).resolve().parent / "fmu_sources"
 
 
@@ -26,7 +26,7 @@ def _build_project_fmus(dest):
 
 @pytest.fixture(scope="session")
 def fmu_dir(tmp_path_factory):
-    """Folder holding all six project FMUs (``fmus/`` if built, else a fresh build)."""
+    """Folder holding all the project FMUs (``fmus/`` if built, else a fresh build)."""
     built = ROOT / "fmus"
     if all((built / f"{name}.fmu").exists() for name in FMU_NAMES):
         return built

@@ -187,7 +187,7 @@ def test_disturbances_only_inside_the_x_window():
 
 
 def test_disturbances_held_within_each_interval():
-    env = model(disturbance_sigma=0.4, seed=2)
+    env = model(disturbance_sigma=0.4, seed=2, disturbance_reading="force")
     x = 100.0
     for k in range(10):
         inside = [env.disturbance(2.0 * k + dt, x) for dt in np.arange(0.0, 1.999, 0.005)]
@@ -249,9 +249,12 @@ def test_random_hold_lengths():
 
 def test_outputs_tuple():
     env = model(disturbance_sigma=0.4, profile="flat", flat_depth=20.0)
-    U, seabed, ref, F, Mr, Mp = env.outputs(0.5, 60.0)
+    U, seabed, ref, F, Mr, Mp, a, alpha_r, alpha_p = env.outputs(0.5, 60.0)
     assert (U, seabed, ref) == (2.5, 20.0, 1.0)
-    assert (F, Mr, Mp) == env.disturbance(0.5, 60.0)
+    assert (F, Mr, Mp) == (0.0, 0.0, 0.0)
+    assert (a, alpha_r, alpha_p) == env.disturbance(0.5, 60.0)
+    force = model(disturbance_sigma=0.4, profile="flat", flat_depth=20.0, disturbance_reading="force")
+    assert force.outputs(0.5, 60.0)[3:] == (*force.disturbance(0.5, 60.0), 0.0, 0.0, 0.0)
 
 
 # -- parameters -----------------------------------------------------------------------
@@ -276,3 +279,52 @@ def test_bad_parameters_are_named(name, value):
         model(**{name: value})
     assert info.value.name == name
     assert f"'{name}'" in str(info.value)
+
+
+# -- disturbance reading ---------------------------------------------------------------------
+def test_the_reading_is_acceleration_by_default_with_the_papers_scaling():
+    env = model(disturbance_sigma=0.4, seed=3)
+    assert env.reading == "acceleration"
+    for k in range(5):
+        xi = env.disturbances.draw(k)
+        out = env.outputs(2.0 * k + 0.5, 100.0)
+        assert out[3:6] == (0.0, 0.0, 0.0)  # no forces
+        assert out[6:] == pytest.approx((2.0 * 0.4 * xi[0], 15.0 * DEG * 0.4 * xi[1], 5.0 * DEG * 0.4 * xi[2]))
+
+
+def test_both_readings_use_the_same_draws_for_the_same_seed():
+    accel = model(disturbance_sigma=0.4, seed=21)
+    force = model(disturbance_sigma=0.4, seed=21, disturbance_reading="force")
+    for t in np.arange(0.0, 60.0, 0.25):
+        a, f = accel.outputs(t, 100.0), force.outputs(t, 100.0)
+        assert f[6:] == (0.0, 0.0, 0.0)
+        assert a[6] * 2.0 == pytest.approx(f[3] * 2.0)          # both 2·σ·ξ_heave (m/s² and N)
+        assert a[7] == pytest.approx(f[4] * DEG)                 # 15 deg/s² against 15 N·m per unit draw
+        assert a[8] == pytest.approx(f[5] * DEG)
+
+
+def test_the_heave_acceleration_has_the_stated_sigma_for_a_fixed_seed():
+    """σ of a_heave = disturbance_accel_gain_heave · disturbance_sigma = 0.8 m/s² (acceleration reading).
+
+    Sampled once per hold interval over 2000 intervals of seed 7: the sample σ is within 3 % of the stated
+    value (its standard error is 1.6 %), and the recorded value for this seed is fixed.
+    """
+    env = model(disturbance_sigma=0.4, seed=7)
+    samples = np.array([env.outputs(2.0 * k + 1.0, 100.0)[6] for k in range(2000)])
+    assert np.std(samples) == pytest.approx(0.8, rel=0.03)
+    assert abs(np.mean(samples)) < 0.06
+    assert float(np.std(samples)) == pytest.approx(STATED_SIGMA_SEED7, abs=1e-9)
+    force = model(disturbance_sigma=0.4, seed=7, disturbance_reading="force")
+    forces = np.array([force.outputs(2.0 * k + 1.0, 100.0)[3] for k in range(2000)])
+    assert np.std(forces / (29.3 + 87.0)) == pytest.approx(2.0 * 0.4 / 116.3, rel=0.03)  # 0.0069 m/s²
+
+
+#: The sample σ [m/s²] of a_heave at seed 7 over the first 2000 hold intervals (draws are a fixed function of the seed).
+STATED_SIGMA_SEED7 = 0.7857968522095469
+
+
+@pytest.mark.parametrize("value", ["forces", "", "Acceleration"])
+def test_an_unknown_reading_is_named(value):
+    with pytest.raises(ParameterError) as info:
+        model(disturbance_reading=value)
+    assert info.value.name == "disturbance_reading"

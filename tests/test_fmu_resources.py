@@ -31,13 +31,15 @@ ROOT = Path(__file__).resolve().parents[1]
 EXTRA_FILES = {
     "Environment": {"seavis_core/data/seabed_ledges.csv"},
     "ROTV": set(),
+    "ROTVReference": set(),
     "Sensors": set(),
     "Servos": set(),
     "LQR": {"lqr_gains.json"},
     "PID": {"pid_gains.json"},
 }
 SCRIPTS = {
-    "Environment": "seavis_environment_fmu.py", "ROTV": "seavis_rotv_fmu.py", "Sensors": "seavis_sensors_fmu.py",
+    "Environment": "seavis_environment_fmu.py", "ROTV": "seavis_rotv_fmu.py",
+    "ROTVReference": "seavis_rotvref_fmu.py", "Sensors": "seavis_sensors_fmu.py",
     "Servos": "seavis_servos_fmu.py", "LQR": "seavis_lqr_fmu.py", "PID": "seavis_pid_fmu.py",
 }
 KIT = {"seavis_resources.py", "seavis_slavekit.py"}
@@ -83,7 +85,7 @@ CHILD = textwrap.dedent("""
 
 @pytest.fixture(scope="module")
 def extracted(fmu_dir, tmp_path_factory):
-    """``{name: (extracted folder, files in the archive's resources/)}`` of the six project FMUs."""
+    """``{name: (extracted folder, files in the archive's resources/)}`` of the project FMUs."""
     root = tmp_path_factory.mktemp("fmu_resources")
     fmus = {}
     for name in SCRIPTS:

@@ -182,7 +182,7 @@ def test_environment_modes_and_disturbances(fmus):
     signal = np.array([(0.0, 0.0), (40.0, 200.0)], dtype=[("time", float), ("x", float)])
     result = simulate(fmus["Environment"][1], 40.0, input=signal, start_values={
         "speed_mode": "accelerate", "acceleration": 0.25, "profile": "flat", "flat_depth": 12.0,
-        "altitude_steps": "10:1.5;20:2.0", "disturbance_sigma": 0.4, "seed": 4})
+        "altitude_steps": "10:1.5;20:2.0", "disturbance_sigma": 0.4, "seed": 4, "disturbance_reading": "force"})
     t = result["time"]
     assert result["U"][np.searchsorted(t, 10.0)] == pytest.approx(2.5)
     assert np.all(result["U"][t >= 20.0 + 1e-9] == 5.0)
@@ -201,6 +201,20 @@ def test_environment_modes_and_disturbances(fmus):
     change_times = t[inside][changes + 1]
     assert len(change_times) >= 8
     assert np.allclose(change_times / 2.0, np.round(change_times / 2.0), atol=1e-6)
+    assert np.all(result["a_heave"] == 0.0) and np.all(result["alpha_pitch"] == 0.0)  # the force reading
+
+
+def test_environment_acceleration_reading_uses_the_same_draws(fmus):
+    signal = np.array([(0.0, 0.0), (40.0, 200.0)], dtype=[("time", float), ("x", float)])
+    common = {"profile": "flat", "disturbance_sigma": 0.4, "seed": 4}
+    force = simulate(fmus["Environment"][1], 40.0, input=signal, start_values={**common,
+                                                                               "disturbance_reading": "force"})
+    accel = simulate(fmus["Environment"][1], 40.0, input=signal, start_values=common)  # the default reading
+    assert np.all(accel["F_heave"] == 0.0) and np.all(accel["M_roll"] == 0.0) and np.all(accel["M_pitch"] == 0.0)
+    assert np.any(accel["a_heave"] != 0.0)
+    np.testing.assert_allclose(accel["a_heave"], force["F_heave"], rtol=1e-12)      # both 2·σ·ξ
+    np.testing.assert_allclose(accel["alpha_roll"], force["M_roll"] * DEG, rtol=1e-12)  # 15 deg/s² vs 15 N·m
+    np.testing.assert_allclose(accel["alpha_pitch"], force["M_pitch"] * DEG, rtol=1e-12)
 
 
 def test_sensors_with_zero_noise_echo_their_inputs(fmus):

@@ -23,7 +23,8 @@ from seavis_core.parameters import parameter_specs
 from seavis_core.vehicle import VehicleModel, VehicleParameters
 
 DT = 0.005
-ICD_INPUTS = {"delta_port", "delta_stbd", "delta_tail", "U", "F_heave", "M_roll", "M_pitch"}
+ICD_INPUTS = {"delta_port", "delta_stbd", "delta_tail", "U", "F_heave", "M_roll", "M_pitch",
+              "a_heave", "alpha_roll", "alpha_pitch"}
 ICD_OUTPUTS = {"x", "z", "z_dot", "w", "phi", "theta", "p", "q", "a_z"}
 ANGLES = {"delta_port", "delta_stbd", "delta_tail", "phi", "theta"}
 RATES = {"p", "q"}
@@ -161,6 +162,21 @@ def test_fmu_matches_the_core_simulation(fmu, substeps):
     np.testing.assert_allclose(got[:, 1:], direct[:, 1:], rtol=0, atol=1e-12)
     # non-trivial trajectory: the vehicle really moved
     assert np.max(np.abs(direct[:, 5])) > 1e-2 and np.max(np.abs(direct[:, 6])) > 1e-3
+
+
+def test_disturbance_accelerations_are_added_to_the_accelerations(fmu):
+    """a_heave, alpha_roll, alpha_pitch raise ẇ, ṗ, q̇ by exactly those values (the acceleration reading)."""
+    names = ["U", "a_heave", "alpha_roll", "alpha_pitch"]
+    signal = np.array([(0.0, 0.0, 0.3, -0.2, 0.1), (0.1, 0.0, 0.3, -0.2, 0.1)],
+                      dtype=[("time", float)] + [(n, float) for n in names])
+    result = fmpy.simulate_fmu(fmu, stop_time=0.1, step_size=DT, output_interval=DT, input=signal,
+                               output=["z", "w", "p", "q", "a_z"])
+    t = result["time"]
+    # At U = 0 and rest the vehicle only feels the disturbance at first: w ≈ a t, p ≈ α_roll t, q ≈ α_pitch t.
+    assert result["w"][1] == pytest.approx(0.3 * t[1], rel=1e-3)
+    assert result["p"][1] == pytest.approx(-0.2 * t[1], rel=1e-3)
+    assert result["q"][1] == pytest.approx(0.1 * t[1], rel=1e-3)
+    assert result["a_z"][0] == pytest.approx(0.3, rel=1e-12)
 
 
 def test_fmu_initial_conditions_are_parameters(fmu):

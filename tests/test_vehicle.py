@@ -463,3 +463,18 @@ def test_indefinite_roll_pitch_inertia_rejected():
 def test_signed_parameters_accept_negative_values():
     # Arms and products of inertia are signed quantities, not errors.
     VehicleModel(replace(P, arm_tail=-0.6, arm_wing_outer=-0.2, inertia_xy=-0.1, inertia_xz=-0.2, inertia_yz=-0.01))
+
+
+def test_disturbance_accelerations_enter_as_the_forces_that_give_them():
+    """VehicleModel.disturbance_forces: M_total·[a, α_roll, α_pitch] added; ẇ, ṗ, q̇ grow by exactly those."""
+    model = VehicleModel(VehicleParameters())
+    model.state = [0.0, 0.0, 0.1, 0.02, -0.05, 0.03, 0.04]
+    base = model.derivatives(model.state, [4.0, 0.05, -0.02, 0.03, 1.0, -0.5, 0.2])
+    forces = model.disturbance_forces(1.0, -0.5, 0.2, 0.7, -0.3, 0.25)
+    moved = model.derivatives(model.state, [4.0, 0.05, -0.02, 0.03, *forces])
+    assert moved[2] - base[2] == pytest.approx(0.7, rel=1e-12)
+    assert moved[4] - base[4] == pytest.approx(-0.3, rel=1e-12)
+    assert moved[6] - base[6] == pytest.approx(0.25, rel=1e-12)
+    # Zero accelerations: the forces come back as they are (the same objects, so the same bits, -0.0 included).
+    assert model.disturbance_forces(-0.0, 1.5, 2.5, 0.0, 0.0, 0.0) == (-0.0, 1.5, 2.5)
+    assert math.copysign(1.0, model.disturbance_forces(-0.0, 0.0, 0.0, 0.0, 0.0, 0.0)[0]) == -1.0

@@ -36,6 +36,18 @@ Disturbances (``disturbance_*``, ``seed``)
     i.e. hold 2 s, jitter 1 s); with zero jitter interval *k* is exactly
     ``[k·hold, (k+1)·hold)``. The default σ = 0 switches the disturbances off,
     so nominal scenarios are disturbance-free; the disturbed scenario sets 0.4.
+Disturbance reading (``disturbance_reading``)
+    What the scaled draws are. ``"acceleration"`` (the default, as the paper's
+    reference implementation applied them: added to the accelerations of its
+    model): ``[a_heave, α_roll, α_pitch] = [accel_gain_heave, accel_gain_roll,
+    accel_gain_pitch]·σ·ξ_k`` in m/s², rad/s², rad/s² (defaults 2 m/s², 15 and
+    5 deg/s²: the paper's n = [2N, 15N, 5N] in the reference's units), and the
+    force outputs are 0. ``"force"`` (the paper's wording, n a generalised
+    force): the forces above, and the acceleration outputs are 0. Both
+    readings use the same draws ξ_k for the same seed. The σ of the heave
+    acceleration disturbance is ``accel_gain_heave·σ`` (0.8 m/s² at σ = 0.4) in
+    the acceleration reading and ``gain_heave·σ/(m + Z_ẇ)`` (0.0069 m/s² on the
+    116.3 kg heave inertia) in the force reading.
 """
 
 import bisect
@@ -49,6 +61,7 @@ import numpy as np
 from .errors import ParameterError, require_finite, require_non_negative, require_positive
 from .parameters import param
 from .sensors import validate_seed
+from .units import DEG
 
 #: The seabed course shipped with the package (inside every Environment FMU).
 LEDGES_CSV = Path(__file__).resolve().parent / "data" / "seabed_ledges.csv"
@@ -57,6 +70,8 @@ LEDGES_CSV = Path(__file__).resolve().parent / "data" / "seabed_ledges.csv"
 PROFILE_NAMES = ("ledges", "flat")
 #: Values of the ``speed_mode`` parameter.
 SPEED_MODES = ("ramp", "accelerate")
+#: Accepted values of ``disturbance_reading`` (module docstring).
+DISTURBANCE_READINGS = ("acceleration", "force")
 
 #: Times within this many seconds of a hold boundary or a reference step count as past it
 #: (absorbs the rounding of accumulated master times such as 400 × 0.005 s).
@@ -253,6 +268,18 @@ class EnvironmentParameters:
     disturbance_gain_heave: float = param(2.0, "N", "heave disturbance force per unit draw")
     disturbance_gain_roll: float = param(15.0, "N.m", "roll disturbance moment per unit draw")
     disturbance_gain_pitch: float = param(5.0, "N.m", "pitch disturbance moment per unit draw")
+    disturbance_reading: str = param("acceleration", None, "what the disturbance draws are: 'acceleration' "
+                                                           "(the reference's reading: outputs a_heave, "
+                                                           "alpha_roll, alpha_pitch; forces 0) or 'force' "
+                                                           "(outputs F_heave, M_roll, M_pitch; accelerations 0)")
+    disturbance_accel_gain_heave: float = param(2.0, "m/s2", "heave disturbance acceleration per unit draw "
+                                                             "(acceleration reading)")
+    disturbance_accel_gain_roll: float = param(15.0 * DEG, "rad/s2", "roll disturbance angular acceleration "
+                                                                    "per unit draw (acceleration reading; "
+                                                                    "15 deg/s2)")
+    disturbance_accel_gain_pitch: float = param(5.0 * DEG, "rad/s2", "pitch disturbance angular acceleration "
+                                                                    "per unit draw (acceleration reading; "
+                                                                    "5 deg/s2)")
     disturbance_hold: float = param(2.0, "s", "mean time each disturbance draw is held")
     disturbance_hold_jitter: float = param(0.0, "s", "hold times are uniform in disturbance_hold +/- this "
                                                      "(0 = fixed; the reference held 1-3 s: 1)")
@@ -276,6 +303,10 @@ class EnvironmentParameters:
         require_non_negative("ramp_time", self.ramp_time)
         require_positive("acceleration", self.acceleration)
         require_positive("altitude_ref_start", self.altitude_ref_start)
+        if self.disturbance_reading.strip() not in DISTURBANCE_READINGS:
+            raise ParameterError("disturbance_reading", f"must be one of "
+                                                        f"{', '.join(map(repr, DISTURBANCE_READINGS))}, got "
+                                                        f"{self.disturbance_reading!r}")
         require_non_negative("disturbance_sigma", self.disturbance_sigma)
         require_positive("disturbance_hold", self.disturbance_hold)
         require_non_negative("disturbance_hold_jitter", self.disturbance_hold_jitter)
@@ -375,9 +406,13 @@ class EnvironmentModel:
         self._ref0 = P.altitude_ref_start
         self._step_times, self._step_values = parse_altitude_steps(P.altitude_steps)
         self._sigma = P.disturbance_sigma
-        self._gains = (P.disturbance_gain_heave * P.disturbance_sigma,
-                       P.disturbance_gain_roll * P.disturbance_sigma,
-                       P.disturbance_gain_pitch * P.disturbance_sigma)
+        #: ``"acceleration"`` or ``"force"``: what :meth:`disturbance` returns (module docstring).
+        self.reading = P.disturbance_reading.strip()
+        if self.reading == "force":
+            gains = (P.disturbance_gain_heave, P.disturbance_gain_roll, P.disturbance_gain_pitch)
+        else:
+            gains = (P.disturbance_accel_gain_heave, P.disturbance_accel_gain_roll, P.disturbance_accel_gain_pitch)
+        self._gains = tuple(gain * P.disturbance_sigma for gain in gains)
         self._x_start, self._x_end = P.disturbance_x_start, P.disturbance_x_end
         self.disturbances = DisturbanceSequence(validate_seed("seed", P.seed), P.disturbance_hold,
                                                 P.disturbance_hold_jitter)
@@ -402,7 +437,15 @@ class EnvironmentModel:
         return self._step_values[i - 1] if i else self._ref0
 
     def disturbance(self, t, x):
-        """Disturbance ``(F_heave [N], M_roll [N·m], M_pitch [N·m])`` at time ``t`` and position ``x``."""
+        """The disturbance at time ``t`` and position ``x``, in the units of :attr:`reading`.
+
+        Returns
+        -------
+        tuple of float
+            ``(F_heave [N], M_roll [N·m], M_pitch [N·m])`` in the force reading,
+            ``(a_heave [m/s²], α_roll [rad/s²], α_pitch [rad/s²])`` in the acceleration reading
+            (heave positive down, roll starboard down, pitch nose up).
+        """
         if self._sigma == 0.0 or not (self._x_start <= x <= self._x_end):
             return 0.0, 0.0, 0.0
         heave, roll, pitch = self.disturbances.at(t)
@@ -415,8 +458,10 @@ class EnvironmentModel:
         Returns
         -------
         tuple of float
-            ``(U, seabed_depth, altitude_ref, F_heave, M_roll, M_pitch)``
-            in m/s, m, m, N, N·m, N·m.
+            ``(U, seabed_depth, altitude_ref, F_heave, M_roll, M_pitch, a_heave, alpha_roll, alpha_pitch)``
+            in m/s, m, m, N, N·m, N·m, m/s², rad/s², rad/s² (the three of the other reading 0).
         """
-        F_heave, M_roll, M_pitch = self.disturbance(t, x)
-        return (self.speed(t), self.seabed.depth(x), self.altitude_reference(t), F_heave, M_roll, M_pitch)
+        n = self.disturbance(t, x)
+        if self.reading == "force":
+            return (self.speed(t), self.seabed.depth(x), self.altitude_reference(t), *n, 0.0, 0.0, 0.0)
+        return (self.speed(t), self.seabed.depth(x), self.altitude_reference(t), 0.0, 0.0, 0.0, *n)

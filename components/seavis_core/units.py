@@ -47,6 +47,7 @@ UNIT_DEFINITIONS = {
     "N.m.s2/rad2": ({"kg": 1, "m": 2, "rad": -2}, []),
     "rad": ({"rad": 1}, [("deg", RAD_TO_DEG, 0.0)]),
     "rad/s": ({"rad": 1, "s": -1}, [("deg/s", RAD_TO_DEG, 0.0)]),
+    "rad/s2": ({"rad": 1, "s": -2}, [("deg/s2", RAD_TO_DEG, 0.0)]),
     "%": ({"factor": 0.01}, []),
     "%/rad": ({"factor": 0.01, "rad": -1}, [("%/deg", DEG, 0.0)]),
     "rad/(s.%)": ({"factor": 100.0, "rad": 1, "s": -1}, [("deg/(s.%)", RAD_TO_DEG, 0.0)]),
@@ -54,4 +55,5 @@ UNIT_DEFINITIONS = {
 }
 
 #: Display unit used for each unit that has one (angles in degrees).
-DEFAULT_DISPLAY_UNIT = {"rad": "deg", "rad/s": "deg/s", "%/rad": "%/deg", "rad/(s.%)": "deg/(s.%)"}
+DEFAULT_DISPLAY_UNIT = {"rad": "deg", "rad/s": "deg/s", "rad/s2": "deg/s2", "%/rad": "%/deg",
+                        "rad/(s.%)": "deg/(s.%)"}

@@ -246,6 +246,37 @@ class VehicleModel:
             "disturbance": (F_heave, M_roll, M_pitch),
         }
 
+    def disturbance_forces(self, F_heave, M_roll, M_pitch, a_heave, alpha_roll, alpha_pitch):
+        """Disturbance forces plus the forces that give the disturbance accelerations, ``(Z, K, M)``.
+
+        The reference added its disturbance draws to the accelerations of its model
+        (``seavis_core.environment``, acceleration reading). Here they enter as the generalised
+        forces ``M_total·[a_heave, α_roll, α_pitch]``, so that ẇ, ṗ, q̇ grow by exactly those
+        accelerations whatever the state. With all three accelerations zero the forces are
+        returned as they are (bit for bit: no ``+ 0.0`` on a result that may be −0.0).
+
+        Parameters
+        ----------
+        F_heave, M_roll, M_pitch : float
+            Disturbance heave force [N] (down positive), roll and pitch moments [N·m].
+        a_heave, alpha_roll, alpha_pitch : float
+            Disturbance heave acceleration [m/s²], roll and pitch angular accelerations [rad/s²].
+
+        Returns
+        -------
+        tuple of float
+            ``(F_heave, M_roll, M_pitch)`` to use as the model's disturbance inputs [N, N·m, N·m].
+        """
+        if a_heave == 0.0 and alpha_roll == 0.0 and alpha_pitch == 0.0:
+            return F_heave, M_roll, M_pitch
+        P = self.params
+        roll_inertia = P.inertia_roll + P.added_inertia_roll
+        pitch_inertia = P.inertia_pitch + P.added_inertia_pitch
+        coupling = -P.inertia_xy
+        return (F_heave + (P.mass + P.added_mass_heave) * a_heave,
+                M_roll + roll_inertia * alpha_roll + coupling * alpha_pitch,
+                M_pitch + coupling * alpha_roll + pitch_inertia * alpha_pitch)
+
     def derivatives(self, state, inputs):
         """Time derivative of ``state`` for the held ``inputs`` (see class attributes).
 

@@ -41,6 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from seavis_core.environment import EnvironmentModel, EnvironmentParameters
+from seavis_core.reference_plant import ReferencePlant
 from seavis_core.sensors import SensorParameters, SensorSuite
 from seavis_core.servo import ServoBank
 from seavis_core.vehicle import VehicleModel, VehicleParameters
@@ -61,6 +62,51 @@ class IdealServos:
         """Set the angles to the held commands [rad]."""
         self.angles[:] = self.commands
         return self.angles
+
+
+class ReferenceVehicle:
+    """The reference's linear plant with :class:`~seavis_core.vehicle.VehicleModel`'s interface (``plant="reference"``).
+
+    :attr:`state` is ``[x, z, w, phi, p, theta, q]`` (SI, read after each step), :attr:`inputs`
+    ``[U, δ_port, δ_stbd, δ_tail, F_heave, M_roll, M_pitch]``; :meth:`disturbance_forces` turns
+    accelerations into the forces the plant divides by its inertias again.
+    """
+
+    def __init__(self, x0=0.0, depth0=0.0):
+        self.plant = ReferencePlant(x0, depth0)
+        self.inputs = [0.0] * 7
+        self._read()
+
+    def _read(self):
+        out = self.plant.outputs()
+        self.state = [out["x"], out["z"], out["w"], out["phi"], out["p"], out["theta"], out["q"]]
+        self._z_dot, self._a_z = out["z_dot"], out["a_z"]
+
+    def _take_inputs(self):
+        U, d_port, d_stbd, d_tail, F_heave, M_roll, M_pitch = self.inputs
+        self.plant.set_inputs(U, d_port, d_stbd, d_tail, (F_heave, M_roll, M_pitch))
+
+    def disturbance_forces(self, F_heave, M_roll, M_pitch, a_heave, alpha_roll, alpha_pitch):
+        """``(F_heave, M_roll, M_pitch)`` [N, N·m] equivalent to forces plus accelerations on this plant."""
+        heave, roll, pitch = self.plant.inertia
+        return F_heave + heave * a_heave, M_roll + roll * alpha_roll, M_pitch + pitch * alpha_pitch
+
+    def step(self, dt):
+        """Advance by ``dt`` [s] with the held :attr:`inputs`."""
+        self._take_inputs()
+        self.plant.step(dt)
+        self._read()
+        return self.state
+
+    def outputs(self):
+        """``(z_dot, a_z)`` [m/s, m/s²] at the current state and inputs."""
+        self._take_inputs()
+        self._read()
+        return self._z_dot, self._a_z
+
+
+#: Plants :func:`simulate` can run: the nonlinear vehicle, or the reference's linear model.
+PLANTS = ("physical", "reference")
 
 
 def flat_seabed(depth):
@@ -128,7 +174,7 @@ class ClosedLoopResult:
 def simulate(controller, duration, speed=ramp_speed(5.0), seabed=flat_seabed(29.84),
              altitude_ref=step_reference(1.0), altitude0=1.0, x0=5.0, servos=None,
              physics_dt=0.005, control_dt=0.02, params=None, disturbance=None,
-             environment=None, sensors=None):
+             environment=None, sensors=None, plant="physical"):
     """Run the closed loop for ``duration`` seconds.
 
     Parameters
@@ -156,6 +202,9 @@ def simulate(controller, duration, speed=ramp_speed(5.0), seabed=flat_seabed(29.
         Supplies speed, seabed, altitude reference and disturbances (``disturbance(t, x)``).
     sensors : SensorSuite, optional
         Measures the vehicle and flaps every physics tick; default exact readings.
+    plant : str
+        ``"physical"`` (:class:`~seavis_core.vehicle.VehicleModel` with ``params``) or ``"reference"``
+        (the reference's linear model, :class:`ReferenceVehicle`; ``params`` ignored).
 
     Returns
     -------
@@ -164,15 +213,25 @@ def simulate(controller, duration, speed=ramp_speed(5.0), seabed=flat_seabed(29.
     ratio = round(control_dt / physics_dt)
     if ratio < 1 or abs(ratio * physics_dt - control_dt) > 1e-12:
         raise ValueError("control_dt must be a whole multiple of physics_dt")
+    if plant not in PLANTS:
+        raise ValueError(f"plant must be one of {PLANTS}, got {plant!r}")
+    depth0 = (seabed if environment is None else environment.seabed.depth)(x0) - altitude0
+    if plant == "reference":
+        vehicle = ReferenceVehicle(x0=x0, depth0=depth0)
+    else:
+        vehicle = VehicleModel(params or VehicleParameters(), x0=x0, depth0=depth0)
     if environment is not None:
         speed = environment.speed
         seabed = environment.seabed.depth
         altitude_ref = environment.altitude_reference
-        forces_at = environment.disturbance
+        if environment.reading == "force":
+            forces_at = environment.disturbance
+        else:  # the environment's draws are accelerations (seavis_core.environment)
+            def forces_at(t, x):
+                return vehicle.disturbance_forces(0.0, 0.0, 0.0, *environment.disturbance(t, x))
     else:
         forces_at = (lambda t, x: disturbance(t)) if disturbance else (lambda t, x: (0.0, 0.0, 0.0))
     servos = servos or ServoBank()
-    vehicle = VehicleModel(params or VehicleParameters(), x0=x0, depth0=seabed(x0) - altitude0)
     vehicle.inputs = [speed(0.0), *servos.angles, *forces_at(0.0, x0)]
     z_dot = vehicle.outputs()[0]
     n = int(round(duration / physics_dt)) + 1

@@ -17,6 +17,9 @@ OUTPUTS = (
     ("F_heave", "N", "disturbance heave force, positive down"),
     ("M_roll", "N.m", "disturbance roll moment, positive starboard down"),
     ("M_pitch", "N.m", "disturbance pitch moment, positive nose up"),
+    ("a_heave", "m/s2", "disturbance heave acceleration, positive down (disturbance_reading = 'acceleration')"),
+    ("alpha_roll", "rad/s2", "disturbance roll angular acceleration, positive starboard down"),
+    ("alpha_pitch", "rad/s2", "disturbance pitch angular acceleration, positive nose up"),
 )
 
 
@@ -24,7 +27,7 @@ class Environment(SeaVisSlave):
     """The SeaVis test environment as functions of time and x, see :mod:`seavis_core.environment`."""
 
     description = ("SeaVis environment: seabed profile (ledges course, flat or CSV), tow speed ramp or "
-                   "acceleration, altitude reference steps, held Gaussian disturbances (paper Sec. V)")
+                   "acceleration, altitude reference steps, held Gaussian disturbances (paper Sec. V), read as accelerations (the reference's) or forces")
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -48,8 +51,8 @@ class Environment(SeaVisSlave):
         self._publish(0.0)
 
     def _publish(self, t):
-        (self.U, self.seabed_depth, self.altitude_ref,
-         self.F_heave, self.M_roll, self.M_pitch) = self.model.outputs(t, self.x)
+        (self.U, self.seabed_depth, self.altitude_ref, self.F_heave, self.M_roll, self.M_pitch,
+         self.a_heave, self.alpha_roll, self.alpha_pitch) = self.model.outputs(t, self.x)
 
     def do_step(self, current_time, step_size):
         self._publish(current_time + step_size - self.start_time)

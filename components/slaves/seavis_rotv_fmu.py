@@ -17,6 +17,9 @@ INPUTS = (
     ("F_heave", "N", "disturbance heave force, positive down"),
     ("M_roll", "N.m", "disturbance roll moment, positive starboard down"),
     ("M_pitch", "N.m", "disturbance pitch moment, positive nose up"),
+    ("a_heave", "m/s2", "disturbance heave acceleration, positive down (added to the heave acceleration)"),
+    ("alpha_roll", "rad/s2", "disturbance roll angular acceleration, positive starboard down"),
+    ("alpha_pitch", "rad/s2", "disturbance pitch angular acceleration, positive nose up"),
 )
 OUTPUTS = (
     ("x", "m", "along-track position"),
@@ -57,9 +60,13 @@ class ROTV(SeaVisSlave):
         self.model = VehicleModel(params, substeps=int(substeps), x0=self.x0, depth0=self.z0)
         self._publish()
 
+    def _inputs(self):
+        forces = self.model.disturbance_forces(self.F_heave, self.M_roll, self.M_pitch,
+                                               self.a_heave, self.alpha_roll, self.alpha_pitch)
+        return [self.U, self.delta_port, self.delta_stbd, self.delta_tail, *forces]
+
     def _publish(self):
-        self.model.inputs = [self.U, self.delta_port, self.delta_stbd, self.delta_tail,
-                             self.F_heave, self.M_roll, self.M_pitch]
+        self.model.inputs = self._inputs()
         self._publish_state()
 
     def _publish_state(self):
@@ -69,8 +76,7 @@ class ROTV(SeaVisSlave):
 
     def do_step(self, current_time, step_size):
         model = self.model
-        model.inputs = [self.U, self.delta_port, self.delta_stbd, self.delta_tail,
-                        self.F_heave, self.M_roll, self.M_pitch]
+        model.inputs = self._inputs()
         model.step(step_size)
         self._publish_state()  # the inputs are still those of this step
         return True

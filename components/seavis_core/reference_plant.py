@@ -1,0 +1,159 @@
+"""The reference implementation's linear plant: the simulation behind the paper's published figures.
+
+This is **not physics**. It is the hand-written linear model of the paper's
+reference implementation (``shared/reference/README.md``, "The reference's
+linear model"), run as that implementation ran it: as the plant itself,
+
+    x' = A(U) x + B(U) δ + n,
+
+in the reference's degree units, with
+
+    x = [h, ḣ, φ, φ̇, ϑ, ϑ̇]   (m, m/s, deg, deg/s, deg, deg/s),   δ = [δ_port, δ_stbd, δ_tail] (deg),
+
+where ``h`` is the height (up positive), φ the roll and ϑ the pitch angle,
+``δ`` the servos' actual deflections and ``n`` the disturbance accelerations
+(the reference added its disturbance draws to these accelerations).
+
+The README calls ϑ "−pitch". The signs of A and B fix what it is in our
+convention: ϑ > 0 makes the vehicle climb (A[1][4] = +0.228 U² ≈ the +327/rad
+of our linearised physical model at 5 m/s) and a tail deflection trailing
+edge up raises ϑ (as it raises our θ), so ϑ is our θ, nose up positive, in
+degrees. Likewise φ is ours (a port flap trailing edge up rolls to port,
+φ < 0) and h = −z.
+
+Everything outside this module is SI: inputs and outputs are converted here,
+once, at the boundary (:meth:`ReferencePlant.set_inputs`,
+:meth:`ReferencePlant.outputs`). The state integrates with classic RK4 over
+each communication step, inputs and U held (the reference integrated at
+200 Hz too). Along track the vehicle moves at the tow speed, x' = U.
+"""
+
+from .errors import require_positive
+from .units import DEG, RAD_TO_DEG
+
+#: Names of the integrated states, in the order of :attr:`ReferencePlant.state`.
+STATE_NAMES = ("x", "height", "height_rate", "roll_deg", "roll_rate_deg", "pitch_deg", "pitch_rate_deg")
+
+#: Default inertias that turn the ICD's disturbance forces into the accelerations this plant takes
+#: (m + Z_ẇ, I_x + K_ṗ, I_y + M_q̇ of the reference vehicle) [kg, kg·m², kg·m²].
+HEAVE_INERTIA = 29.3 + 87.0
+ROLL_INERTIA = 8.0 + 2.3
+PITCH_INERTIA = 19.0 + 12.0
+
+
+def reference_matrices(U):
+    """The reference's A(U) (6×6) and B(U) (6×3) as written, in its degree units.
+
+    Parameters
+    ----------
+    U : float
+        Flow speed along the body x axis [m/s].
+
+    Returns
+    -------
+    A, B : list of list of float
+        State order ``[h, ḣ, φ, φ̇, ϑ, ϑ̇]``, input order ``[port, starboard, tail]``.
+    """
+    U2 = U * U
+    A = [[0.0, 1.0, 0.0, 0.0, 0.0, 0.0],
+         [0.0, -0.0344, 0.0, 0.0, 0.228 * U2, -0.252 * U],
+         [0.0, 0.0, 0.0, 1.0, 0.0, 0.0],
+         [0.0, -0.019 * U, 0.0, -0.345, 0.000683 * U2, 0.000875],
+         [0.0, 0.0, 0.0, 0.0, 0.0, 1.0],
+         [0.0, 2.81 * U, 0.0, 0.000554, -0.101 * U2, -0.129]]
+    B = [[0.0, 0.0, 0.0],
+         [-0.0506 * U2, -0.0506 * U2, -0.0471 * U2],
+         [0.0, 0.0, 0.0],
+         [-0.195 * U2, 0.195 * U2, -0.000614 * U2],
+         [0.0, 0.0, 0.0],
+         [-0.00723 * U2, -0.00797 * U2, 0.0906 * U2]]
+    return A, B
+
+
+def _rates(A, B, x, u, n):
+    """x' = A x + B u + n, the state's time derivative (degree units)."""
+    return [sum(a * s for a, s in zip(row_a, x)) + sum(b * v for b, v in zip(row_b, u)) + disturbance
+            for row_a, row_b, disturbance in zip(A, B, n)]
+
+
+class ReferencePlant:
+    """The reference's linear plant, integrated with RK4; SI at its boundary.
+
+    Parameters
+    ----------
+    x0, depth0 : float
+        Initial along-track position and depth [m] (level, at rest in heave, roll and pitch).
+    heave_inertia, roll_inertia, pitch_inertia : float
+        [kg, kg·m², kg·m²]: a disturbance *force* or *moment* input is divided by these to give
+        the acceleration the plant takes (the disturbance *acceleration* inputs are taken as they are).
+
+    Attributes
+    ----------
+    state : list of float
+        ``[x, h, ḣ, φ, φ̇, ϑ, ϑ̇]`` in m, m, m/s, deg, deg/s, deg, deg/s.
+    """
+
+    def __init__(self, x0=0.0, depth0=0.0, heave_inertia=HEAVE_INERTIA, roll_inertia=ROLL_INERTIA,
+                 pitch_inertia=PITCH_INERTIA):
+        self.state = [x0, -depth0, 0.0, 0.0, 0.0, 0.0, 0.0]
+        self.inertia = (require_positive("heave_inertia", heave_inertia),
+                        require_positive("roll_inertia", roll_inertia),
+                        require_positive("pitch_inertia", pitch_inertia))
+        self.U = 0.0
+        self.deflections_deg = [0.0, 0.0, 0.0]
+        self.disturbance = [0.0] * 6
+
+    def set_inputs(self, U, delta_port, delta_stbd, delta_tail, forces=(0.0, 0.0, 0.0),
+                   accelerations=(0.0, 0.0, 0.0)):
+        """Take the inputs of the next step, SI.
+
+        Parameters
+        ----------
+        U : float
+            Tow speed [m/s].
+        delta_port, delta_stbd, delta_tail : float
+            Actual flap deflections [rad], trailing edge up positive.
+        forces : tuple of float
+            Disturbance heave force (down positive) [N], roll and pitch moments [N·m].
+        accelerations : tuple of float
+            Disturbance heave acceleration (down positive) [m/s²], roll and pitch angular
+            accelerations [rad/s²].
+        """
+        heave_inertia, roll_inertia, pitch_inertia = self.inertia
+        F_heave, M_roll, M_pitch = forces
+        a_heave, alpha_roll, alpha_pitch = accelerations
+        self.U = U
+        self.deflections_deg = [delta_port * RAD_TO_DEG, delta_stbd * RAD_TO_DEG, delta_tail * RAD_TO_DEG]
+        self.disturbance = [0.0, -(a_heave + F_heave / heave_inertia),  # heave down positive; h is up
+                            0.0, (alpha_roll + M_roll / roll_inertia) * RAD_TO_DEG,
+                            0.0, (alpha_pitch + M_pitch / pitch_inertia) * RAD_TO_DEG]
+
+    def step(self, dt):
+        """Advance the state by ``dt`` seconds (RK4, inputs held)."""
+        A, B = reference_matrices(self.U)
+        u, n = self.deflections_deg, self.disturbance
+        x = self.state[1:]
+        k1 = _rates(A, B, x, u, n)
+        k2 = _rates(A, B, [s + 0.5 * dt * k for s, k in zip(x, k1)], u, n)
+        k3 = _rates(A, B, [s + 0.5 * dt * k for s, k in zip(x, k2)], u, n)
+        k4 = _rates(A, B, [s + dt * k for s, k in zip(x, k3)], u, n)
+        x = [s + dt / 6.0 * (a + 2.0 * b + 2.0 * c + d) for s, a, b, c, d in zip(x, k1, k2, k3, k4)]
+        self.state = [self.state[0] + self.U * dt] + x
+
+    def outputs(self):
+        """The ICD's vehicle outputs, SI.
+
+        Returns
+        -------
+        dict
+            ``x``, ``z`` (depth, down positive), ``z_dot``, ``w`` (body heave velocity, linearised
+            kinematics ż = w − U θ), ``phi``, ``theta``, ``p``, ``q`` (rad, rad/s) and ``a_z`` (the
+            heave acceleration an IMU feels, here z̈ = −ḧ at the current state and inputs).
+        """
+        x, h, h_rate, roll, roll_rate, pitch, pitch_rate = self.state
+        A, B = reference_matrices(self.U)
+        h_acceleration = _rates(A, B, self.state[1:], self.deflections_deg, self.disturbance)[1]
+        theta = pitch * DEG
+        return {"x": x, "z": -h, "z_dot": -h_rate, "w": -h_rate + self.U * theta, "phi": roll * DEG,
+                "theta": theta, "p": roll_rate * DEG, "q": pitch_rate * DEG, "a_z": -h_acceleration}
+
