@@ -7,8 +7,11 @@ calls on preallocated arrays, so that the per-step loop allocates nothing and
 skips fmpy's Python wrappers.
 """
 
+import ctypes
 import math
 import os
+import re
+import sys
 
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave, fmi2Real, fmi2ValueReference
@@ -59,6 +62,7 @@ class FmuSlave:
             )
             # Logging on: pythonfmu passes an exception's text to the logger only then.
             self.fmu.instantiate(loggingOn=True, callbacks=self._callbacks)
+            balance_pythonfmu_globals(self.model_description, unzipdir)
         except Exception as error:  # fmpy raises bare Exception (no library, NULL instance); OSError from dlopen
             raise InputError([Problem(self.display, name, f"cannot be instantiated: {' '.join(str(error).split())}"
                                       f"{self._last_messages()}", "fix or rebuild the FMU")]) from None
@@ -189,6 +193,38 @@ class FmuSlave:
             self.fmu.fmi2FreeInstance(self.fmu.component)
         except Exception:
             pass
+
+
+#: pythonfmu versions whose ``findClass`` releases a reference it does not own (see :func:`balance_pythonfmu_globals`).
+PYTHONFMU_FINDCLASS_BUG_BEFORE = (0, 8)
+
+
+def balance_pythonfmu_globals(model_description, unzipdir):
+    """Give back the reference to its slave module's globals that a pythonfmu FMU takes when instantiated.
+
+    pythonfmu (0.6.5 to 0.7.0; ``PySlaveInstance.cpp``, ``findClass``) gets the
+    slave module's ``__dict__`` with ``PyModule_GetDict``, which returns a
+    *borrowed* reference, and then calls ``Py_DECREF`` on it: every
+    ``fmi2Instantiate`` leaves that dictionary with one reference fewer than
+    it has holders. During the run nothing shows; when the interpreter is
+    finalised, the dictionary is freed while holders remain, and their later
+    releases write into freed memory: glibc aborts with "corrupted
+    double-linked list" (exit 134) now and then, depending on whether the
+    freed block was reused meanwhile. Adding the reference back after each
+    instantiation balances the count; ``tests/test_hardening_exit.py`` counts
+    it. FMUs of other tools, and later pythonfmu versions, are left alone.
+    """
+    match = re.match(r"PythonFMU (\d+)\.(\d+)", model_description.generationTool or "")
+    if not match or (int(match[1]), int(match[2])) >= PYTHONFMU_FINDCLASS_BUG_BEFORE:
+        return
+    try:
+        with open(os.path.join(unzipdir, "resources", "slavemodule.txt"), encoding="utf-8") as handle:
+            name = handle.readline().strip()
+    except OSError:
+        return
+    module = sys.modules.get(name)
+    if module is not None:
+        ctypes.pythonapi.Py_IncRef(ctypes.py_object(vars(module)))
 
 
 _EXTRACTED = {}
