@@ -311,11 +311,14 @@ def _main(argv):
 def end_process(status):
     """End the process like a program that has written its results: exit handlers run, then ``os._exit``.
 
-    Finalising the interpreter is skipped on purpose: after pythonfmu FMUs ran
-    in this process, interpreter finalisation sometimes aborts
-    ("corrupted double-linked list", exit 134) after every result has been
-    written (docs/MASTER.md, "Exit status"). Every file the master writes is
-    closed before this point; standard output and error are flushed here.
+    Finalising the interpreter is skipped on purpose: it is where a process
+    that ran pythonfmu FMUs aborted now and then ("corrupted double-linked
+    list", exit 134) after every result had been written. The cause, a
+    reference pythonfmu releases without owning it, is balanced by
+    :func:`orchestrator.slave.balance_pythonfmu_globals`; this keeps the exit
+    status right for any other FMU that corrupts the heap on its way out
+    (docs/MASTER.md, "Exit status"). Every file the master writes is closed
+    before this point; standard output and error are flushed here.
     """
     import atexit
     import os
