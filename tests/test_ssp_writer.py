@@ -170,7 +170,7 @@ def test_all_icd_connections_are_present(fmu_dir):
         assert [c.name for c in system.components] == ICD_INSTANCES
         pairs = {(c.source, c.target) for c in system.connections}
         expected = {(source, target) for source, targets in ICD_CONNECTIONS for target in targets}
-        assert pairs == expected and len(system.connections) == len(expected) == 30
+        assert pairs == expected and len(system.connections) == len(expected) == 33
         assert ("vehicle.x", "environment.x") in pairs and ("servos.delta_tail", "sensors.delta_tail") in pairs
         # Exactly the ICD: the controller predicts the flap angles itself (flap_angle_source = 'model').
         assert not any(target.startswith("controller.delta") for _, target in pairs)

@@ -52,6 +52,7 @@ FMUs.
 
 import bisect
 import csv
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Dict, List, Mapping, Optional, Sequence
@@ -85,6 +86,9 @@ ICD_CONNECTIONS = (
     ("environment.F_heave", ("vehicle.F_heave",)),
     ("environment.M_roll", ("vehicle.M_roll",)),
     ("environment.M_pitch", ("vehicle.M_pitch",)),
+    ("environment.a_heave", ("vehicle.a_heave",)),
+    ("environment.alpha_roll", ("vehicle.alpha_roll",)),
+    ("environment.alpha_pitch", ("vehicle.alpha_pitch",)),
     ("vehicle.x", ("environment.x",)),
     *((f"vehicle.{name}", (f"sensors.{name}",)) for name in ("z", "z_dot", "phi", "theta", "p", "q", "a_z")),
     *((f"sensors.{name}_meas", (f"controller.{name}_meas",))
@@ -258,6 +262,10 @@ PAPER_COURSE_STOP_TIME = 21.0
 #: "Disturbance test"); the force gains are the older reading's (N, N.m), inactive in this one.
 DISTURBANCE_PARAMETERS = {
     "disturbance_sigma": 0.4,
+    "disturbance_reading": "acceleration",
+    "disturbance_accel_gain_heave": 2.0,
+    "disturbance_accel_gain_roll": math.radians(15.0),
+    "disturbance_accel_gain_pitch": math.radians(5.0),
     "disturbance_gain_heave": 2.0,
     "disturbance_gain_roll": 15.0,
     "disturbance_gain_pitch": 5.0,

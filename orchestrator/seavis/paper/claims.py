@@ -127,12 +127,15 @@ def length(value_m):
         return f"{value_m * 100:.2f} cm"
     if abs(value_m) < 1.0:
         return f"{value_m * 100:.1f} cm"
-    return f"{value_m:.2f} m"
+    # A diverged run reaches absurd values: three significant digits say so without a wall of digits.
+    return f"{value_m:.2f} m" if abs(value_m) < 1000.0 else f"{value_m:.3g} m"
 
 
 def angle(value_rad):
     """An angle [rad] in degrees, three decimals below 0.1°."""
     d = deg(value_rad)
+    if abs(d) >= 1000.0:
+        return f"{d:.3g}°"
     return f"{d:.3f}°" if abs(d) < 0.1 else f"{d:.2f}°"
 
 
