@@ -25,6 +25,8 @@ def generic_modules():
 
 def icd_names():
     """Instance names and ``instance.connector`` columns of the ICD's table, read from ICD.md itself."""
+    if not ICD.is_file():
+        pytest.skip(f"the interface contract {ICD} is not beside this checkout (CI and the work tree have it)")
     instances, columns = set(), set()
     for line in ICD.read_text(encoding="utf-8").splitlines():
         cells = [cell.strip() for cell in line.strip().strip("|").split("|")]
