@@ -26,6 +26,17 @@ from orchestrator.system import Connection
 ROOT = Path(__file__).resolve().parents[1]
 #: sha256 of results.csv of `run ssp/ledges.ssp` (25 s) at commit 1b7338a, before the restructuring.
 LEDGES_RESULTS_SHA256 = "cc4d5f4242724e0082ce6cb287980a7a0f26f12d001c68f31b171e7b2a691b2c"
+#: Columns added since (the disturbance accelerations, zero in the nominal run): left out of the comparison.
+ADDED_COLUMNS = ("environment.a_heave", "environment.alpha_roll", "environment.alpha_pitch")
+
+
+def digest_without(csv_path, columns):
+    """sha256 of a results.csv's text with ``columns`` cut out of every line (the rest byte for byte)."""
+    lines = csv_path.read_text().splitlines(keepends=True)
+    header = lines[0].rstrip("\n").split(",")
+    keep = [i for i, name in enumerate(header) if name not in columns]
+    text = "".join(",".join(line.rstrip("\n").split(",")[i] for i in keep) + "\n" for line in lines)
+    return hashlib.sha256(text.encode()).hexdigest()
 
 
 def cli(*args, cwd):
@@ -106,4 +117,4 @@ def test_ledges_results_are_those_recorded_before_the_restructuring(algorithm, s
     kwargs = {} if algorithm is None else {"algorithm": algorithm}
     outcome, out = run_system(system, tmp_path / "out", progress=False, report=False, **kwargs)
     assert outcome.status == "completed"
-    assert hashlib.sha256((out / "results.csv").read_bytes()).hexdigest() == LEDGES_RESULTS_SHA256
+    assert digest_without(out / "results.csv", ADDED_COLUMNS) == LEDGES_RESULTS_SHA256
