@@ -368,6 +368,19 @@ def test_a_failed_or_short_run_is_not_comparable(canned_runs):
     assert result.verdict == NOT_COMPARABLE and "ends at x" in result.reason
 
 
+def test_a_diverged_run_does_not_hold(canned_runs):
+    """A controller whose run diverges fails every claim on it (not "holds" by an accident of the measure)."""
+    runs = dict(canned_runs)
+    s = dict(canned_runs["ledges_pid"].series)
+    s["vehicle.z"] = s["vehicle.z"] + np.where(s["time"] > 10.0, 1e6 * (s["time"] - 10.0), 0.0)
+    runs["ledges_pid"] = _course_run("ledges_pid", s)
+    results = {r.id: r for r in evaluate(runs, tuning=MATCHED)}
+    assert results["B-P3"].verdict == FAILS and results["B-P3"].measured == "diverged"
+    assert "ledges_pid diverged: |e| > 10 m from t = 10.0 s" in results["B-P3"].reason
+    assert results["B-L1"].verdict == HOLDS   # the LQR's run is untouched
+    assert results["B-P1"].verdict == FAILS   # a comparison with a diverged controller does not hold either
+
+
 def test_measurement_helpers():
     e = np.array([0.0, -0.4, -1.0, -0.5, 0.05, 0.02, 0.0])
     assert paper.overshoot(e, np.ones(7, bool)) == (pytest.approx(0.05), -1.0)

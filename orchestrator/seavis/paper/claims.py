@@ -7,7 +7,7 @@ reason)``; the claim modules (``claims_nominal``, ``claims_disturbed``, ``claims
 Verdicts: a bound ("< 2 cm") holds if the measured value is below it (:func:`bound_verdict`);
 a point value ("0.51 deg") holds within +/- :data:`APPROX_TOLERANCE` of it (:func:`approx_verdict`);
 a comparison holds if the order is the paper's; "not comparable" when the run does not cover the
-window or failed, with the reason.
+window or failed, with the reason; "does not hold" when a run it measures diverged (:class:`Diverged`).
 
 A claim that compares the PID with the LQR (``needs_match``) rests on the paper's precondition
 that the PID was tuned to the LQR's depth settling time; unless the study's tuning record
@@ -20,7 +20,8 @@ from dataclasses import dataclass
 from typing import Callable
 
 from ..icd import PITCH, ROLL, TIME
-from .course import Course, NotComparable
+from ..metrics import altitude_error
+from .course import Course, Diverged, NotComparable, check_diverged
 from .measures import deg, max_abs, step_responses
 from .tuning import NOT_MATCHED
 
@@ -96,6 +97,8 @@ class Claim:
             result.measured, result.verdict, result.reason = measured
         except NotComparable as why:
             result.measured, result.verdict, result.reason = "–", NOT_COMPARABLE, str(why)
+        except Diverged as why:
+            result.measured, result.verdict, result.reason = "diverged", FAILS, str(why)
         except Exception as error:  # noqa: BLE001 - a bug in one measurement must not cost the whole report
             result.measured, result.verdict = "–", NOT_COMPARABLE
             result.reason = f"{MEASUREMENT_ERROR}: {type(error).__name__}: {error}"
@@ -192,6 +195,7 @@ def steps_of(runs, name):
         raise NotComparable(f"{name}: no results")
     if run.status != "completed":
         raise NotComparable(f"{name}: the run {run.status} at t = {run.info.get('end_time', float('nan')):.1f} s")
+    check_diverged(run, altitude_error(run.series), run.series[TIME])
     steps = step_responses(run.series)
     if len(steps) < 2:
         raise NotComparable(f"{name}: {len(steps)} reference step(s) in the run (ends at t = "

@@ -26,8 +26,27 @@ MIN_WINDOW = 0.5
 CONSTANT_GRADIENT = 0.9
 
 
+#: A run whose |altitude error| exceeds this [m] after the controller start diverged: ten times the survey
+#: altitude, far beyond anything a working controller does on these courses.
+DIVERGED_ERROR = 10.0
+
+
 class NotComparable(Exception):
     """A claim cannot be measured on the runs at hand (the reason is the message)."""
+
+
+class Diverged(Exception):
+    """A run the claim measures diverged: the claim does not hold for that controller (the reason is the message)."""
+
+
+def check_diverged(run, e, t):
+    """Raise :class:`Diverged` if the altitude error ``e`` [m] of ``run`` leaves :data:`DIVERGED_ERROR` after the
+    controller start (or is not finite), naming when."""
+    after = t >= CONTROL_START
+    bad = after & ~(np.abs(e) <= DIVERGED_ERROR)
+    if bad.any():
+        first = int(np.flatnonzero(bad)[0])
+        raise Diverged(f"{run.experiment.name} diverged: |e| > {DIVERGED_ERROR:g} m from t = {t[first]:.1f} s")
 
 
 @functools.lru_cache(maxsize=None)
@@ -83,6 +102,7 @@ class Course:
         s = self.s = run.series
         self.t, self.x = s[TIME], s[X]
         self.e = altitude_error(s)
+        check_diverged(run, self.e, self.t)
         self.segments = course_segments()
 
     def _find(self, prefix):

@@ -17,8 +17,9 @@ from ..icd import DISTURBANCE_ACCEL_HEAVE, DISTURBANCE_HEAVE, ENVIRONMENT, VEHIC
 
 #: Environment FMUs without the parameter read n as forces.
 DEFAULT_READING = "force"
-#: Heave inertia [kg] of ROTV.fmu's defaults (mass 29.3 kg + heave added mass 87 kg), when a run binds neither.
-DEFAULT_HEAVE_INERTIA = 29.3 + 87.0
+#: ROTV.fmu's defaults [kg] of the mass and the heave added mass (shared/reference/README.md), for a run that
+#: binds neither; ROTVReference.fmu's ``heave_inertia`` defaults to their sum.
+DEFAULT_MASS, DEFAULT_ADDED_MASS_HEAVE = 29.3, 87.0
 
 
 def heave_inertia(run):
@@ -26,10 +27,8 @@ def heave_inertia(run):
     bound = run.parameter(VEHICLE, "heave_inertia")
     if bound is not None:
         return float(bound)
-    mass, added = run.parameter(VEHICLE, "mass"), run.parameter(VEHICLE, "added_mass_heave")
-    if mass is None and added is None:
-        return DEFAULT_HEAVE_INERTIA
-    return float(29.3 if mass is None else mass) + float(87.0 if added is None else added)
+    return (float(run.parameter(VEHICLE, "mass", DEFAULT_MASS))
+            + float(run.parameter(VEHICLE, "added_mass_heave", DEFAULT_ADDED_MASS_HEAVE)))
 
 
 def heave_sigma(run):
