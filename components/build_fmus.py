@@ -53,6 +53,13 @@ def pid_gain_table(workdir):
     return write_pid_table(Path(workdir) / "pid_gains.json")
 
 
+def paper_lqr_gain_table(workdir):
+    """Design the paper's LQR as written on both design models; write ``paper_lqr_gains.json``; return its path."""
+    from seavis_design.paper_lqr_design import write_paper_gain_table
+
+    return write_paper_gain_table(Path(workdir) / "paper_lqr_gains.json")
+
+
 @dataclass(frozen=True)
 class FmuSpec:
     """What goes into one FMU besides pythonfmu itself.
@@ -80,7 +87,7 @@ FMUS = {
     "ROTVReference": FmuSpec("seavis_rotvref_fmu.py"),
     "Sensors": FmuSpec("seavis_sensors_fmu.py"),
     "Servos": FmuSpec("seavis_servos_fmu.py"),
-    "LQR": FmuSpec("seavis_lqr_fmu.py", artefacts=(lqr_gain_table,)),
+    "LQR": FmuSpec("seavis_lqr_fmu.py", artefacts=(lqr_gain_table, paper_lqr_gain_table)),
     "PID": FmuSpec("seavis_pid_fmu.py", artefacts=(pid_gain_table,)),
 }
 

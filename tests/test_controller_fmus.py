@@ -33,6 +33,12 @@ ORDER = ("altitude_meas", "z_dot_meas", "phi_meas", "theta_meas", "p_meas", "q_m
          "delta_port_meas", "delta_stbd_meas", "delta_tail_meas")
 
 
+#: String parameters and their defaults, Boolean parameters (default true), of the two FMUs.
+STRING_PARAMETERS = {"flap_angle_source": "model", "design": "cascaded", "design_model": "physical",
+                     "plant": "physical"}
+BOOLEAN_PARAMETERS = {"seabed_feedforward", "flap_angle_feedback", "demand_limit"}
+
+
 @pytest.fixture(scope="module")
 def fmus(tmp_path_factory):
     dest = tmp_path_factory.mktemp("controller_fmus")
@@ -63,7 +69,10 @@ print(json.dumps({"result": out, "messages": messages, "failed": failed}))
 def _simulate(path, stop_time, start_values):
     """Run the FMU in a fresh interpreter (pythonfmu runs the first-loaded slave code of a script name)."""
     done = subprocess.run([sys.executable, "-c", _RUNNER, path, repr(stop_time), json.dumps(start_values)],
-                          check=True, capture_output=True, text=True, cwd=ROOT)
+                          capture_output=True, text=True, cwd=ROOT)
+    # pythonfmu FMUs may abort the interpreter at exit, after the report is written (docs/INTEROP.md).
+    if done.returncode != 0 and not (done.returncode == -6 and done.stdout.strip()):
+        raise AssertionError(f"runner failed ({done.returncode}): {done.stderr[-2000:]}")
     report = json.loads(done.stdout.strip().splitlines()[-1])
     if report["result"] is not None:
         report["result"] = {k: np.array(v) for k, v in report["result"].items()}
@@ -84,8 +93,11 @@ def test_validates_and_declares_units(fmus, name):
     assert INPUTS | OUTPUTS <= set(variables)
     for vname, v in variables.items():
         assert v.get("description"), vname
-        if vname == "flap_angle_source":  # the one String parameter: no unit
-            assert v.find("String").get("start") == "model" and v.get("causality") == "parameter"
+        if vname in STRING_PARAMETERS:  # String parameters: no unit
+            assert v.find("String").get("start") == STRING_PARAMETERS[vname] and v.get("causality") == "parameter"
+            continue
+        if vname in BOOLEAN_PARAMETERS:
+            assert v.find("Boolean").get("start") == "true" and v.get("causality") == "parameter"
             continue
         real = v.find("Real")
         assert real is not None and real.get("unit"), vname
@@ -140,3 +152,24 @@ def test_by_default_the_flap_angle_inputs_are_not_used(fmus, name):
     for o in ("u_port", "u_stbd", "u_tail"):
         assert np.array_equal(moved[o], at_rest[o])
     assert any(not np.array_equal(moved[o], sensed[o]) for o in ("u_port", "u_stbd", "u_tail"))
+
+
+@pytest.mark.parametrize("model", ["reference", "physical"])
+def test_lqr_paper_design_follows_its_shipped_table(fmus, model):
+    from seavis_core.lqr import LQRParameters
+    from seavis_core.paper_lqr import PaperLQRController
+
+    table = _table(fmus["LQR"], "paper_lqr_gains.json")
+    result = _simulate(fmus["LQR"], 2.0, dict(CONSTANT, design="paper", design_model=model))["result"]
+    t = result["time"]
+    u = np.column_stack([result[o] for o in ("u_port", "u_stbd", "u_tail")])
+    c = PaperLQRController(table, LQRParameters(design="paper", design_model=model))
+    expected = [list(c.update(round(tk - 0.02, 9), 0.02, *(CONSTANT[k] for k in ORDER))) for tk in t[1:]]
+    assert u[1:] == pytest.approx(np.array(expected), abs=1e-12)
+    assert np.any(u != 0.0)
+
+
+def test_lqr_cascaded_design_on_the_reference_model_fails_initialisation_naming_it(fmus):
+    report = _simulate(fmus["LQR"], 0.1, {"design_model": "reference"})
+    assert report["failed"]
+    assert any("design_model" in m for m in report["messages"]), report["messages"]

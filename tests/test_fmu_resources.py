@@ -34,7 +34,7 @@ EXTRA_FILES = {
     "ROTVReference": set(),
     "Sensors": set(),
     "Servos": set(),
-    "LQR": {"lqr_gains.json"},
+    "LQR": {"lqr_gains.json", "paper_lqr_gains.json"},
     "PID": {"pid_gains.json"},
 }
 SCRIPTS = {

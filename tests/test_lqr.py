@@ -288,3 +288,31 @@ def test_gain_scheduling_run_is_stable(table):
     assert np.max(np.abs(r.altitude_error[r.time > 175.0])) < 0.01
     assert np.max(np.abs(r.theta)) < 5 * DEG and np.max(np.abs(r.phi)) < 1 * DEG
     assert math.isfinite(float(np.max(np.abs(r.command))))
+
+
+# -- ablations (parameters of the cascaded design; the defaults are the design) ---------------------
+def test_the_ablation_defaults_are_the_design_bit_for_bit(table, ledges):
+    explicit = cl.simulate_ledges(LQRController(table, LQRParameters(seabed_feedforward=True,
+                                                                      flap_angle_feedback=True)))
+    assert np.array_equal(explicit.altitude, ledges.altitude) and np.array_equal(explicit.command, ledges.command)
+
+
+def test_without_seabed_feedforward_the_depth_rate_command_has_no_seabed_term(table, ledges):
+    c = LQRController(table, LQRParameters(seabed_feedforward=False))
+    r = cl.simulate_ledges(c)
+    slope = r.window(15.0, 43.1)
+    # The slope rises at 3.55° under 5 m/s: the outer PI alone lags behind it, the feedforward did not.
+    worse = np.max(np.abs(r.altitude_error[slope])) - np.max(np.abs(ledges.altitude_error[ledges.window(15.0, 43.1)]))
+    assert worse > 0.01
+
+
+def test_without_flap_angle_feedback_the_flap_angles_are_not_read(table):
+    """flap_angle_feedback = false: the previous commands replace the flap angles in the inner LQR."""
+    inputs = (1.0, 0.9, 0.02, 0.01, -0.01, 0.002, -0.003, 4.2, 1.0)
+    outputs = []
+    for delta in ((0.0, 0.0, 0.0), (0.05, -0.02, 0.03)):
+        c = LQRController(table, LQRParameters(flap_angle_feedback=False, flap_angle_source="sensors"))
+        outputs.append([list(c.update(1.0 + 0.02 * k, 0.02, *inputs[1:], *delta)) for k in range(5)])
+    assert outputs[0] == outputs[1]
+    with_feedback = LQRController(table, LQRParameters(flap_angle_source="sensors"))
+    assert list(with_feedback.update(1.0, 0.02, *inputs[1:], 0.05, -0.02, 0.03)) != outputs[0][0]

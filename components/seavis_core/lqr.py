@@ -46,6 +46,12 @@ actuator is back inside its limits. For ξ the actuators are the depth-rate
 reference (its limit ±ż_max and its rate limit; action −k_i e) and the flaps
 (action n_u[j]·(−k_i e));
 for ζ the flaps (action −K[j, z]·(ż − ż_r)).
+
+Ablations (parameters, default true = the design above): ``seabed_feedforward = false``
+sets ṡ̂ to 0 in ż_c (the estimate is still computed); ``flap_angle_feedback = false``
+replaces δ_meas by u_prev, the commands the servos act on (the servos taken as ideal), so no
+flap angle is read. This module is the ``design = "cascaded"`` of the LQR FMU; the paper's
+LQR as written is :mod:`seavis_core.paper_lqr` (:mod:`seavis_core.lqr_designs` chooses).
 """
 
 import json
@@ -80,7 +86,10 @@ class ControllerParameters:
     def validate(self):
         """Raise :class:`~seavis_core.errors.ParameterError` naming the first bad value."""
         for f in fields(self):
-            if f.type is not str and f.type != "str":
+            if f.type in (bool, "bool"):
+                if not isinstance(getattr(self, f.name), bool):
+                    raise ParameterError(f.name, f"must be a Boolean, got {getattr(self, f.name)!r}")
+            elif f.type is not str and f.type != "str":
                 require_finite(f.name, getattr(self, f.name))
         require_non_negative("start_time", self.start_time)
         require_positive("enable_speed", self.enable_speed)
@@ -92,8 +101,43 @@ class ControllerParameters:
         return self
 
 
+#: Values of the LQR's ``design`` parameter: the project's cascaded servo-aware LQR, or the paper's as written.
+LQR_DESIGNS = ("cascaded", "paper")
+#: Values of ``design_model``: whose A(U), B(U) the paper design's K(U) was computed on.
+DESIGN_MODELS = ("physical", "reference")
+
+
+@dataclass
 class LQRParameters(ControllerParameters):
-    """Run-time parameters of the scheduled LQR (SI units); see :class:`ControllerParameters`."""
+    """Run-time parameters of the scheduled LQR (SI units); see :class:`ControllerParameters`.
+
+    ``seabed_feedforward`` and ``flap_angle_feedback`` switch parts of the cascaded design off, for
+    ablation studies (docs/CONTROLLERS.md); the paper design has neither and ignores them.
+    """
+
+    design: str = param("cascaded", None, "'cascaded' (the project's servo-aware cascaded LQR, for the physical "
+                                          "plant) or 'paper' (the paper's LQR as written, seavis_core.paper_lqr)")
+    design_model: str = param("physical", None, "design 'paper' only: whose A(U), B(U) K(U) was computed on, "
+                                                "'physical' (our linearisation) or 'reference' (the reference's "
+                                                "hand-written model)")
+    seabed_feedforward: bool = param(True, None, "cascaded design: the outer loop adds the estimated seabed "
+                                                 "rate to the depth-rate command (false: that term is 0)")
+    flap_angle_feedback: bool = param(True, None, "cascaded design: the inner LQR feeds back the flap angles "
+                                                  "(false: the commanded angles, the servos taken as ideal)")
+
+    def validate(self):
+        """Raise :class:`~seavis_core.errors.ParameterError` naming the first bad value."""
+        super().validate()
+        if self.design not in LQR_DESIGNS:
+            raise ParameterError("design", f"must be one of {', '.join(map(repr, LQR_DESIGNS))}, "
+                                           f"got {self.design!r}")
+        if self.design_model not in DESIGN_MODELS:
+            raise ParameterError("design_model", f"must be one of {', '.join(map(repr, DESIGN_MODELS))}, "
+                                                 f"got {self.design_model!r}")
+        if self.design == "cascaded" and self.design_model != "physical":
+            raise ParameterError("design_model", f"{self.design_model!r} needs design = 'paper': the cascaded "
+                                                 f"design is computed on the physical model only")
+        return self
 
 
 class GainSchedule:
@@ -220,6 +264,8 @@ class LQRController(FlapFeedbackController):
 
     def __init__(self, table, params=None):
         self.params = (params or LQRParameters()).validate()
+        if self.params.design != "cascaded":
+            raise ParameterError("design", f"LQRController is the cascaded design, got {self.params.design!r}")
         self._use_flap_angle_source(self.params.flap_angle_source)
         # Inner gains per flap: K (6) | K_servo (3) | K_delay (3) | n_u (1): one 3×13 schedule.
         inner = [[list(k) + list(ks) + list(kd) + [nu] for k, ks, kd, nu in zip(K, K_s, K_d, n_u)]
@@ -294,6 +340,8 @@ class LQRController(FlapFeedbackController):
         self._stage2 = a_s * self._stage2 + (1.0 - a_s) * self._stage1
         seabed_rate = (self._stage1 - self._stage2) / lag
         self.seabed_rate = seabed_rate
+        if not P.seabed_feedforward:  # ablation: the estimate is kept for inspection, not used
+            seabed_rate = 0.0
         # Outer loop: depth-rate command, limited.
         n_theta, k_p, k_i, pitch_rate_max, n_u_max = self.outer_schedule.interpolate(U)[0]
         inv_U = 1.0 / U
@@ -330,6 +378,8 @@ class LQRController(FlapFeedbackController):
         x = self._x
         x[0], x[1], x[2], x[3], x[4], x[5] = (self.tracking_integral, z_dot - s, phi, p, theta - theta_r,
                                               q - N_theta * rate)
+        if not P.flap_angle_feedback:  # ablation: the previous commands stand for the flap angles
+            delta_port, delta_stbd, delta_tail = command
         d0, d1, d2 = delta_port - u_r[0], delta_stbd - u_r[1], delta_tail - u_r[2]
         c0, c1, c2 = command[0] - u_ff_old[0], command[1] - u_ff_old[1], command[2] - u_ff_old[2]
         limit = P.flap_limit

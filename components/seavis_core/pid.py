@@ -30,6 +30,7 @@ U, exactly like the LQR (:class:`seavis_core.lqr.GainSchedule`).
 """
 
 import json
+import os
 
 from .flap_angles import FlapFeedbackController
 from .lqr import ControllerParameters, GainSchedule, check_speed_range
@@ -42,6 +43,11 @@ TABLE_FILE = "pid_gains.json"
 
 class PIDParameters(ControllerParameters):
     """Run-time parameters of the scheduled PID (SI units): the LQR's, see :class:`ControllerParameters`."""
+
+
+def pid_controller(resources, params=None):
+    """The PID core with its table read from the folder ``resources`` (a PID FMU's resources)."""
+    return PIDController(load_pid_table(os.path.join(resources, TABLE_FILE)), params)
 
 
 def load_pid_table(path):

@@ -145,7 +145,7 @@ def discretise(A, B, sample_time=SAMPLE_TIME):
     return np.asarray(sys.A), np.asarray(sys.B)
 
 
-def design_model(U, sample_time=SAMPLE_TIME, tau=None, params=None):
+def design_model(U, sample_time=SAMPLE_TIME, tau=None, params=None, matrices=None):
     """Sampled design model ``(Φ, Γ)``, state ``[x (6), δ (3), d (3)]``, input u (3).
 
     Over a step the servo rate r = (d − δ)/τ_s is constant (the duty is held
@@ -163,10 +163,12 @@ def design_model(U, sample_time=SAMPLE_TIME, tau=None, params=None):
         Servo time constant [s]; default :func:`servo_time_constant`.
     params : VehicleParameters, optional
         Vehicle parameters for the linearisation.
+    matrices : tuple of ndarray, optional
+        ``(A, B)`` of another plant (e.g. the reference's, in its own units) instead of the linearisation.
     """
     tau = servo_time_constant() if tau is None else tau
     Ts = sample_time
-    A, B = linearise(U, params)
+    A, B = linearise(U, params) if matrices is None else (np.asarray(matrices[0]), np.asarray(matrices[1]))
     M = np.zeros((12, 12))  # [x, δ, r]: ẋ = A x + B δ, δ̇ = r, ṙ = 0
     M[:6, :6] = A
     M[:6, 6:9] = B

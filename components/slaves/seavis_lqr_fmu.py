@@ -1,4 +1,4 @@
-"""LQR FMU: cascaded gain-scheduled LQR (inner LQR, outer altitude loop, anti-windup), ICD instance ``controller``."""
+"""LQR FMU: the cascaded gain-scheduled LQR (default) or the paper's LQR as written (``design``), ICD ``controller``."""
 
 from seavis_resources import use_own_copy
 
@@ -6,21 +6,22 @@ use_own_copy(__file__)  # this FMU's seavis_core and kit, not another FMU's (sea
 
 from seavis_slavekit import ControllerSlave
 
-from seavis_core.lqr import (CONTROLLER_INPUTS, CONTROLLER_OUTPUTS, TABLE_FILE, LQRController, LQRParameters,
-                             load_gain_table)
+from seavis_core.lqr import CONTROLLER_INPUTS, CONTROLLER_OUTPUTS, LQRParameters
+from seavis_core.lqr_designs import lqr_controller
 
 
 class LQR(ControllerSlave):
-    """Scheduled LQR (paper Sec. IV); gains from the build-time table ``resources/lqr_gains.json``."""
+    """Scheduled LQR (paper Sec. IV); gains from the build-time tables ``resources/lqr_gains.json`` (cascaded)
+    and ``resources/paper_lqr_gains.json`` (the paper's as written)."""
 
     description = ("SeaVis gain-scheduled LQR (paper Sec. IV): inner discrete LQR with the paper's Q, R on the "
                    "vehicle, servo and command delay, fed back the flap angles of its own servo model (or the Hall "
                    "sensors, flap_angle_source); outer altitude PI with seabed-rate feedforward giving the "
-                   "depth-rate/pitch reference; conditional-integration anti-windup; gains interpolated in U; 50 Hz")
+                   "depth-rate/pitch reference; conditional-integration anti-windup; gains interpolated in U; 50 Hz. "
+                   "design = 'paper': the paper's LQR as written, u = -K(U)(x - x_ref) in degree units, K from "
+                   "the continuous LQR on design_model's A(U), B(U), clamped at flap_limit, no integrator")
     parameters_class = LQRParameters
-    core_class = LQRController
-    table_file = TABLE_FILE
-    load_table = staticmethod(load_gain_table)
+    make_controller = staticmethod(lqr_controller)
     inputs, outputs = CONTROLLER_INPUTS, CONTROLLER_OUTPUTS
 
     # Defined in this script, not only in the base: pythonfmu 0.7 releases one reference to this script's

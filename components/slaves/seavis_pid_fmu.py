@@ -7,7 +7,7 @@ use_own_copy(__file__)  # this FMU's seavis_core and kit, not another FMU's (sea
 from seavis_slavekit import ControllerSlave
 
 from seavis_core.lqr import CONTROLLER_INPUTS, CONTROLLER_OUTPUTS
-from seavis_core.pid import TABLE_FILE, PIDController, PIDParameters, load_pid_table
+from seavis_core.pid import PIDParameters, pid_controller
 
 
 class PID(ControllerSlave):
@@ -18,9 +18,7 @@ class PID(ControllerSlave):
                    "effectiveness, flap-angle loop (flap angles from its own servo model or the Hall sensors, "
                    "flap_angle_source), gains interpolated in U; 50 Hz")
     parameters_class = PIDParameters
-    core_class = PIDController
-    table_file = TABLE_FILE
-    load_table = staticmethod(load_pid_table)
+    make_controller = staticmethod(pid_controller)
     inputs, outputs = CONTROLLER_INPUTS, CONTROLLER_OUTPUTS
 
     # Defined in this script, not only in the base: pythonfmu 0.7 releases one reference to this script's

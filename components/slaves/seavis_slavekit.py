@@ -20,11 +20,10 @@ accessors on plain attributes take the fast path; any other list goes through
 pythonfmu's methods, so values, types and errors are the same.
 """
 
-import os
 from operator import attrgetter
 from xml.etree.ElementTree import Element, SubElement
 
-from pythonfmu import Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Real, String
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Real, String
 
 from seavis_core.errors import ParameterError
 from seavis_core.parameters import parameter_specs
@@ -153,6 +152,14 @@ class SeaVisSlave(Fmi2Slave):
         """Declare a fixed ``Real`` parameter (set before initialisation)."""
         self._real(name, unit, description, start, Fmi2Causality.parameter, Fmi2Variability.fixed, Fmi2Initial.exact)
 
+    def add_boolean_parameter(self, name, description, start):
+        """Declare a fixed ``Boolean`` parameter."""
+        setattr(self, name, bool(start))
+        self.register_variable(
+            Boolean(name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
+                    initial=Fmi2Initial.exact, description=description)
+        )
+
     def add_string_parameter(self, name, description, start):
         """Declare a fixed ``String`` parameter."""
         setattr(self, name, str(start))
@@ -162,9 +169,11 @@ class SeaVisSlave(Fmi2Slave):
         )
 
     def add_parameters(self, parameters_class):
-        """Declare every field of a core's parameter dataclass (unit ``None``: a String parameter)."""
+        """Declare every field of a core's parameter dataclass (unit ``None``: a Boolean or String parameter)."""
         for name, default, unit, description in parameter_specs(parameters_class):
-            if unit is None:
+            if isinstance(default, bool):
+                self.add_boolean_parameter(name, description, default)
+            elif unit is None:
                 self.add_string_parameter(name, description, default)
             else:
                 self.add_parameter(name, unit, description, default)
@@ -228,14 +237,15 @@ class SeaVisSlave(Fmi2Slave):
 
 
 class ControllerSlave(SeaVisSlave):
-    """Base of the LQR and PID slaves: the ICD controller connectors, a build-time gain table, a 50 Hz core.
+    """Base of the LQR and PID slaves: the ICD controller connectors, build-time gain tables, a 50 Hz core.
 
-    Subclasses set ``parameters_class``, ``core_class``, ``table_file`` (in the
-    FMU's resources), ``load_table`` (a staticmethod), ``inputs`` and ``outputs``; the cores share one ``update``
-    signature, so one FMU replaces the other in an SSP.
+    Subclasses set ``parameters_class``, ``make_controller`` (a staticmethod
+    ``f(resources_folder, params) -> core`` that chooses the core and reads its table from the FMU's
+    resources), ``inputs`` and ``outputs``; the cores share one ``update`` signature, so one FMU
+    replaces the other in an SSP.
     """
 
-    parameters_class = core_class = table_file = load_table = None
+    parameters_class = make_controller = None
     #: ``seavis_core.lqr.CONTROLLER_INPUTS`` / ``CONTROLLER_OUTPUTS``, set by the subclass's script. Not imported
     #: here: an import at instantiation could resolve ``seavis_core`` to another FMU's (deleted) copy.
     inputs = outputs = ()
@@ -250,9 +260,7 @@ class ControllerSlave(SeaVisSlave):
         self.controller = None
 
     def build_core(self):
-        params = self.parameter_values(self.parameters_class)
-        table = self.load_table(os.path.join(self.resources, self.table_file))
-        self.controller = self.core_class(table, params)
+        self.controller = self.make_controller(self.resources, self.parameter_values(self.parameters_class))
 
     def do_step(self, current_time, step_size):
         self.u_port, self.u_stbd, self.u_tail = self.controller.update(

@@ -1,0 +1,34 @@
+"""The LQR FMU's two designs: which core runs, on which build-time table (the ``design`` parameter).
+
+``design = "cascaded"`` (default): :class:`seavis_core.lqr.LQRController`, the
+project's servo-aware cascaded LQR, table ``lqr_gains.json``; for the physical
+plant. ``design = "paper"``: :class:`seavis_core.paper_lqr.PaperLQRController`,
+the paper's LQR as written, table ``paper_lqr_gains.json``, schedule of
+``design_model``. docs/CONTROLLERS.md describes both.
+"""
+
+import os
+
+from .lqr import TABLE_FILE, LQRController, LQRParameters, load_gain_table
+from .paper_lqr import TABLE_FILE as PAPER_TABLE_FILE
+from .paper_lqr import PaperLQRController, load_paper_table
+
+
+def lqr_controller(resources, params=None):
+    """The core for ``params.design``, its table read from the folder ``resources``.
+
+    Parameters
+    ----------
+    resources : str or path
+        Folder holding ``lqr_gains.json`` and ``paper_lqr_gains.json`` (an LQR FMU's resources).
+    params : LQRParameters, optional
+        Validated here (a bad ``design``/``design_model`` raises :class:`~seavis_core.errors.ParameterError`).
+
+    Returns
+    -------
+    LQRController or PaperLQRController
+    """
+    params = (params or LQRParameters()).validate()
+    if params.design == "paper":
+        return PaperLQRController(load_paper_table(os.path.join(resources, PAPER_TABLE_FILE)), params)
+    return LQRController(load_gain_table(os.path.join(resources, TABLE_FILE)), params)

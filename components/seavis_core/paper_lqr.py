@@ -1,0 +1,91 @@
+"""The paper's LQR as written (paper §IV), run-time core: u = −K(U)(x − x_ref) in degree units, clamped.
+
+The LQR FMU's ``design = "paper"``. State, reference and gains are the paper's
+(docs/CONTROLLERS.md, "The paper's LQR"), computed at build time by
+:mod:`seavis_design.paper_lqr_design` on the design model ``design_model``
+(``"physical"``: our linearisation; ``"reference"``: the reference's hand-written
+A(U), B(U)). Per step, from the ICD controller inputs (SI)::
+
+    x     = [altitude, −ż, φ, p, θ, q]  in m, m/s, deg, deg/s, deg, deg/s  (p, q stand for φ̇, θ̇)
+    x_ref = [altitude_ref, 0, 0, 0, 0, 0]
+    u     = sat(−K(U)(x − x_ref) · π/180, ±flap_limit)   [rad]
+
+K(U) interpolated linearly in U and clamped to the grid
+(:class:`seavis_core.lqr.GainSchedule`). The design has no integrator, hence
+no anti-windup; it feeds back no flap angle (the Hall-sensor inputs are unused).
+Degrees appear here because the gains are the paper's, in its units; they are
+converted with :mod:`seavis_core.units` at the input and the output, nowhere else.
+"""
+
+import json
+
+from .lqr import GainSchedule, LQRParameters, check_speed_range
+from .units import DEG, RAD_TO_DEG
+
+#: Identifier of the table format written by :mod:`seavis_design.paper_lqr_design`.
+TABLE_FORMAT = "seavis-paper-lqr-gains/1"
+#: File name of the table inside the LQR FMU's resources.
+TABLE_FILE = "paper_lqr_gains.json"
+
+
+def load_paper_table(path):
+    """Read a table written by :func:`seavis_design.paper_lqr_design.write_paper_gain_table` (JSON dict)."""
+    with open(path, encoding="utf-8") as handle:
+        table = json.load(handle)
+    if table.get("format") != TABLE_FORMAT:
+        raise ValueError(f"{path}: not a {TABLE_FORMAT} table")
+    return table
+
+
+class PaperLQRController:
+    """u = −K(U)(x − x_ref), the paper's LQR on its degree-unit state, saturated at ±flap_limit.
+
+    Parameters
+    ----------
+    table : dict
+        See :func:`load_paper_table`; ``table["designs"][design_model]["K"]`` is one 3×6 gain per speed.
+    params : LQRParameters
+        Run-time parameters; ``design_model`` chooses the schedule, the speed range must be covered.
+
+    Attributes
+    ----------
+    command, unsaturated : list of float
+        Last commanded deflections after and before saturation [rad].
+    active : bool
+        Whether the last step controlled (after ``start_time``, at or above ``enable_speed``).
+    """
+
+    def __init__(self, table, params=None):
+        self.params = (params or LQRParameters(design="paper")).validate()
+        self.schedule = GainSchedule(table["speeds"], table["designs"][self.params.design_model]["K"])
+        if self.schedule.rows != 3 or self.schedule.columns != 6:
+            raise ValueError("paper LQR table: K must be 3x6")
+        check_speed_range(self.params, self.schedule)
+        self.command = [0.0, 0.0, 0.0]
+        self.unsaturated = [0.0, 0.0, 0.0]
+        self._x = [0.0] * 6
+        self.active = False
+
+    def update(self, time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref,
+               delta_port=0.0, delta_stbd=0.0, delta_tail=0.0):
+        """Commanded deflections [rad] for the step ``[time, time + dt)`` (arguments as the cascaded LQR's)."""
+        P = self.params
+        command = self.command
+        if time < P.start_time - 1e-9 or U < P.enable_speed:
+            self.active = False
+            for j in range(3):
+                command[j] = self.unsaturated[j] = 0.0
+            return command
+        self.active = True
+        K = self.schedule.interpolate(U)
+        x = self._x
+        x[0], x[1], x[2], x[3], x[4], x[5] = (altitude - altitude_ref, -z_dot, phi * RAD_TO_DEG,
+                                              p * RAD_TO_DEG, theta * RAD_TO_DEG, q * RAD_TO_DEG)
+        limit = P.flap_limit
+        for j in range(3):
+            row = K[j]
+            v = -(row[0] * x[0] + row[1] * x[1] + row[2] * x[2] + row[3] * x[3] + row[4] * x[4]
+                  + row[5] * x[5]) * DEG
+            self.unsaturated[j] = v
+            command[j] = limit if v > limit else (-limit if v < -limit else v)
+        return command
