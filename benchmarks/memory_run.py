@@ -18,11 +18,22 @@ Run as a script in a fresh process (so that ``ru_maxrss`` is this run's)::
    full hour): the peak must not grow with the run's length.
 
 Prints one JSON object on its last line.
+
+The whole command, report and metrics included (issue 13: the process must
+stay under 300 MB for a 1-hour run)::
+
+    python benchmarks/memory_run.py cli SYSTEM OUT_DIR [--stop-time 3600]
+
+runs ``python -m orchestrator run SYSTEM --stop-time T --out OUT_DIR
+--overwrite --quiet`` as a child and reports its high-water mark
+(``ru_maxrss`` from ``wait4``), exit status, wall time and file sizes.
 """
 
 import argparse
 import json
+import os
 import resource
+import subprocess
 import sys
 import time
 import tracemalloc
@@ -72,7 +83,30 @@ def _run(lag_fmu, out, seconds, trace=False):
             "csv_bytes": size, "wall_s": round(wall, 3), "tracemalloc_peak_bytes": peak}
 
 
+def measure_cli(argv):
+    """``cli SYSTEM OUT_DIR [--stop-time T]``: the whole ``run`` command's peak memory (see the module doc)."""
+    parser = argparse.ArgumentParser(prog="memory_run.py cli")
+    parser.add_argument("system")
+    parser.add_argument("out_dir")
+    parser.add_argument("--stop-time", type=float, default=3600.0)
+    args = parser.parse_args(argv)
+    command = [sys.executable, "-m", "orchestrator", "run", args.system, "--stop-time", repr(args.stop_time),
+               "--out", args.out_dir, "--overwrite", "--quiet"]
+    began = time.perf_counter()
+    child = subprocess.Popen(command, cwd=HERE.parent)
+    _, status, usage = os.wait4(child.pid, 0)
+    wall = time.perf_counter() - began
+    out = Path(args.out_dir) if Path(args.out_dir).is_absolute() else HERE.parent / args.out_dir
+    sizes = {p.name: p.stat().st_size for p in sorted(out.iterdir())} if out.is_dir() else {}
+    maxrss = usage.ru_maxrss if sys.platform == "darwin" else usage.ru_maxrss * 1024
+    print(json.dumps({"command": command[1:], "exit": os.waitstatus_to_exitcode(status), "wall_s": round(wall, 1),
+                      "maxrss_bytes": maxrss, "files_bytes": sizes}))
+
+
 def main(argv=None):
+    argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["cli"]:
+        return measure_cli(argv[1:])
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("lag_fmu")
     parser.add_argument("out_dir")

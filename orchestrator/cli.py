@@ -141,7 +141,7 @@ def cmd_run(args):
 
 def cmd_compare(args):
     from .application import GENERIC, application_named
-    from .results import read_run
+    from .results import for_figures, read_run
     from .results_folder import ResultsFolder
 
     out = Path(args.out)
@@ -157,6 +157,8 @@ def cmd_compare(args):
     for i, run in enumerate(runs):  # same system twice: tell them apart by folder
         if labels.count(run.label) > 1:
             run.label = f"{run.label} ({Path(args.folders[i]).name})"
+    for run in runs:
+        run.series = for_figures(run.series)  # the metrics come from metrics.json; figures need no more rows
     application = application_named(runs[0].info.get("application", GENERIC.name))
     if not all(application.applies_to_columns(run.series) for run in runs):
         application = GENERIC

@@ -274,7 +274,7 @@ def write_metrics_and_report(out_dir, info=None):
     The application named in ``run.json`` makes them; a results table without
     the columns that application needs gets the generic report.
     """
-    from .results import RunData, load_series
+    from .results import RunData, for_figures, load_series
 
     out_dir = Path(out_dir)
     info = info or json.loads((out_dir / "run.json").read_text())
@@ -285,6 +285,6 @@ def write_metrics_and_report(out_dir, info=None):
     metrics = application.metrics(series)
     if metrics is not None:
         (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
-    application.write_report(out_dir / "report.html", [RunData(info.get("system", out_dir.name), series, info,
-                                                               metrics or {})])
+    application.write_report(out_dir / "report.html", [RunData(info.get("system", out_dir.name), for_figures(series),
+                                                               info, metrics or {})])
     return metrics
