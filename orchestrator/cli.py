@@ -211,7 +211,9 @@ def cmd_describe(args):
 
 
 def cmd_sweep(args):
-    from .campaign import Campaign, default_out_dir, label_systems, parse_options, run_campaign
+    from .campaign import (CAMPAIGN_FILE, CASES_FILE, RUNS_DIR, TABLE_CSV, TABLE_PARQUET, Campaign, default_out_dir,
+                           label_systems, parse_options, run_campaign)
+    from .results_folder import ResultsFolder, safe_name
 
     grid, fixed, seed_params = parse_options(args.grid, args.param, args.seed_param)
     if args.workers < 0:
@@ -220,8 +222,14 @@ def cmd_sweep(args):
         systems = [stack.enter_context(loaded_system(path, args.fmu_dir)) for path in args.systems]
         campaign = Campaign(label_systems(systems, args.systems), grid, fixed, args.seeds, args.base_seed,
                             seed_params, args.stop_time)
-        out = Path(args.out) if args.out else default_out_dir(campaign)
-        result = run_campaign(campaign, out, workers=args.workers, scheduler=args.scheduler,
+        # The default folder is made from the systems' names, which come from files: one safe component.
+        default = Path("reports") / safe_name(str(default_out_dir(campaign).relative_to("reports")))
+        out = Path(args.out) if args.out else default
+        # One campaign at a time per folder; the campaign manages (and resumes from) its own files.
+        members = (CASES_FILE, CAMPAIGN_FILE, TABLE_PARQUET, TABLE_CSV, RUNS_DIR, "report.html")
+        folder = stack.enter_context(ResultsFolder(out, members, "--out" if args.out else "results folder",
+                                                   overwrite=True, clean=False))
+        result = run_campaign(campaign, folder.path, workers=args.workers, scheduler=args.scheduler,
                               keep_results=args.keep_results, resume=args.resume,
                               progress=False if args.quiet else None)
     info = result.info

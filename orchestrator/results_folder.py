@@ -99,13 +99,18 @@ class ResultsFolder:
         How problems name where the path came from (``--out``).
     overwrite : bool
         Replace the files of an earlier run instead of refusing the folder.
+    clean : bool
+        With ``overwrite``: remove those files when opening (default). Without
+        it the folder is only locked and checked (a campaign that resumes
+        manages its own files).
     """
 
-    def __init__(self, path, members, option="--out", overwrite=False):
+    def __init__(self, path, members, option="--out", overwrite=False, clean=True):
         self.path = Path(path)
         self.members = frozenset(members)
         self.option = option
         self.overwrite = overwrite
+        self.clean = clean
         self._fd = None
         self._created = []
         self._record = None
@@ -197,7 +202,7 @@ class ResultsFolder:
             problems = self._contents_problems()  # again, now that no one else can write it
             if problems:
                 raise InputError(problems)
-            if self.overwrite:
+            if self.overwrite and self.clean:
                 self._remove_members()
         except BaseException:
             self.close()

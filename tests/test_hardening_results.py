@@ -226,3 +226,26 @@ def test_an_out_that_is_no_folder_is_exit_2_naming_it(lags, tmp_path, where):
     refused(cli("run", lags, "--out", out, "--quiet", cwd=tmp_path), "--out", out)
     assert (tmp_path / "afile").read_text() == "x"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]
+
+
+# -- the same for a campaign (sweep) ----------------------------------------------------------------------------
+
+def test_a_sweep_of_a_hostile_system_name_stays_in_reports_and_locks_its_folder(test_fmus, tmp_path):
+    ssd = lag_folder(test_fmus["Lag"], tmp_path / "work" / "system")
+    edit_text(ssd, 'name="lags"', 'name="../../escaped"')
+    done = cli("sweep", ssd.parent, "--workers", "0", "--quiet", cwd=tmp_path / "work")
+    assert done.returncode == 0, done.stderr
+    (folder,) = (tmp_path / "work" / "reports").iterdir()
+    assert folder.name == "escaped_sweep" and (folder / "campaign.json").is_file()
+    assert not (tmp_path / "escaped_sweep").exists() and not (tmp_path.parent / "escaped_sweep").exists()
+    holder = subprocess.Popen(["python3", "-c", "import fcntl, os, sys; fd = os.open(sys.argv[1], os.O_RDONLY); "
+                               "fcntl.flock(fd, fcntl.LOCK_EX); print('locked', flush=True); sys.stdin.read()",
+                               str(folder)], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "locked"
+        before = {p.name: p.read_bytes() for p in folder.iterdir() if p.is_file()}
+        refused(cli("sweep", ssd.parent, "--workers", "0", "--quiet", "--resume", cwd=tmp_path / "work"),
+                "another process")
+        assert {p.name: p.read_bytes() for p in folder.iterdir() if p.is_file()} == before
+    finally:
+        holder.communicate("")
