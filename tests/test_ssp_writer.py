@@ -49,13 +49,16 @@ def test_build_all_writes_sources_and_archives(built):
     assert sorted(p.name for p in archives) == sorted(f"{name}.ssp" for name in SCENARIOS)
     for name in ("ledges", "ledges_pid"):
         controller = "LQR" if name == "ledges" else "PID"
+        # the controller's design parameters (design, design_model; plant) are bound, so it has a .ssv too
+        bound = ["resources/controller.ssv"] if SCENARIOS[name].parameter_values()["controller"] else []
         assert sorted(str(p.relative_to(folder / name)) for p in (folder / name).rglob("*") if p.is_file()) == [
-            "SystemStructure.ssd", "resources/environment.ssv", "resources/sensors.ssv", "resources/vehicle.ssv"]
+            "SystemStructure.ssd", *bound, "resources/environment.ssv", "resources/sensors.ssv",
+            "resources/vehicle.ssv"]
         with zipfile.ZipFile(folder / f"{name}.ssp") as archive:
             names = archive.namelist()
             assert names == sorted(names) == [
                 "SystemStructure.ssd", "resources/Environment.fmu", f"resources/{controller}.fmu",
-                "resources/ROTV.fmu", "resources/Sensors.fmu", "resources/Servos.fmu",
+                "resources/ROTV.fmu", "resources/Sensors.fmu", "resources/Servos.fmu", *bound,
                 "resources/environment.ssv", "resources/sensors.ssv", "resources/vehicle.ssv"]
             assert {info.date_time for info in archive.infolist()} == {(1980, 1, 1, 0, 0, 0)}
             # the archive holds exactly the human-readable sources

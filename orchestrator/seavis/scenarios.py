@@ -183,6 +183,7 @@ class Scenario:
     def parameter_values(self):
         """``{instance: {parameter: value}}``: nominal values, the controller's design, this scenario's, ``z0``."""
         values = nominal_parameters(**self.base)
+        values["controller"].update(controller_parameters(self.controller, self.vehicle))
         for instance, overrides in self.parameters.items():
             values.setdefault(instance, {}).update(overrides)
         environment, vehicle = values["environment"], values["vehicle"]
@@ -227,8 +228,6 @@ def controller_parameters(controller, vehicle):
     if controller == "LQR":
         return {"design": "paper" if reference else "cascaded", "design_model": "reference" if reference
                 else "physical"}
-    if controller == "PID":
-        return {"plant": "reference" if reference else "physical"}
     return {}
 
 
