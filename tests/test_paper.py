@@ -275,15 +275,18 @@ def _pid_fmu_ssp(path, files):
 
 def test_tuning_record_is_read_from_the_pid_fmu_in_the_system(tmp_path):
     record = {"matched": False, "pid_settling_time_s": 1.84, "lqr_settling_time_s": 1.11, "tolerance": 0.1,
-              "step_m": 0.5, "band_m": 0.05, "structure_limited": True, "reason": "the demand limit"}
+              "step_m": 0.5, "band_m": 0.05, "max_abs_pitch_rad": 0.08, "structure_limited": True,
+              "reason": "the demand limit", "uncapped": {"scale": 0.9, "pid_settling_time_s": 1.2, "matched": True}}
     ssp = _pid_fmu_ssp(tmp_path / "ledges_pid.ssp", {
         "resources/pid_gains.json": json.dumps({"P": [1], "tuning": record}),
         "resources/pid_gains_reference.json": json.dumps({"tuning": dict(record, matched=True,
                                                                          pid_settling_time_s=1.05)})})
     physical, reference = read_tuning(ssp, "physical"), read_tuning(ssp, "reference")
     assert not physical.matched and physical.pid_settling_time == 1.84 and physical.lqr_settling_time == 1.11
-    assert physical.describe().startswith("not matched: PID settles in 1.84 s, LQR in 1.11 s (rule: within 10%), "
-                                          "0.5 m step, 5 cm band; the demand limit")
+    assert physical.describe().startswith(
+        "not matched: PID settles in 1.84 s, LQR in 1.11 s (rule: within 10%), 0.5 m step, 5 cm band; pitch up to "
+        "4.58° in the tuning run (objective ±5°); the structure cannot meet the rule within the pitch objective; the "
+        "demand limit; with the altitude scale uncapped (0.9) the PID settles in 1.20 s, matched")
     assert reference.matched and reference.pid_settling_time == 1.05
     missing = read_tuning(tmp_path / "absent.ssp", "physical")
     assert not missing.matched and missing.error and missing.describe().startswith("no tuning record")

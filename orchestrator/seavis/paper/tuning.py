@@ -12,14 +12,19 @@ record says ``"matched": true``.
 
 import io
 import json
+import math
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
+
+from .measures import deg
 
 #: The PID FMU inside a packed system.
 PID_MEMBER = "resources/PID.fmu"
 #: The tuning record inside the PID FMU, per value of its ``plant`` parameter.
 RECORD_FILES = {"physical": "resources/pid_gains.json", "reference": "resources/pid_gains_reference.json"}
+#: The paper's pitch objective [rad]: |theta| within 5 degrees.
+PITCH_OBJECTIVE = math.radians(5.0)
 #: The verdict's reason prefix of a claim that needs the match when the record does not show it.
 NOT_MATCHED = "PID not matched"
 
@@ -78,9 +83,18 @@ class Tuning:
             text += f", {step:g} m step, {band * 100:g} cm band"
         elif "experiment" in self.record:
             text += f", {self.record['experiment']}"
+        pitch = self.value("max_abs_pitch_rad")
+        if pitch is not None:
+            text += f"; pitch up to {deg(pitch):.2f}° in the tuning run (objective ±{deg(PITCH_OBJECTIVE):g}°)"
+        if self.record.get("structure_limited"):
+            text += "; the structure cannot meet the rule within the pitch objective"
         reason = self.record.get("reason")
         if reason and not self.matched:
             text += f"; {reason}"
+        uncapped = self.record.get("uncapped")
+        if isinstance(uncapped, dict) and uncapped.get("pid_settling_time_s") is not None:
+            text += (f"; with the altitude scale uncapped ({uncapped.get('scale', float('nan')):.3g}) the PID settles in "
+                     f"{uncapped['pid_settling_time_s']:.2f} s, {'matched' if uncapped.get('matched') else 'not matched'}")
         return f"{text} [{self.source}]"
 
     def describe(self):
