@@ -422,10 +422,16 @@ def test_ledges_dialect_in_the_cli(oms, dialect, ours_single_rate, tmp_path):
 
 
 def test_the_cli_refuses_the_unchanged_archive(oms, ssp_dir, tmp_path):
-    """Why the dialect exists: without the system annotation OMSimulator's importer cannot build the system."""
+    """Why the dialect exists: OMSimulator's importer needs the system annotation first and refuses the
+    controller's component annotation (its step-size hint), wherever it stands."""
     run = oms.run_cli("--stopTime=0.01", "--resultFile=x.csv", ssp_dir / "ledges.ssp", cwd=tmp_path)
+    log = run.stdout + run.stderr
     assert run.returncode != 0
-    assert "[NewSystem] internal error" in run.stdout + run.stderr
+    first = archive_ssd(ssp_dir / "ledges.ssp").find("ssd:System/ssd:Annotations/ssc:Annotation", NS)
+    if first is not None and first.get("type") == OPENMODELICA_ANNOTATION:
+        assert 'Unexpected tag "ssd:Annotations"' in log
+    else:
+        assert "[NewSystem] internal error" in log
 
 
 PYTHON_STRING = textwrap.dedent('''
