@@ -176,12 +176,12 @@ def omsimulator_system(system, descriptions: Optional[Mapping] = None):
             elif name in defaults and defaults[name] == value:
                 left_out.append(f"{component.name}.{name}")
             else:
-                default = defaults.get(name)
+                default = repr(defaults[name]) if defaults.get(name) is not None else "(unknown)"
                 problems.append(Problem(
                     _where(system, component, name), f"{component.name}.{name}",
-                    f"the String value {value!r} differs from the FMU's default {default!r}, and OMSimulator does "
+                    f"the String value {value!r} differs from the FMU's default {default}, and OMSimulator does "
                     "not apply String parameters from an SSP (it would run with the default)",
-                    f"for OMSimulator, bind it at its default {default!r} and set it after instantiate() in "
+                    f"for OMSimulator, bind it at its default {default} and set it after instantiate() in "
                     f"OMSimulator's Python API: inst.setValue(CRef({system.name!r}, {component.name!r}, "
                     f"{name!r}), {value!r})"))
         connectors = []
