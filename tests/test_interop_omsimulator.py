@@ -62,6 +62,7 @@ FMU_STOP = 1.0         #: s simulated per FMU alone
 #: Relative to max(1, |value|): OMSimulator writes 12 significant digits; measured differences are <= 5e-12.
 TOLERANCE = 1e-10
 SSD = "SystemStructure.ssd"
+SYSTEMS = ("ledges", "ledges_pid")  #: compared with OMSimulator (both have a controller at 50 Hz in the ICD)
 
 
 def q(prefix, name):
@@ -96,8 +97,8 @@ def dialect(ssp_dir, tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def ours_single_rate(ssp_dir):
-    """Our master's run of ``ledges.ssp`` with the controller at the base step, for STOP seconds."""
-    return run_ours(single_rate(read_system(ssp_dir / "ledges.ssp")), STOP)
+    """System name -> our master's run of its archive with the controller at the base step, for STOP seconds."""
+    return {name: run_ours(single_rate(read_system(ssp_dir / f"{name}.ssp")), STOP) for name in SYSTEMS}
 
 
 def assert_same(ours, theirs, columns, skip_first_row=()):
@@ -399,26 +400,31 @@ PYTHON_SSP = textwrap.dedent('''
 ''')
 
 
-def test_ledges_unchanged_through_the_python_api(oms, ssp_dir, ours_single_rate, tmp_path):
-    run = oms.python(PYTHON_SSP, [str(ssp_dir / "ledges.ssp"), STOP, H, "ledges_py.csv"], tmp_path)
+@pytest.mark.parametrize("name", SYSTEMS)
+def test_ledges_unchanged_through_the_python_api(oms, ssp_dir, ours_single_rate, name, tmp_path):
+    run = oms.python(PYTHON_SSP, [str(ssp_dir / f"{name}.ssp"), STOP, H, "py.csv"], tmp_path)
     assert run.returncode == 0, run.stdout + run.stderr
     assert error_lines(run.stdout + run.stderr) == []
-    theirs = read_oms_csv(tmp_path / "ledges_py.csv", prefix="ledges.")
-    assert set(outputs(ours_single_rate)) <= set(theirs)
-    sensors = [c for c in ours_single_rate if c.startswith("sensors.")]
-    assert_same(ours_single_rate, theirs, outputs(ours_single_rate), skip_first_row=sensors)
+    ours = ours_single_rate[name]
+    theirs = read_oms_csv(tmp_path / "py.csv", prefix=f"{name}.")
+    assert set(outputs(ours)) <= set(theirs)
+    sensors = [c for c in ours if c.startswith("sensors.")]
+    assert_same(ours, theirs, outputs(ours), skip_first_row=sensors)
 
 
-def test_ledges_dialect_in_the_cli(oms, dialect, ours_single_rate, tmp_path):
-    run = oms.run_cli(f"--stopTime={STOP}", "--resultFile=ledges_cli.csv", "--stripRoot=true", "--emitEvents=false",
-                      dialect.path, cwd=tmp_path)
+@pytest.mark.parametrize("name", SYSTEMS)
+def test_ledges_dialect_in_the_cli(oms, ssp_dir, ours_single_rate, name, tmp_path):
+    archive = omsimulator_dialect(ssp_dir / f"{name}.ssp", tmp_path / f"{name}_omsim.ssp").path
+    run = oms.run_cli(f"--stopTime={STOP}", "--resultFile=cli.csv", "--stripRoot=true", "--emitEvents=false",
+                      archive, cwd=tmp_path)
     log = run.stdout + run.stderr
     assert run.returncode == 0, log
     assert error_lines(log) == []
     assert "Alg. loop" not in log  # every output of our FMUs declares dependencies=""
-    theirs = read_oms_csv(tmp_path / "ledges_cli.csv")
-    sensors = [c for c in ours_single_rate if c.startswith("sensors.")]
-    assert_same(ours_single_rate, theirs, outputs(ours_single_rate), skip_first_row=sensors)
+    ours = ours_single_rate[name]
+    theirs = read_oms_csv(tmp_path / "cli.csv")
+    sensors = [c for c in ours if c.startswith("sensors.")]
+    assert_same(ours, theirs, outputs(ours), skip_first_row=sensors)
 
 
 def test_the_cli_refuses_the_unchanged_archive(oms, ssp_dir, tmp_path):
