@@ -195,12 +195,12 @@ def test_non_default_bindings_reach_libcosim(rebound):
     assert theirs["environment.altitude_ref"][0] == 2.0
     plant = [v for v in ours if v != "time" and v not in CONTROLLER]
     # The disturbance acts from t0 here, so vehicle.a_z at t0 depends on an input (libcosim: the start value
-    # F_heave = 0, see test_initial_rows_...); the sensors step from t0 with it, so they differ in row 1 too.
+    # a_heave = 0, see test_initial_rows_...); the sensors step from t0 with it, so they differ in row 1 too.
     states = [v for v in plant if not v.startswith("sensors.") and v != "vehicle.a_z"]
     assert [str(d) for d in compare_series(ours, theirs, states, first_row=1).values() if d.max_abs != 0.0] == []
     # the seeds too: same disturbances, same noise
     assert [str(d) for d in compare_series(ours, theirs, plant, first_row=2).values() if d.max_abs != 0.0] == []
-    assert np.ptp(theirs["environment.F_heave"]) > 0       # the disturbances are on
+    assert np.ptp(theirs["environment.a_heave"]) > 0       # the disturbances are on (read as accelerations)
 
 
 def test_extracted_folder_and_ssd_run_like_the_archive(ssp_dir, tmp_path):
