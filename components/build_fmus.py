@@ -53,6 +53,13 @@ def pid_gain_table(workdir):
     return write_pid_table(Path(workdir) / "pid_gains.json")
 
 
+def reference_pid_gain_table(workdir):
+    """Design and tune the PID on the reference plant; write ``pid_gains_reference.json``; return its path."""
+    from seavis_design.pid_reference_design import write_reference_pid_table
+
+    return write_reference_pid_table(Path(workdir) / "pid_gains_reference.json")
+
+
 def paper_lqr_gain_table(workdir):
     """Design the paper's LQR as written on both design models; write ``paper_lqr_gains.json``; return its path."""
     from seavis_design.paper_lqr_design import write_paper_gain_table
@@ -88,7 +95,7 @@ FMUS = {
     "Sensors": FmuSpec("seavis_sensors_fmu.py"),
     "Servos": FmuSpec("seavis_servos_fmu.py"),
     "LQR": FmuSpec("seavis_lqr_fmu.py", artefacts=(lqr_gain_table, paper_lqr_gain_table)),
-    "PID": FmuSpec("seavis_pid_fmu.py", artefacts=(pid_gain_table,)),
+    "PID": FmuSpec("seavis_pid_fmu.py", artefacts=(pid_gain_table, reference_pid_gain_table)),
 }
 
 

@@ -173,3 +173,53 @@ def test_lqr_cascaded_design_on_the_reference_model_fails_initialisation_naming_
     report = _simulate(fmus["LQR"], 0.1, {"design_model": "reference"})
     assert report["failed"]
     assert any("design_model" in m for m in report["messages"]), report["messages"]
+
+
+# -- the tuning records (what was matched), as shipped ----------------------------------------
+RECORD_KEYS = {"matched", "pid_settling_time_s", "lqr_settling_time_s", "step_m", "band_m", "speed_m_s",
+               "tolerance", "max_abs_pitch_rad", "pitch_within_objective", "structure_limited", "reason"}
+
+
+@pytest.mark.parametrize("member", ["pid_gains.json", "pid_gains_reference.json"])
+def test_each_tuning_record_shows_what_was_matched(fmus, member):
+    record = _table(fmus["PID"], member)["tuning"]
+    assert RECORD_KEYS <= set(record)
+    assert record["tolerance"] == 0.10 and record["speed_m_s"] == 5.0 and record["step_m"] == 0.5
+    pid, lqr = record["pid_settling_time_s"], record["lqr_settling_time_s"]
+    assert record["matched"] == (pid is not None and abs(pid - lqr) <= record["tolerance"] * lqr)
+    assert record["structure_limited"] == (not record["matched"])
+    assert bool(record["reason"]) == (not record["matched"] or not record["pitch_within_objective"])
+    assert record["pitch_within_objective"] == (record["max_abs_pitch_rad"] <= 5.0 * np.pi / 180.0)
+    if member == "pid_gains.json":
+        assert record["band_m"] == 0.05 and set(record["uncapped"]) >= {"scale", "pid_settling_time_s", "matched",
+                                                                        "max_abs_pitch_rad"}
+    else:
+        assert record["band_m"] == 0.10 and record["lqr_limit_cycle_m"] > 0.05  # why not the 5 cm band
+        assert record["reference_gains"]["holds_the_vehicle"] is False
+
+
+def test_the_reference_record_is_reproduced_by_its_own_table(fmus):
+    """The shipped reference table, run again in the tuning experiment, settles as its record says."""
+    from seavis_design import pid_reference_design as prd
+
+    table = _table(fmus["PID"], "pid_gains_reference.json")
+    settling, pitch, _ = prd.tuning_run(PIDController(table))
+    assert settling == pytest.approx(table["tuning"]["pid_settling_time_s"])
+    assert pitch == pytest.approx(table["tuning"]["max_abs_pitch_rad"])
+    lqr_settling, _, _ = prd.tuning_run(prd.paper_lqr())
+    assert lqr_settling == pytest.approx(table["tuning"]["lqr_settling_time_s"])
+
+
+def test_pid_plant_reference_runs_the_reference_table(fmus):
+    from seavis_core.pid import PIDParameters
+
+    table = _table(fmus["PID"], "pid_gains_reference.json")
+    result = _simulate(fmus["PID"], 2.0, dict(CONSTANT, plant="reference"))["result"]
+    t = result["time"]
+    u = np.column_stack([result[o] for o in ("u_port", "u_stbd", "u_tail")])
+    c = PIDController(table, PIDParameters(plant="reference"))
+    expected = [list(c.update(round(tk - 0.02, 9), 0.02, *(CONSTANT[k] for k in ORDER))) for tk in t[1:]]
+    assert u[1:] == pytest.approx(np.array(expected), abs=1e-12)
+    assert np.any(u != 0.0)
+    bad = _simulate(fmus["PID"], 0.1, {"plant": "nonlinear"})
+    assert bad["failed"] and any("plant" in m for m in bad["messages"])

@@ -35,7 +35,7 @@ EXTRA_FILES = {
     "Sensors": set(),
     "Servos": set(),
     "LQR": {"lqr_gains.json", "paper_lqr_gains.json"},
-    "PID": {"pid_gains.json"},
+    "PID": {"pid_gains.json", "pid_gains_reference.json"},
 }
 SCRIPTS = {
     "Environment": "seavis_environment_fmu.py", "ROTV": "seavis_rotv_fmu.py",

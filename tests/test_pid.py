@@ -29,19 +29,56 @@ def _step(c, t, altitude=1.0, z_dot=0.0, phi=0.0, theta=0.0, p=0.0, q=0.0, U=5.0
 
 def test_tuning_follows_the_papers_rule_and_is_reproducible(table, lqr_table):
     tuning = table["tuning"]
-    assert tuning["lqr_settling_time"] == pytest.approx(pdz.step_settling_time(LQRController(lqr_table)))
-    assert pdz.step_settling_time(PIDController(table)) == pytest.approx(tuning["pid_settling_time"])
+    assert tuning["lqr_settling_time_s"] == pytest.approx(pdz.step_settling_time(LQRController(lqr_table)))
+    assert pdz.step_settling_time(PIDController(table)) == pytest.approx(tuning["pid_settling_time_s"])
     assert pdz.SCALE_BRACKET[0] <= table["altitude_scale"] <= pdz.SCALE_BRACKET[1]
-    if tuning["matched"]:
-        assert abs(tuning["pid_settling_time"] - tuning["lqr_settling_time"]) <= pdz.SETTLING_TOLERANCE
-    else:
+    assert (tuning["step_m"], tuning["band_m"], tuning["speed_m_s"], tuning["tolerance"]) == (0.5, 0.05, 5.0, 0.10)
+    miss = abs(tuning["pid_settling_time_s"] - tuning["lqr_settling_time_s"])
+    assert tuning["matched"] == (miss <= 0.10 * tuning["lqr_settling_time_s"])
+    if not tuning["matched"]:
         # Not reachable inside the loop-shaped margins (docs/CONTROLLERS.md): the PID is the slower one,
-        # and the scale kept is the closest of the whole scan.
-        assert tuning["pid_settling_time"] > tuning["lqr_settling_time"]
-    misses = [abs(settling - tuning["lqr_settling_time"]) for _, settling in tuning["scan"]]
-    assert abs(tuning["pid_settling_time"] - tuning["lqr_settling_time"]) == pytest.approx(min(misses), abs=1e-6)
+        # and the scale kept is the closest of the whole scan; the record says why.
+        assert tuning["pid_settling_time_s"] > tuning["lqr_settling_time_s"]
+        assert tuning["structure_limited"] and tuning["reason"]
+    misses = [abs(settling - tuning["lqr_settling_time_s"]) for _, settling, _ in tuning["scan"]]
+    assert miss == pytest.approx(min(misses), abs=1e-6)
     assert len(tuning["scan"]) == pdz.SCAN_POINTS
-    assert tuning["pid_settling_time"] < 3.0  # regression bound
+    assert tuning["pid_settling_time_s"] < 3.0  # regression bound
+    assert tuning["pitch_within_objective"] == (tuning["max_abs_pitch_rad"] <= 5.0 * DEG)
+
+
+def test_the_uncapped_scan_continues_above_the_cap(table):
+    uncapped = table["tuning"]["uncapped"]
+    assert len(uncapped["scan"]) == pdz.UNCAPPED_POINTS
+    assert min(scale for scale, *_ in uncapped["scan"]) > pdz.SCALE_BRACKET[1]
+    assert set(uncapped) >= {"scale", "pid_settling_time_s", "matched", "max_abs_pitch_rad"}
+    best = min([row for row in uncapped["scan"] if row[1] is not None] + [[table["altitude_scale"],
+               table["tuning"]["pid_settling_time_s"]]], key=lambda row: abs(row[1] - table["tuning"]["lqr_settling_time_s"]))
+    assert uncapped["pid_settling_time_s"] == pytest.approx(best[1], abs=1e-6)
+
+
+def test_the_ablation_defaults_are_the_tuned_pid_bit_for_bit(table):
+    tuned = cl.simulate_ledges(PIDController(table))
+    explicit = cl.simulate_ledges(PIDController(table, PIDParameters(demand_limit=True, altitude_scale=0.0)))
+    assert np.array_equal(tuned.altitude, explicit.altitude) and np.array_equal(tuned.command, explicit.command)
+
+
+def test_without_the_demand_limit_the_altitude_demand_is_not_limited(table):
+    limited, free = PIDController(table), PIDController(table, PIDParameters(demand_limit=False))
+    for c in (limited, free):
+        _step(c, 1.0, altitude=0.2)
+    assert abs(free.demand[0]) > abs(limited.demand[0])
+    assert abs(limited.demand[0]) == pytest.approx(limited.limit_schedule.interpolate(5.0)[0][0])
+
+
+def test_a_positive_altitude_scale_replaces_the_tuned_one(table):
+    tuned = PIDController(table)
+    doubled = PIDController(table, PIDParameters(altitude_scale=2.0 * table["altitude_scale"], demand_limit=False))
+    plain = PIDController(table, PIDParameters(demand_limit=False))
+    for c in (tuned, doubled, plain):
+        _step(c, 1.0, altitude=0.99)  # small error: inside the demand limit
+    assert doubled.demand[0] == pytest.approx(2.0 * plain.demand[0])
+    assert tuned.demand[0] == plain.demand[0]
 
 
 def test_allocation_roll_antisymmetric_pitch_mostly_tail():

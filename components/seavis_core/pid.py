@@ -27,13 +27,24 @@ Hall-sensor inputs ``delta_*_meas`` (``flap_angle_source``,
 
 Gains, T and v_max are tabulated on a speed grid and interpolated linearly in
 U, exactly like the LQR (:class:`seavis_core.lqr.GainSchedule`).
+
+Two tables, chosen by ``plant``: ``"physical"`` (the above, designed and tuned on the
+nonlinear model) and ``"reference"`` (the reference's own structure on its linear model:
+allocation T of the reference, errors in m and degrees folded into the gains, no
+flap-angle loop, k_f = 0, and no demand limit; :mod:`seavis_design.pid_reference_design`).
+Ablations: ``demand_limit = false`` drops the ±v_max limit; ``altitude_scale > 0``
+replaces the tuned altitude scale (the altitude row's P, I, D scale by its ratio to the
+table's ``altitude_scale``).
 """
 
 import json
 import os
+from dataclasses import dataclass
 
+from .errors import ParameterError
 from .flap_angles import FlapFeedbackController
 from .lqr import ControllerParameters, GainSchedule, check_speed_range
+from .parameters import param
 
 #: Identifier of the table format written by :mod:`seavis_design.pid_design`.
 TABLE_FORMAT = "seavis-pid-gains/2"
@@ -41,13 +52,38 @@ TABLE_FORMAT = "seavis-pid-gains/2"
 TABLE_FILE = "pid_gains.json"
 
 
+#: The table for each value of the ``plant`` parameter (both in the PID FMU's resources).
+TABLE_FILES = {"physical": TABLE_FILE, "reference": "pid_gains_reference.json"}
+
+
+@dataclass
 class PIDParameters(ControllerParameters):
-    """Run-time parameters of the scheduled PID (SI units): the LQR's, see :class:`ControllerParameters`."""
+    """Run-time parameters of the scheduled PID (SI units); see :class:`ControllerParameters`.
+
+    ``demand_limit`` and ``altitude_scale`` change the tuned design, for ablation studies
+    (docs/CONTROLLERS.md); their defaults run the table as tuned.
+    """
+
+    plant: str = param("physical", None, "whose gain table runs: 'physical' (tuned on the nonlinear model, "
+                                         "pid_gains.json) or 'reference' (tuned on the reference's linear "
+                                         "model, the reference's structure, pid_gains_reference.json)")
+    demand_limit: bool = param(True, None, "limit the altitude channel's demand to the table's +-v_max(U) "
+                                           "(false: no limit)")
+    altitude_scale: float = param(0.0, "1", "> 0: this altitude scale factor replaces the tuned one (the "
+                                            "altitude channel's P, I, D scale with it); <= 0: the table's")
+
+    def validate(self):
+        """Raise :class:`~seavis_core.errors.ParameterError` naming the first bad value."""
+        super().validate()
+        if self.plant not in TABLE_FILES:
+            raise ParameterError("plant", f"must be one of {', '.join(map(repr, TABLE_FILES))}, got {self.plant!r}")
+        return self
 
 
 def pid_controller(resources, params=None):
-    """The PID core with its table read from the folder ``resources`` (a PID FMU's resources)."""
-    return PIDController(load_pid_table(os.path.join(resources, TABLE_FILE)), params)
+    """The PID core for ``params.plant``, its table read from the folder ``resources`` (a PID FMU's resources)."""
+    params = (params or PIDParameters()).validate()
+    return PIDController(load_pid_table(os.path.join(resources, TABLE_FILES[params.plant])), params)
 
 
 def load_pid_table(path):
@@ -90,10 +126,17 @@ class PIDController(FlapFeedbackController):
         self._use_flap_angle_source(self.params.flap_angle_source)
         # One 3×6 matrix per speed: [T | (P, I, D) of the channel in that row], one interpolation;
         # the altitude demand limit rides in a 1×1 schedule.
-        matrices = [[list(T[i]) + [P[i], I[i], D[i]] for i in range(3)]
+        # altitude_scale > 0 replaces the tuned scale: the altitude row's P, I, D by the ratio (else as tabled).
+        ratio = (self.params.altitude_scale / float(table["altitude_scale"]) if self.params.altitude_scale > 0.0
+                 else None)
+        matrices = [[list(T[i]) + ([P[i], I[i], D[i]] if ratio is None or i else
+                                   [ratio * P[i], ratio * I[i], ratio * D[i]]) for i in range(3)]
                     for T, P, I, D in zip(table["T"], table["P"], table["I"], table["D"])]
         self.schedule = GainSchedule(table["speeds"], matrices)
-        self.limit_schedule = GainSchedule(table["speeds"], [[[v]] for v in table["demand_limit"]])
+        # A table without "demand_limit" (the reference's structure) has no limit; demand_limit = false drops it.
+        limits = table.get("demand_limit") or [0.0] * len(table["speeds"])
+        self.limit_schedule = GainSchedule(table["speeds"], [[[v]] for v in limits])
+        self._limited = self.params.demand_limit and "demand_limit" in table
         if self.schedule.rows != 3 or self.schedule.columns != 6:
             raise ValueError("pid table: T must be 3x3 and P, I, D 3 long")
         check_speed_range(self.params, self.schedule)
@@ -130,10 +173,11 @@ class PIDController(FlapFeedbackController):
             demand[i] = -(row[3] * e + row[4] * integrals[i] + row[5] * rates[i])
             integrals[i] += e * dt
             last[i] = e
-        if demand[0] > v_max:
-            demand[0] = v_max
-        elif demand[0] < -v_max:
-            demand[0] = -v_max
+        if self._limited:
+            if demand[0] > v_max:
+                demand[0] = v_max
+            elif demand[0] < -v_max:
+                demand[0] = -v_max
         limit = P.flap_limit
         k_f = self.flap_loop_gain
         v0, v1, v2 = demand

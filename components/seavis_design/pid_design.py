@@ -35,10 +35,11 @@ Tuning (the paper's rule). One scale factor s on the altitude channel (P, I
 together, all speeds) is chosen from a scan of :data:`SCALE_BRACKET` so that
 the 5 cm settling time of a 0.5 m altitude-reference step at 5 m/s on flat
 terrain (:mod:`seavis_design.closed_loop`, servo model, σ = 0 sensors) matches the
-LQR's within :data:`SETTLING_TOLERANCE`. The bracket's upper end 1 keeps the
+LQR's within :data:`TOLERANCE` (10 %, relative). The bracket's upper end 1 keeps the
 loop-shaped margins; if the LQR's settling time cannot be reached inside it,
 the closest scale of the scan is kept and the tuning record says so (with the
-whole scan).
+whole scan, the pitch objective |θ| ≤ 5° and the same scan continued above the
+cap, ``"uncapped"``). The reference plant's PID: :mod:`seavis_design.pid_reference_design`.
 """
 
 import json
@@ -63,6 +64,8 @@ FLAP_LOOP_GAIN = 8.0
 ALTITUDE_FLAP_SHARE = 10.0 * DEG
 #: Largest steady pitch the altitude channel alone may cause [rad] (the LQR's pitch-reference limit).
 PITCH_LIMIT = lqr_design.PITCH_REFERENCE_LIMIT
+#: The paper's attitude objective: rotations within ±5° [rad] (recorded by the tuning, not imposed).
+PITCH_OBJECTIVE = 5.0 * DEG
 #: Loop-shaping requirements of every channel: phase margin [deg], gain margin [dB].
 PHASE_MARGIN = 50.0
 GAIN_MARGIN = 6.0
@@ -74,12 +77,14 @@ TUNING_STEP = 0.5
 STEP_TIME = 5.0
 SETTLING_BAND = 0.05
 TUNING_DURATION = 30.0
-#: Settling times of PID and LQR must agree within this [s].
-SETTLING_TOLERANCE = 0.25
+#: The paper's rule: the PID's settling time within this fraction of the LQR's.
+TOLERANCE = 0.10
 #: Range of the altitude scale factor scanned by :func:`tune`.
 SCALE_BRACKET = (0.25, 1.0)
 #: Scales tried by :func:`tune`, geometrically spaced over the bracket.
 SCAN_POINTS = 25
+#: Scales tried above the bracket for the ``"uncapped"`` record (same spacing: up to 1.0·4^(12/24) = 2).
+UNCAPPED_POINTS = 12
 
 
 def allocation(U, params=None):
@@ -102,7 +107,7 @@ def _boosted_model(U, params=None):
     return Phi - Gamma @ (FLAP_LOOP_GAIN * C_delta), Gamma * (1.0 + FLAP_LOOP_GAIN)
 
 
-def _response(A, B, C, omega, sample_time=SAMPLE_TIME):
+def frequency_response(A, B, C, omega, sample_time=SAMPLE_TIME):
     """Frequency response C (zI − A)⁻¹ B of a single-input system at ``omega`` (rows: outputs)."""
     n = A.shape[0]
     out = np.empty((C.shape[0], len(omega)), dtype=complex)
@@ -153,7 +158,7 @@ def design_point(U, params=None):
     for name, column, angle in (("roll", 1, 2), ("pitch", 2, 4)):
         C = np.zeros((2, 12))
         C[0, angle] = C[1, angle + 1] = 1.0
-        H = _response(Phi, Gamma @ T[:, column], C, omega)
+        H = frequency_response(Phi, Gamma @ T[:, column], C, omega)
         channels[name] = loop_shape_pd(H[0], H[1], omega)
     K = np.zeros((3, 12))
     K[1, 2], K[1, 3] = channels["roll"]["P"], channels["roll"]["D"]
@@ -204,12 +209,22 @@ def pid_table(scale, speeds=DEFAULT_SPEEDS, points=None, params=None):
     }
 
 
-def step_settling_time(controller):
-    """5 cm settling time [s] of the tuning experiment (0.5 m reference step at 5 m/s, flat seabed)."""
+def tuning_run(controller):
+    """The tuning experiment (0.5 m reference step at 5 m/s, flat seabed): ``(5 cm settling time [s], max |θ| [rad])``."""
     result = closed_loop.simulate(controller, TUNING_DURATION, speed=closed_loop.ramp_speed(TUNING_SPEED),
                                   altitude_ref=closed_loop.step_reference(1.0, STEP_TIME, TUNING_STEP),
                                   sensors=closed_loop.exact_sensors())
-    return closed_loop.settling_time(result.time, result.altitude_error, 0.0, SETTLING_BAND, STEP_TIME)
+    return (closed_loop.settling_time(result.time, result.altitude_error, 0.0, SETTLING_BAND, STEP_TIME),
+            float(np.max(np.abs(result.theta))))
+
+
+def step_settling_time(controller):
+    """5 cm settling time [s] of the tuning experiment (see :func:`tuning_run`)."""
+    return tuning_run(controller)[0]
+
+
+def _finite(value):
+    return value if math.isfinite(value) else None
 
 
 def tune(speeds=DEFAULT_SPEEDS, params=None, scan_points=SCAN_POINTS, lqr_table=None):
@@ -217,30 +232,64 @@ def tune(speeds=DEFAULT_SPEEDS, params=None, scan_points=SCAN_POINTS, lqr_table=
 
     A scan, not a bisection: the settling time is not monotonic in the scale
     (past ~0.6 the step overshoots the 5 cm band and settles later), so a
-    bisection can stop on the wrong side of the best scale.
+    bisection can stop on the wrong side of the best scale. The same scan is
+    continued above the bracket's upper end (``"uncapped"``: the loop-shaped
+    margins no longer hold there) to show what removing that bound would give.
 
     Returns
     -------
     dict
-        The PID table, with ``"tuning"`` recording both settling times [s] and whether they match.
+        The PID table, with ``"tuning"``: both settling times [s], the rule's relative tolerance,
+        whether they match, the pitch objective, and the uncapped scan.
     """
     lqr_table = lqr_table or gain_table(speeds, params=params)
-    target = step_settling_time(LQRController(lqr_table))
+    target, lqr_pitch = tuning_run(LQRController(lqr_table))
     points = [design_point(float(U), params) for U in speeds]
     lo, hi = SCALE_BRACKET
     scan = []
     for k in range(scan_points):
         scale = lo * (hi / lo) ** (k / (scan_points - 1))  # geometric grid, both ends included
         table = pid_table(scale, speeds, points, params)
-        scan.append((abs(step_settling_time(PIDController(table)) - target), scale, table))
-    miss, scale, table = min(scan, key=lambda entry: entry[:2])  # closest; the gentler scale on a tie
-    achieved = step_settling_time(PIDController(table))
-    table["tuning"] = {"experiment": f"{TUNING_STEP} m altitude-reference step at t = {STEP_TIME} s, "
-                                     f"{TUNING_SPEED} m/s, flat seabed, {SETTLING_BAND} m band",
-                       "lqr_settling_time": target, "pid_settling_time": achieved,
-                       "tolerance": SETTLING_TOLERANCE, "bracket": list(SCALE_BRACKET),
-                       "scan": [[round(sc, 6), round(m + target, 6)] for m, sc, _ in scan],
-                       "matched": bool(miss <= SETTLING_TOLERANCE)}
+        settling, pitch = tuning_run(PIDController(table))
+        scan.append((abs(settling - target), scale, table, settling, pitch))
+    miss, scale, table, achieved, pitch = min(scan, key=lambda entry: entry[:2])  # closest; gentler on a tie
+    matched = bool(math.isfinite(achieved) and miss <= TOLERANCE * target)
+    ratio = (hi / lo) ** (1.0 / (scan_points - 1))
+    uncapped = []
+    for k in range(1, UNCAPPED_POINTS + 1):
+        up = hi * ratio ** k
+        settling, up_pitch = tuning_run(PIDController(pid_table(up, speeds, points, params)))
+        uncapped.append((abs(settling - target), up, settling, up_pitch))
+    u_miss, u_scale, u_settling, u_pitch = min(uncapped + [(miss, scale, achieved, pitch)], key=lambda e: e[:2])
+    reason = ""
+    if not matched:
+        faster = [st for _, _, st, _ in uncapped if math.isfinite(st)]
+        reason = (f"no altitude scale in {lo:g}..{hi:g} (the cap keeps the loop-shaped 50 deg / 6 dB margins) "
+                  f"matches: the closest, {scale:.3g}, settles in {achieved:.2f} s against the LQR's "
+                  f"{target:.2f} s; above the cap (to {uncapped[-1][1]:.3g}) the altitude demand limit makes "
+                  f"the step overshoot the band and settle later"
+                  + (f" ({min(faster):.2f} s at best)" if faster else "")
+                  + "; the demand limit and the flap-angle loop (the structure) set the pace")
+    table["tuning"] = {
+        "rule": "PID settling time within tolerance (relative) of the LQR's, same plant, same experiment",
+        "plant": "physical", "lqr": "cascaded servo-aware LQR (design cascaded)",
+        "experiment": f"{TUNING_STEP} m altitude-reference step at t = {STEP_TIME} s, {TUNING_SPEED} m/s, "
+                      f"flat seabed, {SETTLING_BAND} m band, servo model, exact sensors",
+        "speed_m_s": TUNING_SPEED, "step_m": TUNING_STEP, "band_m": SETTLING_BAND, "tolerance": TOLERANCE,
+        "lqr_settling_time_s": target, "pid_settling_time_s": _finite(achieved), "matched": matched,
+        "altitude_scale": scale, "bracket": list(SCALE_BRACKET),
+        "max_abs_pitch_rad": pitch, "pitch_objective_rad": PITCH_OBJECTIVE,
+        "pitch_within_objective": bool(pitch <= PITCH_OBJECTIVE), "lqr_max_abs_pitch_rad": lqr_pitch,
+        "structure_limited": not matched, "reason": reason,
+        "scan": [[round(sc, 6), round(st, 6) if math.isfinite(st) else None, round(pi, 6)]
+                 for _, sc, _, st, pi in scan],
+        "scan_columns": ["altitude_scale", "pid_settling_time_s", "max_abs_pitch_rad"],
+        "uncapped": {"scale": u_scale, "pid_settling_time_s": _finite(u_settling),
+                     "matched": bool(math.isfinite(u_settling) and u_miss <= TOLERANCE * target),
+                     "max_abs_pitch_rad": u_pitch, "pitch_within_objective": bool(u_pitch <= PITCH_OBJECTIVE),
+                     "scan": [[round(sc, 6), round(st, 6) if math.isfinite(st) else None, round(pi, 6)]
+                              for _, sc, st, pi in uncapped]},
+    }
     return table
 
 

@@ -11,12 +11,15 @@ from seavis_core.pid import PIDParameters, pid_controller
 
 
 class PID(ControllerSlave):
-    """Scheduled PID baseline; gains and allocation from the build-time table ``resources/pid_gains.json``."""
+    """Scheduled PID baseline; gains and allocation from the build-time tables ``resources/pid_gains.json``
+    (plant 'physical') and ``resources/pid_gains_reference.json`` (plant 'reference')."""
 
     description = ("SeaVis gain-scheduled PID baseline (paper Sec. V): altitude, roll and pitch PID with "
                    "integrator reset on error sign change, flap allocation from the model's control "
                    "effectiveness, flap-angle loop (flap angles from its own servo model or the Hall sensors, "
-                   "flap_angle_source), gains interpolated in U; 50 Hz")
+                   "flap_angle_source), gains interpolated in U; 50 Hz. plant = 'reference': the reference's "
+                   "structure and allocation, gains designed and tuned on the reference's linear model "
+                   "(pid_gains_reference.json); demand_limit, altitude_scale: ablations")
     parameters_class = PIDParameters
     make_controller = staticmethod(pid_controller)
     inputs, outputs = CONTROLLER_INPUTS, CONTROLLER_OUTPUTS
