@@ -213,7 +213,10 @@ def cmd_describe(args):
 def cmd_sweep(args):
     from .campaign import (CAMPAIGN_FILE, CASES_FILE, RUNS_DIR, TABLE_CSV, TABLE_PARQUET, Campaign, default_out_dir,
                            label_systems, parse_options, run_campaign)
+    from .line_table import cut_torn_tail
     from .results_folder import ResultsFolder, safe_name
+    from .scheduler_check import check_scheduler
+    from .termination import TerminateAsInterrupt
 
     grid, fixed, seed_params = parse_options(args.grid, args.param, args.seed_param)
     if args.workers < 0:
@@ -229,14 +232,19 @@ def cmd_sweep(args):
         members = (CASES_FILE, CAMPAIGN_FILE, TABLE_PARQUET, TABLE_CSV, RUNS_DIR, "report.html")
         folder = stack.enter_context(ResultsFolder(out, members, "--out" if args.out else "results folder",
                                                    overwrite=True, clean=False))
-        result = run_campaign(campaign, folder.path, workers=args.workers, scheduler=args.scheduler,
-                              keep_results=args.keep_results, resume=args.resume,
-                              progress=False if args.quiet else None)
+        if args.scheduler:  # not a Dask scheduler, silent or talking something else: one line, in seconds
+            check_scheduler(args.scheduler)
+        if args.resume:  # a row cut short by a kill must not swallow the next one appended
+            cut_torn_tail(folder.path / CASES_FILE)
+        with TerminateAsInterrupt() as termination:  # SIGTERM ends the campaign as Ctrl-C does
+            result = run_campaign(campaign, folder.path, workers=args.workers, scheduler=args.scheduler,
+                                  keep_results=args.keep_results, resume=args.resume,
+                                  progress=False if args.quiet else None)
     info = result.info
     if result.interrupted:
-        print(f"campaign interrupted: {info['cases_done']} of {info['cases']} cases done in {out}/; "
-              f"continue with --resume", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        print(f"campaign {'terminated (SIGTERM)' if termination.terminated else 'interrupted'}: "
+              f"{info['cases_done']} of {info['cases']} cases done in {out}/; continue with --resume", file=sys.stderr)
+        return EXIT_TERMINATED if termination.terminated else EXIT_INTERRUPTED
     if not args.quiet:
         rate = info["timing"]["runs_per_minute"]
         print(f"campaign: {info['cases']} cases ({result.ran} run, {result.skipped} resumed), "
@@ -313,7 +321,12 @@ def _main(argv):
     except MasterError as error:
         print(str(error), file=sys.stderr)
         return EXIT_RUN_FAILED
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as interruption:
+        from .termination import Terminated
+
+        if isinstance(interruption, Terminated):
+            print("terminated (SIGTERM)", file=sys.stderr)
+            return EXIT_TERMINATED
         print("interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
 
