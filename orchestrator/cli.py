@@ -215,7 +215,8 @@ def cmd_sweep(args):
                            label_systems, parse_options, run_campaign)
     from .line_table import cut_torn_tail
     from .results_folder import ResultsFolder, safe_name
-    from .scheduler_check import check_scheduler
+    from .campaign import engine as campaign_engine
+    from .scheduler_check import ANSWER_TIMEOUT_S, check_scheduler
     from .termination import TerminateAsInterrupt
 
     grid, fixed, seed_params = parse_options(args.grid, args.param, args.seed_param)
@@ -233,7 +234,7 @@ def cmd_sweep(args):
         folder = stack.enter_context(ResultsFolder(out, members, "--out" if args.out else "results folder",
                                                    overwrite=True, clean=False))
         if args.scheduler:  # not a Dask scheduler, silent or talking something else: one line, in seconds
-            check_scheduler(args.scheduler)
+            check_scheduler(args.scheduler, timeout=min(ANSWER_TIMEOUT_S, campaign_engine.CONNECT_TIMEOUT))
         if args.resume:  # a row cut short by a kill must not swallow the next one appended
             cut_torn_tail(folder.path / CASES_FILE)
         with TerminateAsInterrupt() as termination:  # SIGTERM ends the campaign as Ctrl-C does

@@ -60,10 +60,13 @@ def check_scheduler(address, option="--scheduler", timeout=ANSWER_TIMEOUT_S):
     hint = ("start `dask scheduler` there and give its address, e.g. tcp://host:8786, or drop --scheduler to use "
             "local workers")
     if worker.is_alive() or isinstance(answer.get("error"), (TimeoutError,)):
-        raise InputError([Problem(option, address, f"no Dask scheduler answered within {timeout:g} s", hint)])
+        raise InputError([Problem(option, address, f"cannot connect: no Dask scheduler answered within "
+                                  f"{timeout:g} s", hint)])
     if "error" in answer:
         error = answer["error"]
         text = " ".join(str(error).split())[:160] or type(error).__name__
+        if isinstance(error, OSError):  # refused, unreachable, no such host
+            raise InputError([Problem(option, address, f"cannot connect ({text})", hint)])
         raise InputError([Problem(option, address, f"did not answer as a Dask scheduler ({type(error).__name__}: "
                                   f"{text})", hint)])
     identity = answer.get("identity")
