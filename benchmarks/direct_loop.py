@@ -142,7 +142,7 @@ class DirectLedges:
         n_ctl = self.controller_steps
         # Initialisation in SSD order, each seeing the outputs of those before it (docs/MASTER.md).
         env = c.environment.EnvironmentModel(self._env_params)
-        U, seabed, aref, Fh, Mr, Mp = env.outputs(0.0, 0.0)  # vehicle.x is still its buffer's 0.0
+        U, seabed, aref, Fh, Mr, Mp, ah, ar, ap = env.outputs(0.0, 0.0)  # vehicle.x is still its buffer's 0.0
         substeps, x0, z0 = self._veh_init
         vehicle = c.vehicle.VehicleModel(self._veh_params, substeps=substeps, x0=x0, depth0=z0)
         dport = dstbd = dtail = 0.0  # the servos are not initialised yet
@@ -166,7 +166,7 @@ class DirectLedges:
         rows = [] if record else None
 
         def row(time):
-            return (time, U, seabed, aref, Fh, Mr, Mp, x, z, z_dot, w, phi, theta, p, q, a_z,
+            return (time, U, seabed, aref, Fh, Mr, Mp, ah, ar, ap, x, z, z_dot, w, phi, theta, p, q, a_z,
                     m_alt, m_depth, m_zdot, m_phi, m_theta, m_p, m_q, m_az, m_dport, m_dstbd, m_dtail,
                     u_port, u_stbd, u_tail, dport, dstbd, dtail, pwm_port, pwm_stbd, pwm_tail)
 
@@ -197,7 +197,7 @@ class DirectLedges:
             commands[2] = u_tail
             bank_step(dt, t)
             # ... then the new values are what tick k + 1 sees.
-            U, seabed, aref, Fh, Mr, Mp = e_new
+            U, seabed, aref, Fh, Mr, Mp, ah, ar, ap = e_new
             x, z, w, phi, p, theta, q = v_state
             z_dot, a_z = v_out
             (m_alt, m_depth, m_zdot, m_phi, m_theta, m_p, m_q, m_az, m_dport, m_dstbd, m_dtail) = s_new
@@ -212,7 +212,8 @@ class DirectLedges:
 
 #: Column order of :meth:`DirectLedges.run` rows (the master's: every Real output, in SSD and FMU order).
 COLUMNS = ("time", "environment.U", "environment.seabed_depth", "environment.altitude_ref", "environment.F_heave",
-           "environment.M_roll", "environment.M_pitch", "vehicle.x", "vehicle.z", "vehicle.z_dot", "vehicle.w",
+           "environment.M_roll", "environment.M_pitch", "environment.a_heave", "environment.alpha_roll",
+           "environment.alpha_pitch", "vehicle.x", "vehicle.z", "vehicle.z_dot", "vehicle.w",
            "vehicle.phi", "vehicle.theta", "vehicle.p", "vehicle.q", "vehicle.a_z", "sensors.altitude_meas",
            "sensors.depth_meas", "sensors.z_dot_meas", "sensors.phi_meas", "sensors.theta_meas", "sensors.p_meas",
            "sensors.q_meas", "sensors.a_z_meas", "sensors.delta_port_meas", "sensors.delta_stbd_meas",
