@@ -228,6 +228,8 @@ def controller_parameters(controller, vehicle):
     if controller == "LQR":
         return {"design": "paper" if reference else "cascaded", "design_model": "reference" if reference
                 else "physical"}
+    if controller == "PID":
+        return {"plant": "reference" if reference else "physical"}
     return {}
 
 
@@ -331,6 +333,7 @@ def add_paper_scenarios(vehicle, prefix):
 
 
 add_paper_scenarios(PHYSICAL_VEHICLE, "")
+add_paper_scenarios(REFERENCE_VEHICLE, PAPER_PREFIX)
 
 
 def build_system(name, fmu_dir="fmus") -> System:
