@@ -100,8 +100,9 @@ def test_cut_torn_tail(tmp_path):
 def test_sigterm_ends_a_campaign_like_ctrl_c(test_fmus, tmp_path):
     slow = lag_ssp(test_fmus["Lag"], tmp_path / "slow.ssp", name="slow", stop=3000.0)
     out = tmp_path / "out"
-    child = subprocess.Popen(cli_command("sweep", slow, "--grid", "first.tau=" + ",".join(f"0.{k}" for k in range(1, 9)),
-                                         "--workers", "1", "--out", out, "--quiet"),
+    taus = ",".join(f"0.{k}" for k in range(1, 9))
+    child = subprocess.Popen(cli_command("sweep", slow, "--grid", f"first.tau={taus}", "--workers", "1", "--out", out,
+                                         "--quiet"),
                              cwd=tmp_path, env=cli_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         while True:  # until the campaign is under way: a case recorded, more to come

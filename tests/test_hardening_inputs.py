@@ -242,8 +242,9 @@ def test_compare_never_writes_over_a_compared_folders_report(two_runs, tmp_path)
 @pytest.mark.parametrize("where", ["proc", "folder", "under_file"])
 def test_export_to_a_place_that_cannot_be_written_is_exit_2(test_fmus, tmp_path, where):
     user = tmp_path / "user_system.py"
+    lag = str(test_fmus["Lag"])
     user.write_text("from orchestrator.builder import SystemBuilder\n\n\ndef system():\n"
-                    f"    return SystemBuilder('mine', stop_time=1.0, base_step=0.01).add('a', {str(test_fmus['Lag'])!r})\n")
+                    f"    return SystemBuilder('mine', stop_time=1.0, base_step=0.01).add('a', {lag!r})\n")
     (tmp_path / "afile").write_text("x")
     (tmp_path / "folder.ssp").mkdir()
     out = {"proc": "/proc/self/x.ssp", "folder": tmp_path / "folder.ssp", "under_file": tmp_path / "afile" / "x.ssp"}
