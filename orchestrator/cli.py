@@ -213,10 +213,7 @@ def cmd_describe(args):
 def cmd_sweep(args):
     from .campaign import (CAMPAIGN_FILE, CASES_FILE, RUNS_DIR, TABLE_CSV, TABLE_PARQUET, Campaign, default_out_dir,
                            label_systems, parse_options, run_campaign)
-    from .line_table import cut_torn_tail
-    from .results_folder import ResultsFolder, safe_name
-    from .campaign import engine as campaign_engine
-    from .scheduler_check import ANSWER_TIMEOUT_S, check_scheduler
+    from .results_folder import ResultsFolder
     from .termination import TerminateAsInterrupt
 
     grid, fixed, seed_params = parse_options(args.grid, args.param, args.seed_param)
@@ -226,17 +223,11 @@ def cmd_sweep(args):
         systems = [stack.enter_context(loaded_system(path, args.fmu_dir)) for path in args.systems]
         campaign = Campaign(label_systems(systems, args.systems), grid, fixed, args.seeds, args.base_seed,
                             seed_params, args.stop_time)
-        # The default folder is made from the systems' names, which come from files: one safe component.
-        default = Path("reports") / safe_name(str(default_out_dir(campaign).relative_to("reports")))
-        out = Path(args.out) if args.out else default
+        out = Path(args.out) if args.out else default_out_dir(campaign)
         # One campaign at a time per folder; the campaign manages (and resumes from) its own files.
         members = (CASES_FILE, CAMPAIGN_FILE, TABLE_PARQUET, TABLE_CSV, RUNS_DIR, "report.html")
         folder = stack.enter_context(ResultsFolder(out, members, "--out" if args.out else "results folder",
                                                    overwrite=True, clean=False))
-        if args.scheduler:  # not a Dask scheduler, silent or talking something else: one line, in seconds
-            check_scheduler(args.scheduler, timeout=min(ANSWER_TIMEOUT_S, campaign_engine.CONNECT_TIMEOUT))
-        if args.resume:  # a row cut short by a kill must not swallow the next one appended
-            cut_torn_tail(folder.path / CASES_FILE)
         with TerminateAsInterrupt() as termination:  # SIGTERM ends the campaign as Ctrl-C does
             result = run_campaign(campaign, folder.path, workers=args.workers, scheduler=args.scheduler,
                                   keep_results=args.keep_results, resume=args.resume,

@@ -369,6 +369,8 @@ def label_systems(systems, paths=None):
 
 
 def default_out_dir(campaign):
-    """``reports/<system labels>_sweep``: where a campaign goes without ``--out``."""
+    """``reports/<system labels>_sweep`` (made one safe path component): where a campaign goes without ``--out``."""
+    from ..results_folder import safe_name
+
     names = "_".join(dict.fromkeys(entry.label for entry in campaign.systems))
-    return Path("reports") / f"{names}_sweep"
+    return Path("reports") / safe_name(f"{names}_sweep")  # the labels come from files: one safe component

@@ -61,6 +61,10 @@ def connect(workers=DEFAULT_WORKERS, scheduler=None):
 
         return client, {"kind": "local", "address": cluster.scheduler_address, "workers": workers,
                         "threads_per_worker": 1}, close
+    from ..scheduler_check import ANSWER_TIMEOUT_S, check_scheduler
+
+    # Not a Dask scheduler (silent, or talking something else): one line within seconds, before Dask waits.
+    check_scheduler(scheduler, timeout=min(ANSWER_TIMEOUT_S, CONNECT_TIMEOUT))
     try:
         client = Client(scheduler, timeout=CONNECT_TIMEOUT)
     except (OSError, TimeoutError, ValueError, TypeError) as error:
@@ -347,7 +351,8 @@ def run_campaign(campaign, out_dir, workers=DEFAULT_WORKERS, scheduler=None, cli
 
 def finish_info(info, previous, frame, interrupted, complete, cluster, ran, skipped, timing, keep_results):
     """Complete ``campaign.json`` (``info``, in place) with how this invocation ended and its history."""
-    counts = {status: int((frame["status"] == status).sum()) for status in (COMPLETED, FAILED, LOST)}
+    statuses = frame["status"] if "status" in frame else ()  # no case recorded yet: an empty table
+    counts = {status: int(sum(value == status for value in statuses)) for status in (COMPLETED, FAILED, LOST)}
     info.update({
         "status": "interrupted" if interrupted else ("done" if complete else "incomplete"),
         "finished": now(), "cluster": cluster, "cases_run": ran, "cases_skipped": skipped,

@@ -14,6 +14,8 @@ import math
 import os
 from pathlib import Path
 
+from ..line_table import cut_torn_tail
+
 CASES_FILE = "cases.jsonl"
 CAMPAIGN_FILE = "campaign.json"
 TABLE_PARQUET = "metrics.parquet"
@@ -69,6 +71,8 @@ class CaseLog:
     def __init__(self, path, fresh):
         self.path = Path(path)
         self.rows = {}
+        if not fresh:  # a row cut short by a kill must not swallow the next one appended
+            cut_torn_tail(self.path)
         self._file = open(self.path, "w" if fresh else "a", encoding="utf-8")
 
     @staticmethod
