@@ -257,31 +257,38 @@ def _add_export_parser(sub):
         description="Write a system built in Python as an SSP 1.0 archive (SSD, .ssv parameter sets, FMUs)\n"
                     "in the form libcosim, FMPy and our master read.",
         epilog="NAME is either\n"
-               "  a scenario of orchestrator/scenarios.py (ledges, ledges_pid, ...), or\n"
+               "  a system an installed application registers by name (see docs/INTEROP.md), or\n"
                "  FILE.py[:FUNCTION]  a Python file whose FUNCTION (default: system) returns an\n"
-               "                      orchestrator.system.System, an orchestrator.scenarios.SystemBuilder\n"
-               "                      (built here) or an orchestrator.scenarios.Scenario (the ICD system);\n"
+               "                      orchestrator.system.System, an orchestrator.builder.SystemBuilder\n"
+               "                      (built here) or an object an installed application turns into one;\n"
                "                      it is called as FUNCTION(fmu_dir=Path(--fmus)) if it has an fmu_dir\n"
                "                      parameter, else as FUNCTION().\n"
                "The system is checked first (FMUs, connectors, units, step sizes, algebraic loops); every\n"
                "problem is reported and nothing is written (exit 2).\n\n"
                "example:\n"
-               "  python -m orchestrator export ledges --out /tmp/ledges.ssp\n"
-               "  python -m orchestrator export my_system.py:make --out my_system.ssp --sources my_system/")
-    export.add_argument("name", metavar="NAME", help="a scenario name or FILE.py[:FUNCTION] (see below)")
+               "  python -m orchestrator export my_system.py:make --out my_system.ssp --sources my_system/\n"
+               "  python -m orchestrator export my_system.py:make --out my_system_omsim.ssp --dialect omsimulator")
+    export.add_argument("name", metavar="NAME", help="a registered system name or FILE.py[:FUNCTION] (see below)")
     export.add_argument("--out", required=True, metavar="FILE.ssp", help="the archive to write")
     export.add_argument("--fmus", default="fmus", help="folder with the built FMUs (default: fmus)")
     export.add_argument("--sources", metavar="DIR",
                         help="also write the human-readable SystemStructure.ssd and resources/*.ssv into DIR")
+    export.add_argument("--dialect", choices=("omsimulator",),
+                        help="write the archive in the form another tool imports: omsimulator = OpenModelica's "
+                             "OMSimulator and OMEdit (every component at the base step; docs/INTEROP.md section 3)")
 
 
 def cmd_export(args):
     from .export import export_system, load_system_description
 
     system = load_system_description(args.name, args.fmus)
-    path = export_system(system, args.out, sources=args.sources)
+    path = export_system(system, args.out, sources=args.sources, dialect=args.dialect)
     print(f"wrote {path} (system '{system.name}': {len(system.components)} components, "
           f"{len(system.connections)} connections)")
+    slower = [c.name for c in system.components if c.step_size is not None]
+    if args.dialect == "omsimulator" and slower:
+        print(f"  for OMSimulator every component steps at the base step {system.base_step!r} s, "
+              f"also {', '.join(slower)}")
     return EXIT_OK
 
 

@@ -95,8 +95,17 @@ def load_system_description(name, fmu_dir="fmus", applications=None):
     return result
 
 
-def export_system(system, out, sources=None):
+#: Forms of the archive other tools import: ``omsimulator`` = OpenModelica's OMSimulator and OMEdit.
+DIALECTS = ("omsimulator",)
+
+
+def export_system(system, out, sources=None, dialect=None):
     """Check ``system`` and write it as the ``.ssp`` archive ``out`` (and the sources folder ``sources``).
+
+    ``dialect="omsimulator"`` writes the archive in the form OpenModelica's
+    OMSimulator imports (:mod:`orchestrator.ssp.omsimulator`: every component
+    at the base step, Strings equal to the FMU defaults left out, other
+    String values refused as problems); ``sources`` stay in our own form.
 
     Returns the archive path. Every problem (missing FMUs, bad connections,
     units, step sizes, algebraic loops) is raised as one :class:`InputError`
@@ -107,6 +116,7 @@ def export_system(system, out, sources=None):
     """
     from .results_folder import is_pseudo_path
     from .ssp import check_system, unit_definitions_from_fmus, write_sources, write_ssp
+    from .ssp.omsimulator import omsimulator_system, write_omsimulator_ssp
 
     out = Path(out)
     problems = []
@@ -122,13 +132,20 @@ def export_system(system, out, sources=None):
             problems.append(Problem(option, str(path), "is a folder", "give the path of the .ssp file to write"))
         elif any(parent.exists() and not parent.is_dir() for parent in path.parents):
             problems.append(Problem(option, str(path), "lies under a file, not a folder", "choose another path"))
+    if dialect is not None and dialect not in DIALECTS:
+        problems.append(Problem("--dialect", str(dialect), "is not a known dialect", f"use one of: {', '.join(DIALECTS)}"))
     if problems:
         raise InputError(problems)
-    check_system(system)
+    descriptions = {}
+    check_system(system, descriptions=descriptions)
+    if dialect == "omsimulator":  # refuses what OMSimulator would not apply, before anything is written
+        written, _, _ = omsimulator_system(system, descriptions)
     units = unit_definitions_from_fmus(system)
     try:
         if sources is not None:
             write_sources(system, sources, units)
+        if dialect == "omsimulator":
+            return write_omsimulator_ssp(written, out, units=units)
         return write_ssp(system, out, units=units)
     except OSError as error:
         raise InputError([Problem("--sources" if sources is not None and str(sources) in str(error.filename or "")

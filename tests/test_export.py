@@ -186,3 +186,22 @@ def test_an_invalid_system_is_not_written(tmp_path, test_fmus):
     assert not archive.exists()
     with pytest.raises(InputError):
         load_system_description(str(user))
+
+
+def test_export_in_the_omsimulator_dialect(fmu_dir, ssp_dir, tmp_path, capsys):
+    """``export NAME --dialect omsimulator`` writes what the dialect writer makes of the shipped archive;
+    a system with String values OMSimulator cannot apply is refused, one line each, and nothing is written."""
+    from orchestrator.ssp.omsimulator import omsimulator_dialect
+
+    out = tmp_path / "ledges_omsim.ssp"
+    assert cli.main(["export", "ledges", "--out", str(out), "--fmus", str(fmu_dir), "--dialect", "omsimulator"]) == 0
+    assert "every component steps at the base step" in capsys.readouterr().out
+    omsimulator_dialect(ssp_dir / "ledges.ssp", tmp_path / "from_archive.ssp")
+    with zipfile.ZipFile(out) as ours, zipfile.ZipFile(tmp_path / "from_archive.ssp") as theirs:
+        assert ours.read("SystemStructure.ssd") == theirs.read("SystemStructure.ssd")
+    refused = tmp_path / "gain_schedule_omsim.ssp"
+    assert cli.main(["export", "gain_schedule", "--out", str(refused), "--fmus", str(fmu_dir),
+                     "--dialect", "omsimulator"]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 3 and all("OMSimulator does not apply String parameters" in line for line in lines)
+    assert not refused.exists()
