@@ -38,7 +38,7 @@ ssp: $(FMU_FILES)
 	$(PY) -m orchestrator build-ssp
 
 report: fmus
-	$(PY) -m orchestrator run ssp/ledges.ssp
+	$(PY) -m orchestrator run ssp/ledges.ssp --overwrite
 
 paper: fmus
 	$(PY) -m orchestrator paper
