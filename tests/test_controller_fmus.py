@@ -17,8 +17,11 @@ import numpy as np
 import pytest
 from fmpy.validation import validate_fmu
 
-from seavis_core.lqr import LQRController
-from seavis_core.pid import PIDController
+# At module level, before any FMU runs in this process (a later import could find an FMU's partial seavis_core).
+from seavis_core.lqr import LQRController, LQRParameters
+from seavis_core.paper_lqr import PaperLQRController
+from seavis_core.pid import PIDController, PIDParameters
+from seavis_design import pid_reference_design as prd
 
 ROOT = Path(__file__).resolve().parents[1]
 INPUTS = {"altitude_meas", "z_dot_meas", "phi_meas", "theta_meas", "p_meas", "q_meas", "U", "altitude_ref",
@@ -156,9 +159,6 @@ def test_by_default_the_flap_angle_inputs_are_not_used(fmus, name):
 
 @pytest.mark.parametrize("model", ["reference", "physical"])
 def test_lqr_paper_design_follows_its_shipped_table(fmus, model):
-    from seavis_core.lqr import LQRParameters
-    from seavis_core.paper_lqr import PaperLQRController
-
     table = _table(fmus["LQR"], "paper_lqr_gains.json")
     result = _simulate(fmus["LQR"], 2.0, dict(CONSTANT, design="paper", design_model=model))["result"]
     t = result["time"]
@@ -200,8 +200,6 @@ def test_each_tuning_record_shows_what_was_matched(fmus, member):
 
 def test_the_reference_record_is_reproduced_by_its_own_table(fmus):
     """The shipped reference table, run again in the tuning experiment, settles as its record says."""
-    from seavis_design import pid_reference_design as prd
-
     table = _table(fmus["PID"], "pid_gains_reference.json")
     settling, pitch, _ = prd.tuning_run(PIDController(table))
     assert settling == pytest.approx(table["tuning"]["pid_settling_time_s"])
@@ -211,8 +209,6 @@ def test_the_reference_record_is_reproduced_by_its_own_table(fmus):
 
 
 def test_pid_plant_reference_runs_the_reference_table(fmus):
-    from seavis_core.pid import PIDParameters
-
     table = _table(fmus["PID"], "pid_gains_reference.json")
     result = _simulate(fmus["PID"], 2.0, dict(CONSTANT, plant="reference"))["result"]
     t = result["time"]

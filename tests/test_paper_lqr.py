@@ -6,6 +6,8 @@ loop, shared/reference/README.md); the same design on the nonlinear plant diverg
 asks for more than the servos (τ_s = 0.43 s, one-step command delay) can give (docs/CONTROLLERS.md).
 """
 
+import json
+
 import control
 import numpy as np
 import pytest
@@ -18,7 +20,7 @@ from seavis_core.reference_plant import reference_matrices
 from seavis_core.units import DEG
 from seavis_design import closed_loop as cl
 from seavis_design.linearise import linearise
-from seavis_design.lqr_design import DEFAULT_SPEEDS, design_model
+from seavis_design.lqr_design import DEFAULT_SPEEDS, design_model, write_gain_table
 from seavis_design.paper_lqr_design import design_matrices, paper_gain, paper_gain_table
 
 SPEEDS = (1.0, 2.0, 3.0, 4.0, 5.0)
@@ -125,10 +127,6 @@ def test_on_the_nonlinear_plant_the_papers_lqr_diverges(table, design):
 
 
 def test_the_fmu_core_factory_chooses_the_design(tmp_path, table):
-    import json
-
-    from seavis_design.lqr_design import write_gain_table
-
     (tmp_path / "paper_lqr_gains.json").write_text(json.dumps(table), encoding="utf-8")
     write_gain_table(tmp_path / "lqr_gains.json")
     assert isinstance(lqr_controller(tmp_path, LQRParameters(design="paper", design_model="reference")),

@@ -15,6 +15,7 @@ import pytest
 from fmpy.validation import validate_fmu
 
 import build_fmus
+from seavis_core.errors import ParameterError
 from seavis_core.reference_plant import HEAVE_INERTIA, ReferencePlant, reference_matrices
 from seavis_core.units import DEG, RAD_TO_DEG
 from seavis_design.linearise import linearise
@@ -100,8 +101,6 @@ def test_disturbances_are_added_to_the_accelerations():
 
 @pytest.mark.parametrize("name", ["heave_inertia", "roll_inertia", "pitch_inertia"])
 def test_bad_inertias_are_named(name):
-    from seavis_core.errors import ParameterError
-
     with pytest.raises(ParameterError) as info:
         ReferencePlant(**{name: 0.0})
     assert info.value.name == name
