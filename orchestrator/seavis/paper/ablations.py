@@ -18,7 +18,6 @@ from dataclasses import dataclass, replace
 
 from ..icd import CONTROLLER
 from .claims import FAILS, HOLDS, NOT_COMPARABLE
-from .experiments import Experiment
 from .registry import CLAIMS, QUALITATIVE, evaluate
 from .studies import PHYSICAL, study_runs
 from .tuning import Tuning
@@ -65,7 +64,8 @@ ABLATIONS = (
     Ablation("A3", "pid_no_demand_limit", "PID without its demand limit", "ledges_pid",
              ((CONTROLLER, "demand_limit", False),)),
     Ablation("A4", "pid_altitude_scale_uncapped", "PID with its altitude scale uncapped (the tuning's own "
-             "result without the scale's upper bound)", "ledges_pid", ((CONTROLLER, "altitude_scale", UNCAPPED_SCALE),)),
+             "result without the scale's upper bound)", "ledges_pid",
+             ((CONTROLLER, "altitude_scale", UNCAPPED_SCALE),)),
 )
 
 
@@ -89,7 +89,7 @@ def resolve(ablation, tuning):
 
 
 def ablation_experiments(tuning, ablations=ABLATIONS):
-    """``(experiments, skipped)``: one :class:`Experiment` per ablation that can run, and ``{name: why}`` of the rest.
+    """``(experiments, skipped)``: one :class:`~.experiments.Experiment` per ablation that can run, and ``{name: why}`` of the rest.
 
     Parameters
     ----------

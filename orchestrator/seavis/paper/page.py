@@ -43,7 +43,7 @@ def linearisation_section(responses):
     return (figure_section(*figure_linearisation(responses))
             + f"<p>Tail-flap step of {step_at_1:.3g}°·(1 m/s / U)² (the same lift at every speed), "
             f"from level trim, {duration:.3g} s, RK4 at {dt * 1000:.3g} ms on both: "
-            "<code>seavis_core.vehicle.VehicleModel</code> against <code>seavis_core.linearise.linearise(U)"
+            "<code>seavis_core.vehicle.VehicleModel</code> against <code>seavis_design.linearise.linearise(U)"
             "</code> (<code>seavis_design.linearisation_check</code>). The open-loop vehicle keeps sinking (depth "
             "integrates ż) and pitches slowly: its only pitch stiffness is the cable moment.</p>"
             + linearisation_table(responses))
@@ -212,7 +212,8 @@ def write_index(out, runs, tunings=None, records=None, ablations=(), skipped=Non
         f"{esc(time.strftime('%Y-%m-%d %H:%M:%S'))}. How to read it: <code>docs/PAPER.md</code>.</p>"
         f"<ul>{study_text}</ul>",
         "<h2>PID tuning records (the paper's rule: match the LQR's depth settling time on flat terrain)</h2>"
-        + tuning_table(STUDIES, {s.name: tunings.get(s.name) or Tuning(s.plant, "–", error="not read") for s in STUDIES})
+        + tuning_table(STUDIES, {s.name: tunings.get(s.name) or Tuning(s.plant, "–", error="not read")
+                                 for s in STUDIES})
         + "<p>A claim comparing PID and LQR is \"not comparable: PID not matched\" on a study whose record does not "
           "show the match; its measurement is still shown.</p>",
         "<h2>Runs</h2>", runs_table(entries, records),

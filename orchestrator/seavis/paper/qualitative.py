@@ -28,7 +28,8 @@ def actuation(c, mask):
 @claim(CLAIMS, "Q-1", "abstract, V-B, V-C, conclusion",
        "The LQR needs markedly less flap actuation than the PID", "LQR < PID",
        "total variation Σ|Δδ| summed over the three flaps, and RMS deflection √(Σ RMS(δ)²), actual deflections, "
-       "after the controller start; nominal and disturbed runs. Holds if the LQR is lower in all four", needs_match=True)
+       "after the controller start; nominal and disturbed runs. Holds if the LQR is lower in all four",
+       needs_match=True)
 def _q_1(runs):
     parts, lower = [], []
     for group, (a, b) in (("nominal", ("ledges", "ledges_pid")), ("disturbed", ("ledges_disturbed",
@@ -45,7 +46,8 @@ def _q_1(runs):
        "frequency content", "PID > LQR",
        f"in the disturbed window: RMS flap rate, spectral centroid of the flap rate and fraction of its power above "
        f"{HIGH_FREQUENCY:g} Hz (Hann periodogram, summed over the flaps), actual deflections at 200 Hz; commanded "
-       f"(controller output at its own rate) in brackets. Holds if the PID is higher in all three (actual)", needs_match=True)
+       f"(controller output at its own rate) in brackets. Holds if the PID is higher in all three (actual)",
+       needs_match=True)
 def _q_2(runs):
     values = {}
     for name in ("ledges_disturbed", "ledges_disturbed_pid"):

@@ -47,8 +47,8 @@ def claims_table(rows, studies):
                    f"cause</th>" for s in studies)
     body = []
     for first, per_study in rows:
-        cells = "".join(f"<td class=\"text\">{esc(per_study[s.name][0].measured)}</td>{verdict_cell(per_study[s.name][0])}"
-                        f"<td class=\"text\">{esc(per_study[s.name][1])}</td>" for s in studies)
+        cells = "".join(f"<td class=\"text\">{esc(result.measured)}</td>{verdict_cell(result)}"
+                        f"<td class=\"text\">{esc(why)}</td>" for result, why in (per_study[s.name] for s in studies))
         body.append(f"<tr><th>{esc(first.id)}</th><td class=\"text\">{esc(first.section)}</td><td class=\"text\">"
                     f"{esc(first.statement)}</td><td>{esc(first.paper)}</td>{cells}"
                     f"<td class=\"def\">{esc(first.definition)}</td></tr>")

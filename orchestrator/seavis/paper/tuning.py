@@ -93,8 +93,9 @@ class Tuning:
             text += f"; {reason}"
         uncapped = self.record.get("uncapped")
         if isinstance(uncapped, dict) and uncapped.get("pid_settling_time_s") is not None:
-            text += (f"; with the altitude scale uncapped ({uncapped.get('scale', float('nan')):.3g}) the PID settles in "
-                     f"{uncapped['pid_settling_time_s']:.2f} s, {'matched' if uncapped.get('matched') else 'not matched'}")
+            verdict = "matched" if uncapped.get("matched") else "not matched"
+            text += (f"; with the altitude scale uncapped ({uncapped.get('scale', float('nan')):.3g}) the PID "
+                     f"settles in {uncapped['pid_settling_time_s']:.2f} s, {verdict}")
         return f"{text} [{self.source}]"
 
     def describe(self):
