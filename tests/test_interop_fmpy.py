@@ -146,7 +146,7 @@ def test_ssd_sources_read_with_fmpy_and_validate(ssp_dir, name):
     ssd_file = folder / "SystemStructure.ssd"
     _validate(etree.parse(str(ssd_file)).getroot(), "SystemStructureDescription.xsd")
     ssv_files = sorted((folder / "resources").glob("*.ssv"))
-    assert {p.stem for p in ssv_files} == {"environment", "vehicle", "sensors"}
+    assert {p.stem for p in ssv_files} == {"environment", "vehicle", "sensors", "controller"}
     for path in ssv_files:
         _validate(etree.parse(str(path)).getroot(), "SystemStructureParameterValues.xsd")
     # fmpy's read_ssd reads zip files only: give it the sources as an (in-memory) archive

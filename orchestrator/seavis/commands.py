@@ -15,10 +15,14 @@ def cmd_build_ssp(args):
 
 def _add_paper_parser(sub):
     paper = sub.add_parser(
-        "paper", help="reproduce the paper's Sec. V experiments (six runs) in one report (see docs/PAPER.md)",
-        description="Run the nominal, disturbed and gain-scheduling systems with LQR and PID into OUT/<name>/ and "
-                    "write OUT/index.html: the paper's figures, its quantitative claims beside our measurements, "
-                    "the qualitative results, a linearisation check and every difference from the paper.")
+        "paper", help="reproduce the paper's Sec. V in two studies (as published, physical) and ablations, in one "
+                      "report (see docs/PAPER.md)",
+        description="Run the nominal, disturbed and gain-scheduling systems with LQR and PID on the reference's "
+                    "linear plant (as published: the paper_* systems) and on the nonlinear ROTV (physical), and the "
+                    "ablation runs of the physical designs, into OUT/<name>/, and write OUT/index.html: the "
+                    "paper's figures, every claim beside each study's measurement with a verdict and the cause "
+                    "of each failure, the verdicts the ablations flip, the actuation of every run, the "
+                    "linearisation check and every difference from the paper.")
     paper.add_argument("--out", default="reports/paper", help="output folder (default: reports/paper)")
     paper.add_argument("--ssp-dir", default="ssp", help="folder with the packed systems (default: ssp)")
     paper.add_argument("--stop-time-scale", type=float, default=1.0, metavar="S",
@@ -30,12 +34,11 @@ def _add_paper_parser(sub):
 
 
 def cmd_paper(args):
-    from .paper import FAILS, HOLDS, NOT_COMPARABLE, reproduce
+    from .paper import reproduce
 
     result = reproduce(args.out, args.ssp_dir, args.stop_time_scale, args.jobs, args.quiet, run=not args.no_run)
     if not args.quiet:
-        print(f"paper: {len(result.claims)} claims: {result.count(HOLDS)} hold, {result.count(FAILS)} do not hold, "
-              f"{result.count(NOT_COMPARABLE)} not comparable; report {result.path}")
+        print(f"paper: {result.summary_line()}; report {result.path}")
     failed = [name for name, run in result.runs.items() if run.status != "completed"]
     if failed:
         print(f"paper: run(s) not completed: {', '.join(failed)} (see {args.out}/<name>/run.json)", file=sys.stderr)

@@ -3,6 +3,7 @@
 from pathlib import Path
 
 from ...errors import InputError, Problem
+from ...results_folder import ResultsFolder
 from .ablations import ABLATIONS, ablation_experiments
 from .experiments import run_experiments
 from .linearisation import LINEARISATION_FILE, run_linearisation
@@ -52,14 +53,19 @@ def reproduce(out="reports/paper", ssp_dir="ssp", stop_time_scale=1.0, jobs=None
     tunings = study_tunings(ssp_dir)
     extra, skipped = ablation_experiments(tunings[PHYSICAL.name], ablations)
     experiments = list(EXPERIMENTS) + extra
-    records = run_experiments(out, experiments, ssp_dir, stop_time_scale, jobs, quiet) if run else None
-    runs = load_runs(out, experiments)
-    if not run and all(r.series is None for r in runs.values()):
-        raise InputError([Problem(str(out), "-", "holds no results of the paper's runs",
-                                  "run `python -m orchestrator paper` without --no-run first")])
-    failure = ""
-    if run or not (out / LINEARISATION_FILE).is_file():
-        check = run_linearisation(out, components, quiet)
-        if check.returncode:
-            failure = f"exit {check.returncode}: {check.last_line()}"
-    return write_index(out, runs, tunings, records, ablations, skipped, linear_failure=failure)
+    # The paper's folder like a run's: refused on a pseudo file system, under a file or with foreign files,
+    # and locked while written; each run replaces its own subfolder (clean=False).
+    members = ([e.name for e in EXPERIMENTS] + [a.folder for a in ABLATIONS]
+               + ["index.html", "claims.json", LINEARISATION_FILE])
+    with ResultsFolder(out, members, "--out", overwrite=True, clean=False):
+        records = run_experiments(out, experiments, ssp_dir, stop_time_scale, jobs, quiet) if run else None
+        runs = load_runs(out, experiments)
+        if not run and all(r.series is None for r in runs.values()):
+            raise InputError([Problem(str(out), "-", "holds no results of the paper's runs",
+                                      "run `python -m orchestrator paper` without --no-run first")])
+        failure = ""
+        if run or not (out / LINEARISATION_FILE).is_file():
+            check = run_linearisation(out, components, quiet)
+            if check.returncode:
+                failure = f"exit {check.returncode}: {check.last_line()}"
+        return write_index(out, runs, tunings, records, ablations, skipped, linear_failure=failure)

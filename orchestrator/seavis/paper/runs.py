@@ -1,11 +1,11 @@
 """The experiments' results read back from ``<out>/<name>/`` (``results.csv`` and ``run.json``)."""
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Optional
 
-from ...results import load_series
+from ...errors import InputError
+from ...results import load_series, read_json_object
 from ..icd import ENVIRONMENT, TIME
 from .experiments import Experiment
 from .studies import EXPERIMENTS
@@ -57,12 +57,12 @@ class Run:
 def load_run(folder, experiment):
     """One :class:`Run` from ``folder``; an empty, cut or one-row ``results.csv`` counts as no results."""
     folder = Path(folder)
-    info = json.loads((folder / "run.json").read_text()) if (folder / "run.json").is_file() else {}
+    info = read_json_object(folder / "run.json")  # broken: one line naming the file, exit 2
     series = None
     if (folder / "results.csv").is_file():
         try:
             series = load_series(folder / "results.csv")
-        except Exception:  # noqa: BLE001 - an unreadable file is a missing run, and the report says so
+        except InputError:  # an unreadable table is a missing run, and the report says so
             series = None
         if series is not None and len(series.get(TIME, ())) < 2:
             series = None
