@@ -117,6 +117,14 @@ def decimal_ticks(start_time, base_step):
     return scaled[0], scaled[1], 10 ** places
 
 
+def tick_time(ticks, start_time, base_step, tick):
+    """``t0 + tick·h`` [s]: exact decimal arithmetic with ``ticks`` (:func:`decimal_ticks`), else rounded to 1e-12 s."""
+    if ticks is not None:
+        n0, d, p = ticks
+        return (n0 + tick * d) / p
+    return round(start_time + tick * base_step, TIME_DECIMALS)
+
+
 class FixedStepAlgorithm:
     """Steps a list of slaves at their own rates on a common base step.
 
@@ -171,10 +179,7 @@ class FixedStepAlgorithm:
 
     def time_at(self, tick):
         """Simulation time of base tick ``tick`` [s]."""
-        if self._ticks is not None:
-            n0, d, p = self._ticks
-            return (n0 + tick * d) / p
-        return round(self.start_time + tick * self.base_step, TIME_DECIMALS)
+        return tick_time(self._ticks, self.start_time, self.base_step, tick)
 
     def initialize_outputs(self):
         """Read every slave's outputs once after initialisation."""

@@ -6,7 +6,7 @@ does, one base step at a time (libcosim's ``fixed_step_algorithm::do_step``).
 Both produce bit-identical results (``tests/test_reference_algorithm.py``).
 """
 
-from .algorithm import TIME_DECIMALS, decimal_ticks
+from .algorithm import decimal_ticks, tick_time
 
 
 class ReferenceAlgorithm:
@@ -31,11 +31,8 @@ class ReferenceAlgorithm:
         self.tick = 0
 
     def time_at(self, tick):
-        """``t0 + tick·h`` [s]: exact decimal arithmetic when possible, else rounded to 1e-12 s."""
-        if self.ticks is not None:
-            n0, d, p = self.ticks
-            return (n0 + tick * d) / p
-        return round(self.start_time + tick * self.base_step, TIME_DECIMALS)
+        """``t0 + tick·h`` [s], as the compiled algorithm computes it."""
+        return tick_time(self.ticks, self.start_time, self.base_step, tick)
 
     def initialize_outputs(self):
         for slave in self.slaves:

@@ -64,7 +64,7 @@ from ..system import System
 from .archive import DEFAULT_LIMITS
 from .reader import read_system
 from .validate import NS, SSD_NAME, check_system, schema, source_info
-from .writer import ssd_bytes, ssp_bytes, unit_definitions_from_fmus
+from .writer import ssd_bytes, ssp_bytes, unit_definitions_from_fmus, write_if_changed
 
 #: The namespace OMSimulator writes for its annotations; its importer compares the ``oms:`` prefix literally.
 OMS_NS = "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd"
@@ -256,19 +256,7 @@ def omsimulator_ssp_bytes(system, units=None) -> bytes:
 
 def write_omsimulator_ssp(system, path, units=None) -> Path:
     """Write :func:`omsimulator_ssp_bytes` to ``path`` through a temporary file (never half written)."""
-    path = Path(path)
-    data = omsimulator_ssp_bytes(system, units)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    descriptor, temporary = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(descriptor, "wb") as handle:
-            handle.write(data)
-        os.chmod(temporary, 0o644)
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
-    return path
+    return write_if_changed(path, omsimulator_ssp_bytes(system, units))
 
 
 def omsimulator_dialect(source: Union[System, str, os.PathLike], out, *, limits=DEFAULT_LIMITS) -> OmsimulatorArchive:

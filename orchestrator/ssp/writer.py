@@ -200,7 +200,7 @@ def ssv_bytes(parameters: Mapping, name="parameters", parameter_units: Optional[
 
 def write_ssv(parameters: Mapping, path, name="parameters", parameter_units=None, units=None) -> Path:
     """Write :func:`ssv_bytes` to ``path`` (unless it already holds them); return ``path``."""
-    return _write_if_changed(Path(path), ssv_bytes(parameters, name, parameter_units, units, str(path)))
+    return write_if_changed(Path(path), ssv_bytes(parameters, name, parameter_units, units, str(path)))
 
 
 def _parameter_units(component):
@@ -285,7 +285,7 @@ def ssd_bytes(system, units: Optional[Mapping[str, UnitDefinition]] = None) -> b
 
 def write_ssd(system, path, units=None) -> Path:
     """Write :func:`ssd_bytes` to ``path`` (unless it already holds them); return ``path``."""
-    return _write_if_changed(Path(path), ssd_bytes(system, units))
+    return write_if_changed(Path(path), ssd_bytes(system, units))
 
 
 def _ssv_files(system, units):
@@ -308,7 +308,7 @@ def write_sources(system, folder, units=None) -> Path:
         units = unit_definitions_from_fmus(system)
     files = {SSD_NAME: ssd_bytes(system, units), **_ssv_files(system, units)}
     for name, data in files.items():
-        _write_if_changed(folder / name, data)
+        write_if_changed(folder / name, data)
     resources = folder / "resources"
     if resources.is_dir():
         for stale in resources.glob("*.ssv"):
@@ -363,10 +363,12 @@ def ssp_bytes(system, fmu_paths: Optional[Mapping[str, os.PathLike]] = None, uni
 
 def write_ssp(system, archive_path, fmu_paths=None, units=None) -> Path:
     """Write :func:`ssp_bytes` to ``archive_path`` (unless it already holds them); return the path."""
-    return _write_if_changed(Path(archive_path), ssp_bytes(system, fmu_paths, units))
+    return write_if_changed(Path(archive_path), ssp_bytes(system, fmu_paths, units))
 
 
-def _write_if_changed(path, data):
+def write_if_changed(path, data):
+    """Write ``data`` to ``path`` through a temporary file renamed into place (never half written),
+    unless the file already holds exactly these bytes; return the path."""
     path = Path(path)
     try:
         if path.is_file() and path.stat().st_size == len(data) and path.read_bytes() == data:
