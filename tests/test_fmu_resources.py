@@ -159,7 +159,7 @@ def test_core_modules_follow_the_cores_own_imports():
     assert build_fmus.core_modules("seavis_pid_fmu.py") == [
         "__init__.py", "errors.py", "flap_angles.py", "lqr.py", "parameters.py", "pid.py", "servo.py", "units.py"]
     assert build_fmus.core_modules("seavis_rotv_fmu.py") == [
-        "__init__.py", "errors.py", "parameters.py", "units.py", "vehicle.py"]
+        "__init__.py", "errors.py", "parameters.py", "units.py", "vehicle.py", "vehicle_connectors.py"]
 
 
 def test_seavis_core_is_numpy_only():

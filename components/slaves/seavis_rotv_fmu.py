@@ -8,30 +8,7 @@ from seavis_slavekit import SeaVisSlave
 
 from seavis_core.errors import ParameterError
 from seavis_core.vehicle import VehicleModel, VehicleParameters
-
-INPUTS = (
-    ("delta_port", "rad", "actual port flap deflection u1, trailing edge up positive"),
-    ("delta_stbd", "rad", "actual starboard flap deflection u2, trailing edge up positive"),
-    ("delta_tail", "rad", "actual tail elevator deflection u3, trailing edge up positive"),
-    ("U", "m/s", "flow speed along the body x axis (tow speed)"),
-    ("F_heave", "N", "disturbance heave force, positive down"),
-    ("M_roll", "N.m", "disturbance roll moment, positive starboard down"),
-    ("M_pitch", "N.m", "disturbance pitch moment, positive nose up"),
-    ("a_heave", "m/s2", "disturbance heave acceleration, positive down (added to the heave acceleration)"),
-    ("alpha_roll", "rad/s2", "disturbance roll angular acceleration, positive starboard down"),
-    ("alpha_pitch", "rad/s2", "disturbance pitch angular acceleration, positive nose up"),
-)
-OUTPUTS = (
-    ("x", "m", "along-track position"),
-    ("z", "m", "depth of the centre of mass, positive down"),
-    ("z_dot", "m/s", "depth rate"),
-    ("w", "m/s", "body-frame heave velocity"),
-    ("phi", "rad", "roll angle, positive starboard down"),
-    ("theta", "rad", "pitch angle, positive nose up"),
-    ("p", "rad/s", "roll rate"),
-    ("q", "rad/s", "pitch rate"),
-    ("a_z", "m/s2", "body-frame heave acceleration felt by an IMU (gravity excluded)"),
-)
+from seavis_core.vehicle_connectors import INPUTS, OUTPUTS
 
 
 class ROTV(SeaVisSlave):

@@ -12,31 +12,19 @@ use_own_copy(__file__)  # this FMU's seavis_core and kit, not another FMU's (sea
 from seavis_slavekit import SeaVisSlave
 
 from seavis_core.reference_plant import HEAVE_INERTIA, PITCH_INERTIA, ROLL_INERTIA, ReferencePlant
+from seavis_core.vehicle_connectors import INPUTS as VEHICLE_INPUTS
+from seavis_core.vehicle_connectors import OUTPUTS as VEHICLE_OUTPUTS
+from seavis_core.vehicle_connectors import with_descriptions
 
-INPUTS = (
-    ("delta_port", "rad", "actual port flap deflection u1, trailing edge up positive"),
-    ("delta_stbd", "rad", "actual starboard flap deflection u2, trailing edge up positive"),
-    ("delta_tail", "rad", "actual tail elevator deflection u3, trailing edge up positive"),
-    ("U", "m/s", "flow speed along the body x axis (tow speed)"),
-    ("F_heave", "N", "disturbance heave force, positive down (divided by heave_inertia)"),
-    ("M_roll", "N.m", "disturbance roll moment, positive starboard down (divided by roll_inertia)"),
-    ("M_pitch", "N.m", "disturbance pitch moment, positive nose up (divided by pitch_inertia)"),
-    ("a_heave", "m/s2", "disturbance heave acceleration, positive down (added to the heave acceleration)"),
-    ("alpha_roll", "rad/s2", "disturbance roll angular acceleration, positive starboard down"),
-    ("alpha_pitch", "rad/s2", "disturbance pitch angular acceleration, positive nose up"),
-)
-OUTPUTS = (
-    ("x", "m", "along-track position"),
-    ("z", "m", "depth of the centre of mass, positive down"),
-    ("z_dot", "m/s", "depth rate"),
-    ("w", "m/s", "body-frame heave velocity (linearised kinematics: z_dot + U theta)"),
-    ("phi", "rad", "roll angle, positive starboard down"),
-    ("theta", "rad", "pitch angle, positive nose up"),
-    ("p", "rad/s", "roll rate"),
-    ("q", "rad/s", "pitch rate"),
-    ("a_z", "m/s2", "heave acceleration (second derivative of the depth in this linear model)"),
-)
-
+INPUTS = with_descriptions(
+    VEHICLE_INPUTS,
+    F_heave="disturbance heave force, positive down (divided by heave_inertia)",
+    M_roll="disturbance roll moment, positive starboard down (divided by roll_inertia)",
+    M_pitch="disturbance pitch moment, positive nose up (divided by pitch_inertia)")
+OUTPUTS = with_descriptions(
+    VEHICLE_OUTPUTS,
+    w="body-frame heave velocity (linearised kinematics: z_dot + U theta)",
+    a_z="heave acceleration (second derivative of the depth in this linear model)")
 
 class ROTVReference(SeaVisSlave):
     """The reference's linear plant x' = A(U) x + B(U) delta (degree units inside), RK4, SI connectors."""
