@@ -18,11 +18,20 @@ from .exit_status import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_OK, EXIT_RUN_FAI
 from .overrides import overrides_from
 
 
+def program_name(argv0=None):
+    """How the user called us: the console script's own name, else ``python -m orchestrator``."""
+    name = Path(argv0 if argv0 is not None else sys.argv[0]).name
+    return name if name and name not in ("__main__.py", "-c", "") and not name.endswith(".py") else "python -m orchestrator"
+
+
 def _parser():
+    from . import __version__
+
     parser = argparse.ArgumentParser(
-        prog="python -m orchestrator",
+        prog=program_name(),
         description="Fixed-step multi-rate co-simulation master for SSP systems of FMI 2.0 co-simulation FMUs: "
                     "run systems, compare runs, sweep parameters; installed applications add their own commands.")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     run = sub.add_parser("run", help="run a system (.ssp archive, .ssd file or unpacked folder)",
@@ -41,16 +50,24 @@ def _parser():
     run.add_argument("--fmu-dir", default="fmus",
                      help="for an SSP folder or .ssd: where to find FMUs by file name (default: fmus)")
 
-    compare = sub.add_parser("compare", help="one report setting several results folders side by side")
+    compare = sub.add_parser("compare", help="one report setting several results folders side by side",
+                             description="Write one report that sets the results folders side by side (the "
+                                         "report of the first folder's application, if every folder has its "
+                                         "columns, else the generic one).")
     compare.add_argument("folders", nargs="+", help="results folders written by `run`")
     compare.add_argument("--out", default="reports/compare", help="output folder (default: reports/compare)")
     compare.add_argument("--overwrite", action="store_true", help="replace an earlier comparison in the folder")
 
-    check = sub.add_parser("check", help="validate a system without running it (exit 2 on problems)")
+    check = sub.add_parser("check", help="validate a system without running it (exit 2 on problems)",
+                           description="Read and validate a system and load every FMU far enough to know that it "
+                                       "can be instantiated, without running it; every problem is one line, "
+                                       "exit 2.")
     check.add_argument("system")
     check.add_argument("--fmu-dir", default="fmus", help="for an SSP folder or .ssd: where to find FMUs")
 
-    describe = sub.add_parser("describe", help="list an FMU's variables with units")
+    describe = sub.add_parser("describe", help="list an FMU's variables with units",
+                              description="List an FMU's variables: causality, type, name, start value, unit and "
+                                          "description.")
     describe.add_argument("fmu")
     _add_export_parser(sub)
     _add_sweep_parser(sub)
@@ -308,8 +325,22 @@ def main(argv=None):
     return status
 
 
+def unknown_command(word, commands):
+    """The one-line complaint about ``word``, a command that does not exist, naming the closest commands."""
+    import difflib
+
+    close = difflib.get_close_matches(word, sorted(commands), n=3, cutoff=0.5)
+    hint = f"did you mean {' or '.join(repr(name) for name in close)}?" if close else \
+        f"commands: {', '.join(sorted(commands))}"
+    return f"{program_name()}: unknown command {word!r}; {hint}"
+
+
 def _main(argv):
     parser, commands = _parser()
+    first = (sys.argv[1:] if argv is None else argv)[:1]
+    if first and not first[0].startswith("-") and first[0] not in commands:  # argparse would list every choice
+        print(unknown_command(first[0], commands), file=sys.stderr)
+        return EXIT_BAD_INPUT
     args = parser.parse_args(argv)
     try:
         return commands[args.command](args)

@@ -49,7 +49,10 @@ def cmd_paper(args):
 
 def add_commands(sub):
     """Add ``build-ssp`` and ``paper`` to the CLI's subparsers; return their handlers."""
-    build = sub.add_parser("build-ssp", help="write ssp/<name>/ sources and pack ssp/<name>.ssp archives")
+    build = sub.add_parser("build-ssp", help="write ssp/<name>/ sources and pack ssp/<name>.ssp archives",
+                           description="Write every SeaVis system of orchestrator/seavis/scenarios.py as its "
+                                       "human-readable sources ssp/<name>/ (SystemStructure.ssd, resources/*.ssv) "
+                                       "and pack ssp/<name>.ssp with the FMUs of --fmus.")
     build.add_argument("--fmus", default="fmus", help="folder with the built FMUs (default: fmus)")
     build.add_argument("--ssp-dir", default="ssp", help="where to write (default: ssp)")
     _add_paper_parser(sub)
