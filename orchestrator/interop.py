@@ -38,7 +38,7 @@ from typing import Dict, Mapping, Optional, Sequence
 
 import numpy as np
 
-from .errors import InputError, Problem
+from .errors import InputError
 
 OSP_NS = "http://opensimulationplatform.com/SSP/OSPAnnotations"
 SSD_NS = "http://ssp-standard.org/SSP1/SystemStructureDescription"

@@ -15,8 +15,7 @@ from orchestrator.cli import main
 from orchestrator.seavis import paper
 from orchestrator.seavis.metrics import actuation
 from orchestrator.seavis.paper import (ABLATIONS, EXPERIMENTS, FAILS, HOLDS, MEASUREMENT_ERROR, NOT_COMPARABLE, NOT_MATCHED,
-                                       PHYSICAL, PUBLISHED, STUDIES, Run, Tuning, evaluate, read_tuning, step_responses,
-                                       study_runs)
+                                       PHYSICAL, PUBLISHED, STUDIES, Run, Tuning, evaluate, read_tuning, step_responses)
 from orchestrator.seavis.paper.ablations import ablation_experiments, flips
 from orchestrator.seavis.paper.disturbance import heave_sigma
 from orchestrator.seavis.paper.experiments import GROUPS

@@ -180,6 +180,17 @@ def roll_pitch_bound(c, mask, limit):
 
 # -- the runs a claim measures ------------------------------------------------------------------------------------
 
+def angle_peak(runs, name, column, window, verdict, target):
+    """``(measured text, verdict, reason)`` of the largest |angle| of ``column`` [rad] in ``window`` of run ``name``.
+
+    ``window`` is a :class:`Course` method (e.g. ``Course.ledge_window``); ``verdict`` is
+    :func:`approx_verdict` or :func:`bound_verdict`, against ``target`` [rad].
+    """
+    c = course_of(runs, name)
+    value = max_abs(c.s[column], window(c))
+    return angle(value), *verdict(value, target)
+
+
 def course_of(runs, name):
     """The :class:`Course` of run ``name`` (:class:`NotComparable` if it was not run)."""
     run = runs.get(name)

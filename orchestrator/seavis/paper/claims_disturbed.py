@@ -4,9 +4,9 @@ The disturbed window is the run's ``disturbance_x_start``–``disturbance_x_end`
 """
 
 from ..icd import PITCH, ROLL
-from .claims import (DEG, FAILS, HOLDS, angle, approx_verdict, bound_verdict, claim, course_of, length, ratio,
+from .claims import (DEG, FAILS, HOLDS, angle_peak, approx_verdict, bound_verdict, claim, course_of, length, ratio,
                      roll_pitch_bound)
-from .course import STEADY_AFTER
+from .course import STEADY_AFTER, Course
 from .measures import max_abs
 
 #: The claims of this section, in the paper's order.
@@ -48,9 +48,7 @@ def _c_l3(runs):
 @claim(CLAIMS, "C-L4", "V-C LQR", "Disturbed, downward ledge: transient pitch error peak 0.62°", "0.62°",
        "max |θ| in the ledge window (as C-L2)")
 def _c_l4(runs):
-    c = course_of(runs, "ledges_disturbed")
-    value = max_abs(c.s[PITCH], c.ledge_window())
-    return angle(value), *approx_verdict(value, 0.62 * DEG)
+    return angle_peak(runs, "ledges_disturbed", PITCH, Course.ledge_window, approx_verdict, 0.62 * DEG)
 
 
 # PID ----------------------------------------------------------------------------------------------------------------
@@ -82,9 +80,7 @@ def _c_p3(runs):
 @claim(CLAIMS, "C-P4", "V-C PID", "Disturbed: roll errors more prominent than nominal but below 0.1°", "< 0.1°",
        "max |φ| over the whole disturbed window x = 52–148 m")
 def _c_p4(runs):
-    c = course_of(runs, "ledges_disturbed_pid")
-    value = max_abs(c.s[ROLL], c.disturbed_window())
-    return angle(value), *bound_verdict(value, 0.1 * DEG)
+    return angle_peak(runs, "ledges_disturbed_pid", ROLL, Course.disturbed_window, bound_verdict, 0.1 * DEG)
 
 
 @claim(CLAIMS, "C-P5", "V-C PID", "Disturbed: roll and pitch errors both within 0.5°", "< 0.5°",

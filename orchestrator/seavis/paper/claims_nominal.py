@@ -9,9 +9,9 @@ import math
 import numpy as np
 
 from ..icd import PITCH, deflection
-from .claims import (DEG, FAILS, HOLDS, angle, approx_verdict, bound_verdict, claim, course_of, length, ratio,
+from .claims import (DEG, FAILS, HOLDS, angle, angle_peak, approx_verdict, bound_verdict, claim, course_of, length, ratio,
                      roll_pitch_bound)
-from .course import STEADY_AFTER
+from .course import STEADY_AFTER, Course
 from .measures import max_abs, overshoot
 
 #: The claims of this section, in the paper's order.
@@ -72,17 +72,13 @@ def _b_l4(runs):
 @claim(CLAIMS, "B-L5", "V-B LQR", "Downward ledge: pitch error briefly increases to 0.51°", "0.51°",
        "max |θ| in the ledge window (as B-L3)")
 def _b_l5(runs):
-    c = course_of(runs, "ledges")
-    value = max_abs(c.s[PITCH], c.ledge_window())
-    return angle(value), *approx_verdict(value, 0.51 * DEG)
+    return angle_peak(runs, "ledges", PITCH, Course.ledge_window, approx_verdict, 0.51 * DEG)
 
 
 @claim(CLAIMS, "B-L6", "V-B LQR", "Tail fin angle u3 reaches a maximum of 3°", "3°",
        "max |δ_tail| (actual servo deflection) over the run after the controller start")
 def _b_l6(runs):
-    c = course_of(runs, "ledges")
-    value = max_abs(c.s[TAIL], c.after_start())
-    return angle(value), *approx_verdict(value, 3.0 * DEG)
+    return angle_peak(runs, "ledges", TAIL, Course.after_start, approx_verdict, 3.0 * DEG)
 
 
 # PID ----------------------------------------------------------------------------------------------------------------
@@ -125,16 +121,12 @@ def _b_p4(runs):
 @claim(CLAIMS, "B-P5", "V-B PID", "Downward ledge: pitch error briefly reaches 0.57°", "0.57°",
        "max |θ| in the ledge window (as B-L3)")
 def _b_p5(runs):
-    c = course_of(runs, "ledges_pid")
-    value = max_abs(c.s[PITCH], c.ledge_window())
-    return angle(value), *approx_verdict(value, 0.57 * DEG)
+    return angle_peak(runs, "ledges_pid", PITCH, Course.ledge_window, approx_verdict, 0.57 * DEG)
 
 
 @claim(CLAIMS, "B-P6", "V-B PID", "Tail fin angle u3 reaches a maximum of 5.9°", "5.9°", "as B-L6")
 def _b_p6(runs):
-    c = course_of(runs, "ledges_pid")
-    value = max_abs(c.s[TAIL], c.after_start())
-    return angle(value), *approx_verdict(value, 5.9 * DEG)
+    return angle_peak(runs, "ledges_pid", TAIL, Course.after_start, approx_verdict, 5.9 * DEG)
 
 
 @claim(CLAIMS, "B-P7", "V-B PID", "… approximately twice the LQR's tail deflection", "≈ 2×",
