@@ -216,10 +216,15 @@ def load_gain_table(path):
         ``"flap_reference_rate"``, ``"servo_time_constant"``, ``"prefilter_bandwidth"``,
         ``"seabed_filter_time"``.
     """
+    return read_table(path, TABLE_FORMAT)
+
+
+def read_table(path, table_format):
+    """A build-time table shipped in an FMU's resources (JSON dict), checked to be of ``table_format``."""
     with open(path, encoding="utf-8") as handle:
         table = json.load(handle)
-    if table.get("format") != TABLE_FORMAT:
-        raise ValueError(f"{path}: not a {TABLE_FORMAT} gain table")
+    if table.get("format") != table_format:
+        raise ValueError(f"{path}: not a {table_format} table")
     return table
 
 

@@ -17,9 +17,8 @@ Degrees appear here because the gains are the paper's, in its units; they are
 converted with :mod:`seavis_core.units` at the input and the output, nowhere else.
 """
 
-import json
 
-from .lqr import GainSchedule, LQRParameters, check_speed_range
+from .lqr import GainSchedule, LQRParameters, check_speed_range, read_table
 from .units import DEG, RAD_TO_DEG
 
 #: Identifier of the table format written by :mod:`seavis_design.paper_lqr_design`.
@@ -30,11 +29,7 @@ TABLE_FILE = "paper_lqr_gains.json"
 
 def load_paper_table(path):
     """Read a table written by :func:`seavis_design.paper_lqr_design.write_paper_gain_table` (JSON dict)."""
-    with open(path, encoding="utf-8") as handle:
-        table = json.load(handle)
-    if table.get("format") != TABLE_FORMAT:
-        raise ValueError(f"{path}: not a {TABLE_FORMAT} table")
-    return table
+    return read_table(path, TABLE_FORMAT)
 
 
 class PaperLQRController:

@@ -37,13 +37,12 @@ replaces the tuned altitude scale (the altitude row's P, I, D scale by its ratio
 table's ``altitude_scale``).
 """
 
-import json
 import os
 from dataclasses import dataclass
 
 from .errors import ParameterError
 from .flap_angles import FlapFeedbackController
-from .lqr import ControllerParameters, GainSchedule, check_speed_range
+from .lqr import ControllerParameters, GainSchedule, check_speed_range, read_table
 from .parameters import param
 
 #: Identifier of the table format written by :mod:`seavis_design.pid_design`.
@@ -88,11 +87,7 @@ def pid_controller(resources, params=None):
 
 def load_pid_table(path):
     """Read a table written by :func:`seavis_design.pid_design.write_pid_table` (JSON dict)."""
-    with open(path, encoding="utf-8") as handle:
-        table = json.load(handle)
-    if table.get("format") != TABLE_FORMAT:
-        raise ValueError(f"{path}: not a {TABLE_FORMAT} table")
-    return table
+    return read_table(path, TABLE_FORMAT)
 
 
 class PIDController(FlapFeedbackController):
