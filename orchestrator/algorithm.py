@@ -39,6 +39,7 @@ otherwise ``round(t0 + k·h, 12)``.
 import math
 from decimal import Decimal
 
+from . import native_loop
 from .errors import InputError, Problem
 
 #: Relative tolerance when checking that a step size is a multiple of the base step.
@@ -151,9 +152,13 @@ class FixedStepAlgorithm:
         (observers copy it at once) and the inputs can be gathered in one call.
     source : str
         The text of the compiled per-tick function (for inspection).
+    step_loop : str
+        Which loop :meth:`advance` runs: ``"native"`` (the C loop of
+        :mod:`orchestrator.native_loop`) or ``"python"`` (the compiled step,
+        tick by tick; also what :meth:`step` always runs).
     """
 
-    def __init__(self, slaves, decimations, exchange, base_step, start_time):
+    def __init__(self, slaves, decimations, exchange, base_step, start_time, step_loop=None):
         self.slaves = slaves
         self.decimations = decimations
         self.base_step = base_step
@@ -176,6 +181,14 @@ class FixedStepAlgorithm:
         self.tick = 0
         # The compiled tick function shadows the method below (one call, no bound-method indirection).
         self.step = self._compile(exchange)
+        if step_loop is None:
+            step_loop = native_loop.NATIVE if native_loop.available() else native_loop.PYTHON
+        self.step_loop = step_loop
+        import ctypes
+
+        self._stop = ctypes.c_char(0)  # set by request_stop (e.g. from a signal handler)
+        self._native = native_loop.NativeTicks(slaves, decimations, exchange, self.outputs, self._stop) \
+            if step_loop == native_loop.NATIVE else None
 
     def time_at(self, tick):
         """Simulation time of base tick ``tick`` [s]."""
@@ -192,6 +205,53 @@ class FixedStepAlgorithm:
         for source, source_index, input_index in feeds:
             inputs[input_index] = source[source_index]
         slave.set_inputs()
+
+    def request_stop(self):
+        """Make :meth:`advance` return after the base step in progress (safe in a signal handler)."""
+        self._stop.value = b"\x01"
+
+    def advance(self, ticks, rows=None):
+        """Advance up to ``ticks`` base steps; return ``(steps done, exception or None)``.
+
+        ``rows`` (a C-contiguous float64 array of at least ``ticks`` rows of
+        ``1 + outputs`` values, or None) gets one row per completed step: the
+        step's end time, then every output in slave order. A failure (an FMU
+        status above warning, a non-finite output, an exception raised inside
+        an FMU such as KeyboardInterrupt) ends the block early and is returned,
+        not raised, so that the caller can first hand on the rows completed.
+        After :meth:`request_stop`, the block ends after the step in progress.
+        """
+        first = self.tick
+        if self._native is None:
+            return self._advance_each(ticks, rows)
+        try:
+            done, failure = self._native.run(first, ticks, self.time_at, rows)
+        except BaseException as error:  # raised inside an FMU's Python code
+            done, failure = self._native.ticks_done, error
+        self.tick = first + done
+        return done, failure
+
+    def _advance_each(self, ticks, rows):
+        """:meth:`advance` with the compiled Python step, tick by tick."""
+        import numpy as np
+
+        step = self.step
+        outputs = np.frombuffer(self.outputs, dtype=np.float64) if self.outputs is not None else None
+        stop = self._stop
+        done = 0
+        try:
+            while done < ticks:
+                t = step()
+                if rows is not None:
+                    rows[done, 0] = t
+                    if outputs is not None:
+                        rows[done, 1:] = outputs
+                done += 1
+                if stop.value != b"\x00":
+                    break
+        except BaseException as error:
+            return done, error
+        return done, None
 
     def step(self):
         """Advance one base step; return the new time."""

@@ -115,20 +115,35 @@ class Execution:
     algorithm : type, optional
         The algorithm class: :class:`~orchestrator.algorithm.FixedStepAlgorithm` (compiled, the
         default) or :class:`~orchestrator.reference_algorithm.ReferenceAlgorithm` (plain; same results).
+    step_loop : {"native", "python"}, optional
+        For :class:`~orchestrator.algorithm.FixedStepAlgorithm`: the C tick loop (the default where it
+        is built, see :mod:`orchestrator.native_loop`) or the compiled Python step; same results.
     """
 
-    def __init__(self, system, overrides=None, algorithm=FixedStepAlgorithm):
+    def __init__(self, system, overrides=None, algorithm=FixedStepAlgorithm, step_loop=None):
         self.system = system
         self.algorithm_class = algorithm
+        self.step_loop = step_loop
         self.overrides = dict(overrides or {})
         self.observers = []
         self.manipulators = []
         self.slaves = []
         self.parameters = {}
-        #: Set (e.g. by a signal handler) to stop the run after the current base step.
-        self.stop_reason = None
+        self._stop_reason = None
         self._prepared = None  # seconds :meth:`prepare` took, once it has run
         self._build()
+
+    @property
+    def stop_reason(self):
+        """Why the run is to stop, or None; set it (e.g. in a signal handler) to stop after the current base step."""
+        return self._stop_reason
+
+    @stop_reason.setter
+    def stop_reason(self, reason):
+        self._stop_reason = reason
+        algorithm = getattr(self, "algorithm", None)
+        if reason is not None and hasattr(algorithm, "request_stop"):
+            algorithm.request_stop()
 
     # -- construction -------------------------------------------------------
     def _build(self):
@@ -167,8 +182,9 @@ class Execution:
                 feeds.append((index[source], source_slave.output_names.index(output),
                               slave.input_names.index(input_name)))
             exchange.append(feeds)
+        options = {} if self.step_loop is None else {"step_loop": self.step_loop}
         self.algorithm = self.algorithm_class(self.slaves, decimations, exchange, system.base_step,
-                                              system.start_time)
+                                              system.start_time, **options)
         self.decimations = dict(zip((c.name for c in system.components), decimations))
 
     def _check_parameters(self, descriptions):
@@ -266,7 +282,6 @@ class Execution:
         n_steps = int(round((stop_time - start) / self.system.base_step))
         algorithm = self.algorithm
         t = start
-        steps = 0
         began = wallclock.perf_counter()
         init_wall = 0.0
         outcome = None
@@ -279,23 +294,14 @@ class Execution:
                 observer.start(self.columns, buffers)
             for manipulator in self.manipulators:
                 manipulator.start(self)
-            observe = [o.observe for o in self.observers]
-            manipulate = [m.apply for m in self.manipulators]
-            for observer in observe:
-                observer(t)
+            for observer in self.observers:
+                observer.observe(t)
             init_wall = wallclock.perf_counter() - began + (earlier or 0.0)
             began = wallclock.perf_counter()
-            step = algorithm.step
-            for steps in range(1, n_steps + 1):
-                if self.stop_reason is not None:
-                    raise TerminationRequested(self.stop_reason)
-                t = step()
-                for apply in manipulate:
-                    apply(t)
-                for observer in observe:
-                    observer(t)
-                if progress is not None and steps % progress_every == 0:
-                    progress(t)
+            if self._blockwise():
+                t = self._step_blocks(n_steps, progress, progress_every)
+            else:
+                t = self._step_each(n_steps, progress, progress_every)
             outcome = RunOutcome("completed", t, n_steps, wallclock.perf_counter() - began)
         except RunError as error:
             done = algorithm.tick
@@ -315,6 +321,59 @@ class Execution:
             self.close()
         outcome.init_wall_time = init_wall
         return outcome
+
+    def _blockwise(self):
+        """Whether the run can go a block of steps at a time: no manipulator, every observer takes rows."""
+        return (hasattr(self.algorithm, "advance") and not self.manipulators
+                and all(hasattr(observer, "observe_rows") for observer in self.observers))
+
+    def _step_each(self, n_steps, progress, progress_every):
+        """Step one base step at a time: manipulators act and observers look between any two steps."""
+        step = self.algorithm.step
+        observe = [o.observe for o in self.observers]
+        manipulate = [m.apply for m in self.manipulators]
+        t = self.algorithm.time_at(self.algorithm.tick)
+        for steps in range(1, n_steps + 1):
+            if self.stop_reason is not None:
+                raise TerminationRequested(self.stop_reason)
+            t = step()
+            for apply in manipulate:
+                apply(t)
+            for observer in observe:
+                observer(t)
+            if progress is not None and steps % progress_every == 0:
+                progress(t)
+        return t
+
+    def _step_blocks(self, n_steps, progress, progress_every):
+        """Step ``progress_every`` base steps at a time (:meth:`FixedStepAlgorithm.advance`).
+
+        The rows of a block reach the observers before a failure in it is
+        raised, so every completed step is recorded. A stop request ends the
+        block after the base step in progress (:meth:`FixedStepAlgorithm.request_stop`).
+        """
+        import numpy as np
+
+        algorithm = self.algorithm
+        block = max(1, min(progress_every, n_steps))
+        rows = np.empty((block, len(self.columns))) if self.observers else None
+        observe = [o.observe_rows for o in self.observers]
+        steps = 0
+        t = algorithm.time_at(algorithm.tick)
+        while steps < n_steps:
+            if self.stop_reason is not None:
+                raise TerminationRequested(self.stop_reason)
+            done, failure = algorithm.advance(min(block, n_steps - steps), rows)
+            if done:
+                steps += done
+                t = algorithm.time_at(algorithm.tick)
+                for observer in observe:
+                    observer(rows[:done])
+            if failure is not None:
+                raise failure
+            if progress is not None and steps % progress_every == 0:
+                progress(t)
+        return t
 
     def close(self):
         """Terminate and free every instance."""

@@ -31,6 +31,7 @@ import os
 
 import numpy as np
 
+from . import native_loop
 from .errors import RunError
 
 #: Rows per block (1000 rows = 5 s simulated at 200 Hz).
@@ -57,6 +58,10 @@ def format_rows(rows):
     texts = np.array(repr(distinct.view(np.float64).tolist())[1:-1].split(", "), dtype=object)
     table = texts[where.reshape(rows.shape)]
     return "\n".join(map(",".join, table.tolist())) + "\n"
+
+
+def _format_ascii(rows):
+    return format_rows(rows).encode("ascii")
 
 
 def _adjacent(buffers):
@@ -112,6 +117,18 @@ class BlockObserver:
         self._offset = offset + self._width
         if self._row == self.block_rows:
             self.flush()
+
+    def observe_rows(self, rows):
+        """Record several rows at once (a 2-D array, columns as given to :meth:`start`)."""
+        first = 0
+        while first < len(rows):
+            take = min(self.block_rows - self._row, len(rows) - first)
+            self._block[self._row:self._row + take] = rows[first:first + take]
+            self._row += take
+            self._offset = self._row * self._width
+            first += take
+            if self._row == self.block_rows:
+                self.flush()
 
     def flush(self):
         """Hand the rows collected so far to :meth:`write_block`."""
@@ -199,8 +216,9 @@ class CsvObserver(BlockObserver):
             super().flush()
 
     def write_block(self, rows):
+        text_of = native_loop.format_rows if native_loop.available() else _format_ascii
         for first in range(0, len(rows), TEXT_ROWS):
-            self._write(format_rows(rows[first:first + TEXT_ROWS]).encode("ascii"))
+            self._write(text_of(rows[first:first + TEXT_ROWS]))
         self._good = os.lseek(self._fd, 0, os.SEEK_CUR)
         self._kept_time = float(rows[-1, 0])
 

@@ -1,0 +1,147 @@
+"""The C tick loop (orchestrator.native_loop) against the compiled Python step and the plain reference loop.
+
+The C loop must make the same FMI calls with the same arguments, so every
+result is bit for bit the same: on every rate pattern, on the project's
+systems (CSV bytes), and when a run fails part-way (the same outcome and the
+same rows kept). Its one deliberate difference, leaving out an ``fmi2SetReal``
+whose values were all given before, is counted by a test FMU. Its CSV text is
+Python's ``repr`` of every value.
+"""
+
+import hashlib
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+from pythonfmu.builder import FmuBuilder
+
+from orchestrator import native_loop
+from orchestrator.execution import Execution
+from orchestrator.observers import CsvObserver, MemoryObserver, format_rows
+from orchestrator.reference_algorithm import ReferenceAlgorithm
+from orchestrator.ssp import read_system
+from orchestrator.system import Component, Connection, System
+
+TEST_FMU_SOURCES = Path(__file__).resolve().parent / "fmu_sources"
+LOOPS = (native_loop.NATIVE, native_loop.PYTHON)
+
+
+def test_the_c_loop_is_built():
+    assert native_loop.available(), "orchestrator/_steploop.c is not compiled: run `make setup` (pip install -e .)"
+
+
+@pytest.fixture(scope="module")
+def fmus(tmp_path_factory):
+    dest = tmp_path_factory.mktemp("native_fmus")
+    return {name: Path(FmuBuilder.build_FMU(TEST_FMU_SOURCES / script, dest=dest / f"{name}.fmu"))
+            for name, script in (("Stamp", "seavis_test_stamp.py"), ("Faulty", "seavis_test_faulty.py"),
+                                 ("SetCount", "seavis_test_setcount.py"))}
+
+
+def recorded(system, **options):
+    """``(outcome, {column: values})`` of one run."""
+    execution = Execution(system, **options)
+    memory = MemoryObserver()
+    execution.add_observer(memory)
+    return execution.run(), memory.series()
+
+
+def assert_same_columns(a, b):
+    assert a.keys() == b.keys()
+    for name in a:
+        assert a[name].tobytes() == b[name].tobytes(), name
+
+
+def stamp_ring(stamp, decimations, base_step=0.005, start_time=0.0, stop_time=0.6):
+    names = [f"s{i}" for i in range(len(decimations))]
+    components = [Component(name, stamp, step_size=None if n == 1 else n * base_step)
+                  for name, n in zip(names, decimations)]
+    connections = [Connection(a, "y", b, "u") for a, b in zip(names, names[1:] + names[:1])]
+    return System("ring", components, connections, base_step=base_step, start_time=start_time, stop_time=stop_time)
+
+
+@pytest.mark.parametrize("decimations", [[1, 1, 1], [1, 4, 1], [1, 2, 3], [1, 2, 3, 5], [7, 3]])
+@pytest.mark.parametrize("times", [(0.005, 0.0), (1 / 300, 0.1)], ids=["decimal ticks", "rounded ticks"])
+def test_the_c_loop_gives_the_python_loops_results_bit_for_bit(fmus, decimations, times):
+    base_step, start = times
+    system = stamp_ring(fmus["Stamp"], decimations, base_step=base_step, start_time=start,
+                        stop_time=start + 180 * base_step)
+    outcome, native = recorded(system, step_loop=native_loop.NATIVE)
+    assert outcome.ok and outcome.steps == 180
+    _, python = recorded(system, step_loop=native_loop.PYTHON)
+    _, reference = recorded(system, algorithm=ReferenceAlgorithm)
+    assert_same_columns(native, python)
+    assert_same_columns(native, reference)
+    # The stamps show the arguments of every doStep: from t_k over t_{k+n} - t_k.
+    assert np.any(native["s0.dt"] > 0)
+
+
+def csv_digest(system, loop, tmp_path):
+    execution = Execution(system, step_loop=loop)
+    path = tmp_path / f"{loop}.csv"
+    execution.add_observer(CsvObserver(path))
+    assert execution.run().ok
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+@pytest.mark.parametrize("name", ["ledges", "ledges_pid", "ledges_disturbed"])
+def test_project_systems_write_the_same_csv_bytes_with_either_loop(ssp_dir, tmp_path, name):
+    system = read_system(ssp_dir / f"{name}.ssp", work_dir=tmp_path)
+    system.stop_time = 3.0
+    assert csv_digest(system, native_loop.NATIVE, tmp_path) == csv_digest(system, native_loop.PYTHON, tmp_path)
+
+
+def faulty_chain(fmus, mode, fail_at=0.3):
+    components = [Component("source", fmus["Stamp"]),
+                  Component("faulty", fmus["Faulty"], parameters={"mode": float(mode), "fail_at": fail_at}),
+                  Component("after", fmus["Stamp"], step_size=0.01)]
+    connections = [Connection("source", "y", "faulty", "u"), Connection("faulty", "y", "after", "u")]
+    return System("faulty_chain", components, connections, base_step=0.005, start_time=0.0, stop_time=1.0)
+
+
+@pytest.mark.parametrize("mode", [1, 2, 3, 4], ids=["raises", "returns False", "NaN", "inf"])
+def test_a_failure_ends_both_loops_alike_with_every_completed_row_kept(fmus, mode):
+    system = faulty_chain(fmus, mode)
+    native_outcome, native = recorded(system, step_loop=native_loop.NATIVE)
+    python_outcome, python = recorded(system, step_loop=native_loop.PYTHON)
+    assert native_outcome.status == "failed"
+    for field in ("status", "end_time", "steps", "error", "instance", "variable"):
+        assert getattr(native_outcome, field) == getattr(python_outcome, field), field
+    assert native_outcome.instance == "faulty"
+    assert native_outcome.steps == 60  # the step from 0.3 s fails: 60 base steps completed
+    assert_same_columns(native, python)
+    assert len(native["time"]) == 61 and native["time"][-1] == 0.3
+
+
+def test_the_c_loop_sets_inputs_only_when_they_changed(fmus):
+    # A source stepping every 4th base tick feeds a counter at every tick: its input changes every 4th.
+    components = [Component("source", fmus["Stamp"], step_size=0.02), Component("counter", fmus["SetCount"])]
+    system = System("skip", components, [Connection("source", "y", "counter", "u")],
+                    base_step=0.005, start_time=0.0, stop_time=1.0)
+    native_outcome, native = recorded(system, step_loop=native_loop.NATIVE)
+    _, python = recorded(system, step_loop=native_loop.PYTHON)
+    assert native_outcome.steps == 200
+    # One set before initialisation, then: the Python loop at each of the 200 ticks; the C loop at the
+    # first tick and at the tick after each of the source's 50 steps (each changes its output).
+    assert python["counter.sets"][-1] == 1 + 200
+    assert native["counter.sets"][-1] == 1 + 1 + 50
+    assert native["counter.y"].tobytes() == python["counter.y"].tobytes()
+
+
+finite_or_not = st.floats(allow_nan=True, allow_infinity=True, width=64)
+
+
+@settings(max_examples=200, deadline=None)
+@given(arrays(np.float64, st.tuples(st.integers(0, 12), st.integers(1, 9)), elements=finite_or_not))
+def test_c_csv_text_is_python_repr_of_every_value(block):
+    assert native_loop.format_rows(block) == format_rows(block).encode("ascii")
+
+
+def test_c_csv_text_of_special_values():
+    block = np.array([[0.0, -0.0, 1e-05, 1e16, 123456789012345680.0, 5e-324, np.nan, -np.inf, 0.1, 2.5]])
+    assert native_loop.format_rows(block) == (",".join(map(repr, block[0].tolist())) + "\n").encode()
+    assert native_loop.format_rows(block[:, ::2]) == (",".join(map(repr, block[0, ::2].tolist())) + "\n").encode()
