@@ -34,21 +34,7 @@ def _parser():
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    run = sub.add_parser("run", help="run a system (.ssp archive, .ssd file or unpacked folder)",
-                         description="Run a system with the fixed-step multi-rate master and write "
-                                     "results.csv, run.json, report.html and, for a system an installed "
-                                     "application knows, metrics.json.")
-    run.add_argument("system", help="an .ssp archive, a SystemStructure.ssd file or an unpacked SSP folder")
-    run.add_argument("--out", help="results folder (default: reports/<system name>/, the name made safe)")
-    run.add_argument("--overwrite", action="store_true",
-                     help="replace the results of an earlier run in the folder (default: refuse a used folder)")
-    run.add_argument("--param", action="append", default=[], metavar="INSTANCE.NAME=VALUE",
-                     help="override a parameter, e.g. --param lag.tau=0.5 (repeatable)")
-    run.add_argument("--stop-time", type=float, help="stop time [s] (default: the SSD's DefaultExperiment)")
-    run.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
-    run.add_argument("--no-report", action="store_true", help="write results.csv and run.json only")
-    run.add_argument("--fmu-dir", default="fmus",
-                     help="for an SSP folder or .ssd: where to find FMUs by file name (default: fmus)")
+    _add_run_parser(sub)
 
     compare = sub.add_parser("compare", help="one report setting several results folders side by side",
                              description="Write one report that sets the results folders side by side (the "
@@ -57,6 +43,9 @@ def _parser():
     compare.add_argument("folders", nargs="+", help="results folders written by `run`")
     compare.add_argument("--out", default="reports/compare", help="output folder (default: reports/compare)")
     compare.add_argument("--overwrite", action="store_true", help="replace an earlier comparison in the folder")
+    compare.add_argument("--label", action="append", metavar="NAME",
+                         help="how the report names a folder's run: one per folder, in their order (repeatable; "
+                              "default: each run's system name)")
 
     check = sub.add_parser("check", help="validate a system without running it (exit 2 on problems)",
                            description="Read and validate a system and load every FMU far enough to know that it "
@@ -75,6 +64,35 @@ def _parser():
     for application in installed_applications():
         commands.update(application.add_commands(sub))
     return parser, commands
+
+
+def _add_run_parser(sub):
+    run = sub.add_parser("run", help="run a system (.ssp archive, .ssd file or unpacked folder)",
+                         description="Run a system with the fixed-step multi-rate master and write its results "
+                                     "(results.csv, results.parquet or results.mat), run.json, report.html and, "
+                                     "for a system an installed application knows, metrics.json.")
+    run.add_argument("system", help="an .ssp archive, a SystemStructure.ssd file or an unpacked SSP folder")
+    run.add_argument("--out", help="results folder (default: reports/<system name>/, the name made safe)")
+    run.add_argument("--overwrite", action="store_true",
+                     help="replace the results of an earlier run in the folder (default: refuse a used folder)")
+    run.add_argument("--param", action="append", default=[], metavar="INSTANCE.NAME=VALUE",
+                     help="override a parameter, e.g. --param lag.tau=0.5 (repeatable)")
+    run.add_argument("--start-time", metavar="T",
+                     help="start time [s] (default: the SSD's DefaultExperiment); the stop time must be a whole "
+                          "number of base steps after it")
+    run.add_argument("--stop-time", metavar="T", help="stop time [s] (default: the SSD's DefaultExperiment)")
+    run.add_argument("--format", default="csv", dest="results_format", metavar="{csv,parquet,mat}",
+                     help="results file: results.csv (default), results.parquet (units in the fields' metadata) "
+                          "or results.mat (the OpenModelica/Dymola result layout, for OMEdit and DyMat)")
+    run.add_argument("--output-interval", metavar="S",
+                     help="record every S seconds, a whole multiple of the base step (default: every base step)")
+    run.add_argument("--output-variables", action="extend", nargs="+", metavar="NAME",
+                     help="record only these INSTANCE.VARIABLE columns (and time); repeatable; give SYSTEM "
+                          "before this option")
+    run.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
+    run.add_argument("--no-report", action="store_true", help="write the results file and run.json only")
+    run.add_argument("--fmu-dir", default="fmus",
+                     help="for an SSP folder or .ssd: where to find FMUs by file name (default: fmus)")
 
 
 def _add_sweep_parser(sub):
@@ -130,23 +148,29 @@ def loaded_system(path, fmu_dir="fmus"):
 
 
 def cmd_run(args):
+    from .result_formats import RESULT_FILES
     from .results_folder import safe_name
     from .runner import run_system
 
     overrides = overrides_from(args.param)
+    start, stop, interval = seconds_options(args, ("--start-time", "--stop-time", "--output-interval"))
     with loaded_system(args.system, args.fmu_dir) as system:
         out = Path(args.out) if args.out else Path("reports") / safe_name(system.name)
-        outcome, out = run_system(system, out, overrides, stop_time=args.stop_time,
+        outcome, out = run_system(system, out, overrides, stop_time=stop,
                                   progress=False if args.quiet else None, report=not args.no_report,
-                                  overwrite=args.overwrite, option="--out" if args.out else "results folder")
+                                  overwrite=args.overwrite, option="--out" if args.out else "results folder",
+                                  start_time=start, results_format=args.results_format,
+                                  output_interval=interval, output_variables=args.output_variables)
+    results = RESULT_FILES[args.results_format]
     if outcome.status == "completed" and not outcome.report_error:
         if not args.quiet:
-            rtf = (outcome.end_time - system.start_time) / outcome.wall_time if outcome.wall_time else float("inf")
+            simulated = outcome.end_time - (system.start_time if start is None else start)
+            rtf = simulated / outcome.wall_time if outcome.wall_time else float("inf")
             print(f"{system.name}: {outcome.steps} steps to t = {outcome.end_time:g} s in "
-                  f"{outcome.wall_time:.2f} s ({rtf:.0f}x real time); results in {out}/")
+                  f"{outcome.wall_time:.2f} s ({rtf:.0f}x real time); {results} in {out}/")
         return EXIT_OK
     if outcome.status == "completed":
-        print(f"{system.name}: run completed; {outcome.report_error}; results.csv and run.json are in {out}/",
+        print(f"{system.name}: run completed; {outcome.report_error}; {results} and run.json are in {out}/",
               file=sys.stderr)
         return EXIT_RUN_FAILED
     print(f"{system.name}: run {outcome.status} at t = {outcome.end_time:g} s: {outcome.error}; "
@@ -156,12 +180,34 @@ def cmd_run(args):
     return EXIT_RUN_FAILED
 
 
+def seconds_options(args, options):
+    """The values [s] of the command line's ``options`` (None where not given); :class:`InputError` for text
+    that is no number, one line per option (argparse's own message would be the whole usage)."""
+    values, problems = [], []
+    for option in options:
+        text = getattr(args, option.lstrip("-").replace("-", "_"))
+        try:
+            values.append(None if text is None else float(text))
+        except ValueError:
+            problems.append(Problem(option, repr(text), "is not a number of seconds", "give e.g. 0.5"))
+    if problems:
+        raise InputError(problems)
+    return values
+
+
 def cmd_compare(args):
     from .application import GENERIC, application_named
-    from .results import for_figures, read_run
+    from .results import read_run
     from .results_folder import ResultsFolder
 
     out = Path(args.out)
+    given = args.label
+    if given is not None and len(given) != len(args.folders):
+        raise InputError([Problem("--label", f"{len(given)} given", f"there are {len(args.folders)} folders",
+                                  "give one --label per folder, in the folders' order, or none")])
+    twice = sorted({label for label in given or () if given.count(label) > 1})
+    if twice:
+        raise InputError([Problem("--label", repr(twice[0]), "is given twice", "give each folder its own label")])
     problems = [Problem("--out", str(out), f"is the results folder {folder} being compared; writing the "
                         "comparison there would replace its own report", "choose another --out")
                 for folder in args.folders if Path(folder).resolve() == out.resolve()]
@@ -171,11 +217,13 @@ def cmd_compare(args):
     folder.check()
     runs = read_run_folders(args.folders, read_run)
     labels = [run.label for run in runs]
-    for i, run in enumerate(runs):  # same system twice: tell them apart by folder
-        if labels.count(run.label) > 1:
+    for i, run in enumerate(runs):
+        run.folder = Path(args.folders[i])  # RunData has no field for it; the report links to its files
+        if given:
+            run.label = given[i]
+        elif labels.count(run.label) > 1:  # same system twice: tell them apart by folder
             run.label = f"{run.label} ({Path(args.folders[i]).name})"
-    for run in runs:
-        run.series = for_figures(run.series)  # the metrics come from metrics.json; figures need no more rows
+    # Every row goes to the report: its figures keep every extreme (orchestrator.svgplot), its differences are exact.
     application = application_named(runs[0].info.get("application", GENERIC.name))
     if not all(application.applies_to_columns(run.series) for run in runs):
         application = GENERIC

@@ -15,6 +15,10 @@ is ``t0 + k·h`` rounded to 1e-12 s). What is done with each value:
   or stop time (``t + h == t``), or is below the 1e-12 s the tick times are
   rounded to: refused.
 
+``--start-time`` and ``--stop-time`` override the SSD's values
+(:func:`run_times`) under the same rules: the grid starts at the start time
+and must reach the stop time in whole base steps.
+
 Every refusal is a :class:`~orchestrator.errors.Problem` naming the file and
 element (or command-line option) the value came from.
 """
@@ -34,7 +38,7 @@ def _finite(value):
     return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
 
-def time_problems(start, stop, base_step, file, stop_element, step_element):
+def time_problems(start, stop, base_step, file, stop_element, step_element, chosen="stop"):
     """Every problem of a start time, stop time and base step (empty if they make a run).
 
     Parameters
@@ -42,9 +46,13 @@ def time_problems(start, stop, base_step, file, stop_element, step_element):
     start, stop, base_step : float
         [s].
     file : str
-        Where the values came from (the SSD, or ``--stop-time``).
+        Where the values came from (the SSD, ``--stop-time`` or ``--start-time``).
     stop_element, step_element : str
-        The elements to name for the stop time and for the base step.
+        The elements to name for the chosen time and for the base step.
+    chosen : {"stop", "start"}
+        Which time ``file`` gave, so which one the messages blame and for
+        which one they suggest values on the grid (``"start"``: the start
+        time moved by ``--start-time``, the stop time from the SSD).
 
     Returns
     -------
@@ -56,6 +64,9 @@ def time_problems(start, stop, base_step, file, stop_element, step_element):
             problems.append(Problem(file, stop_element, f"stop time {stop!r} is not a finite number",
                                     "give the stop time in seconds"))
         return problems  # the reader reports a bad start time and base step itself
+    if stop <= start and chosen == "start":
+        return [Problem(file, stop_element, f"start time {start!r} s is not before the stop time {stop!r} s",
+                        "give a smaller start time, or a --stop-time after it")]
     if stop <= start:
         return [Problem(file, stop_element, f"stop time {stop!r} s is not after the start time {start!r} s",
                         "give a stop time larger than the start time")]
@@ -70,7 +81,13 @@ def time_problems(start, stop, base_step, file, stop_element, step_element):
                         f"steps, more than the {MAX_BASE_STEPS:.0e} one run may take",
                         "give a larger base step or a shorter run")]
     whole = round(steps)
-    if abs(steps - whole) > WHOLE_STEPS_TOLERANCE * max(1.0, steps):
+    if abs(steps - whole) > WHOLE_STEPS_TOLERANCE * max(1.0, steps) and chosen == "start":
+        earlier = stop - math.ceil(steps) * base_step
+        later = stop - math.floor(steps) * base_step
+        problems.append(Problem(file, stop_element, f"start time {start!r} s is {steps:.6g} base steps of "
+                                f"{base_step!r} s before the stop time {stop!r} s, not a whole number (it is not "
+                                f"rounded)", f"give {earlier:.12g} or {later:.12g}"))
+    elif abs(steps - whole) > WHOLE_STEPS_TOLERANCE * max(1.0, steps):
         below = start + math.floor(steps) * base_step
         above = start + math.ceil(steps) * base_step
         problems.append(Problem(file, stop_element, f"stop time {stop!r} s is {steps:.6g} base steps of "
@@ -90,3 +107,36 @@ def base_steps(start, stop, base_step, file="--stop-time", stop_element="value",
     if problems:
         raise InputError(problems)
     return int(round((stop - start) / base_step))
+
+
+def run_times(system, start_time=None, stop_time=None):
+    """The start and stop time [s] of a run of ``system`` with ``--start-time``/``--stop-time`` applied.
+
+    A time given overrides the SSD's ``DefaultExperiment``; the run's grid is
+    then ``start + k·h`` and must reach the stop time in whole base steps
+    (the rules above). A problem names the option given: ``--stop-time``
+    when a stop time was given (also with a start time: the grid starts at
+    the start), else ``--start-time``, with the values on the grid nearest to it.
+
+    Returns
+    -------
+    float, float
+
+    Raises
+    ------
+    InputError
+    """
+    start = system.start_time if start_time is None else start_time
+    stop = system.stop_time if stop_time is None else stop_time
+    step_element = f"baseStepSize of {system.origin or system.name}"
+    if start_time is not None and not _finite(start):
+        raise InputError([Problem("--start-time", repr(start), f"start time {start!r} is not a finite number",
+                                  "give the start time in seconds")])
+    if stop_time is not None:
+        base_steps(start, stop, system.base_step, "--stop-time", repr(stop), step_element)
+    elif start_time is not None:
+        problems = time_problems(start, stop, system.base_step, "--start-time", repr(start), step_element,
+                                 chosen="start")
+        if problems:
+            raise InputError(problems)
+    return start, stop

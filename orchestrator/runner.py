@@ -1,15 +1,18 @@
 """One complete run: system in, results folder out.
 
-:func:`run_system` wires an :class:`~orchestrator.execution.Execution` to a
-:class:`~orchestrator.observers.CsvObserver`, runs it, and writes into the
-output folder:
+:func:`run_system` wires an :class:`~orchestrator.execution.Execution` to the
+observer of the results format (:mod:`orchestrator.result_formats`; every
+``--output-interval`` and only the ``--output-variables`` through
+:mod:`orchestrator.recording`), runs it, and writes into the output folder:
 
 * ``run.json`` — first with status ``"running"`` and the process id, then
   rewritten in place with the outcome (see :mod:`orchestrator.results_folder`);
-* ``results.csv`` — as the run goes (complete up to the last finished block
-  whatever happens);
+* ``results.csv``, ``results.parquet`` or ``results.mat`` — as the run goes
+  (complete up to the last finished block whatever happens);
 * ``run.json`` (final) — system, FMU GUIDs and versions, parameters, seeds, step
-  sizes, wall time, real-time factor, and how and where the run ended;
+  sizes, what was recorded (``results_file``, ``output_interval``,
+  ``output_variables`` and the recorded ``columns``), wall time, real-time
+  factor, and how and where the run ended;
 * ``metrics.json`` (when the system's application computes metrics) and
   ``report.html`` — from the results, also for a run that stopped early.
 
@@ -19,6 +22,7 @@ those of an installed application that knows the system; ``run.json`` says
 which (``"application"``).
 """
 
+import dataclasses
 import json
 import os
 import platform
@@ -29,8 +33,10 @@ from pathlib import Path
 from .application import GENERIC, application_for, application_named
 from .errors import InputError, MasterError, Problem
 from .execution import Execution, RunOutcome
-from .experiment import base_steps
-from .observers import CsvObserver, os_reason
+from .experiment import run_times
+from .observers import os_reason
+from .recording import Recording, format_problems, interval_steps, recording_observer, selected_columns
+from .result_formats import RESULT_FILES, results_observer
 from .results_folder import ResultsFolder
 
 
@@ -68,12 +74,22 @@ def _seeds(parameters):
     return {instance: values["seed"] for instance, values in parameters.items() if "seed" in values}
 
 
-def run_info(execution, outcome, stop_time, application=GENERIC):
-    """The content of ``run.json``."""
+def run_info(execution, outcome, stop_time, application=GENERIC, recording=None):
+    """The content of ``run.json``.
+
+    ``recording`` (a :class:`~orchestrator.recording.Recording`; default:
+    ``results.csv``, every base step, every output) says what was recorded:
+    ``columns`` lists the recorded columns only.
+    """
     import fmpy
 
     system = execution.system
+    recording = recording or Recording()
     simulated = outcome.end_time - system.start_time
+    columns = column_info(execution)
+    if recording.variables is not None:
+        kept = {"time", *recording.variables}
+        columns = [column for column in columns if column["name"] in kept]
     return {
         "system": system.name,
         "application": application.name,
@@ -89,13 +105,14 @@ def run_info(execution, outcome, stop_time, application=GENERIC):
         "base_steps": outcome.steps,
         "base_step": system.base_step,
         "step_sizes": {name: n * system.base_step for name, n in execution.decimations.items()},
+        **recording.run_record(system.base_step),
         "wall_time_s": round(outcome.wall_time, 4),
         "init_wall_time_s": round(outcome.init_wall_time, 4),
         "real_time_factor": round(simulated / outcome.wall_time, 2) if outcome.wall_time > 0 else None,
         "seeds": _seeds(execution.parameters),
         "fmus": _fmu_info(execution),
         "parameters": execution.parameters,
-        "columns": column_info(execution),
+        "columns": columns,
         "python": platform.python_version(),
         "fmpy": fmpy.__version__,
     }
@@ -150,12 +167,14 @@ def _progress_bar(total, enabled):
     return update, bar.close
 
 
-#: What a run's results folder holds (what ``overwrite`` replaces; see :mod:`orchestrator.results_folder`).
-RUN_FILES = ("results.csv", "run.json", "metrics.json", "report.html")
+#: What a run's results folder holds (what ``overwrite`` replaces; see :mod:`orchestrator.results_folder`):
+#: the results file of any format, so a run in one format never leaves another's results beside its own.
+RUN_FILES = (*RESULT_FILES.values(), "run.json", "metrics.json", "report.html")
 
 
 def run_system(system, out_dir, overrides=None, stop_time=None, progress=None, report=True, algorithm=None,
-               overwrite=True, option="--out"):
+               overwrite=True, option="--out", start_time=None, results_format="csv", output_interval=None,
+               output_variables=None):
     """Run ``system`` and write its results folder.
 
     Parameters
@@ -166,9 +185,9 @@ def run_system(system, out_dir, overrides=None, stop_time=None, progress=None, r
         :class:`~orchestrator.results_folder.ResultsFolder`).
     overrides : dict, optional
         ``{(instance, name): value}``.
-    stop_time : float, optional
-        Overrides the DefaultExperiment stop time [s]; checked as
-        :mod:`orchestrator.experiment` says.
+    stop_time, start_time : float, optional
+        Override the DefaultExperiment's stop and start time [s]; checked as
+        :func:`orchestrator.experiment.run_times` says.
     progress : bool, optional
         Show a progress bar (default: only when stderr is a terminal).
     report : bool
@@ -181,6 +200,14 @@ def run_system(system, out_dir, overrides=None, stop_time=None, progress=None, r
         their folders); without it a used folder is an :class:`InputError`.
     option : str
         How problems name where ``out_dir`` came from.
+    results_format : {"csv", "parquet", "mat"}
+        The results file: ``results.csv``, ``results.parquet`` or ``results.mat``
+        (:mod:`orchestrator.result_formats`).
+    output_interval : float, optional
+        Record every ``output_interval`` seconds, a whole multiple of the
+        base step (default: every base step).
+    output_variables : list of str, optional
+        Record only these ``instance.variable`` columns (and ``time``).
 
     Returns
     -------
@@ -193,13 +220,22 @@ def run_system(system, out_dir, overrides=None, stop_time=None, progress=None, r
         no folder is left behind.
     """
     out_dir = Path(out_dir)
-    stop = system.stop_time if stop_time is None else float(stop_time)
-    if stop_time is not None:
-        base_steps(system.start_time, stop, system.base_step, "--stop-time", repr(stop),
-                   f"baseStepSize of {system.origin or system.name}")
+    start, stop = run_times(system, start_time, None if stop_time is None else float(stop_time))
+    if start != system.start_time:
+        system = dataclasses.replace(system, start_time=start)
+    every, problems = interval_steps(output_interval, system.base_step,
+                                     f"baseStepSize of {system.origin or system.name}")
+    problems = format_problems(results_format) + problems
+    if problems:
+        raise InputError(problems)
     folder = ResultsFolder(out_dir, RUN_FILES, option, overwrite)
     folder.check()
     execution = Execution(system, overrides) if algorithm is None else Execution(system, overrides, algorithm)
+    try:
+        recording = Recording(results_format, every, output_interval, selected_columns(output_variables, execution))
+    except BaseException:
+        execution.close()
+        raise
     execution.prepare(stop)  # an FMU refusing its parameters is bad input: before anything is written
     try:
         folder.open()
@@ -207,18 +243,19 @@ def run_system(system, out_dir, overrides=None, stop_time=None, progress=None, r
         execution.close()
         raise
     try:
-        return _run_into(folder, execution, stop, progress, report), out_dir
+        return _run_into(folder, execution, stop, progress, report, recording), out_dir
     finally:
         folder.close()
 
 
-def _start_record(folder, execution, stop, application):
-    """``run.json`` with status "running" (and this process's id) before any result is written."""
+def _start_record(folder, execution, stop, application, recording):
+    """``run.json`` with status "running" (and this process's id) before any result is written; its content."""
     system = execution.system
-    info = run_info(execution, RunOutcome("running", system.start_time, 0, 0.0), stop, application)
+    info = run_info(execution, RunOutcome("running", system.start_time, 0, 0.0), stop, application, recording)
     info["pid"] = os.getpid()
     try:
         folder.write_record(info)
+        return info
     except OSError as error:
         try:
             (folder.path / "run.json").unlink(missing_ok=True)
@@ -232,12 +269,19 @@ def _start_record(folder, execution, stop, application):
                                   "choose a folder you can write to")]) from None
 
 
-def _run_into(folder, execution, stop, progress, report):
+def _results_observer(system, out_dir, recording, columns):
+    """The observer that writes the results file: the format's, given only the rows and columns recorded."""
+    observer = results_observer(recording.results_format, out_dir / recording.file_name, columns, system.name,
+                                system.start_time)
+    return recording_observer(observer, recording)
+
+
+def _run_into(folder, execution, stop, progress, report, recording):
     system = execution.system
     out_dir = folder.path
     application = application_for(system)
-    _start_record(folder, execution, stop, application)
-    execution.add_observer(CsvObserver(out_dir / "results.csv"))
+    record = _start_record(folder, execution, stop, application, recording)
+    execution.add_observer(_results_observer(system, out_dir, recording, record["columns"]))
     show = sys.stderr.isatty() if progress is None else progress
     update, close = _progress_bar(stop - system.start_time, show)
     if update is not None:
@@ -250,12 +294,12 @@ def _run_into(folder, execution, stop, progress, report):
             outcome = execution.run(stop, progress=callback)
     finally:
         close()
-    info = run_info(execution, outcome, stop, application)
+    info = run_info(execution, outcome, stop, application, recording)
     try:
         folder.write_record(info)
     except OSError as error:
         raise MasterError(f"{out_dir / 'run.json'}: cannot record how the run ended ({outcome.status} at "
-                          f"t = {outcome.end_time:g} s): {os_reason(error)}; results.csv is kept") from None
+                          f"t = {outcome.end_time:g} s): {os_reason(error)}; {recording.file_name} is kept") from None
     if report and outcome.steps > 1:
         try:
             write_metrics_and_report(out_dir, info)
