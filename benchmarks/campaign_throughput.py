@@ -4,6 +4,7 @@ Usage::
 
     .venv/bin/python benchmarks/campaign_throughput.py [--system ssp/ledges.ssp] [--cases 16]
         [--workers 1 2] [--repeat R] [--stop-time T] [--out reports/benchmarks/campaign_throughput.json]
+    .venv/bin/python benchmarks/campaign_throughput.py --profile benchmarks/profiles/campaign_case_after.pyinstrument.txt
 
 Each configuration is a fresh Monte Carlo campaign of ``--cases`` replicates of
 the system (``--seeds N`` with ``environment.disturbance_sigma=0.4``, i.e. the
@@ -24,6 +25,13 @@ Reported per configuration:
 and the speed-up of each worker count over the first one given (best of
 ``--repeat`` runs, which are interleaved; the median is reported too). The tables of
 all configurations are also checked to be identical (wall time aside).
+
+``--profile FILE`` instead runs ``--cases`` cases of the same campaign in this
+process through the code a Dask worker runs for each task
+(:func:`orchestrator.campaign.run_case` on the bundle), after one warm-up case
+that writes and extracts the FMUs as a worker's first case does, under
+pyinstrument (1 ms interval: a finer one inflates the FMUs' Python code
+several times over), and writes the text profile to FILE.
 """
 
 import argparse
@@ -58,12 +66,9 @@ def machine():
 def measure(system_path, cases, workers, stop_time, scratch):
     import pandas as pd
 
-    from orchestrator.campaign import Campaign, label_systems, run_campaign
-    from orchestrator.ssp import read_system
+    from orchestrator.campaign import run_campaign
 
-    system = read_system(system_path)
-    campaign = Campaign(label_systems([system], [str(system_path)]), seeds=cases,
-                        fixed={("environment", "disturbance_sigma"): 0.4}, stop_time=stop_time)
+    campaign = make_campaign(system_path, cases, stop_time)
     out = Path(scratch) / f"workers_{workers}"
     began = time.perf_counter()
     result = run_campaign(campaign, out, workers=workers, progress=False)
@@ -84,6 +89,39 @@ def measure(system_path, cases, workers, stop_time, scratch):
     }, frame.drop(columns="wall_time_s")
 
 
+def make_campaign(system_path, cases, stop_time):
+    """The benchmark's campaign: ``cases`` seeded replicates of the system with disturbance_sigma = 0.4."""
+    from orchestrator.campaign import Campaign, label_systems
+    from orchestrator.ssp import read_system
+
+    system = read_system(system_path)
+    return Campaign(label_systems([system], [str(system_path)]), seeds=cases,
+                    fixed={("environment", "disturbance_sigma"): 0.4}, stop_time=stop_time)
+
+
+def profile_cases(system_path, cases, stop_time, out):
+    """Profile ``cases`` cases through the worker's code path (after one warm-up case); write the text to ``out``."""
+    from pyinstrument import Profiler
+
+    from orchestrator.campaign import make_bundle, run_case
+
+    campaign = make_campaign(system_path, cases + 1, stop_time)
+    campaign.check()
+    bundle = make_bundle(campaign)
+    todo = [case.payload(campaign.stop_time_of(case.system)) for case in campaign.cases()]
+    run_case(bundle, todo[0])  # a worker's first case: FMUs written, extracted, libraries loaded
+    profiler = Profiler(interval=0.001)
+    began = time.perf_counter()
+    profiler.start()
+    walls = [run_case(bundle, payload)["wall_time_s"] for payload in todo[1:]]
+    profiler.stop()
+    total = time.perf_counter() - began
+    Path(out).parent.mkdir(parents=True, exist_ok=True)
+    Path(out).write_text(profiler.output_text(unicode=True, color=False))
+    print(f"profiled {len(walls)} cases in {total:.2f} s ({total / len(walls):.3f} s per case under the profiler, "
+          f"load average {os.getloadavg()[0]:.2f}); written {out}")
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--system", default=str(ROOT / "ssp" / "ledges.ssp"))
@@ -92,10 +130,15 @@ def main(argv=None):
     parser.add_argument("--stop-time", type=float, help="default: the SSP's DefaultExperiment (full course)")
     parser.add_argument("--repeat", type=int, default=1, help="repeat each configuration; report the best")
     parser.add_argument("--out", default=str(ROOT / "reports" / "benchmarks" / "campaign_throughput.json"))
+    parser.add_argument("--profile", metavar="FILE",
+                        help="profile --cases cases in this process (the worker's code path) into FILE instead")
     args = parser.parse_args(argv)
     if not Path(args.system).exists():
         print(f"{args.system}: missing; run `make fmus` first", file=sys.stderr)
         return 2
+    if args.profile:
+        profile_cases(args.system, args.cases, args.stop_time, args.profile)
+        return 0
     load_before = os.getloadavg()  # other jobs on the machine disturb the measurement: say how busy it was
     runs, tables = {w: [] for w in args.workers}, []
     with tempfile.TemporaryDirectory(prefix="seavis_campaign_bench_") as scratch:

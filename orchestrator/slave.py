@@ -194,6 +194,32 @@ class FmuSlave:
         except Exception:
             pass
 
+    def reset(self):
+        """``fmi2Reset``: this instance as it was right after instantiation, ready for another run.
+
+        The exchange buffers are zeroed (as a new instance's are) and the
+        FMU's messages and worst status forgotten, so a run after ``reset``
+        starts as a run of a new instance does. For pythonfmu 0.7 FMUs
+        ``fmi2Reset`` replaces the slave's Python object by a new one of its
+        class (``PySlaveInstance::Reset`` → ``initialize``); unlike a new
+        ``fmi2Instantiate`` it does not run the slave script again.
+
+        Raises
+        ------
+        RunError
+            The instance was closed, ended in ``fmi2Error``/``fmi2Fatal``
+            (after which FMI 2.0 allows only freeing it), or refused the reset.
+        """
+        if not self.alive or self.worst_status >= 3:
+            raise RunError(f"{self.name}: cannot be reset after "
+                           f"{'being closed' if not self.alive else _FMI2_STATUS[self.worst_status]}",
+                           instance=self.name)
+        self._call("reset", self.fmu.reset)
+        del self.messages[:]  # in place: the FMU's logger callback appends to this list
+        self.worst_status = 0
+        for buffer in (self.input_values, self.output_values):
+            ctypes.memset(buffer, 0, ctypes.sizeof(buffer))
+
 
 #: pythonfmu versions whose ``findClass`` releases a reference it does not own (see :func:`balance_pythonfmu_globals`).
 PYTHONFMU_FINDCLASS_BUG_BEFORE = (0, 8)

@@ -12,6 +12,11 @@ several FMUs share it, so a process runs one case at a time
 (:attr:`WorkerProcess.lock`): co-simulations started in several threads of one
 process failed to instantiate or crashed the interpreter, and would be
 serialised by the GIL anyway. Scale with processes.
+
+A process keeps each system's execution between cases (:mod:`.reuse`): the
+FMUs are read, checked, probed and instantiated for a system's first case
+only; every further case resets the instances (``fmi2Reset``) and sets its
+own parameters, with results identical to a fresh run.
 """
 
 import dataclasses
@@ -31,6 +36,7 @@ from typing import Dict, List
 from ..application import application_for
 from ..slave import set_extract_root
 from ..system import System
+from .reuse import ExecutionPool
 from .table import COMPLETED, FAILED
 
 #: Folder of a worker's FMU files and temporary results, inside its local directory.
@@ -87,6 +93,8 @@ class WorkerProcess:
         self._systems = {}        # bundle key -> runnable systems
         self._applications = {}   # (bundle key, system index) -> application
         self._scratch = None
+        #: Each system's execution, kept between its cases (keys: (bundle key, system index)).
+        self.executions = ExecutionPool()
 
     def scratch_dir(self):
         """This process's folder for FMU files and temporary results: the Dask worker's local directory.
@@ -152,7 +160,7 @@ def one_line(text, limit=2000):
     return text if len(text) <= limit else text[:limit - 1] + "…"
 
 
-def execute(system, overrides, stop_time, keep_results=False, scratch=None, metrics=None):
+def execute(system, overrides, stop_time, keep_results=False, scratch=None, metrics=None, pool=None, key=None):
     """Run one system with ``overrides``; return the result dict (see :func:`run_case`).
 
     Parameters
@@ -169,25 +177,24 @@ def execute(system, overrides, stop_time, keep_results=False, scratch=None, metr
     metrics : callable, optional
         ``series -> {column: float}`` of a completed run; default: the campaign
         metrics of the system's application.
+    pool : ExecutionPool, optional
+        Reuse the execution kept under ``key`` (and keep this one for the next
+        case); default: a new execution, freed after the run.
+    key : hashable, optional
+        Which of ``pool``'s executions runs ``system`` (e.g. campaign and system index).
     """
-    from ..execution import Execution
-    from ..observers import CsvObserver, MemoryObserver
     from ..runner import run_info
 
     metrics = metrics or application_for(system).campaign_metrics
     began = wallclock.perf_counter()
     result = {"status": FAILED, "error": None, "end_time_s": system.start_time, "metrics": {}}
-    csv_path = None
+    execution = csv_path = None
+    reusable = False
     try:
-        execution = Execution(system, overrides)
-        memory = MemoryObserver()
-        execution.add_observer(memory)
-        if keep_results:
-            scratch = Path(scratch or PROCESS.scratch_dir()) / "results"
-            scratch.mkdir(parents=True, exist_ok=True)
-            csv_path = scratch / f"{os.getpid()}-{threading.get_ident()}.csv"
-            execution.add_observer(CsvObserver(csv_path))
+        execution = _execution(system, overrides, stop_time, pool, key)
+        memory, csv_path = _record(execution, keep_results, scratch)
         outcome = execution.run(stop_time)
+        reusable = outcome.status != "interrupted"  # an interrupted run may leave an instance mid-call
         result["end_time_s"] = outcome.end_time
         if outcome.ok:
             result["status"] = COMPLETED
@@ -203,10 +210,38 @@ def execute(system, overrides, stop_time, keep_results=False, scratch=None, metr
         result["error"] = one_line(f"{type(error).__name__}: {error}")
         result["metrics"] = {}
     finally:
+        if pool is not None and execution is not None:
+            pool.release(key, execution, keep=reusable)
+        elif execution is not None:
+            execution.close()  # run() did unless something failed before it
         if csv_path is not None and csv_path.exists():
             csv_path.unlink()
     result["wall_time_s"] = wallclock.perf_counter() - began
     return result
+
+
+def _execution(system, overrides, stop_time, pool, key):
+    """The execution of one case: from ``pool`` (restarted, or new and kept after), else a new one."""
+    from ..execution import Execution
+
+    if pool is None:
+        return Execution(system, overrides)
+    return pool.acquire(key, system, overrides, stop_time)
+
+
+def _record(execution, keep_results, scratch):
+    """Add the case's observers: memory (the metrics) and, with ``keep_results``, a CSV; ``(memory, CSV path)``."""
+    from ..observers import CsvObserver, MemoryObserver
+
+    memory = MemoryObserver()
+    execution.add_observer(memory)
+    if not keep_results:
+        return memory, None
+    folder = Path(scratch or PROCESS.scratch_dir()) / "results"
+    folder.mkdir(parents=True, exist_ok=True)
+    csv_path = folder / f"{os.getpid()}-{threading.get_ident()}.csv"
+    execution.add_observer(CsvObserver(csv_path))
+    return memory, csv_path
 
 
 def run_case(bundle, payload, keep_results=False):
@@ -225,7 +260,8 @@ def run_case(bundle, payload, keep_results=False):
         application = PROCESS.application(bundle, payload["system"])
         overrides = {(instance, name): value for instance, name, value in payload["overrides"]}
         result = execute(system, overrides, payload["stop_time"], keep_results,
-                         metrics=application.campaign_metrics)
+                         metrics=application.campaign_metrics, pool=PROCESS.executions,
+                         key=(bundle.key, payload["system"]))
     result["case_id"] = payload["case_id"]
     return result
 
