@@ -80,7 +80,7 @@ def interval_steps(interval, base_step, origin):
     whole = round(ratio)
     if whole < 1 or abs(ratio - whole) > WHOLE_STEPS_TOLERANCE * ratio:
         choices = [n * base_step for n in sorted({max(1, math.floor(ratio)), max(1, math.ceil(ratio))})]
-        return None, [Problem("--output-interval", text, f"{interval!r} s is {ratio:.6g} base steps of "
+        return None, [Problem("--output-interval", text, f"is {ratio:.6g} base steps of "
                               f"{base_step!r} s ({origin}), not a whole number",
                               f"give {' or '.join(f'{choice:.12g}' for choice in choices)}")]
     return whole, []
