@@ -318,3 +318,68 @@ def test_openmodelicas_reader_finds_the_csv_values_in_the_mat_file(runs):
     (line,) = [line for line in done.stdout.splitlines() if line.startswith("RESULT ")]  # OMSimulator logs too
     result = json.loads(line[len("RESULT "):])
     assert result["same"] == {name: 1 for name in names} and result["control"] == 0
+
+
+# -- long tables and compare ------------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("results_format", FORMATS)
+def test_a_long_table_of_any_format_is_read_column_by_column_bit_for_bit(results_format, tmp_path, monkeypatch):
+    """Above LAZY_ROWS rows load_series streams the file (CHUNK_ROWS rows or a row group at a time) into its
+    column store; extreme exponents, -0.0 and the smallest subnormal come back as written."""
+    from orchestrator import results
+    from orchestrator.result_formats import results_observer
+
+    monkeypatch.setattr(results, "LAZY_ROWS", 3_000)
+    monkeypatch.setattr(results, "CHUNK_ROWS", 700)
+    rng = np.random.default_rng(14)
+    data = rng.standard_normal((7_500, 6)) * 10.0 ** rng.integers(-300, 300, (7_500, 6))
+    data[:, 0] = np.arange(len(data)) / 200
+    data[5, 3], data[7, 4] = -0.0, 5e-324
+    columns = [{"name": "time", "unit": "s", "description": "simulation time", "fmu": None}] + [
+        {"name": f"inst.c,{k}", "unit": "m", "description": f"column {k}", "fmu": "x.fmu"} for k in range(1, 6)]
+    path = tmp_path / FILES[results_format]
+    observer = results_observer(results_format, path, columns, "long", 0.0)
+    observer.start([c["name"] for c in columns], [])
+    for first in range(0, len(data), 900):  # blocks as a run hands them over
+        observer.observe_rows(data[first:first + 900])
+    observer.finish()
+    series = load_series(tmp_path)
+    assert isinstance(series, results.ColumnSeries) and list(series) == [c["name"] for c in columns]
+    for index, name in enumerate(series):
+        assert same_bits(series[name], data[:, index]), name
+
+
+def test_compare_sets_folders_of_different_formats_side_by_side(ledges_runs, tmp_path):
+    done = cli("compare", ledges_runs["parquet"], ledges_runs["mat"], ledges_runs["csv"], "--out", tmp_path / "cmp",
+               cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert (tmp_path / "cmp" / "report.html").read_text(encoding="utf-8").endswith("</html>\n")
+
+
+@pytest.mark.parametrize("damage, words", [
+    (lambda f: (f / "results.mat").write_bytes(b"not a mat file"), ["results.mat", "not a results table"]),
+    (lambda f: (f / "results.mat").write_bytes((f / "results.mat").read_bytes()[:-100]),
+     ["results.mat", "fewer bytes than its header"]),
+    (lambda f: (f / "results.mat").unlink(), ["results.csv", "is missing", "results.mat"]),
+])
+def test_a_damaged_mat_file_is_one_line_naming_it(chain_runs, tmp_path, damage, words):
+    import shutil
+
+    from hardening_support import refused
+
+    broken = tmp_path / "broken"
+    shutil.copytree(chain_runs["mat"], broken)
+    damage(broken)
+    refused(cli("compare", chain_runs["csv"], broken, "--out", tmp_path / "cmp", cwd=tmp_path), broken, *words)
+
+
+def test_a_parquet_file_without_its_footer_is_one_line_naming_it(chain_runs, tmp_path):
+    import shutil
+
+    from hardening_support import refused
+
+    broken = tmp_path / "broken"
+    shutil.copytree(chain_runs["parquet"], broken)
+    (broken / "results.parquet").write_bytes((broken / "results.parquet").read_bytes()[:5000])  # a killed run's
+    refused(cli("compare", chain_runs["csv"], broken, "--out", tmp_path / "cmp", cwd=tmp_path), broken,
+            "results.parquet", "not a results table")
