@@ -14,8 +14,8 @@ CORE_SOURCES := $(wildcard components/seavis_core/*.py components/seavis_core/da
 # (the build extra: scipy and python-control, for designing the gain tables). `make lock` rewrites both.
 setup: $(VENV)/.installed
 
-# setup.py and the C source: `pip install -e .` compiles orchestrator/_steploop.c (gcc and the Python headers).
-$(VENV)/.installed: pyproject.toml requirements.lock setup.py orchestrator/_steploop.c
+# setup.py and the C source: `pip install -e .` compiles orchestrator/tickloop.c (gcc and the Python headers).
+$(VENV)/.installed: pyproject.toml requirements.lock setup.py orchestrator/tickloop.c
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -r requirements.lock

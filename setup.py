@@ -1,7 +1,7 @@
-"""The compiled part of the master (orchestrator/_steploop.c); everything else is in pyproject.toml."""
+"""The compiled part of the master (orchestrator/tickloop.c); everything else is in pyproject.toml."""
 
 from setuptools import Extension, setup
 
-setup(ext_modules=[Extension("orchestrator._steploop", ["orchestrator/_steploop.c"],
+setup(ext_modules=[Extension("orchestrator.tickloop", ["orchestrator/tickloop.c"],
                              extra_compile_args=["-O2", "-std=c99", "-Wall", "-Wextra", "-Wno-unused-parameter",
                                                  "-Wno-missing-field-initializers", "-Wno-cast-function-type"])])

@@ -1,4 +1,4 @@
-"""The tick loop in C (``orchestrator/_steploop.c``): the same FMI calls as the compiled Python step.
+"""The tick loop in C (``orchestrator/tickloop.c``): the same FMI calls as the compiled Python step.
 
 :class:`~orchestrator.algorithm.FixedStepAlgorithm` advances a block of base
 ticks with one call into :class:`NativeTicks` when the extension is built
@@ -25,9 +25,9 @@ from array import array
 from .errors import RunError
 
 try:
-    from . import _steploop
+    from . import tickloop
 except ImportError:  # not compiled (a source tree without `pip install -e .`): the Python loop runs
-    _steploop = None
+    tickloop = None
 
 #: Environment variable that, set to ``python``, makes every run use the Python tick loop.
 LOOP_VARIABLE = "ORCHESTRATOR_STEP_LOOP"
@@ -38,7 +38,7 @@ NATIVE, PYTHON = "native", "python"
 
 def available():
     """Whether the C loop is built and not switched off by :data:`LOOP_VARIABLE`."""
-    return _steploop is not None and os.environ.get(LOOP_VARIABLE, NATIVE) != PYTHON
+    return tickloop is not None and os.environ.get(LOOP_VARIABLE, NATIVE) != PYTHON
 
 
 def _address(function):
@@ -81,7 +81,7 @@ class NativeTicks:
         # The loop points into these: it keeps them (and the slaves' libraries) alive as long as it lives.
         keep = (slaves, outputs, stop, [(s.fmu, s._input_refs, s.input_values, s._output_refs, s.output_values)
                                   for s in slaves])
-        self._loop = _steploop.StepLoop(specs, _pointer(outputs), starts[-1], ctypes.addressof(stop), keep)
+        self._loop = tickloop.StepLoop(specs, _pointer(outputs), starts[-1], ctypes.addressof(stop), keep)
 
     def run(self, first_tick, ticks, time_at, rows):
         """Advance ``ticks`` base ticks from ``first_tick``; return ``(ticks done, RunError or None)``.
@@ -115,4 +115,4 @@ def format_rows(rows):
     """CSV bytes of a 2-D block of floats, ``repr`` text: :func:`orchestrator.observers.format_rows`, in C."""
     rows = rows if rows.flags.c_contiguous else rows.copy()
     n_rows, width = rows.shape
-    return _steploop.format_rows(rows, n_rows, width)
+    return tickloop.format_rows(rows, n_rows, width)

@@ -31,7 +31,7 @@ LOOPS = (native_loop.NATIVE, native_loop.PYTHON)
 
 
 def test_the_c_loop_is_built():
-    assert native_loop.available(), "orchestrator/_steploop.c is not compiled: run `make setup` (pip install -e .)"
+    assert native_loop.available(), "orchestrator/tickloop.c is not compiled: run `make setup` (pip install -e .)"
 
 
 @pytest.fixture(scope="module")

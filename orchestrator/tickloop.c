@@ -284,7 +284,7 @@ static PyMemberDef StepLoop_members[] = {
     {NULL, 0, 0, 0, NULL}};
 
 static PyTypeObject StepLoopType = {
-    PyVarObject_HEAD_INIT(NULL, 0).tp_name = "orchestrator._steploop.StepLoop",
+    PyVarObject_HEAD_INIT(NULL, 0).tp_name = "orchestrator.tickloop.StepLoop",
     .tp_basicsize = sizeof(StepLoop),
     .tp_dealloc = (destructor)StepLoop_dealloc,
     .tp_flags = Py_TPFLAGS_DEFAULT,
@@ -362,14 +362,14 @@ static PyMethodDef module_methods[] = {
      "format_rows(block, n_rows, width) -> bytes: CSV lines of a C-contiguous block of doubles, values as repr()"},
     {NULL, NULL, 0, NULL}};
 
-static struct PyModuleDef steploop_module = {
-    PyModuleDef_HEAD_INIT, "orchestrator._steploop",
+static struct PyModuleDef tickloop_module = {
+    PyModuleDef_HEAD_INIT, "orchestrator.tickloop",
     "The master's tick loop and CSV formatting in C (see orchestrator/algorithm.py and observers.py).", -1,
     module_methods};
 
-PyMODINIT_FUNC PyInit__steploop(void) {
+PyMODINIT_FUNC PyInit_tickloop(void) {
     if (PyType_Ready(&StepLoopType) < 0) return NULL;
-    PyObject *module = PyModule_Create(&steploop_module);
+    PyObject *module = PyModule_Create(&tickloop_module);
     if (!module) return NULL;
     Py_INCREF(&StepLoopType);
     if (PyModule_AddObject(module, "StepLoop", (PyObject *)&StepLoopType) < 0) {
