@@ -1,21 +1,28 @@
-"""The generic report of any system's run: one figure per instance of its outputs, and the run's table.
+"""The generic report of any system's run (or several side by side): what ran, files, figures, the record.
 
 Used for every system no application knows (see :mod:`orchestrator.application`).
-Each instance's outputs are plotted against time, one panel per unit (so
-that values of one kind share an axis); angles are shown in degrees (the one
-conversion, :mod:`orchestrator.display`). Units and descriptions come from
-``run.json``'s ``columns``, which the master takes from the FMUs.
+The page leads with the answer: for a comparison the largest difference of
+every column between the runs (:func:`difference_table`), then what ran and
+links to the result files (:mod:`orchestrator.run_summary`). Each instance's
+outputs are plotted against time, one panel per unit (so that values of one
+kind share an axis); angles are shown in degrees (the one conversion,
+:mod:`orchestrator.display`). Units and descriptions come from ``run.json``'s
+``columns``, which the master takes from the FMUs. Figures are drawn by
+:mod:`orchestrator.svgplot` (every extreme of the data kept).
 """
 
 import html
-import json
 from pathlib import Path
 
-from .display import DISPLAY_ANGLE_UNIT, to_display_angle
-from .html import figure_section, figure_text, page, plt, svg_of
+import numpy as np
 
-#: SI angle units shown in degrees, and the unit they are shown in.
-DISPLAY_UNITS = {"rad": DISPLAY_ANGLE_UNIT, "rad/s": f"{DISPLAY_ANGLE_UNIT}/s"}
+from .display import to_display
+from .html import figure_section, format_number, glossary, page
+from .run_summary import files_list, metadata_section, status_banner, what_ran_table
+from .svgplot import DASHES, Line, Panel, colour, figure_svg
+
+#: Line styles telling runs apart in a comparison (colours tell the columns apart).
+RUN_DASHES = tuple(DASHES)
 
 
 def column_units(info):
@@ -33,86 +40,102 @@ def instances_of(series):
     return instances
 
 
-def _display(values, unit):
-    if unit in DISPLAY_UNITS:
-        return to_display_angle(values), DISPLAY_UNITS[unit]
-    return values, unit
+def run_style(index):
+    """The dash of run number ``index`` in a comparison's figures."""
+    return RUN_DASHES[index % len(RUN_DASHES)]
 
 
 def figure_instance(runs, instance, columns):
-    """Every output of ``instance`` against time, one panel per unit."""
+    """Every output of ``instance`` against time, one panel per unit; ``(title, svg)``."""
     units = column_units(runs[0].info)
     by_unit = {}
     for column in columns:
         by_unit.setdefault(units.get(column, ""), []).append(column)
-    fig, axes = plt.subplots(len(by_unit), 1, figsize=(10, 1.2 + 2.0 * len(by_unit)), sharex=True, squeeze=False)
-    for ax, (unit, names) in zip(axes[:, 0], by_unit.items()):
-        shown_unit = unit
-        for run in runs:
-            for name in names:
+    panels = []
+    for unit, names in by_unit.items():
+        lines = []
+        for r, run in enumerate(runs):
+            for c, name in enumerate(names):
                 if name not in run.series:
                     continue
-                values, shown_unit = _display(run.series[name], unit)
-                label = name.split(".", 1)[1] if len(runs) == 1 else f"{run.label}: {name.split('.', 1)[1]}"
-                ax.plot(run.series["time"], values, lw=1, label=figure_text(label))
-        ax.set_ylabel(figure_text(f"[{shown_unit}]") if shown_unit else "[-]")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, loc="best")
-    axes[-1, 0].set_xlabel("time [s]")
-    fig.tight_layout()
-    return f"Outputs of {instance}", svg_of(fig)
+                values, shown = to_display(np.asarray(run.series[name], dtype=float), unit)
+                short = name.split(".", 1)[1]
+                lines.append(Line(run.series["time"], values, short if len(runs) == 1 else f"{run.label}: {short}",
+                                  colour(c), run_style(r)))
+        shown = to_display(0.0, unit)[1]
+        panels.append(Panel(lines, f"[{shown}]" if shown else "(no unit declared)"))
+    title = f"Outputs of {instance}"
+    return title, figure_svg(panels, title, xlabel="time [s]")
 
 
-def status_banner(run):
-    """A red line for a run that did not complete, else an empty string."""
-    status = run.info.get("status", "")
-    if not status or status == "completed":
-        return ""
-    return (f"<p class=\"bad\"><b>{html.escape(run.label)}: run {html.escape(status)}</b> at "
-            f"t = {run.info.get('end_time', float('nan')):.3f} s: "
-            f"{html.escape(str(run.info.get('error', '')))}</p>")
+def common_rows(runs):
+    """How many first rows every run shares with the first at the same times (0 when their times differ)."""
+    first = np.asarray(runs[0].series["time"], dtype=float)
+    n = min(len(run.series["time"]) for run in runs)
+    same = all(np.array_equal(first[:n], np.asarray(run.series["time"], dtype=float)[:n]) for run in runs[1:])
+    return n if same else 0
 
 
-def columns_table(info):
-    """HTML table of the result columns: unit, description and FMU of each."""
-    columns = info.get("columns", [])
-    if not columns:
-        return ""
-    rows = "".join(f"<tr><td>{html.escape(c['name'])}</td><td>{html.escape(c.get('unit') or '')}</td>"
-                   f"<td class=\"text\">{html.escape(c.get('description') or '')}</td>"
-                   f"<td class=\"text\">{html.escape(c.get('fmu') or '')}</td></tr>" for c in columns)
-    return ("<details><summary>Columns (units and descriptions from the FMUs)</summary><table><tr><th>column</th>"
-            f"<th>unit</th><th>description</th><th>FMU</th></tr>{rows}</table></details>")
+def largest_difference(a, b):
+    """``(max |b − a|, index of its first row)`` over rows where both are finite (index None when the largest is 0);
+    ``(nan, None)`` where there are no such rows."""
+    d = np.abs(np.asarray(b, dtype=float) - np.asarray(a, dtype=float))
+    finite = np.isfinite(d)
+    if not finite.any():
+        return float("nan"), None
+    index = int(np.flatnonzero(finite)[np.argmax(d[finite])])
+    return float(d[index]), (index if d[index] > 0 else None)
 
 
-def metadata_table(run):
-    """HTML table of a run's ``run.json`` (columns, FMUs and parameters folded away)."""
-    info = dict(run.info)
-    parameters = info.pop("parameters", None)
-    fmus = info.pop("fmus", None)
-    columns = columns_table(info)
-    info.pop("columns", None)
-    rows = "".join(f"<tr><th>{html.escape(str(k))}</th><td>{html.escape(_short(v))}</td></tr>"
-                   for k, v in info.items())
-    extra = columns
-    if fmus:
-        extra += "<details><summary>FMUs</summary><pre>" + html.escape(json.dumps(fmus, indent=1)) + "</pre></details>"
-    if parameters:
-        extra += ("<details><summary>Parameters</summary><pre>" + html.escape(json.dumps(parameters, indent=1))
-                  + "</pre></details>")
-    return f"<table>{rows}</table>{extra}"
+def difference_table(runs):
+    """Per column, the largest difference of each run from the first over their common rows, in display units.
+
+    Returns
+    -------
+    str
+        HTML: the table, or a paragraph saying why there is none (the runs' time columns differ).
+    """
+    first, others = runs[0], runs[1:]
+    n = common_rows(runs)
+    if n == 0:
+        return ("<p>The runs' time columns differ (other steps or start times), so there is no row-by-row "
+                "difference; compare the figures and the records below.</p>")
+    units = column_units(first.info)
+    time = np.asarray(first.series["time"], dtype=float)
+    head = "".join(f"<th>max |{html.escape(o.label)} − {html.escape(first.label)}|</th><th>at t [s]</th>"
+                   for o in others)
+    rows = []
+    for name in first.series:
+        if name == "time" or not all(name in o.series for o in others):
+            continue
+        cells = []
+        for other in others:
+            value, at = largest_difference(np.asarray(first.series[name])[:n], np.asarray(other.series[name])[:n])
+            cells.append(f"<td>{format_number(to_display(value, units.get(name, ''))[0])}</td>"
+                         f"<td>{'–' if at is None else f'{time[at]:g}'}</td>")
+        shown = to_display(0.0, units.get(name, ""))[1]
+        rows.append(f"<tr><th>{html.escape(name)}</th><td>{html.escape(shown)}</td>{''.join(cells)}</tr>")
+    return (f"<p>Over the {n} rows the runs share (t = {time[0]:g} … {time[n - 1]:g} s), the largest absolute "
+            f"difference of each result column from the first run, {html.escape(first.label)}, and when it "
+            f"occurs; 0 means the runs agree exactly.</p>"
+            f"<table><tr><th>column</th><th>unit</th>{head}</tr>{''.join(rows)}</table>")
 
 
-def _short(value):
-    if isinstance(value, float):
-        return f"{value:.6g}"
-    return value if isinstance(value, str) else json.dumps(value)
+#: The symbols the comparison's table uses.
+COMPARISON_GLOSSARY = (("max |B − A|", "the largest absolute difference between run B and the first run A at the "
+                                       "same time, over the rows both have"),)
 
 
 def write_report(path, runs, title=None):
     """Write the generic report of one or more runs (:class:`~orchestrator.results.RunData`) to ``path``."""
-    title = title or ("Run: " + runs[0].label if len(runs) == 1 else "Comparison: " + " vs ".join(r.label for r in runs))
+    title = title or ("Run: " + runs[0].label if len(runs) == 1 else
+                      "Comparison: " + " vs ".join(r.label for r in runs))
     parts = [status_banner(run) for run in runs]
+    if len(runs) > 1:
+        parts.append("<h2>Differences between the runs</h2>" + difference_table(runs)
+                     + glossary(COMPARISON_GLOSSARY, "Symbols"))
+    parts.append("<h2>What ran</h2>" + what_ran_table(runs))
+    parts.append("<h2>Result files</h2>" + files_list(runs, path))
     instances = {}
     for run in runs:
         for instance, columns in instances_of(run.series).items():
@@ -121,6 +144,6 @@ def write_report(path, runs, title=None):
     for instance, columns in instances.items():
         parts.append(figure_section(*figure_instance(runs, instance, columns)))
     for run in runs:
-        parts.append(f"<h2>Run: {html.escape(run.label)}</h2>{metadata_table(run)}")
+        parts.append(f"<h2>Run record: {html.escape(run.label)}</h2>{metadata_section(run)}")
     Path(path).write_text(page(title, parts), encoding="utf-8")
     return Path(path)

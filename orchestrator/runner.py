@@ -316,9 +316,11 @@ def write_metrics_and_report(out_dir, info=None):
     """(Re)compute ``metrics.json`` and ``report.html`` from a results folder; return the metrics (or None).
 
     The application named in ``run.json`` makes them; a results table without
-    the columns that application needs gets the generic report.
+    the columns that application needs gets the generic report. The report
+    gets every row (its figures keep every extreme, see :mod:`orchestrator.svgplot`)
+    and the folder, for its links to the result files.
     """
-    from .results import RunData, for_figures, load_series
+    from .results import RunData, load_series
 
     out_dir = Path(out_dir)
     info = info or json.loads((out_dir / "run.json").read_text())
@@ -329,6 +331,7 @@ def write_metrics_and_report(out_dir, info=None):
     metrics = application.metrics(series)
     if metrics is not None:
         (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
-    application.write_report(out_dir / "report.html", [RunData(info.get("system", out_dir.name), for_figures(series),
-                                                               info, metrics or {})])
+    run = RunData(info.get("system", out_dir.name), series, info, metrics or {})
+    run.folder = out_dir  # RunData has no field for it; the report links to the files beside it
+    application.write_report(out_dir / "report.html", [run])
     return metrics

@@ -9,7 +9,7 @@ import math
 import numpy as np
 
 from ...display import DISPLAY_ANGLE_UNIT, to_display_angle
-from ...html import plt, svg_of
+from ...mplsvg import plt, svg_of
 from ..icd import (ALTITUDE_REF, DEPTH, DISTURBANCE_ACCEL_HEAVE, DISTURBANCE_ACCEL_PITCH, DISTURBANCE_ACCEL_ROLL,
                    DISTURBANCE_HEAVE, DISTURBANCE_PITCH, DISTURBANCE_ROLL, FLAPS, PITCH, ROLL,
                    SEABED_DEPTH, TIME, TOW_SPEED, X, deflection)

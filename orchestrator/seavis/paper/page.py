@@ -17,7 +17,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Dict, List, Optional
 
-from ...html import figure_section, page
+from ...html import figure_section, glossary, page
 from .ablations import cause, flips
 from .claims import FAILS, HOLDS, NOT_COMPARABLE, ClaimResult
 from .experiments import GROUPS
@@ -31,8 +31,31 @@ from .tuning import Tuning
 from .tables import (ablation_table, actuation_table, claims_table, disturbance_table, esc, linearisation_table,
                      runs_table, steps_table, summary, tuning_table)
 
+#: The abbreviations and symbols of the page, spelt out in its glossary.
+GLOSSARY = (
+    ("LQR", "linear-quadratic regulator: the gain-scheduled state-feedback controller"),
+    ("PID", "proportional-integral-derivative controller: the paper's baseline"),
+    ("e", "altitude error: environment.altitude_ref − (environment.seabed_depth − vehicle.z), positive when the "
+          "vehicle is deeper than wanted"),
+    ("RMS", "root mean square: √(mean of the squares) over the rows measured"),
+    ("max |·|", "the largest absolute value over the rows measured"),
+    ("TV", "total variation: Σ|Δ·|, the sum of the absolute changes from one recorded row to the next (a flap's "
+           "travel; for a command, how much the controller moves its demand)"),
+    ("δ, u", "actual flap deflection after the servo (servos.delta_*) and the controller's command (controller.u_*); "
+             "flaps port, stbd (starboard) and tail; u1, u2, u3 in the paper"),
+    ("φ, θ", "roll and pitch angle of the vehicle"),
+    ("U", "tow speed [m/s]"),
+    ("σ", "standard deviation"),
+    ("n", "the paper's disturbance vector"),
+    ("A(U), B(U)", "state and input matrices of the vehicle linearised at tow speed U"),
+    ("D1–D11", "the deviations of our model from the paper's printed equations (docs/MODEL.md)"),
+    ("Sec. V, V-B, V-C, V-D", "sections of the paper: its experiments; nominal course, disturbances, gain scheduling"),
+    ("–", "no value: not measured, or not applicable"),
+)
+
 EXTRA_STYLE = (".na{color:#777}.verdict{font-weight:600;white-space:nowrap}td.text,th.text{text-align:left}"
-               "td.def{font-size:.85em;color:#555;text-align:left;max-width:26em}.summary{font-size:1.05em}")
+               "td.def{font-size:.85em;color:#555;text-align:left;min-width:14em;max-width:26em}"
+               ".summary{font-size:1.05em}")
 
 
 def linearisation_section(responses):
@@ -211,6 +234,7 @@ def write_index(out, runs, tunings=None, records=None, ablations=(), skipped=Non
         f"<code>orchestrator/seavis/paper/</code>. Code revision {esc(git_revision())}; generated "
         f"{esc(time.strftime('%Y-%m-%d %H:%M:%S'))}. How to read it: <code>docs/PAPER.md</code>.</p>"
         f"<ul>{study_text}</ul>",
+        glossary([(name, esc(meaning)) for name, meaning in GLOSSARY]),
         "<h2>PID tuning records (the paper's rule: match the LQR's depth settling time on flat terrain)</h2>"
         + tuning_table(STUDIES, {s.name: tunings.get(s.name) or Tuning(s.plant, "–", error="not read")
                                  for s in STUDIES})
