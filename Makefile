@@ -8,7 +8,7 @@ FMU_NAMES := Environment ROTV ROTVReference Sensors Servos LQR PID
 FMU_FILES := $(FMU_NAMES:%=fmus/%.fmu)
 CORE_SOURCES := $(wildcard components/seavis_core/*.py components/seavis_core/data/* components/seavis_design/*.py) components/slaves/seavis_slavekit.py components/slaves/seavis_resources.py components/build_fmus.py
 
-.PHONY: setup fmus ssp report paper test benchmark lock clean
+.PHONY: setup fmus ssp report paper test benchmark lock clean check-pages
 
 # The exact versions CI used: requirements.lock (run time and tests), requirements-build.lock
 # (the build extra: scipy and python-control, for designing the gain tables). `make lock` rewrites both.
@@ -49,6 +49,15 @@ test: fmus
 
 benchmark: fmus
 	$(PY) benchmarks/run_benchmarks.py
+
+# Every page the project writes (run, compare, generic, campaign and paper reports, from real runs into
+# build/pages/) rendered in headless Chromium at 1400 px and 390 px and checked: no sideways scrolling, readable
+# text, a working viewport tag, links that resolve, no raw JSON null (tests/page_check.py). Installs Debian's
+# chromium if it is missing. Screenshots to look at: build/pages/screenshots/.
+check-pages: fmus
+	command -v chromium >/dev/null 2>&1 || { $(if $(filter 0,$(shell id -u)),,sudo) apt-get update && \
+		$(if $(filter 0,$(shell id -u)),,sudo) apt-get install -y --no-install-recommends chromium; }
+	$(PY) tests/page_check.py --write build/pages --screenshots build/pages/screenshots
 
 clean:
 	rm -rf fmus ssp/*.ssp reports build

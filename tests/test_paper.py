@@ -497,6 +497,24 @@ def test_page_from_canned_results(canned_runs, tmp_path):
     assert "<h2>Differences from the paper" in text and text.count("<svg") == 8
 
 
+def test_page_explains_its_abbreviations_and_reads_on_a_desktop_and_a_phone(canned_runs, tmp_path):
+    """Viewport tag, glossary, no raw null, working links; in Chromium at 1400 px and 390 px (tests/page_check.py)."""
+    from page_check import check_pages, chromium_binary, static_problems
+
+    _canned_linearisation(tmp_path / LINEARISATION_FILE)
+    report = write_index(tmp_path, _both_studies(canned_runs), {"published": MATCHED, "physical": NOT_MATCHED_RECORD},
+                         ablations=ABLATIONS, skipped={"A4": "no uncapped tuning"})
+    text = report.path.read_text(encoding="utf-8")
+    for term in ("LQR", "PID", "TV", "RMS", "e", "U", "σ"):
+        assert f"<dt>{term}</dt>" in text, term
+    assert text.index("Abbreviations and symbols") < text.index("<h2>Claims of Sec. V")
+    assert static_problems(report.path) == []
+    chromium = chromium_binary()
+    if chromium is None:
+        pytest.skip("chromium is not on PATH (Debian: apt-get install chromium; make check-pages installs it)")
+    assert check_pages([report.path], chromium) == {str(report.path): []}
+
+
 # -- the command ---------------------------------------------------------------------------------------------------------
 
 def test_paper_command_runs_both_studies_end_to_end(paper_ssp_dir, tmp_path):
