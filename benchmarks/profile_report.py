@@ -29,8 +29,8 @@ def main(folder):
         start = time.perf_counter()
         load_series(copy / "results.csv")
         load = time.perf_counter() - start
-    print(f"write_metrics_and_report({folder}): {step:.3f} s wall, of which loading results.csv again takes "
-          f"{load:.3f} s (imports warm)")
+    print(f"write_metrics_and_report({folder}): {step:.3f} s wall; loading results.csv again takes {load:.3f} s "
+          f"(imports warm), so the report step after loading takes about {step - load:.3f} s")
 
 
 if __name__ == "__main__":
