@@ -16,6 +16,7 @@ from .application import installed_applications
 from .errors import InputError, MasterError, Problem
 from .exit_status import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_OK, EXIT_RUN_FAILED, EXIT_TERMINATED
 from .overrides import overrides_from
+from .progress import add_progress_option, progress_wanted
 
 
 def program_name(argv0=None):
@@ -89,7 +90,8 @@ def _add_run_parser(sub):
     run.add_argument("--output-variables", action="extend", nargs="+", metavar="NAME",
                      help="record only these INSTANCE.VARIABLE columns (and time); repeatable; give SYSTEM "
                           "before this option")
-    run.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
+    run.add_argument("--quiet", action="store_true", help="no summary and, unless --progress is given, no progress")
+    add_progress_option(run, "simulated time, speed against real time and ETA")
     run.add_argument("--no-report", action="store_true", help="write the results file and run.json only")
     run.add_argument("--fmu-dir", default="fmus",
                      help="for an SSP folder or .ssd: where to find FMUs by file name (default: fmus)")
@@ -123,7 +125,9 @@ def _add_sweep_parser(sub):
     sweep.add_argument("--resume", action="store_true", help="keep the cases already done in OUT; run the rest")
     sweep.add_argument("--out", help="output folder (default: reports/<system names>_sweep/)")
     sweep.add_argument("--stop-time", type=float, help="stop time [s] (default: each SSD's DefaultExperiment)")
-    sweep.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
+    sweep.add_argument("--quiet", action="store_true",
+                       help="no summary and, unless --progress is given, no progress")
+    add_progress_option(sweep, "Dask's start and dashboard address, then cases done, cases per minute and ETA")
     sweep.add_argument("--fmu-dir", default="fmus", help="for an SSP folder or .ssd: where to find FMUs")
 
 
@@ -157,7 +161,7 @@ def cmd_run(args):
     with loaded_system(args.system, args.fmu_dir) as system:
         out = Path(args.out) if args.out else Path("reports") / safe_name(system.name)
         outcome, out = run_system(system, out, overrides, stop_time=stop,
-                                  progress=False if args.quiet else None, report=not args.no_report,
+                                  progress=progress_wanted(args), report=not args.no_report,
                                   overwrite=args.overwrite, option="--out" if args.out else "results folder",
                                   start_time=start, results_format=args.results_format,
                                   output_interval=interval, output_variables=args.output_variables)
@@ -296,7 +300,7 @@ def cmd_sweep(args):
         with TerminateAsInterrupt() as termination:  # SIGTERM ends the campaign as Ctrl-C does
             result = run_campaign(campaign, folder.path, workers=args.workers, scheduler=args.scheduler,
                                   keep_results=args.keep_results, resume=args.resume,
-                                  progress=False if args.quiet else None)
+                                  progress=progress_wanted(args))
     info = result.info
     if result.interrupted:
         print(f"campaign {'terminated (SIGTERM)' if termination.terminated else 'interrupted'}: "

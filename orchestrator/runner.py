@@ -27,7 +27,6 @@ import json
 import os
 import platform
 import signal
-import sys
 from pathlib import Path
 
 from .application import GENERIC, application_for, application_named
@@ -151,20 +150,11 @@ class _StopOnSignals:
         return False
 
 
-def _progress_bar(total, enabled):
-    if not enabled:
-        return None, lambda: None
-    from tqdm import tqdm
+def _progress_bar(system, stop, enabled):
+    """The run's progress on stderr (:mod:`orchestrator.progress`): a bar on a terminal, else a line every 5 s."""
+    from .progress import SimulationMeter, reporter
 
-    bar = tqdm(total=round(total, 3), unit="s sim", file=sys.stderr, leave=False,
-               bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} s [{elapsed}<{remaining}]")
-
-    def update(t):
-        bar.n = round(t - bar.start_t_sim, 3)
-        bar.refresh()
-
-    bar.start_t_sim = 0.0
-    return update, bar.close
+    return reporter(SimulationMeter(system.name, system.start_time, stop), enabled)
 
 
 #: What a run's results folder holds (what ``overwrite`` replaces; see :mod:`orchestrator.results_folder`):
@@ -189,7 +179,8 @@ def run_system(system, out_dir, overrides=None, stop_time=None, progress=None, r
         Override the DefaultExperiment's stop and start time [s]; checked as
         :func:`orchestrator.experiment.run_times` says.
     progress : bool, optional
-        Show a progress bar (default: only when stderr is a terminal).
+        False: no progress; otherwise progress on stderr, a bar on a terminal
+        and a plain line every few seconds elsewhere (:mod:`orchestrator.progress`).
     report : bool
         Also write ``metrics.json`` (if the application has metrics) and ``report.html``.
     algorithm : type, optional
@@ -282,18 +273,14 @@ def _run_into(folder, execution, stop, progress, report, recording):
     application = application_for(system)
     record = _start_record(folder, execution, stop, application, recording)
     execution.add_observer(_results_observer(system, out_dir, recording, record["columns"]))
-    show = sys.stderr.isatty() if progress is None else progress
-    update, close = _progress_bar(stop - system.start_time, show)
-    if update is not None:
-        start = system.start_time
-        callback = lambda t: update(t - start)  # noqa: E731
-    else:
-        callback = None
+    shown = _progress_bar(system, stop, progress)
+    outcome = None
     try:
         with _StopOnSignals(execution):
-            outcome = execution.run(stop, progress=callback)
+            outcome = execution.run(stop, progress=None if progress is False else shown.update)
     finally:
-        close()
+        # A final line for a completed run; cmd_run says in one line where and why another one stopped.
+        shown.close(outcome.end_time if outcome is not None and outcome.ok else None)
     info = run_info(execution, outcome, stop, application, recording)
     try:
         folder.write_record(info)

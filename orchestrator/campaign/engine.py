@@ -13,17 +13,17 @@ import math
 import os
 import platform
 import shutil
-import sys
 import time as wallclock
 import uuid
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 
-from ..errors import InputError, Problem
+from ..errors import InputError, MasterError, Problem
+from ..progress import CaseMeter, NoProgress, reporter, say
 from .table import (CAMPAIGN_FILE, CASES_FILE, COMPLETED, FAILED, LOST, RUNS_DIR, CaseLog, build_frame, case_row,
                     write_case_files, write_tables)
-from .worker import make_bundle, one_line, probe_worker, run_case
+from .worker import make_bundle, one_line, probe_worker, release_executions, run_case
 
 #: Default number of local worker processes.
 DEFAULT_WORKERS = 2
@@ -32,8 +32,20 @@ CONNECT_TIMEOUT = 10.0
 WORKER_TIMEOUT = 60.0
 
 
-def connect(workers=DEFAULT_WORKERS, scheduler=None):
+def connect(workers=DEFAULT_WORKERS, scheduler=None, note=None):
     """A Dask client: an embedded LocalCluster of ``workers`` processes, or a remote scheduler.
+
+    Parameters
+    ----------
+    workers : int
+        Local worker processes (without ``scheduler``).
+    scheduler : str, optional
+        Address of a running scheduler.
+    note : callable, optional
+        ``note(text)`` is told what is happening while Dask starts: for a
+        local cluster the dashboard address as soon as the scheduler is up and
+        each worker as it joins; for a remote scheduler, once its workers are
+        checked, the dashboard address and the number of workers.
 
     Returns
     -------
@@ -45,26 +57,19 @@ def connect(workers=DEFAULT_WORKERS, scheduler=None):
     ------
     InputError
         Naming ``--scheduler`` when it cannot be reached or has no usable workers.
+    MasterError
+        The local workers did not start within :data:`WORKER_TIMEOUT` seconds.
     """
-    import logging
-
-    from distributed import Client, LocalCluster
-
+    note = note or (lambda text: None)
     if scheduler is None:
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0",
-                               silence_logs=logging.ERROR)
-        client = Client(cluster)
-
-        def close():
-            client.close()
-            cluster.close()
-
-        return client, {"kind": "local", "address": cluster.scheduler_address, "workers": workers,
-                        "threads_per_worker": 1}, close
+        return local_cluster(workers, note)
     from ..scheduler_check import ANSWER_TIMEOUT_S, check_scheduler
 
+    # Nothing is noted before the checks: bad input stays one line on stderr.
     # Not a Dask scheduler (silent, or talking something else): one line within seconds, before Dask waits.
     check_scheduler(scheduler, timeout=min(ANSWER_TIMEOUT_S, CONNECT_TIMEOUT))
+    from distributed import Client
+
     try:
         client = Client(scheduler, timeout=CONNECT_TIMEOUT)
     except (OSError, TimeoutError, ValueError, TypeError) as error:
@@ -78,7 +83,53 @@ def connect(workers=DEFAULT_WORKERS, scheduler=None):
         raise InputError([Problem("--scheduler", scheduler,
                                   f"no worker joined within {WORKER_TIMEOUT:g} s ({type(error).__name__}); start "
                                   f"`dask worker {scheduler} --nthreads 1` on each node")])
-    return client, remote_description(client, scheduler), client.close
+    description = remote_description(client, scheduler)
+    note(dashboard_line(client, local=False))
+    note(f"Dask: {description['workers']} worker(s) of {scheduler} ready")
+    return client, description, client.close
+
+
+def local_cluster(workers, note):
+    """A LocalCluster of ``workers`` single-threaded processes: ``(client, description, close)`` (see :func:`connect`).
+
+    The scheduler starts first, so that its dashboard address is known at
+    once; the workers (a few seconds) are then reported as they join.
+    """
+    import logging
+
+    from distributed import Client, LocalCluster
+
+    began = wallclock.perf_counter()
+    note(f"starting {workers} local Dask worker process{'es' if workers != 1 else ''}…")
+    cluster = LocalCluster(n_workers=0, threads_per_worker=1, processes=True, dashboard_address=":0",
+                           silence_logs=logging.ERROR)
+    client = Client(cluster)
+
+    def close():
+        client.close()
+        cluster.close()
+
+    note(dashboard_line(client, local=True))
+    cluster.scale(workers)
+    for joined in range(1, workers + 1):
+        try:
+            client.wait_for_workers(joined, timeout=WORKER_TIMEOUT)
+        except (TimeoutError, OSError):
+            close()
+            raise MasterError(f"--workers {workers}: only {joined - 1} local Dask worker(s) started within "
+                              f"{WORKER_TIMEOUT:g} s; try fewer --workers, or --workers 0 to run in this process")
+        note(f"Dask: worker {joined} of {workers} up ({wallclock.perf_counter() - began:.1f} s)")
+    return client, {"kind": "local", "address": cluster.scheduler_address, "workers": workers,
+                    "threads_per_worker": 1, "dashboard": client.dashboard_link}, close
+
+
+def dashboard_line(client, local):
+    """``Dask dashboard: URL``, and what the page needs when this Python lacks bokeh (it serves the page)."""
+    import importlib.util
+
+    link = client.dashboard_link
+    missing = local and importlib.util.find_spec("bokeh") is None
+    return f"Dask dashboard: {link}" + (" (its plots need bokeh: pip install 'bokeh>=3.1.0')" if missing else "")
 
 
 def remote_description(client, scheduler):
@@ -99,7 +150,7 @@ def remote_description(client, scheduler):
     info = client.scheduler_info()
     threads = {w["nthreads"] for w in info["workers"].values()}
     return {"kind": "remote", "address": scheduler, "workers": len(info["workers"]),
-            "threads_per_worker": sorted(threads),
+            "threads_per_worker": sorted(threads), "dashboard": client.dashboard_link,
             "worker_versions": sorted({f"python {p['python']}, fmpy {p['fmpy']}" for p in probes.values()})}
 
 
@@ -157,13 +208,39 @@ class CampaignResult:
 
 
 class Recorder:
-    """Turns each finished case into a row: ``cases.jsonl``, kept results, the progress bar."""
+    """Turns each finished case into a row: ``cases.jsonl``, kept results, progress.
 
-    def __init__(self, campaign, out_dir, log, keep_results, bar=None):
-        self.campaign, self.out_dir, self.log, self.keep_results, self.bar = campaign, out_dir, log, keep_results, bar
+    Parameters
+    ----------
+    campaign, out_dir, log, keep_results
+        As :func:`run_campaign` has them.
+    progress : bool or None
+        As :func:`run_campaign`'s.
+    done, total : int
+        Cases done before this start (resumed) and in the whole campaign.
+    """
+
+    def __init__(self, campaign, out_dir, log, keep_results, progress=None, done=0, total=0):
+        self.campaign, self.out_dir, self.log, self.keep_results = campaign, out_dir, log, keep_results
+        self.progress, self.done = progress, done
+        self.meter = CaseMeter("campaign", total, done)
+        self.shown = NoProgress()
         self.ran = 0
-        #: Seconds from the start until the cases began (connecting, shipping the bundle); set by :func:`run_cases`.
+        #: Seconds from the start until the cases began (connecting, shipping the bundle); set by :meth:`begin`.
         self.setup_time = 0.0
+        #: Seconds from then to the last result so far.
+        self.run_time = 0.0
+        self._cases_began = None
+
+    def say(self, text):
+        """A status line on stderr (what is happening), unless progress is off."""
+        say(text, self.progress)
+
+    def begin(self, began):
+        """The cases start now: the set-up time since ``began`` (a ``perf_counter`` value); progress from here."""
+        self._cases_began = wallclock.perf_counter()
+        self.setup_time = self._cases_began - began
+        self.shown = reporter(self.meter, self.progress, initial=self.done)
 
     def __call__(self, case, result):
         row = case_row(self.campaign, case, result)
@@ -171,17 +248,15 @@ class Recorder:
             write_case_files(self.out_dir, case, result, row)
         self.log.add(row)
         self.ran += 1
-        if self.bar is not None:
-            self.bar.update(1)
+        self.done += 1
+        self.run_time = wallclock.perf_counter() - self._cases_began
+        if row["status"] != COMPLETED:
+            self.meter.failed += 1
+        self.shown.update(self.done)
 
-
-def progress_bar(total, initial, enabled):
-    """A tqdm bar over cases on stderr, or None."""
-    if not enabled:
-        return None
-    from tqdm import tqdm
-
-    return tqdm(total=total, initial=initial, unit="case", file=sys.stderr, leave=False, desc="campaign")
+    def end(self, interrupted=False):
+        """The last progress line (none when ``interrupted``: the command says so), or the bar removed."""
+        self.shown.close(None if interrupted else self.done)
 
 
 def previous_campaign(campaign, out_dir, resume):
@@ -202,34 +277,43 @@ def previous_campaign(campaign, out_dir, resume):
     return previous
 
 
-def cluster_for(todo, client, workers, scheduler):
-    """``(client or None, cluster description, close or None)`` for the cases left to do."""
+def cluster_for(todo, client, workers, scheduler, note=None):
+    """``(client or None, cluster description, close or None)`` for the cases left to do.
+
+    ``note``: see :func:`connect`.
+    """
     if not todo:
         return client, {"kind": "none (all cases done)", "workers": 0}, None
     if client is not None:
         return client, {"kind": "given", "address": client.scheduler.address,
-                        "workers": len(client.scheduler_info()["workers"])}, None
+                        "workers": len(client.scheduler_info()["workers"]), "dashboard": client.dashboard_link}, None
     if workers == 0 and scheduler is None:
         return None, {"kind": "in-process", "workers": 0, "threads_per_worker": 1}, None
-    return connect(workers, scheduler)
+    return connect(workers, scheduler, note)
 
 
 def run_cases(campaign, todo, client, keep_results, record, began):
     """Run ``todo`` in this process (``client`` None) or on Dask, recording each case with ``record``.
 
-    ``record.setup_time`` is set to the seconds since ``began`` (a
-    ``perf_counter`` value) when the first case is handed out.
+    ``record.begin(began)`` (``began``: a ``perf_counter`` value) is called
+    when the first case is handed out.
     """
     stop_times = {i: campaign.stop_time_of(i) for i in range(len(campaign.systems))}
     bundle = make_bundle(campaign)
     if client is None:
-        record.setup_time = wallclock.perf_counter() - began
-        for case in todo:
-            record(case, run_case(bundle, case.payload(stop_times[case.system]), keep_results))
+        record.say(f"running {len(todo)} case(s) one after another in this process")
+        record.begin(began)
+        try:
+            for case in todo:
+                record(case, run_case(bundle, case.payload(stop_times[case.system]), keep_results))
+        finally:
+            release_executions()  # the instances this process kept between the cases
         return
+    record.say(f"sending {len(bundle.systems)} system(s) and {len(bundle.blobs)} FMU(s) "
+               f"({bundle.nbytes / 1e6:.1f} MB) to the workers, then {len(todo)} case(s)…")
     # Once to every worker, not once per task: the tasks refer to it by key.
     bundle_future = client.scatter(bundle, broadcast=True, hash=False)
-    record.setup_time = wallclock.perf_counter() - began
+    record.begin(began)
     run_on_dask(client, bundle_future, todo, stop_times, keep_results, record)
 
 
@@ -259,9 +343,13 @@ def run_on_dask(client, bundle_future, todo, stop_times, keep_results, record):
         bundle_future.release()
 
 
-def timing_of(frame, ran, wall, setup):
-    """The ``timing`` entry of ``campaign.json`` (s, runs per minute)."""
-    run_wall = wall - setup
+def timing_of(frame, ran, wall, setup, run_wall):
+    """The ``timing`` entry of ``campaign.json`` [s, runs per minute].
+
+    ``run_wall``: from the first case handed out to the last result, so that
+    ``runs_per_minute`` is the steady rate (the cluster's shut-down, the tables
+    and the report are in ``wall_time_s`` only).
+    """
     return {"wall_time_s": round(wall, 3), "setup_time_s": round(setup, 3), "run_time_s": round(run_wall, 3),
             "runs_per_minute": round(ran / run_wall * 60, 2) if ran and run_wall > 0 else None,
             "mean_case_wall_time_s": round(float(frame["wall_time_s"].mean()), 3) if len(frame) else None}
@@ -293,7 +381,9 @@ def run_campaign(campaign, out_dir, workers=DEFAULT_WORKERS, scheduler=None, cli
     resume : bool
         Keep the rows of ``OUT/cases.jsonl`` (same campaign only) and run the others.
     progress : bool, optional
-        Progress bar over cases (default: only when stderr is a terminal).
+        False: nothing on stderr. Otherwise what Dask is doing while it starts
+        (and its dashboard address), then the cases: a bar on a terminal, a
+        plain line every few seconds elsewhere (:mod:`orchestrator.progress`).
     report : bool
         Also write ``report.html``.
 
@@ -312,16 +402,15 @@ def run_campaign(campaign, out_dir, workers=DEFAULT_WORKERS, scheduler=None, cli
     todo = [case for case in cases if case.case_id not in done]
     began = wallclock.perf_counter()
     # Connect before touching OUT: an unreachable scheduler is bad input, and leaves OUT as it was.
-    client, cluster, close = cluster_for(todo, client, workers, scheduler)
+    record = Recorder(campaign, out_dir, None, keep_results, progress, len(cases) - len(todo), len(cases))
+    client, cluster, close = cluster_for(todo, client, workers, scheduler, record.say)
     if previous is None:
         shutil.rmtree(out_dir / RUNS_DIR, ignore_errors=True)
-    log = CaseLog(out_dir / CASES_FILE, fresh=previous is None)
+    log = record.log = CaseLog(out_dir / CASES_FILE, fresh=previous is None)
     info = {"digest": campaign.digest(), "definition": campaign.definition(), "status": "running",
             "cases": len(cases), "started": now(), "versions": versions(), "host": platform.node(),
             "cpu_count": os.cpu_count(), **info_for_report(campaign)}
     write_info(out_dir / CAMPAIGN_FILE, info)
-    bar = progress_bar(len(cases), len(cases) - len(todo), sys.stderr.isatty() if progress is None else progress)
-    record = Recorder(campaign, out_dir, log, keep_results, bar)
     interrupted = False
     try:
         if todo:
@@ -329,8 +418,7 @@ def run_campaign(campaign, out_dir, workers=DEFAULT_WORKERS, scheduler=None, cli
     except KeyboardInterrupt:
         interrupted = True
     finally:
-        if bar is not None:
-            bar.close()
+        record.end(interrupted)
         log.close()
         if close is not None:
             close()
@@ -340,7 +428,8 @@ def run_campaign(campaign, out_dir, workers=DEFAULT_WORKERS, scheduler=None, cli
     write_tables(frame, out_dir)
     finish_info(info, previous, frame, interrupted=interrupted, complete=len(rows) == len(cases), cluster=cluster,
                 ran=record.ran, skipped=len(cases) - len(todo),
-                timing=timing_of(frame, record.ran, wall, record.setup_time), keep_results=keep_results)
+                timing=timing_of(frame, record.ran, wall, record.setup_time, record.run_time),
+                keep_results=keep_results)
     write_info(out_dir / CAMPAIGN_FILE, info)
     if report and len(frame):
         from .report import write_campaign_report  # matplotlib: not on the workers, which import this package

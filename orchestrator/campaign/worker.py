@@ -154,6 +154,12 @@ def materialise(bundle):
     return PROCESS.systems(bundle)
 
 
+def release_executions():
+    """Free the executions this process keeps between cases (:attr:`WorkerProcess.executions`)."""
+    with PROCESS.lock:
+        PROCESS.executions.clear()
+
+
 def one_line(text, limit=2000):
     """``text`` on one line, whitespace collapsed, at most ``limit`` characters."""
     text = " ".join(str(text).split())

@@ -3,6 +3,7 @@
 import sys
 
 from ..exit_status import EXIT_OK, EXIT_RUN_FAILED
+from ..progress import add_progress_option, progress_wanted
 
 
 def cmd_build_ssp(args):
@@ -30,13 +31,16 @@ def _add_paper_parser(sub):
                             "'not comparable')")
     paper.add_argument("--jobs", type=int, metavar="N", help="runs at a time (default: 2, or 1 on one CPU)")
     paper.add_argument("--no-run", action="store_true", help="rebuild index.html from the results already in OUT")
-    paper.add_argument("--quiet", action="store_true", help="no progress and no summary")
+    paper.add_argument("--quiet", action="store_true", help="no summary and, unless --progress is given, no progress")
+    add_progress_option(paper, "the number of runs, then one line per run as it ends (exit status, wall time)",
+                        shown_as="plain lines, on a terminal too")
 
 
 def cmd_paper(args):
     from .paper import reproduce
 
-    result = reproduce(args.out, args.ssp_dir, args.stop_time_scale, args.jobs, args.quiet, run=not args.no_run)
+    result = reproduce(args.out, args.ssp_dir, args.stop_time_scale, args.jobs, not progress_wanted(args),
+                       run=not args.no_run)
     if not args.quiet:
         print(f"paper: {result.summary_line()}; report {result.path}")
     failed = [name for name, run in result.runs.items() if run.status != "completed"]
