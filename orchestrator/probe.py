@@ -15,6 +15,9 @@ A successful probe is remembered by the FMU's content (sha256), the
 interpreter and the platform in ``$XDG_CACHE_HOME/orchestrator/probed/``
 (``~/.cache`` by default), so each FMU costs one child process per machine,
 not one per run. When that folder cannot be written, every run probes again.
+Within one process an FMU file that passed (same path, size and modification
+time) is not checked again, so a process that builds many executions (a
+campaign worker after a failed case) does not hash the FMUs each time.
 """
 
 import hashlib
@@ -33,6 +36,9 @@ from .errors import InputError, Problem
 PROBE_TIMEOUT_S = 120
 #: Bump to forget every remembered probe (what a probe checks changed).
 PROBE_VERSION = 1
+
+#: FMU files that passed in this process: (real path, size, modification time in ns).
+_PASSED = set()
 
 
 def _platform():
@@ -81,6 +87,11 @@ def _key(fmu):
             digest.update(chunk)
     digest.update(f"{PROBE_VERSION}|{sys.executable}|{sys.version}|{_platform()[0]}".encode())
     return digest.hexdigest()
+
+
+def _file_key(fmu):
+    stat = os.stat(fmu)
+    return os.path.realpath(fmu), stat.st_size, stat.st_mtime_ns
 
 
 def _remembered(key):
@@ -153,12 +164,16 @@ def probe_fmus(fmus):
         if real in seen:
             continue
         seen.add(real)
+        if _file_key(fmu) in _PASSED:
+            continue
         static = binary_problems(fmu, display, model_identifier)
         if static:
             problems.extend(static)
             continue
         key = _key(fmu)
-        if not _remembered(key):
+        if _remembered(key):
+            _PASSED.add(_file_key(fmu))
+        else:
             pending.append((fmu, display, instance, key))
     if pending:
         with ThreadPoolExecutor(max_workers=min(len(pending), os.cpu_count() or 1)) as pool:
@@ -166,6 +181,7 @@ def probe_fmus(fmus):
         for (fmu, display, instance, key), problem in zip(pending, answers):
             if problem is None:
                 _remember(key)
+                _PASSED.add(_file_key(fmu))
             else:
                 problems.append(problem)
     if problems:

@@ -108,3 +108,15 @@ def test_an_execution_that_cannot_be_reset_is_rebuilt_and_bad_overrides_are_refu
         pool.acquire("k", system, {("source", "tua"): 0.1}, 1.0)
     assert all(not slave.alive for slave in kept.slaves)  # a refused restart frees the execution
     pool.clear()
+
+
+def test_an_fmu_that_passed_its_probe_is_not_checked_again_in_the_process(test_fmus, monkeypatch):
+    from orchestrator import probe
+
+    lag = str(test_fmus["Lag"])
+    probe.probe_fmus([(lag, lag, "lag", "Lag")])  # probed (or remembered from the disk cache)
+    monkeypatch.setattr(probe, "_key", lambda fmu: pytest.fail("hashed again"))
+    probe.probe_fmus([(lag, lag, "lag", "Lag")])
+    monkeypatch.setattr(probe, "_PASSED", set())  # forgotten: checked (hashed) again
+    with pytest.raises(pytest.fail.Exception, match="hashed again"):
+        probe.probe_fmus([(lag, lag, "lag", "Lag")])
