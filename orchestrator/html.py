@@ -37,7 +37,7 @@ code{overflow-wrap:anywhere}abbr[title]{text-decoration:underline dotted;cursor:
 dl.glossary{display:grid;grid-template-columns:max-content minmax(0,1fr);gap:.15em .9em;font-size:.9em;
 margin:.5em 0 1em}
 dl.glossary dt{font-weight:600}dl.glossary dd{margin:0}
-table.headline td{font-size:1.05em}table.headline td.value{font-weight:600}
+table.headline td{font-size:1.05em}table.headline td.value{font-weight:600}table.headline th{white-space:nowrap}
 ul.files{list-style:none;padding:0;margin:.4em 0;display:flex;flex-wrap:wrap;gap:.3em 1.2em}
 ul.files li{min-width:0;overflow-wrap:anywhere}
 p.note{font-size:.9em;color:#555}

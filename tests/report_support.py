@@ -48,11 +48,12 @@ def table_rows(page):
 
 
 def headline(page):
-    """``{"section.key": [(cell text, data-si or None), ...]}``: the value (and difference) cells of the headline."""
+    """``{"section.key": [(cell text, data-si or None), ...]}``: the value (and difference) cells of the headline
+    (between the metric's name and what it answers)."""
     rows = {}
     for attrs, cells in table_rows(page):
         if "data-key" in attrs:
-            rows[attrs["data-key"]] = [(text, a.get("data-si")) for text, a in cells[2:]]
+            rows[attrs["data-key"]] = [(text, a.get("data-si")) for text, a in cells[1:-1]]
     return rows
 
 

@@ -109,9 +109,10 @@ def headline_table(runs):
         for other in runs[1:]:
             b = metric(other, section, key)
             cells += _value_cell(b, convert) + _difference_cell(a, b, convert)
-        rows.append(f"<tr data-key=\"{section}.{key}\"><th>{title} [{unit}]</th><td class=\"text\">{answers}</td>"
-                    f"{cells}</tr>")
-    return (f"<table class=\"headline\"><tr><th>metric</th><th class=\"text\">what it answers</th>{head}</tr>"
+        rows.append(f"<tr data-key=\"{section}.{key}\"><th>{title} [{unit}]</th>{cells}"
+                    f"<td class=\"text\">{answers}</td></tr>")
+    # The values first, what each answers last: on a phone the numbers are what fits the screen.
+    return (f"<table class=\"headline\"><tr><th>metric</th>{head}<th class=\"text\">what it answers</th></tr>"
             f"{''.join(rows)}</table>")
 
 
