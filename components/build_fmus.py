@@ -15,14 +15,23 @@ kit's two-line import header, see ``slaves/seavis_resources.py``), add one row
 to :data:`FMUS`, its name to ``FMU_NAMES`` in the Makefile and
 ``tests/conftest.py``, and its expected data and artefacts to
 ``tests/test_fmu_resources.py``.
+
+Every Python file in ``resources/`` also gets its bytecode for the building
+interpreter (``__pycache__/NAME.cpython-311.pyc``, checked-hash: the
+interpreter compares it with the source's hash and recompiles if they
+differ), so that a host running the same Python does not compile the
+sources again each time it extracts the FMU (about 0.2 s for the five FMUs
+of a SeaVis system). Other Python versions ignore it.
 """
 
 import argparse
 import ast
+import py_compile
 import shutil
 import subprocess
 import sys
 import tempfile
+import zipfile
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -209,12 +218,41 @@ def build(name, dest):
     """Build FMU ``name`` into the folder ``dest``; return the ``.fmu`` path."""
     script = FMUS[name].script
     with _imports_from_the_source_tree(script), tempfile.TemporaryDirectory(prefix=f"seavis_{name}_") as workdir:
-        return FmuBuilder.build_FMU(
+        fmu = FmuBuilder.build_FMU(
             SLAVES / script,
             dest=Path(dest) / f"{name}.fmu",
             project_files=stage_resources(name, workdir),
             needsExecutionTool="true",
         )
+    add_bytecode(fmu)
+    return fmu
+
+
+def add_bytecode(fmu):
+    """Add checked-hash bytecode of every ``resources/**.py`` of the archive ``fmu`` (see the module docstring)."""
+    fmu = Path(fmu)
+    tag = sys.implementation.cache_tag
+    with tempfile.TemporaryDirectory(prefix="seavis_pyc_") as workdir:
+        rebuilt = Path(workdir) / fmu.name
+        with zipfile.ZipFile(fmu) as source, zipfile.ZipFile(rebuilt, "w", zipfile.ZIP_DEFLATED) as target:
+            names = set(source.namelist())
+            for info in source.infolist():
+                data = source.read(info)
+                target.writestr(info, data)
+                member = Path(info.filename)
+                if member.parts[0] != "resources" or member.suffix != ".py":
+                    continue
+                cached = (member.parent / "__pycache__" / f"{member.stem}.{tag}.pyc").as_posix()
+                if cached in names:
+                    continue
+                staged = Path(workdir) / "src" / member
+                staged.parent.mkdir(parents=True, exist_ok=True)
+                staged.write_bytes(data)
+                compiled = Path(workdir) / "pyc" / cached
+                py_compile.compile(str(staged), cfile=str(compiled), dfile=info.filename, doraise=True,
+                                   invalidation_mode=py_compile.PycInvalidationMode.CHECKED_HASH)
+                target.write(compiled, cached)
+        shutil.move(str(rebuilt), str(fmu))
 
 
 def main(argv: Optional[list] = None):

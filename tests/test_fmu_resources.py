@@ -108,6 +108,7 @@ def run_child(resources):
 @pytest.mark.parametrize("name", list(SCRIPTS))
 def test_resources_hold_exactly_what_the_fmu_runs(extracted, name):
     folder, files = extracted[name]
+    files = {f for f in files if "/__pycache__/" not in f and not f.startswith("__pycache__/")}
     resources = folder / "resources"
     out = run_child(resources)
     real_resources = str(resources.resolve())
@@ -124,7 +125,27 @@ def test_resources_hold_exactly_what_the_fmu_runs(extracted, name):
     pythonfmu_files = {f for f in files if f.startswith("pythonfmu/")}
     assert pythonfmu_files == {f"pythonfmu/{p.name}" for p in Path(pythonfmu.__file__).parent.glob("*.py")}
     assert files - shipped_cores - pythonfmu_files == {SCRIPTS[name], *KIT, "slavemodule.txt", *EXTRA_FILES[name]}
-    assert not any("seavis_design" in f or "__pycache__" in f for f in files)
+    assert not any("seavis_design" in f for f in files)
+
+
+@pytest.mark.parametrize("name", list(SCRIPTS))
+def test_every_python_file_ships_with_checked_hash_bytecode_of_its_source(extracted, name):
+    import importlib.util
+
+    folder, files = extracted[name]
+    resources = folder / "resources"
+    tag = sys.implementation.cache_tag
+    bytecode = {f for f in files if "__pycache__" in f}
+    sources = {f for f in files - bytecode if f.endswith(".py")}
+    expected = {(Path(f).parent / "__pycache__" / f"{Path(f).stem}.{tag}.pyc").as_posix()
+                for f in sources}
+    assert bytecode == expected
+    for source in sources:
+        cached = resources / Path(source).parent / "__pycache__" / f"{Path(source).stem}.{tag}.pyc"
+        header = cached.read_bytes()[:16]
+        assert header[:4] == importlib.util.MAGIC_NUMBER, source
+        assert int.from_bytes(header[4:8], "little") == 0b11, f"{source}: not checked-hash bytecode"
+        assert header[8:16] == importlib.util.source_hash((resources / source).read_bytes()), source
 
 
 def test_the_build_script_ships_what_the_slaves_import(extracted):
