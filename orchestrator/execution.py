@@ -26,6 +26,7 @@ from typing import Optional
 from .algorithm import FixedStepAlgorithm, decimation_factor
 from .errors import InputError, Problem, RunError
 from .probe import probe_fmus
+from .provenance import now_utc
 from .slave import FmuSlave
 from .ssp.archive import check_fmu_archive
 
@@ -130,6 +131,8 @@ class Execution:
         self.slaves = []
         self.parameters = {}
         self._stop_reason = None
+        #: When :meth:`prepare` began initialising (ISO 8601, UTC), or None before.
+        self.started_at = None
         self._prepared = None  # seconds :meth:`prepare` took, once it has run
         self._build()
 
@@ -163,7 +166,8 @@ class Execution:
         try:
             for component in system.components:
                 slave = FmuSlave(component.name, component.fmu, self.plan.inputs[component.name],
-                                 self.plan.outputs[component.name], display=component_file(system, component))
+                                 self.plan.outputs[component.name], display=component_file(system, component),
+                                 model_description=descriptions[component.name])
                 self.slaves.append(slave)
                 parameters = dict(component.parameters)
                 parameters.update({name: value for (instance, name), value in self.overrides.items()
@@ -251,6 +255,7 @@ class Execution:
         Every instance is freed when this raises.
         """
         stop_time = self.system.stop_time if stop_time is None else stop_time
+        self.started_at = now_utc()
         began = wallclock.perf_counter()
         try:
             self.initialize(stop_time)

@@ -1,7 +1,7 @@
 """What every report says about the runs it shows: what ran, where the result files are, the full record.
 
 * :func:`what_ran_table`: system, status, simulated span, wall time, when the
-  run ended, commit, FMU versions and parameters, one column per run (an
+  run started and ended, the master's version, commit and tick loop, FMU versions and parameters, one column per run (an
   application adds rows of its own, e.g. which design ran);
 * :func:`files_list`: relative links to each run's ``results.csv``,
   ``run.json`` and ``metrics.json``;
@@ -15,19 +15,18 @@ from a results folder) there are no links and no end time.
 
 import html
 import os
-import subprocess
 import time
-from functools import lru_cache
 from pathlib import Path
 from urllib.parse import quote
 
-#: The checkout the master runs from (its git revision is the report writer's commit).
-SOURCE_ROOT = Path(__file__).resolve().parents[1]
+from .provenance import source_commit
+from .result_formats import RESULT_FILES as RESULTS_TABLES
+
 #: The files of a results folder the reports link to, in this order (those that exist).
-RESULT_FILES = ("results.csv", "run.json", "metrics.json")
+RESULT_FILES = (*RESULTS_TABLES.values(), "run.json", "metrics.json")
 #: ``run.json`` keys shown by :func:`what_ran_table` or in a table of their own, so not again in the record.
 SHOWN_KEYS = ("system", "description", "origin", "application", "status", "start_time", "stop_time",
-              "end_time", "base_steps", "base_step", "wall_time_s", "real_time_factor", "commit", "fmus",
+              "end_time", "base_steps", "base_step", "wall_time_s", "real_time_factor", "master", "started_at", "fmus",
               "parameters", "columns")
 MISSING = "–"
 
@@ -55,24 +54,6 @@ def value_text(value):
     if isinstance(value, (list, tuple)):
         return ", ".join(value_text(v) for v in value) or MISSING
     return str(value)
-
-
-@lru_cache(maxsize=1)
-def source_revision():
-    """Short git commit of the master's checkout, "… with uncommitted changes" when tracked files differ.
-
-    "unknown (not a git checkout)" for an installed master, "unknown" when git cannot tell.
-    """
-    if not (SOURCE_ROOT / ".git").exists():
-        return "unknown (not a git checkout)"
-    try:
-        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=SOURCE_ROOT, capture_output=True,
-                              text=True, timeout=10).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=SOURCE_ROOT,
-                               capture_output=True, text=True, timeout=10).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
-    return f"{head}{' with uncommitted changes' if dirty else ''}" if head else "unknown"
 
 
 def ended_at(run):
@@ -152,10 +133,10 @@ def what_ran_table(runs, extra_rows=()):
         ("status", [_status(r.info) for r in runs]),
         ("simulated", [html.escape(_simulated(r.info)) for r in runs]),
         ("master wall time", [html.escape(_wall(r.info)) for r in runs]),
+        ("run started", [html.escape(value_text(r.info.get("started_at"))) for r in runs]),
         ("run ended", [html.escape(ended_at(r) or MISSING) + (" (when run.json was written)" if ended_at(r) else "")
                        for r in runs]),
-        ("commit", [html.escape(value_text(r.info["commit"])) if r.info.get("commit") else
-                    "not recorded in run.json" for r in runs]),
+        ("master (version, commit, tick loop)", [html.escape(_master(r.info)) for r in runs]),
         ("FMUs (instance: model version)", [_fmus(r.info) for r in runs]),
         ("parameters set", [_parameters(r.info) for r in runs]),
         ("system file", [html.escape(value_text(r.info.get("origin"))) for r in runs]),
@@ -166,7 +147,15 @@ def what_ran_table(runs, extra_rows=()):
                    + "</tr>" for title, cells in rows)
     return (f"<table class=\"what-ran\"><tr><th></th>{head}</tr>{body}</table>"
             f"<p class=\"note\">This report was written by the master at commit "
-            f"{html.escape(source_revision())}.</p>")
+            f"{html.escape(source_commit() or 'unknown (not a git checkout)')}.</p>")
+
+
+def _master(info):
+    master = info.get("master")
+    if not isinstance(master, dict):
+        return "not recorded in run.json"
+    return (f"{value_text(master.get('version'))}, {value_text(master.get('commit'))}, "
+            f"{value_text(master.get('step_loop'))}")
 
 
 def _href(target, report_dir):

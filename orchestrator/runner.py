@@ -34,6 +34,7 @@ from .errors import InputError, MasterError, Problem
 from .execution import Execution, RunOutcome
 from .experiment import run_times
 from .observers import os_reason
+from .provenance import master_info
 from .recording import Recording, format_problems, interval_steps, recording_observer, selected_columns
 from .result_formats import RESULT_FILES, results_observer
 from .results_folder import ResultsFolder
@@ -114,6 +115,8 @@ def run_info(execution, outcome, stop_time, application=GENERIC, recording=None)
         "columns": columns,
         "python": platform.python_version(),
         "fmpy": fmpy.__version__,
+        "master": master_info(getattr(execution.algorithm, "step_loop", "python")),
+        "started_at": execution.started_at,
     }
 
 

@@ -32,6 +32,10 @@ class FmuSlave:
         The ``.fmu`` file.
     inputs, outputs : sequence of str
         Variable names the master sets before and reads after each step.
+    display : str, optional
+        How problems name the FMU (default: its path).
+    model_description : fmpy.model_description.ModelDescription, optional
+        The FMU's, when already read (default: read here).
 
     Attributes
     ----------
@@ -42,11 +46,11 @@ class FmuSlave:
         Everything the FMU logged (its status messages explain failures).
     """
 
-    def __init__(self, name, fmu_path, inputs, outputs, display=None):
+    def __init__(self, name, fmu_path, inputs, outputs, display=None, model_description=None):
         self.name = name
         self.fmu_path = str(fmu_path)
         self.display = str(display) if display is not None else self.fmu_path
-        self.model_description = read_model_description(self.fmu_path)
+        self.model_description = model_description or read_model_description(self.fmu_path)
         self.variables = {v.name: v for v in self.model_description.modelVariables}
         self.messages = []
         self._check_names(inputs, outputs)

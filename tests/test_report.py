@@ -57,6 +57,10 @@ def test_what_ran_names_the_design_fmu_versions_and_end_of_the_run(ledges):
         assert f"{instance}: {fmu['model_name']} {fmu['version']}" in rows["FMUs (instance: model version)"]
     assert "controller.design = cascaded" in rows["parameters set"]
     assert rows["run ended"].endswith("UTC (when run.json was written)")
+    assert rows["run started"] == info["started_at"] and info["started_at"].endswith("+00:00")
+    master = info["master"]
+    assert rows["master (version, commit, tick loop)"] == f"{master['version']}, {master['commit']}, {master['step_loop']}"
+    assert master["step_loop"] == "native"
     assert "This report was written by the master at commit " in page
 
 
