@@ -120,3 +120,20 @@ def test_an_fmu_that_passed_its_probe_is_not_checked_again_in_the_process(test_f
     monkeypatch.setattr(probe, "_PASSED", set())  # forgotten: checked (hashed) again
     with pytest.raises(pytest.fail.Exception, match="hashed again"):
         probe.probe_fmus([(lag, lag, "lag", "Lag")])
+
+
+def _profiler_enabled():
+    import dask
+
+    return dask.config.get("distributed.worker.profile.enabled")
+
+
+def test_local_workers_run_without_dasks_statistical_profiler():
+    from orchestrator.campaign import engine
+
+    client, description, close = engine.connect(1)
+    try:
+        assert set(client.run(_profiler_enabled).values()) == {False}
+        assert description["worker_config"] == {"distributed.worker.profile.enabled": False}
+    finally:
+        close()

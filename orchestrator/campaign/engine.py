@@ -30,6 +30,9 @@ DEFAULT_WORKERS = 2
 #: Seconds to wait for a scheduler to answer / for its first worker.
 CONNECT_TIMEOUT = 10.0
 WORKER_TIMEOUT = 60.0
+#: Dask settings of the local workers: no statistical profiler, which samples every thread's stack every
+#: 10 ms under the GIL and so slowed a ledges case, Python code in the FMUs, by about 10 % (0.75 → 0.67 s).
+LOCAL_WORKER_CONFIG = {"distributed.worker.profile.enabled": False}
 
 
 def connect(workers=DEFAULT_WORKERS, scheduler=None, note=None):
@@ -102,7 +105,7 @@ def local_cluster(workers, note):
     began = wallclock.perf_counter()
     note(f"starting {workers} local Dask worker process{'es' if workers != 1 else ''}…")
     cluster = LocalCluster(n_workers=0, threads_per_worker=1, processes=True, dashboard_address=":0",
-                           silence_logs=logging.ERROR)
+                           silence_logs=logging.ERROR, config=LOCAL_WORKER_CONFIG)
     client = Client(cluster)
 
     def close():
@@ -120,7 +123,8 @@ def local_cluster(workers, note):
                               f"{WORKER_TIMEOUT:g} s; try fewer --workers, or --workers 0 to run in this process")
         note(f"Dask: worker {joined} of {workers} up ({wallclock.perf_counter() - began:.1f} s)")
     return client, {"kind": "local", "address": cluster.scheduler_address, "workers": workers,
-                    "threads_per_worker": 1, "dashboard": client.dashboard_link}, close
+                    "threads_per_worker": 1, "dashboard": client.dashboard_link,
+                    "worker_config": LOCAL_WORKER_CONFIG}, close
 
 
 def dashboard_line(client, local):
