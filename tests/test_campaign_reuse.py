@@ -89,6 +89,45 @@ def test_cases_after_failed_cases_equal_single_runs(test_fmus, process, tmp_path
     assert process.executions.built + process.executions.reused == 8
 
 
+@pytest.fixture(scope="module")
+def set_count_fmu(tmp_path_factory):
+    from pathlib import Path
+
+    from pythonfmu.builder import FmuBuilder
+
+    sources = Path(__file__).resolve().parent / "fmu_sources"
+    return Path(FmuBuilder.build_FMU(sources / "seavis_test_setcount.py",
+                                     dest=tmp_path_factory.mktemp("setcount") / "SetCount.fmu"))
+
+
+@pytest.mark.parametrize("step_loop", ["native", "python"])
+def test_a_restarted_run_makes_the_fmi_calls_of_a_new_one(test_fmus, set_count_fmu, step_loop):
+    """Counted by an FMU: the C loop leaves out an fmi2SetReal whose values it gave last (native_loop); on
+    restarted instances "last" must be this run's, or a constant input would never be set again."""
+    from orchestrator.execution import Execution
+    from orchestrator.observers import MemoryObserver
+
+    components = [Component("source", test_fmus["Lag"], parameters={"tau": 0.05, "u": 0.0}),  # y stays 0.0
+                  Component("counter", set_count_fmu)]
+    system = System("constant", components, [Connection("source", "y", "counter", "u")], stop_time=0.5)
+
+    def recorded(execution):
+        memory = MemoryObserver()
+        execution.add_observer(memory)
+        assert execution.run(0.5).ok
+        return {name: values.tobytes() for name, values in memory.series().items()}
+
+    alone = recorded(Execution(system, step_loop=step_loop))
+    reused = ReusableExecution(system, step_loop=step_loop)
+    try:
+        assert recorded(reused) == alone
+        for _ in range(2):
+            reused.restart({}, 0.5)
+            assert recorded(reused) == alone
+    finally:
+        reused.dispose()
+
+
 def test_an_execution_that_cannot_be_reset_is_rebuilt_and_bad_overrides_are_refused(test_fmus, tmp_path):
     campaign = lag_faulty_campaign(test_fmus)
     system = campaign.systems[0].system

@@ -12,10 +12,11 @@ resets it (:meth:`ReusableExecution.restart`) instead of building a new one.
 
 Identical results: :meth:`~orchestrator.slave.FmuSlave.reset` puts every
 instance back into its state right after instantiation (``fmi2Reset``) with
-its exchange buffers zeroed, the algorithm's tick goes back to 0 (an
-algorithm's state between runs is its tick and the slaves' buffers), the
-case's parameters are set over the SSP's bindings exactly as a new execution
-sets them, and the instances are initialised again. ``tests/test_campaign_reuse.py``
+its exchange buffers zeroed; the algorithm is made anew by the very call the
+execution's construction made (so no state of a run survives in it, e.g. the
+C loop's record of the inputs it last gave, :mod:`orchestrator.native_loop`);
+the case's parameters are set over the SSP's bindings exactly as a new
+execution sets them, and the instances are initialised again. ``tests/test_campaign_reuse.py``
 runs different cases (systems, parameters, seeds, failures) in shuffled order
 through the pool and compares every recorded column bit for bit with fresh
 single runs.
@@ -23,6 +24,7 @@ single runs.
 
 from collections import OrderedDict
 
+from ..algorithm import FixedStepAlgorithm
 from ..errors import RunError
 from ..execution import Execution
 
@@ -37,11 +39,19 @@ class ReusableExecution(Execution):
     are kept instead of freed; :meth:`dispose` frees them for good. An
     instance that ended in ``fmi2Error``/``fmi2Fatal`` cannot be reset: it is
     closed as usual, and the execution is no longer :attr:`reusable`.
+    Parameters are those of :class:`~orchestrator.execution.Execution`.
     """
 
-    def __init__(self, system, overrides=None):
+    def __init__(self, system, overrides=None, algorithm=FixedStepAlgorithm, **options):
         self._keep = False  # while building, a failure frees what was instantiated (Execution._build)
-        super().__init__(system, overrides)
+        self._make_algorithm = None
+
+        def make_algorithm(*args, **kwargs):  # remembers how the construction made it: restart() makes it anew
+            self._make_algorithm = lambda: algorithm(*args, **kwargs)
+            return self._make_algorithm()
+
+        super().__init__(system, overrides, make_algorithm, **options)
+        self.algorithm_class = algorithm
         self._keep = True
 
     @property
@@ -100,7 +110,7 @@ class ReusableExecution(Execution):
                                if instance == component.name})
             slave.set_parameters(parameters)
             self.parameters[component.name] = parameters
-        self.algorithm.tick = 0
+        self.algorithm = self._make_algorithm()  # packs the (zeroed) buffers anew; tick 0
         self.prepare(stop_time)
 
 
