@@ -19,7 +19,18 @@ Measures, side by side, each the best of ``--repeat`` runs after a warm-up
    through our master, fmpy's ``simulate_ssp`` and libcosim, in macro steps/s;
 4. the FMI floor of that chain (:class:`fmi_floor.ChainFloor`): raw ctypes
    calls, and fmpy's high-level calls for reference;
-5. peak memory of a 1-hour recorded run of the chain (:mod:`memory_run`).
+5. peak memory of a 1-hour recorded run of the chain (:mod:`memory_run`);
+6. OMSimulator (:mod:`omsimulator_peer`, where ``OMSIMULATOR_HOME`` points at
+   an installation; otherwise the section says it was skipped and why): the
+   chain, nothing recorded and CSV, interleaved with our master's same runs,
+   and the ledges scenario at a single rate (OMSimulator steps every component
+   at the one system step), against ours at a single rate;
+7. the whole ``python -m orchestrator run ssp/ledges.ssp`` command as a
+   process (set-up, stepping, CSV, metrics, report), with and without the
+   report, run with Python's default bytecode caching (``PYTHONDONTWRITEBYTECODE``
+   removed from its environment, as in a user's shell);
+8. campaign throughput (:mod:`campaign_throughput`): seeded disturbed ledges
+   cases per minute on 1 and 2 Dask workers.
 
 Prints a table and writes ``benchmarks/results.json`` (machine, versions,
 every time measured, the targets and whether they are met). See
@@ -31,6 +42,7 @@ import datetime
 import json
 import os
 import platform
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -42,6 +54,7 @@ ROOT = HERE.parent
 sys.path[:0] = [str(ROOT), str(HERE)]
 
 import chain  # noqa: E402
+import omsimulator_peer  # noqa: E402
 
 LEDGES_SSP = ROOT / "ssp" / "ledges.ssp"
 LEDGES_STOP = 21.0
@@ -50,6 +63,12 @@ LEDGES_STOP = 21.0
 TARGET_FLOOR_FRACTION = 0.80
 TARGET_REAL_TIME = 50.0
 TARGET_DIRECT_RATIO = 1.5
+#: Targets of issue 15: at most this fraction of OMSimulator's time (chain), at least this real-time
+#: factor (ledges stepping, CSV), at most this wall time for the whole `run` with its report [s].
+TARGET_OMSIMULATOR_FRACTION = 0.9
+TARGET_REAL_TIME_NOW = 100.0
+TARGET_WHOLE_RUN_S = 1.5
+TARGET_CASES_PER_MINUTE = 300.0
 
 
 # -- machine -------------------------------------------------------------------------
@@ -111,16 +130,17 @@ def take_turns(variants, repeat):
             results[name]["value"] = value
     for entry in results.values():
         entry["best"] = min(entry["times"])
+        entry["median"] = statistics.median(entry["times"])
     return results
 
 
-def _our_master(system, observer, out_dir=None):
+def _our_master(system, observer, out_dir=None, step_loop=None):
     """A function timing one run of ``system`` through our master: seconds from the first step to the end."""
     from orchestrator.execution import Execution
     from orchestrator.observers import CsvObserver, MemoryObserver
 
     def run():
-        execution = Execution(system)
+        execution = Execution(system, step_loop=step_loop)
         last = None
         if observer == "csv":
             execution.add_observer(CsvObserver(Path(out_dir) / "results.csv"))
@@ -153,6 +173,8 @@ def bench_chain(lag_fmu, out_dir, repeat):
             ("master_csv", _our_master(system, "csv", out_dir)),
             ("master_memory", _our_master(system, "memory")),
             ("master_none", _our_master(system, None)),
+            ("master_python_loop_csv", _our_master(system, "csv", out_dir, step_loop="python")),
+            ("master_python_loop_none", _our_master(system, None, step_loop="python")),
             ("floor_fmpy_calls", lambda: floor.high_level(steps)),
         ]
         # A run takes ~50 ms: three times the rounds, for a steadier best.
@@ -259,6 +281,81 @@ def bench_ledges(work_dir, repeat):
     return results
 
 
+def bench_omsimulator(lag_fmu, chain_ssp, work_dir, repeat):
+    """OMSimulator against our master, interleaved: the chain (nothing recorded, CSV) and ledges at one rate."""
+    from dataclasses import replace
+
+    from orchestrator.ssp import read_system
+
+    why = omsimulator_peer.why_unavailable()
+    if why:
+        return {"skipped": why}
+    work_dir = Path(work_dir)
+    stop, h = chain.STOP_TIME, chain.BASE_STEP
+    system = chain.chain_system(lag_fmu)
+    variants = [
+        ("ours_none", _our_master(system, None)),
+        ("omsimulator_none", lambda: omsimulator_peer.measure(chain_ssp, stop, h)[0]),
+        ("ours_csv", _our_master(system, "csv", work_dir)),
+        ("omsimulator_csv", lambda: omsimulator_peer.measure(chain_ssp, stop, h, str(work_dir / "oms.csv"))[0]),
+    ]
+    results = {"chain": take_turns(variants, repeat)}
+    final = omsimulator_peer.measure(chain_ssp, stop, h, variables=[("lag_chain", "lag3", "y")])[1]
+    results["chain"]["omsimulator_lag3_y"] = final.get("lag_chain.lag3.y")
+    if LEDGES_SSP.exists():
+        ledges = read_system(LEDGES_SSP, work_dir=work_dir / "ledges")
+        ledges.stop_time = LEDGES_STOP
+        single_rate = replace(ledges, components=[replace(c, step_size=None) for c in ledges.components])
+        variants = [
+            ("ours_single_rate_none", _our_master(single_rate, None)),
+            ("omsimulator_none", lambda: omsimulator_peer.measure(LEDGES_SSP, LEDGES_STOP, ledges.base_step)[0]),
+            ("ours_single_rate_csv", _our_master(single_rate, "csv", work_dir)),
+            ("omsimulator_csv", lambda: omsimulator_peer.measure(LEDGES_SSP, LEDGES_STOP, ledges.base_step,
+                                                                 str(work_dir / "oms_ledges.csv"))[0]),
+        ]
+        results["ledges_single_rate"] = take_turns(variants, max(3, repeat // 2))
+    for section in results.values():
+        for entry in section.values():
+            if isinstance(entry, dict):
+                entry["value"] = None
+    return results
+
+
+def bench_whole_run(work_dir, repeat):
+    """``python -m orchestrator run ssp/ledges.ssp`` as a whole process: wall seconds, with and without the report."""
+    out = Path(work_dir) / "whole_run"
+
+    environment = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+
+    def command(*extra):
+        def run():
+            began = time.perf_counter()
+            done = subprocess.run([sys.executable, "-m", "orchestrator", "run", str(LEDGES_SSP), "--out", str(out),
+                                   "--overwrite", "--quiet", *extra], cwd=ROOT, capture_output=True, text=True,
+                                  timeout=600, env=environment)
+            seconds = time.perf_counter() - began
+            if done.returncode != 0:
+                raise RuntimeError(f"run failed (exit {done.returncode}): {done.stderr.strip()[-300:]}")
+            return seconds
+        return run
+
+    return take_turns([("with_report", command()), ("no_report", command("--no-report"))], repeat)
+
+
+def bench_campaign(work_dir, cases, repeat):
+    """Seeded disturbed ledges cases per minute on 1 and 2 Dask workers (:mod:`campaign_throughput`), interleaved."""
+    import campaign_throughput
+
+    runs = {1: [], 2: []}
+    for round_ in range(repeat):
+        for workers in runs:
+            timing, _ = campaign_throughput.measure(LEDGES_SSP, cases, workers, None, Path(work_dir) / f"c{round_}")
+            runs[workers].append(timing)
+    return {f"workers_{n}": {"runs": r, "median_runs_per_minute": statistics.median(x["runs_per_minute"] for x in r),
+                             "best_runs_per_minute": max(x["runs_per_minute"] for x in r)}
+            for n, r in runs.items()}
+
+
 def bench_memory(lag_fmu, work_dir, hours, traced):
     command = [sys.executable, str(HERE / "memory_run.py"), str(lag_fmu), str(Path(work_dir) / "memory"),
                "--hours", str(hours), "--traced-seconds", *map(str, traced)]
@@ -291,13 +388,37 @@ def targets(results):
                             "unit": "x", "met": ratio > 1.0})
     if led:
         rtf = led["master_csv"]["real_time_factor"]
-        out.append({"target": "ledges: our master (CSV) >= 50x real time", "value": round(rtf, 1), "unit": "x",
+        out.append({"target": "ledges: our master (CSV, best) >= 50x real time", "value": round(rtf, 1), "unit": "x",
                     "met": rtf >= TARGET_REAL_TIME})
         if "direct_loop" in led:
             for variant, label in (("master_csv", "CSV"), ("master_none", "no recording")):
                 ratio = led[variant]["best"] / led["direct_loop"]["best"]
                 out.append({"target": f"ledges: our master ({label}) <= 1.5x the direct loop", "value": round(ratio, 2),
                             "unit": "x", "met": ratio <= TARGET_DIRECT_RATIO})
+    oms = results.get("omsimulator", {}).get("chain")
+    if oms:
+        for ours, theirs, label in (("ours_none", "omsimulator_none", "nothing recorded"),
+                                    ("ours_csv", "omsimulator_csv", "CSV recording")):
+            ratio = oms[ours]["median"] / oms[theirs]["median"]
+            out.append({"target": f"chain ({label}): our master <= 0.9x OMSimulator's time (medians, interleaved)",
+                        "value": round(ratio, 2), "unit": "x", "met": ratio <= TARGET_OMSIMULATOR_FRACTION})
+    elif "omsimulator" in results:
+        out.append({"target": "chain: our master <= 0.9x OMSimulator's time", "value": "skipped: "
+                    + results["omsimulator"].get("skipped", "?"), "unit": "", "met": False})
+    if led:
+        rtf = (LEDGES_STOP - 0.0) / led["master_csv"]["median"]
+        out.append({"target": "ledges stepping (CSV recording, median) >= 100x real time", "value": round(rtf, 1),
+                    "unit": "x", "met": rtf >= TARGET_REAL_TIME_NOW})
+    whole = results.get("whole_run")
+    if whole:
+        seconds = whole["with_report"]["median"]
+        out.append({"target": "whole `run ssp/ledges.ssp` with its report <= 1.5 s wall (median)",
+                    "value": round(seconds, 2), "unit": "s", "met": seconds <= TARGET_WHOLE_RUN_S})
+    camp = results.get("campaign")
+    if camp:
+        rate = camp["workers_2"]["median_runs_per_minute"]
+        out.append({"target": "campaign: >= 300 ledges cases a minute on 2 workers (median)", "value": round(rate, 1),
+                    "unit": "cases/min", "met": rate >= TARGET_CASES_PER_MINUTE})
     mem = results.get("memory")
     if mem and "maxrss_growth_bytes" in mem:
         growth = mem["maxrss_growth_bytes"]
@@ -355,6 +476,8 @@ def report(results):
                 ("master_csv", "our master, CSV recording (all outputs)", ch),
                 ("master_memory", "our master, in-memory recording (all outputs)", ch),
                 ("master_none", "our master, no recording", ch),
+                ("master_python_loop_csv", "our master, Python tick loop, CSV", ch),
+                ("master_python_loop_none", "our master, Python tick loop, no recording", ch),
                 ("floor_fmpy_calls", "fmpy high-level setReal/doStep/getReal loop", ch)]
         ext = results.get("external", {})
         rows += [("fmpy_simulate_ssp", "fmpy.ssp simulate_ssp (records in a list)", ext),
@@ -371,6 +494,28 @@ def report(results):
         costs = ch["call_costs_s"]
         lines.append("  one call into a Lag FMU (pythonfmu): " + ", ".join(
             f"{name} {seconds * 1e6:.2f} us" for name, seconds in costs.items()))
+        lines.append("")
+    oms = results.get("omsimulator")
+    if oms and "skipped" in oms:
+        lines += [f"OMSimulator: skipped ({oms['skipped']})", ""]
+    elif oms:
+        lines.append(f"Against OMSimulator (interleaved runs; seconds of stepping, median / best)")
+        for section, title in (("chain", "chain of 3 Lag FMUs, 4000 steps"),
+                               ("ledges_single_rate", f"ledges, {LEDGES_STOP:g} s, every component at 200 Hz")):
+            for key, entry in oms.get(section, {}).items():
+                if isinstance(entry, dict):
+                    lines.append(f"  {title:<48s}{key:<26s}{entry['median']:9.4f}{entry['best']:9.4f}")
+        lines.append(f"  OMSimulator's lag3.y at the end: {oms['chain'].get('omsimulator_lag3_y')!r}")
+        lines.append("")
+    whole = results.get("whole_run")
+    if whole:
+        lines += ["Whole `python -m orchestrator run ssp/ledges.ssp` process, wall s (median / best)",
+                  *(f"  {key:<20s}{entry['median']:8.2f}{entry['best']:8.2f}" for key, entry in whole.items()), ""]
+    camp = results.get("campaign")
+    if camp:
+        lines.append("Campaign: seeded disturbed ledges cases (25 s each) per minute, median / best")
+        lines += [f"  {key.replace('_', ' '):<20s}{e['median_runs_per_minute']:8.1f}{e['best_runs_per_minute']:8.1f}"
+                  for key, e in camp.items()]
         lines.append("")
     mem = results.get("memory")
     if mem and "long_run" in mem:
@@ -407,6 +552,10 @@ def main(argv=None):
     parser.add_argument("--no-external", action="store_true", help="skip fmpy simulate_ssp and libcosim")
     parser.add_argument("--no-ledges", action="store_true")
     parser.add_argument("--no-memory", action="store_true")
+    parser.add_argument("--no-omsimulator", action="store_true", help="skip OMSimulator even where it is installed")
+    parser.add_argument("--no-whole-run", action="store_true", help="skip timing the whole `run` command")
+    parser.add_argument("--no-campaign", action="store_true", help="skip the campaign throughput")
+    parser.add_argument("--campaign-cases", type=int, default=24, help="cases per campaign measurement")
     parser.add_argument("--out", default=str(HERE / "results.json"))
     args = parser.parse_args(argv)
     repeat = 3 if args.quick else max(3, args.repeat)
@@ -429,6 +578,17 @@ def main(argv=None):
         else:
             print("ledges: our master, direct loop, FMI floor ...", file=sys.stderr, flush=True)
             results["ledges"] = bench_ledges(tmp / "ledges", repeat)
+        if args.no_omsimulator:
+            results["omsimulator"] = {"skipped": "--no-omsimulator"}
+        else:
+            print("OMSimulator against our master ...", file=sys.stderr, flush=True)
+            results["omsimulator"] = bench_omsimulator(lag, ssp, tmp, repeat)
+        if not args.no_whole_run and LEDGES_SSP.exists():
+            print("the whole `run ssp/ledges.ssp` command ...", file=sys.stderr, flush=True)
+            results["whole_run"] = bench_whole_run(tmp, repeat)
+        if not args.no_campaign and LEDGES_SSP.exists():
+            print("campaign throughput on 1 and 2 Dask workers ...", file=sys.stderr, flush=True)
+            results["campaign"] = bench_campaign(tmp / "campaign", args.campaign_cases, 2 if args.quick else 3)
         if not args.no_memory:
             print(f"memory: {hours:g} h recorded run ...", file=sys.stderr, flush=True)
             results["memory"] = bench_memory(lag, tmp, hours, [30.0, 120.0])
