@@ -2,7 +2,7 @@
 
 OMSimulator is found through ``OMSIMULATOR_HOME``, its install prefix (the one
 the OMSimulator tests use: ``lib/x86_64-linux-gnu/OMSimulator`` holds the
-Python package). Each measurement runs in a child process, which imports
+Python package), or else on this Python's import path. Each measurement runs in a child process, which imports
 OMSimulator, loads the SSP, instantiates and initialises it, and then times
 ``simulate()`` alone: the stepping, as our master's benchmarks time
 ``Execution.run``. OMSimulator steps every component at the one fixed step it
@@ -27,10 +27,14 @@ HOME_VARIABLE = "OMSIMULATOR_HOME"
 
 
 def package_dir(home=None):
-    """The folder holding OMSimulator's Python package, or None when ``OMSIMULATOR_HOME`` is unset or wrong."""
+    """The folder holding OMSimulator's Python package: under ``OMSIMULATOR_HOME``, else where this Python
+    would import it from; None when neither has it."""
     home = home or os.environ.get(HOME_VARIABLE)
     if not home:
-        return None
+        import importlib.util
+
+        spec = importlib.util.find_spec("OMSimulator")
+        return Path(spec.origin).parent.parent if spec and spec.origin else None
     folder = Path(home) / "lib" / "x86_64-linux-gnu"
     return folder if (folder / "OMSimulator" / "__init__.py").is_file() else None
 
@@ -39,7 +43,10 @@ def why_unavailable():
     """Why OMSimulator cannot be benchmarked here (a sentence), or None when it can."""
     home = os.environ.get(HOME_VARIABLE)
     if not home:
-        return f"{HOME_VARIABLE} is not set (docs/INTEROP.md section 3 says how to build OMSimulator)"
+        if package_dir() is not None:
+            return None
+        return (f"OMSimulator cannot be imported and {HOME_VARIABLE} is not set "
+                "(docs/INTEROP.md section 3 says how to build OMSimulator)")
     if package_dir(home) is None:
         return f"{HOME_VARIABLE}={home} holds no lib/x86_64-linux-gnu/OMSimulator Python package"
     return None
