@@ -275,7 +275,9 @@ def _run_into(folder, execution, stop, progress, report, recording):
     out_dir = folder.path
     application = application_for(system)
     record = _start_record(folder, execution, stop, application, recording)
-    execution.add_observer(_results_observer(system, out_dir, recording, record["columns"]))
+    results = _results_observer(system, out_dir, recording, record["columns"])
+    execution.add_observer(results)
+    memory = _memory_observer(execution, stop, recording) if report else None
     shown = _progress_bar(system, stop, progress)
     outcome = None
     try:
@@ -291,8 +293,10 @@ def _run_into(folder, execution, stop, progress, report, recording):
         raise MasterError(f"{out_dir / 'run.json'}: cannot record how the run ended ({outcome.status} at "
                           f"t = {outcome.end_time:g} s): {os_reason(error)}; {recording.file_name} is kept") from None
     if report and outcome.steps > 1:
+        # The rows just recorded, unless the results file could not keep them all (then it is the record).
+        series = memory.series() if memory is not None and not getattr(results, "failed", False) else None
         try:
-            write_metrics_and_report(out_dir, info)
+            write_metrics_and_report(out_dir, info, series)
         except OSError as error:  # e.g. the disk filled up: the results stay, the report does not
             for name in ("metrics.json", "report.html"):
                 (out_dir / name).unlink(missing_ok=True)
@@ -302,19 +306,44 @@ def _run_into(folder, execution, stop, progress, report, recording):
     return outcome
 
 
-def write_metrics_and_report(out_dir, info=None):
+def _memory_observer(execution, stop, recording):
+    """A :class:`MemoryObserver` of the same rows and columns as the results file, for the report; None for a
+    run of more than :data:`~orchestrator.results.LAZY_ROWS` rows (the report reads those from the file)."""
+    from .observers import MemoryObserver
+    from .results import LAZY_ROWS
+
+    system = execution.system
+    rows = round((stop - system.start_time) / system.base_step) // recording.every + 1
+    if rows > LAZY_ROWS:
+        return None
+    memory = MemoryObserver()
+    execution.add_observer(recording_observer(memory, recording))
+    return memory
+
+
+def write_metrics_and_report(out_dir, info=None, series=None):
     """(Re)compute ``metrics.json`` and ``report.html`` from a results folder; return the metrics (or None).
 
     The application named in ``run.json`` makes them; a results table without
     the columns that application needs gets the generic report. The report
     gets every row (its figures keep every extreme, see :mod:`orchestrator.svgplot`)
     and the folder, for its links to the result files.
+
+    Parameters
+    ----------
+    out_dir : str or Path
+        The results folder.
+    info : dict, optional
+        Its ``run.json`` (default: read from the folder).
+    series : dict of ndarray, optional
+        Its results table, when the caller holds it (the same values as the file's); default: read
+        from the folder's results file.
     """
     from .results import RunData, load_series
 
     out_dir = Path(out_dir)
     info = info or json.loads((out_dir / "run.json").read_text())
-    series = load_series(out_dir / "results.csv")
+    series = load_series(out_dir / "results.csv") if series is None else series
     application = application_named(info.get("application", GENERIC.name))
     if not application.applies_to_columns(series):
         application = GENERIC
