@@ -557,3 +557,28 @@ def test_hostile_names_and_numbers_give_input_errors_or_runnable_systems(playgro
         assert time_problems(system.start_time, system.stop_time, system.base_step, "f", "stop", "step") == []
     finally:
         ssv_path.write_bytes(original_ssv)
+
+
+def test_an_fmu_that_passed_is_checked_again_once_it_changes(tmp_path, monkeypatch):
+    import os
+    import zipfile
+
+    from orchestrator.ssp import archive
+
+    fmu = tmp_path / "A.fmu"
+    with zipfile.ZipFile(fmu, "w") as zf:
+        zf.writestr("modelDescription.xml", "<fmiModelDescription/>")
+    assert [i.filename for i in archive.check_fmu_archive(fmu)] == ["modelDescription.xml"]
+
+    def refuse(*args):
+        raise AssertionError("checked again")
+
+    with monkeypatch.context() as patch:  # unchanged: the pass is remembered
+        patch.setattr(archive, "_check_fmu_archive", refuse)
+        assert [i.filename for i in archive.check_fmu_archive(fmu)] == ["modelDescription.xml"]
+    with zipfile.ZipFile(fmu, "w") as zf:  # changed: no model description any more
+        zf.writestr("other.txt", "x")
+    stat = fmu.stat()
+    os.utime(fmu, ns=(stat.st_atime_ns, stat.st_mtime_ns + 1_000_000))
+    with pytest.raises(InputError, match="modelDescription.xml"):
+        archive.check_fmu_archive(fmu)

@@ -341,15 +341,41 @@ def read_member(path, name, display=None, limits=DEFAULT_LIMITS, max_size=None) 
         return b"".join(_Budget(shown, bounded).stream(archive, info))
 
 
+def file_identity(path):
+    """``(real path, size, mtime in ns)`` of a file: what says, within a process, that it is still the same file."""
+    status = os.stat(path)
+    return os.path.realpath(path), status.st_size, status.st_mtime_ns
+
+
+#: Archives :func:`check_fmu_archive` passed in this process: ``(file_identity, limits) -> entries``.
+_PASSED = {}
+
+
 def check_fmu_archive(path, display=None, limits=DEFAULT_LIMITS) -> List[zipfile.ZipInfo]:
     """Check an FMU before anything (fmpy) extracts it; its entries, or an :class:`InputError`.
 
     Applies every zip check of :func:`inspect_archive`, requires a
     ``modelDescription.xml``, and decompresses every entry once without writing
     it, counting the bytes, so that a header that lies about sizes is caught
-    too. To be safe against an FMU that changes between this check and its
-    use, extract it with :func:`extract_archive` and give fmpy the folder.
+    too. An archive that passed is not checked again in the same process while
+    its path, size and modification time stay the same (a system is checked
+    when it is read and again when it is run). To be safe against an FMU that
+    changes between this check and its use, extract it with
+    :func:`extract_archive` and give fmpy the folder.
     """
+    try:
+        key = (file_identity(path), limits)
+    except OSError:
+        key = None
+    if key in _PASSED:
+        return list(_PASSED[key])
+    entries = _check_fmu_archive(path, display, limits)
+    if key is not None:
+        _PASSED[key] = tuple(entries)
+    return entries
+
+
+def _check_fmu_archive(path, display, limits):
     shown = _display(path, display)
     with _open_zip(path, display) as archive:
         problems = _header_problems(archive, shown, limits)

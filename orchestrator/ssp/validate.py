@@ -42,7 +42,7 @@ from lxml import etree
 
 from ..errors import InputError, Problem
 from ..experiment import time_problems
-from .archive import DEFAULT_LIMITS, check_fmu_archive, parse_xml, read_file_bounded, read_member
+from .archive import DEFAULT_LIMITS, check_fmu_archive, file_identity, parse_xml, read_file_bounded, read_member
 from .loops import algebraic_loops
 from .names import connector_name_problem, instance_name_problem
 
@@ -184,17 +184,35 @@ def schema_problems(root, display, xsd="SystemStructureDescription.xsd") -> List
 
 # -- FMU model descriptions -----------------------------------------------------
 
+#: Model descriptions :func:`load_model_description` read from FMU files in this process: ``(identity, limits) ->``.
+_READ = {}
+
+
 def load_model_description(fmu, display=None, limits=DEFAULT_LIMITS):
     """The fmpy ``ModelDescription`` of an FMU file (or extracted FMU folder), read safely.
 
     The archive passes :func:`~.archive.check_fmu_archive`; its
     ``modelDescription.xml`` is parsed with :func:`~.archive.parse_xml` (no
-    DOCTYPE, no entities) before fmpy reads and schema-validates it. Raises
-    :class:`InputError`.
+    DOCTYPE, no entities) before fmpy reads and schema-validates it. An FMU
+    file read once is not read again in the same process while its path, size
+    and modification time stay the same (the description is shared: do not
+    change it). Raises :class:`InputError`.
     """
+    fmu = Path(fmu)
+    key = None
+    if fmu.is_file():
+        key = (file_identity(fmu), limits)
+        if key in _READ:
+            return _READ[key]
+    description = _read_model_description(fmu, display, limits)
+    if key is not None:
+        _READ[key] = description
+    return description
+
+
+def _read_model_description(fmu, display, limits):
     from fmpy import read_model_description
 
-    fmu = Path(fmu)
     shown = display if display is not None else str(fmu)
     if fmu.is_dir():
         data = read_file_bounded(fmu / "modelDescription.xml", f"{shown}/modelDescription.xml", limits)
