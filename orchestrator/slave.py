@@ -287,9 +287,16 @@ def _extract_once(fmu_path):
     if folder is None or not os.path.isdir(folder):
         folder = tempfile.mkdtemp(prefix="orchestrator_fmu_", dir=_EXTRACT_ROOT)
         atexit.register(shutil.rmtree, folder, True)
-        extract(fmu_path, unzipdir=folder)
+        extract(fmu_path, unzipdir=folder, include=_runs_here)
         _EXTRACTED[key] = folder
     return folder
+
+
+def _runs_here(member):
+    """Whether an FMU's zip member is extracted: everything but the binaries of other platforms."""
+    from fmpy import platform
+
+    return not member.startswith("binaries/") or member.startswith(f"binaries/{platform}/")
 
 
 def _refs(values):
