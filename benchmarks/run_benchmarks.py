@@ -254,6 +254,7 @@ def bench_ledges(work_dir, repeat):
         ("master_none", _our_master(system, None)),
         ("fmi_floor", lambda: ledges_floor(system)[0]),
         ("master_memory", _our_master(system, "memory")),
+        ("master_python_loop_csv", _our_master(system, "csv", work_dir, step_loop="python")),
     ]
     try:
         direct = DirectLedges(system)
@@ -447,10 +448,12 @@ def report(results):
     if led:
         direct = led["direct_loop"]["best"] if "direct_loop" in led else float("nan")
         lines.append(f"Ledges scenario (LQR, 5 m/s, {LEDGES_STOP:g} s simulated, {led['steps']} base steps, "
-                     f"{led['columns']} columns)     wall s   x real time   us/step   vs direct loop")
+                     f"{led['columns']} columns)  best: wall s   x real time   us/step   vs direct loop   "
+                     f"median: x real time")
         for key, label in (("master_csv", "our master, CSV recording"),
                            ("master_memory", "our master, in-memory recording"),
                            ("master_none", "our master, no recording"),
+                           ("master_python_loop_csv", "our master, Python tick loop, CSV recording"),
                            ("fmi_floor", "FMI floor: the same FMI calls and copies only"),
                            ("direct_loop", "direct loop: seavis_core cores, no FMI")):
             e = led.get(key)
@@ -458,7 +461,7 @@ def report(results):
                 lines.append(f"  {label:<58s}failed: {led.get('direct_loop_error')}")
                 continue
             lines.append(f"  {label:<58s}{e['best']:8.3f}{e['real_time_factor']:11.1f}{e['us_per_step']:11.1f}"
-                         f"{e['best'] / direct:12.2f}")
+                         f"{e['best'] / direct:12.2f}{LEDGES_STOP / e['median']:14.1f}")
         lines.append(f"  results of the master and the direct loop bit-identical: "
                      f"{'yes' if led['bit_identical_to_direct_loop'] else 'NO: ' + ', '.join(led['mismatching_columns'])}"
                      f"; run_system's run.json: real_time_factor {led['run_system']['real_time_factor']}")
