@@ -16,6 +16,10 @@ setup: $(VENV)/.installed
 
 # setup.py and the C source: `pip install -e .` compiles orchestrator/tickloop.c (gcc and the Python headers).
 $(VENV)/.installed: pyproject.toml requirements.lock setup.py orchestrator/tickloop.c
+	@$(PYTHON) -c "import os, sysconfig; raise SystemExit(not os.path.exists(os.path.join(sysconfig.get_paths()['include'], 'Python.h')))" \
+	  && { command -v cc || command -v gcc; } >/dev/null 2>&1 \
+	  || { echo "installing a C compiler and the Python headers for orchestrator/tickloop.c (apt-get)"; \
+	       apt-get update -qq && apt-get install -y -qq gcc libc6-dev python3-dev >/dev/null; }
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -r requirements.lock
