@@ -25,6 +25,7 @@ from orchestrator.observers import CsvObserver, MemoryObserver, format_rows
 from orchestrator.reference_algorithm import ReferenceAlgorithm
 from orchestrator.ssp import read_system
 from orchestrator.system import Component, Connection, System
+from test_reference_algorithm import stamp_ring
 
 TEST_FMU_SOURCES = Path(__file__).resolve().parent / "fmu_sources"
 LOOPS = (native_loop.NATIVE, native_loop.PYTHON)
@@ -54,14 +55,6 @@ def assert_same_columns(a, b):
     assert a.keys() == b.keys()
     for name in a:
         assert a[name].tobytes() == b[name].tobytes(), name
-
-
-def stamp_ring(stamp, decimations, base_step=0.005, start_time=0.0, stop_time=0.6):
-    names = [f"s{i}" for i in range(len(decimations))]
-    components = [Component(name, stamp, step_size=None if n == 1 else n * base_step)
-                  for name, n in zip(names, decimations)]
-    connections = [Connection(a, "y", b, "u") for a, b in zip(names, names[1:] + names[:1])]
-    return System("ring", components, connections, base_step=base_step, start_time=start_time, stop_time=stop_time)
 
 
 @pytest.mark.parametrize("decimations", [[1, 1, 1], [1, 4, 1], [1, 2, 3], [1, 2, 3, 5], [7, 3]])
