@@ -105,10 +105,10 @@ def _add_sweep_parser(sub):
                     "metrics.csv, campaign.json and report.html.")
     sweep.add_argument("systems", nargs="+", metavar="SYSTEM",
                        help="one or more systems (.ssp, .ssd or SSP folder); several are one more swept dimension")
-    sweep.add_argument("--seeds", type=int, metavar="N",
+    sweep.add_argument("--seeds", metavar="N",
                        help="N replicates per grid point; replicate k sets every seed parameter to a seed derived "
                             "from --base-seed, k and the parameter name (default: the SSP's seeds, one run)")
-    sweep.add_argument("--base-seed", type=int, default=0, metavar="B", help="base of the derived seeds (default 0)")
+    sweep.add_argument("--base-seed", default="0", metavar="B", help="base of the derived seeds (default 0)")
     sweep.add_argument("--seed-param", action="extend", nargs="+", default=[], metavar="INSTANCE.PARAM",
                        help="parameters set per replicate (default: every parameter named 'seed', e.g. "
                             "every instance's seed)")
@@ -116,7 +116,7 @@ def _add_sweep_parser(sub):
                        help="sweep a parameter over values (repeatable; the cases are the product)")
     sweep.add_argument("--param", action="append", default=[], metavar="INSTANCE.NAME=VALUE",
                        help="fixed override for every case (repeatable)")
-    sweep.add_argument("--workers", type=int, default=2, metavar="N",
+    sweep.add_argument("--workers", default="2", metavar="N",
                        help="local worker processes (default 2; 0 = run the cases one by one in this process)")
     sweep.add_argument("--scheduler", metavar="tcp://HOST:PORT",
                        help="use a running Dask scheduler instead of local workers (--workers is then ignored)")
@@ -124,7 +124,7 @@ def _add_sweep_parser(sub):
                        help="also write every run's results.csv and run.json under OUT/runs/<case id>/")
     sweep.add_argument("--resume", action="store_true", help="keep the cases already done in OUT; run the rest")
     sweep.add_argument("--out", help="output folder (default: reports/<system names>_sweep/)")
-    sweep.add_argument("--stop-time", type=float, help="stop time [s] (default: each SSD's DefaultExperiment)")
+    sweep.add_argument("--stop-time", metavar="T", help="stop time [s] (default: each SSD's DefaultExperiment)")
     sweep.add_argument("--quiet", action="store_true",
                        help="no summary and, unless --progress is given, no progress")
     add_progress_option(sweep, "Dask's start and dashboard address, then cases done, cases per minute and ETA")
@@ -194,6 +194,21 @@ def seconds_options(args, options):
             values.append(None if text is None else float(text))
         except ValueError:
             problems.append(Problem(option, repr(text), "is not a number of seconds", "give e.g. 0.5"))
+    if problems:
+        raise InputError(problems)
+    return values
+
+
+def whole_number_options(args, options):
+    """The whole numbers of the command line's ``options`` (None where not given); :class:`InputError` for
+    text that is no whole number, one line per option (as :func:`seconds_options`)."""
+    values, problems = [], []
+    for option in options:
+        text = getattr(args, option.lstrip("-").replace("-", "_"))
+        try:
+            values.append(None if text is None else int(text))
+        except ValueError:
+            problems.append(Problem(option, repr(text), "is not a whole number", "give e.g. 2"))
     if problems:
         raise InputError(problems)
     return values
@@ -285,20 +300,35 @@ def cmd_sweep(args):
     from .results_folder import ResultsFolder
     from .termination import TerminateAsInterrupt
 
-    grid, fixed, seed_params = parse_options(args.grid, args.param, args.seed_param)
-    if args.workers < 0:
-        raise InputError([Problem("--workers", str(args.workers), "must be 0 (in this process) or more")])
+    # Numbers are read here, not by argparse, whose complaint would be the whole usage text; every problem of
+    # the options is then reported at once.
+    problems, numbers = [], {}
+    for read, option in ((seconds_options, "--stop-time"), (whole_number_options, "--seeds"),
+                         (whole_number_options, "--base-seed"), (whole_number_options, "--workers")):
+        try:
+            numbers[option], = read(args, (option,))
+        except InputError as error:
+            problems += error.problems
+    try:
+        grid, fixed, seed_params = parse_options(args.grid, args.param, args.seed_param)
+    except InputError as error:
+        problems += error.problems
+    workers = numbers.get("--workers")
+    if workers is not None and workers < 0:
+        problems.append(Problem("--workers", str(workers), "must be 0 (in this process) or more"))
+    if problems:
+        raise InputError(problems)
     with contextlib.ExitStack() as stack:  # archives are extracted into temporary folders, removed at the end
         systems = [stack.enter_context(loaded_system(path, args.fmu_dir)) for path in args.systems]
-        campaign = Campaign(label_systems(systems, args.systems), grid, fixed, args.seeds, args.base_seed,
-                            seed_params, args.stop_time)
+        campaign = Campaign(label_systems(systems, args.systems), grid, fixed, numbers["--seeds"],
+                            numbers["--base-seed"], seed_params, numbers["--stop-time"])
         out = Path(args.out) if args.out else default_out_dir(campaign)
         # One campaign at a time per folder; the campaign manages (and resumes from) its own files.
         members = (CASES_FILE, CAMPAIGN_FILE, TABLE_PARQUET, TABLE_CSV, RUNS_DIR, "report.html")
         folder = stack.enter_context(ResultsFolder(out, members, "--out" if args.out else "results folder",
                                                    overwrite=True, clean=False))
         with TerminateAsInterrupt() as termination:  # SIGTERM ends the campaign as Ctrl-C does
-            result = run_campaign(campaign, folder.path, workers=args.workers, scheduler=args.scheduler,
+            result = run_campaign(campaign, folder.path, workers=workers, scheduler=args.scheduler,
                                   keep_results=args.keep_results, resume=args.resume,
                                   progress=progress_wanted(args))
     info = result.info

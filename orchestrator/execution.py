@@ -386,11 +386,25 @@ class Execution:
             slave.close()
 
 
-def did_you_mean(name, candidates):
-    """``"; did you mean 'x'?"`` for the closest of ``candidates`` to ``name``, or ``""``."""
+def did_you_mean(name, candidates, containing=False):
+    """``" (did you mean 'x'?)"`` for the closest of ``candidates`` to ``name``, or ``""``.
+
+    Parameters
+    ----------
+    name : str
+        What was typed.
+    candidates : iterable of str
+        The names it may have meant.
+    containing : bool
+        Prefer candidates that contain ``name`` (case-insensitive, 3 characters
+        or more): a parameter given by the end of its name (``sigma`` for
+        ``disturbance_sigma``) is too short for a close match.
+    """
     import difflib
 
-    close = difflib.get_close_matches(name, list(candidates), n=3, cutoff=0.6)
+    candidates = list(candidates)
+    close = [c for c in candidates if len(name) > 2 and name.lower() in c.lower()][:3] if containing else []
+    close = close or difflib.get_close_matches(name, candidates, n=3, cutoff=0.6)
     return f" (did you mean {' or '.join(repr(c) for c in close)}?)" if close else ""
 
 

@@ -244,9 +244,15 @@ def _free_port():
 
 
 @pytest.mark.parametrize("argv, words", [
-    (["--grid", "envronment.seed=1,2"], ["--grid: envronment.seed: system 'ledges' has no instance 'envronment'"]),
+    (["--grid", "envronment.seed=1,2"], ["--grid: envronment.seed: system 'ledges' has no instance 'envronment' "
+                                         "(did you mean 'environment'?); instances: "]),
     (["--grid", "environment.sigma=0.1"], ["--grid: environment.sigma:", "no parameter 'sigma'",
-                                            "did you mean disturbance_sigma"]),
+                                            "(did you mean 'disturbance_sigma'?); `python -m orchestrator describe` "
+                                            "on resources/Environment.fmu lists its"]),
+    (["--grid", "vehicle.z=0,1"], ["--grid: vehicle.z: system 'ledges': 'z' is an output of 'vehicle', not a "
+                                   "parameter (did you mean 'z0'?); `python -m orchestrator describe` on resources/ROTV.fmu "
+                                   "lists its 30 parameters"]),
+    (["--stop-time", "1s"], ["--stop-time: '1s': is not a number of seconds"]),
     (["--grid", "environment.disturbance_sigma=0.1,,0.4"], ["--grid:", "malformed value list"]),
     (["--grid", "environment.disturbance_sigma=0.1,abc"], ["--grid:", "value 'abc': expected a number"]),
     (["--grid", "environment.disturbance_sigma"], ["--grid:", "expected INSTANCE.PARAM=V1,V2"]),

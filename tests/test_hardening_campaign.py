@@ -1,4 +1,5 @@
-"""Issue 13, campaigns: SIGTERM like Ctrl-C, --resume after a torn last line, a --scheduler that is none.
+"""Issue 13, campaigns: SIGTERM like Ctrl-C, --resume after a torn last line, a --scheduler that is none;
+issue 14 item 7: a mistyped sweep variable or number is one line with the closest names.
 
 Real processes: the CLI, a local Dask cluster, TCP servers that never answer
 or answer with the wrong bytes, and signals.
@@ -58,6 +59,28 @@ def test_a_scheduler_address_that_is_no_scheduler_fails_in_one_line(lags, tmp_pa
     # Without the check, the silent endpoint holds the sweep forever and the other ends in a traceback.
     done = cli("sweep", lags, "--scheduler", not_a_scheduler, "--out", tmp_path / "out", cwd=tmp_path, timeout=60)
     refused(done, "--scheduler", not_a_scheduler, "Dask scheduler")
+    assert not (tmp_path / "out").exists()
+
+
+# -- issue 14, item 7: sweep's names and numbers ---------------------------------------------------------------
+
+@pytest.mark.parametrize("argv, words", [
+    (["--grid", "frist.tau=1,2"], ["--grid: frist.tau: system 'lags' has no instance 'frist' (did you mean 'first'?)",
+                                   "; instances: first, second"]),
+    (["--seeds", "2", "--seed-param", "secnd.tau"], ["--seed-param: secnd.tau:", "(did you mean 'second'?)"]),
+    (["--param", "first.tauu=1"], ["--param: first.tauu: system 'lags': instance 'first' has no parameter 'tauu' "
+                                   "(did you mean 'tau'?); its parameters: tau"]),
+    (["--grid", "first.y=1,2"], ["--grid: first.y: system 'lags': 'y' is an output of 'first', not a parameter; "
+                                 "its parameters: tau"]),
+    (["--stop-time", "abc"], ["--stop-time: 'abc': is not a number of seconds; give e.g. 0.5"]),
+    (["--workers", "two"], ["--workers: 'two': is not a whole number; give e.g. 2"]),
+])
+def test_a_bad_sweep_name_or_number_is_one_line_with_what_to_do(lags, tmp_path, argv, words):
+    # Before: no suggestion for an instance or a non-parameter, "did you mean tau?" in other words than
+    # run --param's, and argparse's usage text for --stop-time abc.
+    done = cli("sweep", lags, "--workers", "0", *argv, "--out", tmp_path / "out", cwd=tmp_path)  # the last wins
+    line = refused(done, *words)
+    assert "`" not in line  # the FMU's few parameters are listed, not pointed to
     assert not (tmp_path / "out").exists()
 
 

@@ -7,7 +7,6 @@ nesting order (seeds innermost); its id is ``i`` zero-padded (``0000``,
 match it).
 """
 
-import difflib
 import hashlib
 import itertools
 import json
@@ -18,6 +17,7 @@ from typing import Dict, List, Optional, Tuple
 
 from ..application import application_for
 from ..errors import InputError, Problem
+from ..execution import did_you_mean
 from ..system import System
 from .seeds import SEED_PARAMETER, derive_seed, seed_derivation
 
@@ -276,33 +276,45 @@ def target_problems(variables, option, instance, name, values, where, components
     """Why ``instance.name`` (given with ``option``) cannot take ``values`` in one system; [] when it can.
 
     ``variables`` is :meth:`Campaign.variables` of the system, ``where`` names
-    it in the messages.
+    it in the messages. A name that is not a parameter is one line in the
+    words ``run --param`` uses (:mod:`orchestrator.execution`): what is
+    wrong, the closest names, then what there is.
     """
     shown = f"{instance}.{name}"
     if instance not in variables:
-        return [Problem(option, shown, f"{where} has no instance '{instance}' (instances: "
-                                       f"{', '.join(c.name for c in components)})")]
+        return [Problem(option, shown, f"{where} has no instance '{instance}'{did_you_mean(instance, variables)}",
+                        f"instances: {', '.join(c.name for c in components)}")]
+    parameters = sorted(n for n, v in variables[instance].items() if v.causality == "parameter")
     variable = variables[instance].get(name)
-    if variable is None:
-        parameters = sorted(n for n, v in variables[instance].items() if v.causality == "parameter")
-        close = [p for p in parameters if len(name) > 2 and name.lower() in p.lower()][:3] or \
-            difflib.get_close_matches(name, parameters, n=3)
-        hint = (f"did you mean {' or '.join(close)}?" if close else
-                f"its parameters: {', '.join(parameters) or 'none'}" if len(parameters) <= 15 else "")
-        component = next(c for c in components if c.name == instance)
-        fmu = component.source or Path(component.fmu).name
-        return [Problem(option, shown, f"{where}: instance '{instance}' has no parameter '{name}'; "
-                                       f"{hint + ' ' if hint else ''}`python -m orchestrator describe` on {fmu} "
-                                       f"lists them")]
-    if variable.causality != "parameter":
-        return [Problem(option, shown, f"{where}: '{name}' is an {variable.causality} of '{instance}', "
-                                       f"not a parameter")]
+    if variable is None or variable.causality != "parameter":
+        wrong = (f"instance '{instance}' has no parameter '{name}'" if variable is None else
+                 f"'{name}' is {article(variable.causality)} {variable.causality} of '{instance}', not a parameter")
+        return [Problem(option, shown, f"{where}: {wrong}{did_you_mean(name, parameters, containing=True)}",
+                        parameter_list(parameters, next(c for c in components if c.name == instance)))]
     problems = []
     for value in values:
         why = value_problem(variable, value)
         if why:
             problems.append(Problem(option, shown, f"value {value!r}: {why}"))
     return problems
+
+
+def article(word):
+    """``"an"`` before ``word`` if it starts with a vowel (an output, an input), else ``"a"``."""
+    return "an" if word[:1].lower() in "aeiou" else "a"
+
+
+#: Up to this many parameters are listed in a message; beyond, it says how to list them.
+LISTED_PARAMETERS = 15
+
+
+def parameter_list(parameters, component):
+    """What a message about a name that is not a parameter of ``component`` ends with: its parameters,
+    or, when there are more than :data:`LISTED_PARAMETERS`, how to list them."""
+    if len(parameters) <= LISTED_PARAMETERS:
+        return f"its parameters: {', '.join(parameters) or 'none'}"
+    fmu = component.source or Path(component.fmu).name
+    return f"`python -m orchestrator describe` on {fmu} lists its {len(parameters)} parameters"
 
 
 def value_problem(variable, value):
