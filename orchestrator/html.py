@@ -9,8 +9,7 @@ shadow at a table's edge shows that there is more to scroll to).
 
 This module imports no plotting library: :mod:`orchestrator.svgplot` draws the
 run and compare reports' figures; :mod:`orchestrator.mplsvg` renders matplotlib
-figures (``plt`` and ``svg_of`` are still reachable from here, imported on
-first use, for the reports that draw with matplotlib).
+figures for the reports that draw with matplotlib (the paper, campaigns).
 """
 
 import html
@@ -90,12 +89,3 @@ def page(title, body_parts, style=""):
             "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">"
             f"<title>{html.escape(title)}</title><style>{STYLE}{style}</style></head><body>"
             f"<h1>{html.escape(title)}</h1>{''.join(body_parts)}</body></html>\n")
-
-
-def __getattr__(name):
-    """``plt``, ``svg_of`` and ``SVG_METADATA`` of :mod:`orchestrator.mplsvg`, imported on first use."""
-    if name in ("plt", "svg_of", "SVG_METADATA"):
-        from . import mplsvg
-
-        return getattr(mplsvg, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

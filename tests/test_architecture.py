@@ -1,5 +1,6 @@
 """The package structure holds: a generic master that names nothing of SeaVis, no import cycles,
-no private names imported across modules, and modules of a readable size (docs/ARCHITECTURE.md)."""
+no private names imported across modules, matplotlib only through orchestrator.mplsvg, and modules of a
+readable size (docs/ARCHITECTURE.md)."""
 
 import ast
 import re
@@ -140,6 +141,25 @@ def test_no_private_names_imported_across_modules():
             private = [n for n in names if n.startswith("_") and not n.startswith("__")]
             if private:
                 offenders.append(f"{path.relative_to(ROOT)}:{line} imports {private} from {target}")
+    assert not offenders, "\n".join(offenders)
+
+
+#: What :mod:`orchestrator.mplsvg` provides for drawing with matplotlib.
+MPLSVG_NAMES = {"plt", "svg_of", "SVG_METADATA"}
+
+
+def test_matplotlib_is_reached_only_through_mplsvg():
+    # mplsvg sets the backend and the SVG options that make reports byte-identical; a module that imported
+    # matplotlib itself, or took plt from another module than mplsvg, would depend on who imported it first.
+    offenders = []
+    for name, path in all_modules().items():
+        for target, names, line in imports_of(path):
+            where = f"{path.relative_to(ROOT)}:{line}"
+            if target.split(".")[0] == "matplotlib" and name != "orchestrator.mplsvg":
+                offenders.append(f"{where} imports {target}; use orchestrator.mplsvg")
+            elif MPLSVG_NAMES & set(names) and target != "orchestrator.mplsvg":
+                offenders.append(f"{where} imports {sorted(MPLSVG_NAMES & set(names))} from {target}, "
+                                 f"not from orchestrator.mplsvg")
     assert not offenders, "\n".join(offenders)
 
 

@@ -19,7 +19,8 @@ from pathlib import Path
 import numpy as np
 
 from ..application import GENERIC, application_named
-from ..html import figure_section, format_number, page, plt, svg_of
+from ..html import figure_section, format_number, page
+from ..mplsvg import plt, svg_of
 from .rerun import is_missing, rerun_command
 from .table import CAMPAIGN_FILE, COMPLETED, NON_METRIC_COLUMNS, TABLE_PARQUET
 
