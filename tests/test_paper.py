@@ -21,6 +21,7 @@ from orchestrator.seavis.paper.disturbance import heave_sigma
 from orchestrator.seavis.paper.experiments import GROUPS
 from orchestrator.seavis.paper.linearisation import LINEARISATION_FILE, load_linearisation, run_linearisation
 from orchestrator.seavis.paper.page import differences_html, write_index
+from orchestrator.seavis.paper.tables import runs_table
 from orchestrator.seavis.paper.studies import members
 from orchestrator.results import load_series
 from orchestrator.runner import run_system
@@ -487,6 +488,8 @@ def test_page_from_canned_results(canned_runs, tmp_path):
     # The ablations not run are listed with why; the tuning table shows each record as it is.
     assert "not run: no uncapped tuning" in text
     assert "not matched: PID settles in 1.84 s, LQR in 1.11 s" in text and "matched: PID settles in 1.20 s" in text
+    # The runs table reads as text: the canned runs' environment, no JSON braces or quotes.
+    assert '<td class="def">profile: ledges</td>' in text and "{&quot;" not in text
     data = json.loads((tmp_path / "claims.json").read_text(encoding="utf-8"))
     assert set(data["studies"]) == {"published", "physical"}
     assert data["studies"]["physical"]["tuning"]["matched"] is False
@@ -495,6 +498,23 @@ def test_page_from_canned_results(canned_runs, tmp_path):
     text = write_index(tmp_path, runs, linear_failure="exit 1: ModuleNotFoundError").path.read_text("utf-8")
     assert "The linearisation check gave no results: exit 1: ModuleNotFoundError" in text
     assert "<h2>Differences from the paper" in text and text.count("<svg") == 8
+
+
+def test_the_runs_table_shows_design_and_environment_as_text():
+    """Each run's design and environment parameters as ``name: value`` pairs, as every report shows run.json."""
+    experiment = next(e for e in EXPERIMENTS if e.name == "paper_ledges_disturbed")
+    info = {"status": "completed", "end_time": 25.0, "wall_time_s": 1.25,
+            "parameters": {"controller": {"design": "paper", "design_model": "reference", "gain": 3.0},
+                           "environment": {"profile": "ledges", "ramp_time": 1.0, "survey_speed": 5.0,
+                                           "disturbance_sigma": 0.4, "disturbance_reading": "acceleration",
+                                           "seed": 1.0}}}
+    bare = {"status": "completed", "end_time": 25.0, "parameters": {}}
+    text = runs_table([("As published", Run(experiment, None, info)), ("As published", Run(experiment, None, bare))])
+    assert '<td class="def">design: paper; design_model: reference</td>' in text  # the design keys only
+    assert ('<td class="def">profile: ledges; survey_speed: 5; disturbance_sigma: 0.4; '
+            'disturbance_reading: acceleration; seed: 1</td>') in text  # the shown keys, in their order
+    assert text.count('<td class="def">–</td>') == 2  # a run.json without them: a dash, not {}
+    assert "{" not in text and "&quot;" not in text
 
 
 def test_page_explains_its_abbreviations_and_reads_on_a_desktop_and_a_phone(canned_runs, tmp_path):

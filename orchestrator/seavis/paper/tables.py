@@ -5,9 +5,9 @@ Every value arrives in SI and is converted for display here (angles through
 """
 
 import html
-import json
 
-from ..icd import ENVIRONMENT, FLAPS
+from ...run_summary import value_text
+from ..icd import CONTROLLER, ENVIRONMENT, FLAPS
 from ..metrics import actuation
 from .claims import FAILS, HOLDS, NOT_COMPARABLE, angle, length, seconds
 from .course import CONTROL_START
@@ -67,6 +67,9 @@ def summary(results):
 def runs_table(entries, records=None):
     """One row per run: link to its report, study, controller, figure, status, times, design and environment.
 
+    The design and environment parameters read as text (``design: paper; design_model: reference``), as
+    every report writes ``run.json`` values (:func:`~orchestrator.run_summary.value_text`).
+
     Parameters
     ----------
     entries : list of (str, Run)
@@ -82,7 +85,7 @@ def runs_table(entries, records=None):
         shown = {k: env[k] for k in SHOWN_PARAMETERS if k in env and not (k.startswith("disturbance_") and
                                                                           k != "disturbance_sigma" and
                                                                           not env.get("disturbance_sigma"))}
-        controller = info.get("parameters", {}).get("controller", {})
+        controller = info.get("parameters", {}).get(CONTROLLER, {})
         design = {k: controller[k] for k in DESIGN_PARAMETERS if k in controller}
         status = run.status
         cls = "ok" if status == "completed" else "bad"
@@ -96,7 +99,7 @@ def runs_table(entries, records=None):
         rows.append(f"<tr><th>{link}</th><td class=\"text\">{esc(where)}</td><td>{esc(experiment.controller)}</td>"
                     f"<td class=\"text\">{esc(experiment.figure)}</td><td class=\"{cls}\">{esc(status)}</td>"
                     f"<td>{info.get('end_time', float('nan')):.1f}</td><td>{'' if wall is None else f'{wall:.1f}'}</td>"
-                    f"<td class=\"def\">{esc(json.dumps(design))}</td><td class=\"def\">{esc(json.dumps(shown))}</td>"
+                    f"<td class=\"def\">{esc(value_text(design))}</td><td class=\"def\">{esc(value_text(shown))}</td>"
                     "</tr>")
     return ("<table><tr><th>run (its own report)</th><th class=\"text\">study</th><th>controller</th>"
             "<th class=\"text\">paper figure</th><th>status</th><th>simulated [s]</th><th>master wall time [s]</th>"
