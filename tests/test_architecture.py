@@ -1,6 +1,6 @@
 """The package structure holds: a generic master that names nothing of SeaVis, no import cycles,
-no private names imported across modules, matplotlib only through orchestrator.mplsvg, and modules of a
-readable size (docs/ARCHITECTURE.md)."""
+no private names imported across modules, matplotlib only through orchestrator.mplsvg, every module named in
+docs/ARCHITECTURE.md's tables, and modules of a readable size (docs/ARCHITECTURE.md)."""
 
 import ast
 import re
@@ -142,6 +142,30 @@ def test_no_private_names_imported_across_modules():
             if private:
                 offenders.append(f"{path.relative_to(ROOT)}:{line} imports {private} from {target}")
     assert not offenders, "\n".join(offenders)
+
+
+ARCHITECTURE = ROOT / "docs" / "ARCHITECTURE.md"
+#: Which section of docs/ARCHITECTURE.md names the modules of which folder (the paper's modules, one job each, are
+#: described in docs/PAPER.md).
+DOCUMENTED_FOLDERS = {"orchestrator": "## The generic master", "orchestrator/ssp": "## The generic master",
+                      "orchestrator/campaign": "### Campaigns", "orchestrator/seavis": "## The SeaVis application"}
+
+
+def documented_modules(heading):
+    """The ``name.py`` files named in backticks in the section of docs/ARCHITECTURE.md under ``heading``."""
+    text = ARCHITECTURE.read_text(encoding="utf-8")
+    section = text[text.index(heading + " "):]
+    section = section[:re.search(r"\n##+ ", section[len(heading):]).start() + len(heading)]
+    return set(re.findall(r"`(\w+\.py)`", section))
+
+
+@pytest.mark.parametrize("folder", sorted(DOCUMENTED_FOLDERS))
+def test_every_module_is_in_the_architecture_tables(folder):
+    # A module missing from the tables is one a newcomer cannot find from docs/ARCHITECTURE.md.
+    named = documented_modules(DOCUMENTED_FOLDERS[folder])
+    missing = [p.name for p in sorted((ROOT / folder).glob("*.py")) if p.name not in ("__init__.py", "__main__.py")
+               and p.name not in named]
+    assert not missing, f"{folder}: not in docs/ARCHITECTURE.md under {DOCUMENTED_FOLDERS[folder]!r}: {missing}"
 
 
 #: What :mod:`orchestrator.mplsvg` provides for drawing with matplotlib.
