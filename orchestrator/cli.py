@@ -157,7 +157,7 @@ def cmd_run(args):
     from .runner import run_system
 
     overrides = overrides_from(args.param)
-    start, stop, interval = seconds_options(args, ("--start-time", "--stop-time", "--output-interval"))
+    start, stop, interval = number_options(args, ("--start-time", "--stop-time", "--output-interval"))
     with loaded_system(args.system, args.fmu_dir) as system:
         out = Path(args.out) if args.out else Path("reports") / safe_name(system.name)
         outcome, out = run_system(system, out, overrides, stop_time=stop,
@@ -184,31 +184,22 @@ def cmd_run(args):
     return EXIT_RUN_FAILED
 
 
-def seconds_options(args, options):
-    """The values [s] of the command line's ``options`` (None where not given); :class:`InputError` for text
-    that is no number, one line per option (argparse's own message would be the whole usage)."""
+#: What a number option may hold: ``kind -> (convert, what the text must be, an example)``.
+NUMBER_KINDS = {"seconds": (float, "a number of seconds", "0.5"), "whole": (int, "a whole number", "2")}
+
+
+def number_options(args, options, kind="seconds"):
+    """The values of the command line's ``options`` (None where not given), each read as ``kind`` (a key of
+    :data:`NUMBER_KINDS`); :class:`InputError` for text that is no such number, one line per option
+    (argparse's own message would be the whole usage)."""
+    convert, what, example = NUMBER_KINDS[kind]
     values, problems = [], []
     for option in options:
         text = getattr(args, option.lstrip("-").replace("-", "_"))
         try:
-            values.append(None if text is None else float(text))
+            values.append(None if text is None else convert(text))
         except ValueError:
-            problems.append(Problem(option, repr(text), "is not a number of seconds", "give e.g. 0.5"))
-    if problems:
-        raise InputError(problems)
-    return values
-
-
-def whole_number_options(args, options):
-    """The whole numbers of the command line's ``options`` (None where not given); :class:`InputError` for
-    text that is no whole number, one line per option (as :func:`seconds_options`)."""
-    values, problems = [], []
-    for option in options:
-        text = getattr(args, option.lstrip("-").replace("-", "_"))
-        try:
-            values.append(None if text is None else int(text))
-        except ValueError:
-            problems.append(Problem(option, repr(text), "is not a whole number", "give e.g. 2"))
+            problems.append(Problem(option, repr(text), f"is not {what}", f"give e.g. {example}"))
     if problems:
         raise InputError(problems)
     return values
@@ -303,10 +294,10 @@ def cmd_sweep(args):
     # Numbers are read here, not by argparse, whose complaint would be the whole usage text; every problem of
     # the options is then reported at once.
     problems, numbers = [], {}
-    for read, option in ((seconds_options, "--stop-time"), (whole_number_options, "--seeds"),
-                         (whole_number_options, "--base-seed"), (whole_number_options, "--workers")):
+    for kind, option in (("seconds", "--stop-time"), ("whole", "--seeds"), ("whole", "--base-seed"),
+                         ("whole", "--workers")):
         try:
-            numbers[option], = read(args, (option,))
+            numbers[option], = number_options(args, (option,), kind)
         except InputError as error:
             problems += error.problems
     try:
