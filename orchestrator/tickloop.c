@@ -256,7 +256,7 @@ static PyObject *StepLoop_run(StepLoop *self, PyObject *args) {
         }
         if (row) {
             row[0] = time[done + 1];
-            memcpy(row + 1, self->outputs, (size_t)self->n_outputs * sizeof(double));
+            if (self->n_outputs) memcpy(row + 1, self->outputs, (size_t)self->n_outputs * sizeof(double));
             row += width;
         }
         if (*self->stop) {
