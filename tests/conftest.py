@@ -62,6 +62,23 @@ def test_fmus(tmp_path_factory):
     return paths
 
 
+@pytest.fixture
+def tmpfs(tmp_path):
+    """A 1 MB tmpfs mounted at ``tmp_path/mnt`` (root only), unmounted afterwards: a disk that fills up."""
+    import os
+
+    if os.geteuid() != 0:
+        pytest.skip("mounting a tmpfs needs root")
+    mount = tmp_path / "mnt"
+    mount.mkdir()
+    done = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1m", "tmpfs", str(mount)], capture_output=True,
+                          text=True)
+    if done.returncode:
+        pytest.skip(f"cannot mount a tmpfs here: {done.stderr.strip()}")
+    yield mount
+    subprocess.run(["umount", "-l", str(mount)], check=True)
+
+
 # -- process exit ---------------------------------------------------------------------------------------------------
 # fmpy.simulate_fmu unloads each FMU's binary after its run; after that, a process that ran pythonfmu 0.7 FMUs
 # sometimes aborts in interpreter finalisation ("corrupted double-linked list", docs/INTEROP.md section 0, known

@@ -165,19 +165,6 @@ def test_the_lock_is_released_when_the_run_ends(lags, tmp_path):
 
 # -- 5. full disks and unwritable places -----------------------------------------------------------------------
 
-@pytest.fixture
-def tmpfs(tmp_path):
-    """A 1 MB tmpfs mounted at ``tmp_path/mnt`` (root only), unmounted afterwards."""
-    if os.geteuid() != 0:
-        pytest.skip("mounting a tmpfs needs root")
-    mount = tmp_path / "mnt"
-    mount.mkdir()
-    done = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1m", "tmpfs", str(mount)], capture_output=True,
-                          text=True)
-    if done.returncode:
-        pytest.skip(f"cannot mount a tmpfs here: {done.stderr.strip()}")
-    yield mount
-    subprocess.run(["umount", "-l", str(mount)], check=True)
 
 
 def test_a_full_disk_stops_the_run_with_whole_blocks_and_a_record_of_why(test_fmus, tmpfs, tmp_path):

@@ -230,23 +230,6 @@ def test_a_run_that_fails_keeps_every_row_up_to_the_failure_in_a_valid_file(fail
         assert json.loads((failing_runs[name] / "run.json").read_text())["end_time"] == info["end_time"]
 
 
-@pytest.fixture
-def tmpfs(tmp_path):
-    """A 1 MB tmpfs mounted at ``tmp_path/mnt`` (root only), unmounted afterwards."""
-    import os
-
-    if os.geteuid() != 0:
-        pytest.skip("mounting a tmpfs needs root")
-    mount = tmp_path / "mnt"
-    mount.mkdir()
-    done = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1m", "tmpfs", str(mount)], capture_output=True,
-                          text=True)
-    if done.returncode:
-        pytest.skip(f"cannot mount a tmpfs here: {done.stderr.strip()}")
-    yield mount
-    subprocess.run(["umount", "-l", str(mount)], check=True)
-
-
 @pytest.mark.parametrize("results_format", ["parquet", "mat"])
 def test_a_full_disk_leaves_a_readable_file_of_whole_blocks(test_fmus, tmpfs, tmp_path, results_format):
     ssp = lag_ssp(test_fmus["Lag"], tmp_path / "big.ssp", name="big", stop=1000.0, base_step=0.001)
