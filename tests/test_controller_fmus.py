@@ -66,6 +66,9 @@ try:
 except Exception:
     out, failed = None, True
 print(json.dumps({"result": out, "messages": messages, "failed": failed}))
+# The results are out: skip interpreter finalisation, where pythonfmu 0.7 binaries that fmpy has
+# unloaded sometimes make glibc abort the process (docs/INTEROP.md, section 0).
+import os; sys.stdout.flush(); os._exit(0)
 """
 
 

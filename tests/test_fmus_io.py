@@ -125,6 +125,9 @@ def test_fmus_are_self_contained(fmus, tmp_path):
         core = sys.modules["seavis_core"].__file__
         out["core"] = core
         print(json.dumps(out))
+        # The results are out: skip interpreter finalisation, where pythonfmu 0.7 binaries that fmpy has
+        # unloaded sometimes make glibc abort the process (docs/INTEROP.md, section 0).
+        import os; sys.stdout.flush(); os._exit(0)
     """)
     run = subprocess.run([sys.executable, "-I", "-c", script], cwd=tmp_path, capture_output=True, text=True,
                          timeout=120)

@@ -225,6 +225,9 @@ def test_fmu_runs_in_a_fresh_process_without_the_source_tree(fmu, tmp_path):
         mod = sys.modules.get("seavis_core.vehicle")
         print(json.dumps({{"theta": float(r["theta"][-1]), "z": float(r["z"][-1]),
                           "core": getattr(mod, "__file__", None)}}))
+        # The results are out: skip interpreter finalisation, where pythonfmu 0.7 binaries that fmpy has
+        # unloaded sometimes make glibc abort the process (docs/INTEROP.md, section 0).
+        import os; sys.stdout.flush(); os._exit(0)
     """)
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     done = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, env=env,
