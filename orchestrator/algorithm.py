@@ -36,6 +36,7 @@ and still exact beyond, where ``round`` can no longer round to 1e-12 s);
 otherwise ``round(t0 + k·h, 12)``.
 """
 
+import ctypes
 import math
 from decimal import Decimal
 
@@ -75,8 +76,6 @@ def _pack_buffers(slaves):
     Each slave's ``output_values``/``input_values`` becomes a view of its part
     (same length and type, current values kept).
     """
-    from ctypes import sizeof
-
     packed = []
     for kind in ("output_values", "input_values"):
         buffers = [getattr(slave, kind) for slave in slaves]
@@ -90,7 +89,7 @@ def _pack_buffers(slaves):
         for slave, buffer in zip(slaves, buffers):
             n = len(buffer)
             if n:
-                view = (element * n).from_buffer(arena, offset * sizeof(element))
+                view = (element * n).from_buffer(arena, offset * ctypes.sizeof(element))
                 view[:] = buffer
                 setattr(slave, kind, view)
             offset += n
@@ -184,8 +183,6 @@ class FixedStepAlgorithm:
         if step_loop is None:
             step_loop = native_loop.NATIVE if native_loop.available() else native_loop.PYTHON
         self.step_loop = step_loop
-        import ctypes
-
         self._stop = ctypes.c_char(0)  # set by request_stop (e.g. from a signal handler)
         self._native = native_loop.NativeTicks(slaves, decimations, exchange, self.outputs, self._stop) \
             if step_loop == native_loop.NATIVE else None
