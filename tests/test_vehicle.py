@@ -18,7 +18,8 @@ from hypothesis import strategies as st
 
 from seavis_core.errors import ParameterError
 from seavis_core.units import DEG
-from seavis_core.vehicle import LIFT_SLOPE_PER_RAD, STATE_NAMES, VehicleModel, VehicleParameters
+from seavis_core.vehicle import (LIFT_SLOPE_PER_RAD, NON_NEGATIVE_PARAMETERS, POSITIVE_PARAMETERS, STATE_NAMES, VehicleModel,
+                                 VehicleParameters)
 
 P = VehicleParameters()
 DT = 0.005  # the project's physics step (200 Hz)
@@ -428,7 +429,7 @@ def test_non_finite_parameter_is_rejected_by_name(name, bad):
     assert f"'{name}'" in str(info.value)
 
 
-@pytest.mark.parametrize("name", [*VehicleParameters._POSITIVE, *VehicleParameters._NON_NEGATIVE])
+@pytest.mark.parametrize("name", [*POSITIVE_PARAMETERS, *NON_NEGATIVE_PARAMETERS])
 def test_negative_parameter_is_rejected_by_name(name):
     with pytest.raises(ParameterError) as info:
         VehicleModel(replace(P, **{name: -1.0}))
@@ -436,7 +437,7 @@ def test_negative_parameter_is_rejected_by_name(name):
     assert name in str(info.value)
 
 
-@pytest.mark.parametrize("name", VehicleParameters._POSITIVE)
+@pytest.mark.parametrize("name", POSITIVE_PARAMETERS)
 def test_zero_is_rejected_where_a_positive_value_is_needed(name):
     with pytest.raises(ParameterError, match=name):
         VehicleModel(replace(P, **{name: 0.0}))

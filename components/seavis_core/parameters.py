@@ -6,10 +6,15 @@ and description, so that nothing is listed twice.
 """
 
 from dataclasses import field, fields
+from typing import Any
 
 
-def param(default, unit, description):
-    """A dataclass field carrying its SI ``unit`` and ``description``."""
+def param(default: Any, unit: str, description: str) -> Any:
+    """A dataclass field carrying its SI ``unit`` and ``description``.
+
+    Typed ``Any`` so that type checkers (and mypyc, which compiles the cores, see
+    ``components/build_fmus.py``) take the field for its default value.
+    """
     return field(default=default, metadata={"unit": unit, "description": description})
 
 

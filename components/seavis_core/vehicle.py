@@ -30,6 +30,7 @@ degrees; it is converted once, in :data:`LIFT_SLOPE_PER_RAD`.
 
 import math
 from dataclasses import dataclass, fields
+from typing import Optional
 
 from .parameters import param
 from .errors import ParameterError, require_finite, require_non_negative, require_positive
@@ -40,6 +41,19 @@ LIFT_SLOPE_PER_RAD = RAD_TO_DEG / 8.0
 
 #: Names of the integrated states, in the order of :attr:`VehicleModel.state`.
 STATE_NAMES = ("x", "z", "w", "phi", "p", "theta", "q")
+
+#: A (heave, roll, pitch) triple of generalised forces [N, N*m, N*m].
+Triple = tuple[float, float, float]
+
+#: Parameters that must be > 0, and those that must be >= 0 (:meth:`VehicleParameters.validate`).
+POSITIVE_PARAMETERS = ("mass", "inertia_roll", "inertia_pitch", "water_density")
+NON_NEGATIVE_PARAMETERS = (
+    "added_mass_heave", "added_inertia_roll", "added_inertia_pitch",
+    "area_wing_inner", "area_flap", "area_wing_outer", "area_tail",
+    "damping_heave", "damping_roll", "damping_pitch",
+    "damping_heave_quadratic", "damping_roll_quadratic", "damping_pitch_quadratic",
+    "drag_area", "cable_arm", "flap_lateral_arm",
+)
 
 
 @dataclass
@@ -78,22 +92,13 @@ class VehicleParameters:
     drag_area: float = param(1.99 * 0.000657, "m2", "C_D*A, drag coefficient times frontal area")
     cable_arm: float = param(0.5, "m", "l_cable, centre of mass to tow point (our choice, see docs/MODEL.md)")
 
-    _POSITIVE = ("mass", "inertia_roll", "inertia_pitch", "water_density")
-    _NON_NEGATIVE = (
-        "added_mass_heave", "added_inertia_roll", "added_inertia_pitch",
-        "area_wing_inner", "area_flap", "area_wing_outer", "area_tail",
-        "damping_heave", "damping_roll", "damping_pitch",
-        "damping_heave_quadratic", "damping_roll_quadratic", "damping_pitch_quadratic",
-        "drag_area", "cable_arm", "flap_lateral_arm",
-    )
-
-    def validate(self):
+    def validate(self) -> "VehicleParameters":
         """Raise :class:`~seavis_core.errors.ParameterError` naming the first bad value."""
         for field in fields(self):
             require_finite(field.name, getattr(self, field.name))
-        for name in self._POSITIVE:
+        for name in POSITIVE_PARAMETERS:
             require_positive(name, getattr(self, name))
-        for name in self._NON_NEGATIVE:
+        for name in NON_NEGATIVE_PARAMETERS:
             require_non_negative(name, getattr(self, name))
         roll_inertia = self.inertia_roll + self.added_inertia_roll
         pitch_inertia = self.inertia_pitch + self.added_inertia_pitch
@@ -125,16 +130,17 @@ class VehicleModel:
         in m/s, rad, rad, rad, N, N*m, N*m; held constant during a step.
     """
 
-    def __init__(self, params=None, substeps=1, x0=0.0, depth0=0.0, theta0=0.0, phi0=0.0):
+    def __init__(self, params: Optional[VehicleParameters] = None, substeps: float = 1, x0: float = 0.0,
+                 depth0: float = 0.0, theta0: float = 0.0, phi0: float = 0.0) -> None:
         self.params = (params or VehicleParameters()).validate()
         if int(substeps) != substeps or substeps < 1:
             raise ParameterError("substeps", f"must be a whole number >= 1, got {substeps!r}")
         self.substeps = int(substeps)
-        self.state = [float(x0), float(depth0), 0.0, float(phi0), 0.0, float(theta0), 0.0]
-        self.inputs = [0.0] * 7
+        self.state: list[float] = [float(x0), float(depth0), 0.0, float(phi0), 0.0, float(theta0), 0.0]
+        self.inputs: list[float] = [0.0] * 7
         self._precompute()
 
-    def _precompute(self):
+    def _precompute(self) -> None:
         """Constant coefficients, so that the physics per call is scalar arithmetic only."""
         P = self.params
         half_rho_cl = 0.5 * P.water_density * LIFT_SLOPE_PER_RAD
@@ -161,7 +167,9 @@ class VehicleModel:
         self._inverse_mass = (1.0 / (P.mass + P.added_mass_heave), d / det, -b / det, a / det)
 
     # -- physics: the one source ---------------------------------------------
-    def force_terms(self, w, phi, p, theta, q, U, delta_port, delta_stbd, delta_tail):
+    def force_terms(self, w: float, phi: float, p: float, theta: float, q: float, U: float,
+                    delta_port: float, delta_stbd: float, delta_tail: float
+                    ) -> tuple[Triple, Triple, Triple, float, float]:
         """The generalised forces on the active DOFs [w, p, q], term by term (paper Eq. 1).
 
         The only place the vehicle's forces and moments are written: :meth:`derivatives`,
@@ -222,8 +230,9 @@ class VehicleModel:
 
         return lift, damping, coriolis_rigid_body, M_munk, M_cable
 
-    def generalised_forces(self, w, phi, p, theta, q, U, delta_port, delta_stbd, delta_tail,
-                           F_heave=0.0, M_roll=0.0, M_pitch=0.0):
+    def generalised_forces(self, w: float, phi: float, p: float, theta: float, q: float, U: float,
+                           delta_port: float, delta_stbd: float, delta_tail: float,
+                           F_heave: float = 0.0, M_roll: float = 0.0, M_pitch: float = 0.0) -> dict[str, Triple]:
         """The terms of :meth:`force_terms` by name, each a (heave, roll, pitch) triple [N, N*m, N*m].
 
         For inspection and tests (arguments as in :meth:`force_terms`, plus the disturbance
@@ -246,7 +255,8 @@ class VehicleModel:
             "disturbance": (F_heave, M_roll, M_pitch),
         }
 
-    def disturbance_forces(self, F_heave, M_roll, M_pitch, a_heave, alpha_roll, alpha_pitch):
+    def disturbance_forces(self, F_heave: float, M_roll: float, M_pitch: float,
+                           a_heave: float, alpha_roll: float, alpha_pitch: float) -> Triple:
         """Disturbance forces plus the forces that give the disturbance accelerations, ``(Z, K, M)``.
 
         The reference added its disturbance draws to the accelerations of its model
@@ -277,7 +287,7 @@ class VehicleModel:
                 M_roll + roll_inertia * alpha_roll + coupling * alpha_pitch,
                 M_pitch + coupling * alpha_roll + pitch_inertia * alpha_pitch)
 
-    def derivatives(self, state, inputs):
+    def derivatives(self, state: list[float], inputs: list[float]) -> tuple[float, ...]:
         """Time derivative of ``state`` for the held ``inputs`` (see class attributes).
 
         Returns
@@ -289,7 +299,9 @@ class VehicleModel:
         _, _, w, phi, p, theta, q = state
         return self._rates(w, phi, p, theta, q, *inputs)
 
-    def _rates(self, w, phi, p, theta, q, U, delta_port, delta_stbd, delta_tail, F_heave, M_roll, M_pitch):
+    def _rates(self, w: float, phi: float, p: float, theta: float, q: float, U: float, delta_port: float,
+               delta_stbd: float, delta_tail: float, F_heave: float, M_roll: float, M_pitch: float
+               ) -> tuple[float, float, float, float, float, float, float, float]:
         """:meth:`derivatives` on scalars (the form :meth:`step` calls)."""
         (Z_lift, K_lift, M_lift), (Z_damping, K_damping, M_damping), (Z_coriolis, K_coriolis, M_coriolis), \
             M_munk, M_cable = self.force_terms(w, phi, p, theta, q, U, delta_port, delta_stbd, delta_tail)
@@ -315,7 +327,7 @@ class VehicleModel:
                 w_dot - U * q)
 
     # -- integration ---------------------------------------------------------
-    def step(self, dt):
+    def step(self, dt: float) -> list[float]:
         """Advance :attr:`state` by ``dt`` seconds with RK4 sub-steps, inputs held.
 
         Classical RK4 written out on the seven scalars (no lists per stage); each update is
@@ -335,17 +347,16 @@ class VehicleModel:
         h = dt / self.substeps
         half = 0.5 * h
         sixth = h / 6.0
-        rates = self._rates
         U, d_port, d_stbd, d_tail, F_heave, M_roll, M_pitch = self.inputs
         x, z, w, phi, p, theta, q = self.state
         for _ in range(self.substeps):
-            a = rates(w, phi, p, theta, q, U, d_port, d_stbd, d_tail, F_heave, M_roll, M_pitch)
-            b = rates(w + half * a[2], phi + half * a[3], p + half * a[4], theta + half * a[5], q + half * a[6],
-                      U, d_port, d_stbd, d_tail, F_heave, M_roll, M_pitch)
-            c = rates(w + half * b[2], phi + half * b[3], p + half * b[4], theta + half * b[5], q + half * b[6],
-                      U, d_port, d_stbd, d_tail, F_heave, M_roll, M_pitch)
-            d = rates(w + h * c[2], phi + h * c[3], p + h * c[4], theta + h * c[5], q + h * c[6],
-                      U, d_port, d_stbd, d_tail, F_heave, M_roll, M_pitch)
+            a = self._rates(w, phi, p, theta, q, U, d_port, d_stbd, d_tail, F_heave, M_roll, M_pitch)
+            b = self._rates(w + half * a[2], phi + half * a[3], p + half * a[4], theta + half * a[5], q + half * a[6],
+                            U, d_port, d_stbd, d_tail, F_heave, M_roll, M_pitch)
+            c = self._rates(w + half * b[2], phi + half * b[3], p + half * b[4], theta + half * b[5], q + half * b[6],
+                            U, d_port, d_stbd, d_tail, F_heave, M_roll, M_pitch)
+            d = self._rates(w + h * c[2], phi + h * c[3], p + h * c[4], theta + h * c[5], q + h * c[6],
+                            U, d_port, d_stbd, d_tail, F_heave, M_roll, M_pitch)
             x = x + sixth * (a[0] + 2.0 * b[0] + 2.0 * c[0] + d[0])
             z = z + sixth * (a[1] + 2.0 * b[1] + 2.0 * c[1] + d[1])
             w = w + sixth * (a[2] + 2.0 * b[2] + 2.0 * c[2] + d[2])
@@ -357,13 +368,14 @@ class VehicleModel:
         self.state = s
         return s
 
-    def outputs(self):
+    def outputs(self) -> tuple[float, float]:
         """Derived outputs at the current state and inputs: ``(z_dot, a_z)`` [m/s, m/s^2]."""
         _, _, w, phi, p, theta, q = self.state
-        d = self._rates(w, phi, p, theta, q, *self.inputs)
+        U, d_port, d_stbd, d_tail, F_heave, M_roll, M_pitch = self.inputs
+        d = self._rates(w, phi, p, theta, q, U, d_port, d_stbd, d_tail, F_heave, M_roll, M_pitch)
         return d[1], d[7]
 
-    def kinetic_energy(self):
+    def kinetic_energy(self) -> float:
         """½ ν_aᵀ M_total ν_a [J] of the active DOFs (rigid body plus added mass)."""
         P = self.params
         _, _, w, _, p, _, q = self.state
