@@ -8,10 +8,14 @@ FMU_NAMES := Environment ROTV ROTVReference Sensors Servos LQR PID
 FMU_FILES := $(FMU_NAMES:%=fmus/%.fmu)
 CORE_SOURCES := $(wildcard components/seavis_core/*.py components/seavis_core/data/* components/seavis_design/*.py) components/slaves/seavis_slavekit.py components/slaves/seavis_resources.py components/build_fmus.py
 
+# Packages only the build needs (requirements-build.lock), never an FMU at run time.
+BUILD_ONLY := scipy|control|mypy|mypy_extensions|librt|ast_serialize|pathspec
+
 .PHONY: setup fmus ssp report paper test benchmark lock clean check-pages
 
 # The exact versions CI used: requirements.lock (run time and tests), requirements-build.lock
-# (the build extra: scipy and python-control, for designing the gain tables). `make lock` rewrites both.
+# (the build extra: scipy and python-control, for designing the gain tables, and mypy, whose mypyc
+# compiles the hot core modules into the FMUs). `make lock` rewrites both.
 setup: $(VENV)/.installed
 
 # setup.py and the C source: `pip install -e .` compiles orchestrator/tickloop.c (gcc and the Python headers).
@@ -31,13 +35,15 @@ $(VENV)/.build-installed: $(VENV)/.installed requirements-build.lock
 	touch $@
 
 lock: $(VENV)/.build-installed
-	$(BIN)/pip freeze --exclude-editable | grep -viE '^(scipy|control)==' > requirements.lock
-	$(BIN)/pip freeze --exclude-editable | grep -iE '^(scipy|control)==' > requirements-build.lock
+	$(BIN)/pip freeze --exclude-editable | grep -viE '^($(BUILD_ONLY))==' > requirements.lock
+	$(BIN)/pip freeze --exclude-editable | grep -iE '^($(BUILD_ONLY))==' > requirements-build.lock
 
 fmus: $(FMU_FILES) ssp
 
+# FMU_BUILD_OPTIONS=--pure-python builds FMUs without the mypyc-compiled core modules (same results, slower).
+FMU_BUILD_OPTIONS ?=
 fmus/%.fmu: $(VENV)/.build-installed $(CORE_SOURCES) components/slaves/seavis_*_fmu.py
-	$(PY) components/build_fmus.py --dest fmus $*
+	$(PY) components/build_fmus.py --dest fmus $(FMU_BUILD_OPTIONS) $*
 
 ssp: $(FMU_FILES)
 	$(PY) -m orchestrator build-ssp

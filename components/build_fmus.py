@@ -16,6 +16,21 @@ to :data:`FMUS`, its name to ``FMU_NAMES`` in the Makefile and
 ``tests/conftest.py``, and its expected data and artefacts to
 ``tests/test_fmu_resources.py``.
 
+The hot core modules (:data:`COMPILED_CORES`: the physics and the controllers stepped at
+every base step) are also shipped compiled with mypyc, as CPython extension modules
+for the building interpreter (``seavis_core/vehicle.cpython-311-x86_64-linux-gnu.so``
+and its ``vehicle__mypyc`` runtime), next to their sources. A host running that
+Python imports the extension, which the import system prefers to the source; any
+other host imports the source. Both compute the same doubles: mypyc turns the
+annotated float arithmetic into C arithmetic on doubles in the same order, and
+``math`` functions into the same libm calls, compiled with ``-ffp-contract=off``
+so that no multiply-add is fused (``tests/test_compiled_cores.py`` checks a whole
+system bit for bit against FMUs built with ``--pure-python``). Each module is its
+own mypyc group inside ``seavis_core``, so the import header's module-cache reset
+(``slaves/seavis_resources.py``) covers it too. Compiling takes about 10 s a
+module; the results are kept in ``build/mypyc/``, keyed by the sources, mypy's
+version and the interpreter.
+
 Every Python file in ``resources/`` also gets its bytecode for the building
 interpreter (``__pycache__/NAME.cpython-311.pyc``, checked-hash: the
 interpreter compares it with the source's hash and recompiles if they
@@ -26,6 +41,8 @@ of a SeaVis system). Other Python versions ignore it.
 
 import argparse
 import ast
+import hashlib
+import os
 import py_compile
 import shutil
 import subprocess
@@ -36,6 +53,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Optional, Tuple
+import sysconfig
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
@@ -43,6 +61,10 @@ sys.path.insert(0, str(HERE))
 from pythonfmu.builder import FmuBuilder  # noqa: E402
 
 CORE = HERE / "seavis_core"
+#: Where compiled core modules are kept between builds (see :func:`compiled_core`).
+COMPILED_CACHE = HERE.parent / "build" / "mypyc"
+#: ``seavis_core`` modules shipped compiled with mypyc too (see the module docstring).
+COMPILED_CORES = ("vehicle",)
 SLAVES = HERE / "slaves"
 #: The slave kit every FMU carries next to its script: the import header and the base classes.
 KIT = ("seavis_resources.py", "seavis_slavekit.py")
@@ -166,20 +188,108 @@ def core_modules(script):
     return sorted(["__init__.py", *(f"{name}.py" for name in done)])
 
 
-def stage_resources(name, workdir):
-    """Assemble, in ``workdir``, the project files of FMU ``name`` (everything but its script and pythonfmu).
+class CompileError(RuntimeError):
+    """A core module that mypyc could not compile (the message names it and the log)."""
+
+
+def _compile_key(module):
+    """What a compiled ``module`` depends on: every core source, mypy's version, the interpreter's ABI."""
+    from mypy.version import __version__ as mypy_version
+
+    digest = hashlib.sha256()
+    for part in (module, mypy_version, sys.version, sysconfig.get_config_var("EXT_SUFFIX") or ""):
+        digest.update(part.encode() + b"\0")
+    for source in sorted(CORE.glob("*.py")):
+        digest.update(source.name.encode() + b"\0" + source.read_bytes() + b"\0")
+    return digest.hexdigest()[:16]
+
+
+def compiled_core(module, cache=COMPILED_CACHE):
+    """The extension files of ``seavis_core.<module>`` compiled with mypyc for this interpreter.
+
+    Compiled once per state of the sources (:func:`_compile_key`) and kept in ``cache``.
+
+    Parameters
+    ----------
+    module : str
+        A name in :data:`COMPILED_CORES`, e.g. ``"vehicle"``.
+    cache : Path
+        Folder of compiled modules, one sub-folder per module and key.
 
     Returns
     -------
     list of Path
-        The kit's files, a ``seavis_core`` folder with only the needed modules and data, and the artefacts.
+        The module's extension (``vehicle.<EXT_SUFFIX>``) and its mypyc runtime (``vehicle__mypyc.<EXT_SUFFIX>``).
+
+    Raises
+    ------
+    CompileError
+        If mypy is missing or mypyc fails; the message names the module and the log to read.
+    """
+    try:
+        import mypyc  # noqa: F401 - only to report its absence clearly
+    except ImportError:
+        raise CompileError(f"compiling seavis_core.{module} needs mypyc (pip install -r requirements-build.lock), "
+                           "or build with --pure-python") from None
+    cache = Path(cache)
+    target = cache / f"{module}-{_compile_key(module)}"
+    suffix = sysconfig.get_config_var("EXT_SUFFIX")
+    files = [target / f"{module}{suffix}", target / f"{module}__mypyc{suffix}"]
+    if all(f.is_file() for f in files):
+        return files
+    cache.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix=f"mypyc_{module}_", dir=cache) as workdir:
+        shutil.copytree(CORE, Path(workdir) / "seavis_core", ignore=shutil.ignore_patterns("__pycache__", "data"))
+        env = dict(os.environ, MYPYC_DEBUG_LEVEL="0",
+                   CFLAGS=(os.environ.get("CFLAGS", "") + " -ffp-contract=off").strip())
+        done = subprocess.run([sys.executable, "-m", "mypyc", f"seavis_core/{module}.py"], cwd=workdir, env=env,
+                              capture_output=True, text=True)
+        if done.returncode != 0:
+            log = cache / f"{module}.log"
+            log.write_text(done.stdout + done.stderr, encoding="utf-8")
+            raise CompileError(f"mypyc could not compile seavis_core/{module}.py (exit status {done.returncode}); "
+                               f"its output is in {log}")
+        staged = Path(workdir) / "staged"
+        staged.mkdir()
+        for f in files:
+            shutil.copy2(Path(workdir) / "seavis_core" / f.name, staged / f.name)
+        try:
+            staged.rename(target)
+        except OSError:  # another build put it there first
+            if not all(f.is_file() for f in files):
+                raise
+    return files
+
+
+def stage_resources(name, workdir, compiled=True):
+    """Assemble, in ``workdir``, the project files of FMU ``name`` (everything but its script and pythonfmu).
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`FMUS`.
+    workdir : Path
+        An empty folder.
+    compiled : bool
+        Ship the :data:`COMPILED_CORES` among its modules compiled too (:func:`compiled_core`).
+
+    Returns
+    -------
+    list of Path
+        The kit's files, a ``seavis_core`` folder with only the needed modules (and their compiled
+        extensions) and data, and the artefacts.
     """
     spec = FMUS[name]
     workdir = Path(workdir)
     core = workdir / "seavis_core"
-    for relative in (*core_modules(spec.script), *spec.data):
+    modules = core_modules(spec.script)
+    for relative in (*modules, *spec.data):
         (core / relative).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(CORE / relative, core / relative)
+    if compiled:
+        for module in [m for m in COMPILED_CORES if f"{m}.py" in modules]:
+            for extension in compiled_core(module):
+                shutil.copy2(extension, core / extension.name)
     artefacts = workdir / "artefacts"
     artefacts.mkdir()
     return [*(SLAVES / kit for kit in KIT), core, *(Path(make(artefacts)) for make in spec.artefacts)]
@@ -214,14 +324,17 @@ def _imports_from_the_source_tree(script):
         sys.modules.update(saved_modules)
 
 
-def build(name, dest):
-    """Build FMU ``name`` into the folder ``dest``; return the ``.fmu`` path."""
+def build(name, dest, compiled=True):
+    """Build FMU ``name`` into the folder ``dest``; return the ``.fmu`` path.
+
+    ``compiled=False`` ships the core modules as sources only (``--pure-python``).
+    """
     script = FMUS[name].script
     with _imports_from_the_source_tree(script), tempfile.TemporaryDirectory(prefix=f"seavis_{name}_") as workdir:
         fmu = FmuBuilder.build_FMU(
             SLAVES / script,
             dest=Path(dest) / f"{name}.fmu",
-            project_files=stage_resources(name, workdir),
+            project_files=stage_resources(name, workdir, compiled=compiled),
             needsExecutionTool="true",
         )
     add_bytecode(fmu)
@@ -260,16 +373,23 @@ def main(argv: Optional[list] = None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("names", nargs="*", choices=[*FMUS, []], help="FMUs to build (default: all)")
     parser.add_argument("--dest", default="fmus", help="output folder (default: fmus)")
+    parser.add_argument("--pure-python", action="store_true",
+                        help=f"ship the core modules as Python sources only, without the mypyc-compiled "
+                             f"{', '.join(COMPILED_CORES)} (same results, slower)")
     args = parser.parse_args(argv)
     Path(args.dest).mkdir(parents=True, exist_ok=True)
     names = args.names or list(FMUS)
     if len(names) == 1:
-        print(f"built {build(names[0], args.dest)}")
+        try:
+            print(f"built {build(names[0], args.dest, compiled=not args.pure_python)}")
+        except CompileError as error:
+            sys.exit(f"build_fmus.py: {names[0]}: {error}")
         return
     # One process per FMU: building imports the slave script, whose import header re-points the
     # shared modules at the FMU's temporary build folder.
     for name in names:
-        subprocess.run([sys.executable, __file__, "--dest", args.dest, name], check=True)
+        subprocess.run([sys.executable, __file__, "--dest", args.dest, *(["--pure-python"] * args.pure_python), name],
+                       check=True)
 
 
 if __name__ == "__main__":

@@ -15,6 +15,7 @@ import ast
 import json
 import subprocess
 import sys
+import sysconfig
 import textwrap
 import zipfile
 from pathlib import Path
@@ -26,6 +27,7 @@ import pythonfmu
 import build_fmus  # components/ is on pytest's path (pyproject.toml)
 
 ROOT = Path(__file__).resolve().parents[1]
+SUFFIX = sysconfig.get_config_var("EXT_SUFFIX")
 
 #: Files besides the script, the kit, pythonfmu and the core modules: data and build artefacts.
 EXTRA_FILES = {
@@ -119,12 +121,18 @@ def test_resources_hold_exactly_what_the_fmu_runs(extracted, name):
     assert outside == [], f"{name} imported code from outside its resources, numpy and the standard library"
     loaded_cores = {Path(f).relative_to(real_resources).as_posix() for f in out["files"]
                     if f.startswith(real_resources + "/seavis_core/")}
+    # A compiled core (build_fmus.COMPILED_CORES) is loaded from its extension, with its mypyc runtime.
+    compiled = {f for f in files if f.startswith("seavis_core/") and f.endswith(SUFFIX)}
+    assert compiled <= loaded_cores, "the host interpreter must load the compiled modules shipped for it"
+    loaded_modules = {f[:-len(SUFFIX)] + ".py" for f in compiled if not f.endswith("__mypyc" + SUFFIX)}
+    loaded_modules |= loaded_cores - compiled
 
     shipped_cores = {f for f in files if f.startswith("seavis_core/") and f.endswith(".py")}
-    assert shipped_cores == loaded_cores, "shipped seavis_core modules must be exactly those the FMU imports"
+    assert shipped_cores == loaded_modules, "shipped seavis_core modules must be exactly those the FMU imports"
     pythonfmu_files = {f for f in files if f.startswith("pythonfmu/")}
     assert pythonfmu_files == {f"pythonfmu/{p.name}" for p in Path(pythonfmu.__file__).parent.glob("*.py")}
-    assert files - shipped_cores - pythonfmu_files == {SCRIPTS[name], *KIT, "slavemodule.txt", *EXTRA_FILES[name]}
+    assert files - shipped_cores - compiled - pythonfmu_files == {SCRIPTS[name], *KIT, "slavemodule.txt",
+                                                                   *EXTRA_FILES[name]}
     assert not any("seavis_design" in f for f in files)
 
 
