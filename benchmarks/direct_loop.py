@@ -11,10 +11,29 @@ It reproduces the master's results bit for bit (:func:`check_against_master`).
 ``seavis_core`` is imported from ``components/`` under a private package name
 (``bench_seavis_core``), so it never mixes with the copies the FMUs import
 into the same interpreter.
+
+The FMUs run some cores compiled with mypyc (``build_fmus.COMPILED_CORES``),
+which only import under their real package name ``seavis_core``. The same loop
+with those compiled cores runs in a process of its own (the caller's may hold
+the FMUs' copies of ``seavis_core``)::
+
+    python benchmarks/direct_loop.py --compiled-cores --stop-time 21 --repeat 5 --json [--check]
+
+assembles in a temporary folder a ``seavis_core`` package from the sources of
+``components/seavis_core`` plus the extensions of :func:`build_fmus.compiled_core`,
+imports it as ``seavis_core`` (:func:`compiled_core_package`, which fails unless
+every compiled module really is the extension), times ``--repeat`` runs after a
+warm-up and, with ``--check``, compares its recorded rows with those of the
+pure-source loop (``bench_seavis_core``) in the same process, bit for bit.
 """
 
+import argparse
+import importlib
 import importlib.util
+import json
+import shutil
 import sys
+import sysconfig
 import tempfile
 import time
 import zipfile
@@ -24,6 +43,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 CORE_DIR = ROOT / "components" / "seavis_core"
 CORE_NAME = "bench_seavis_core"
+#: The package name the mypyc-compiled cores import under (and the FMUs use).
+COMPILED_NAME = "seavis_core"
+#: The core modules the loop steps.
+LOOP_MODULES = ("environment", "vehicle", "sensors", "servo", "lqr", "pid")
 
 
 def core():
@@ -35,9 +58,73 @@ def core():
     module = importlib.util.module_from_spec(spec)
     sys.modules[CORE_NAME] = module
     spec.loader.exec_module(module)
-    for name in ("environment", "vehicle", "sensors", "servo", "lqr", "pid"):
+    for name in LOOP_MODULES:
         importlib.import_module(f"{CORE_NAME}.{name}")
     return module
+
+
+def _build_fmus():
+    """``components/build_fmus.py``, imported by path (it puts components/ on ``sys.path``; that is undone)."""
+    if "build_fmus" in sys.modules:
+        return sys.modules["build_fmus"]
+    saved = list(sys.path)
+    sys.path.insert(0, str(ROOT / "components"))
+    try:
+        import build_fmus
+    finally:
+        sys.path[:] = saved
+    return build_fmus
+
+
+def compiled_core_package(folder):
+    """Assemble ``seavis_core`` with its compiled cores in ``folder`` and import it as :data:`COMPILED_NAME`.
+
+    The package is the sources of ``components/seavis_core`` plus, for every module of
+    ``build_fmus.COMPILED_CORES``, the extension files of ``build_fmus.compiled_core``
+    (compiled once into ``build/mypyc/``). Only for a process of its own: it refuses to run
+    where a ``seavis_core`` is imported already (an FMU's copy, say).
+
+    Returns
+    -------
+    (module, dict)
+        The package, and ``{module: file}`` of its compiled modules as imported.
+
+    Raises
+    ------
+    RuntimeError
+        If ``seavis_core`` is imported already, or a compiled module was imported from anything
+        but its extension (``__file__`` not ending with the interpreter's ``EXT_SUFFIX``).
+    build_fmus.CompileError
+        If mypyc is missing or cannot compile a module.
+    """
+    loaded = sorted(m for m in sys.modules if m == COMPILED_NAME or m.startswith(COMPILED_NAME + "."))
+    if loaded:
+        raise RuntimeError(f"{COMPILED_NAME} is imported in this process already ({', '.join(loaded)}): "
+                           f"run the compiled cores in a process of their own")
+    build_fmus = _build_fmus()
+    package = Path(folder) / COMPILED_NAME
+    shutil.copytree(CORE_DIR, package, ignore=shutil.ignore_patterns("__pycache__", "*.so", "*.pyd"))
+    compiled = tuple(build_fmus.COMPILED_CORES)
+    for module in compiled:
+        for extension in build_fmus.compiled_core(module):
+            shutil.copy2(extension, package / extension.name)
+    # Imported from the folder by location, so that no seavis_core on sys.path (components/) can win.
+    spec = importlib.util.spec_from_file_location(COMPILED_NAME, package / "__init__.py",
+                                                  submodule_search_locations=[str(package)])
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[COMPILED_NAME] = module
+    spec.loader.exec_module(module)
+    for name in sorted(set(LOOP_MODULES) | set(compiled)):
+        importlib.import_module(f"{COMPILED_NAME}.{name}")
+    suffix = sysconfig.get_config_var("EXT_SUFFIX")
+    files = {name: getattr(sys.modules[f"{COMPILED_NAME}.{name}"], "__file__", None) or "" for name in compiled}
+    wrong = {name: f for name, f in files.items()
+             if not f.endswith(suffix) or Path(f).resolve().parent != package.resolve()}
+    if wrong:
+        raise RuntimeError("these seavis_core modules should be the compiled extensions (*" + suffix + ") in "
+                           + str(package) + " but were imported from: "
+                           + ", ".join(f"{name}: {f or '(no __file__)'}" for name, f in wrong.items()))
+    return module, files
 
 
 def _parameters(cls, values):
@@ -59,8 +146,9 @@ def _gain_table(fmu_path, member, loader):
 class DirectLedges:
     """The five cores of a SeaVis system (read with :func:`orchestrator.ssp.read_system`), ready to run."""
 
-    def __init__(self, system):
-        c = core()
+    def __init__(self, system, cores=None):
+        """``cores``: the ``seavis_core`` package to step (default :func:`core`, the pure sources)."""
+        c = self.cores = core() if cores is None else cores
         self.system = system
         by_name = {component.name: component for component in system.components}
         self.h = system.base_step
@@ -87,10 +175,10 @@ class DirectLedges:
                           float(veh_p.get("z0", 28.84)))
         self._sen_params = _parameters(c.sensors.SensorParameters, sen_p)
         self._srv_params = _parameters(c.servo.ServoParameters, srv_p)
-        self._controller_arguments = self._plan_controller_arguments(system, ctl)
+        self._controller_arguments = self._plan_controller_arguments(system, ctl, c)
 
     @staticmethod
-    def _plan_controller_arguments(system, ctl):
+    def _plan_controller_arguments(system, ctl, cores=None):
         """``f(env, sensors, vehicle, servos) -> arguments`` of the controller core's ``update`` after (time, dt).
 
         The controller's slave passes ``update`` its inputs named like the
@@ -109,10 +197,16 @@ class DirectLedges:
         for column in COLUMNS[1:]:
             instance, name = column.split(".", 1)
             columns.setdefault(instance, []).append(name)
-        update = (core().lqr.LQRController if Path(ctl.source or str(ctl.fmu)).stem == "LQR"
-                  else core().pid.PIDController).update
+        cores = core() if cores is None else cores
+        update = (cores.lqr.LQRController if Path(ctl.source or str(ctl.fmu)).stem == "LQR"
+                  else cores.pid.PIDController).update
+        try:
+            signature = inspect.signature(update)
+        except (TypeError, ValueError):  # a compiled method without a signature: the source's is the same
+            signature = inspect.signature((core().lqr.LQRController if Path(ctl.source or str(ctl.fmu)).stem == "LQR"
+                                           else core().pid.PIDController).update)
         expressions = []
-        for parameter in list(inspect.signature(update).parameters)[3:]:  # self, time, dt
+        for parameter in list(signature.parameters)[3:]:  # self, time, dt
             name = next((n for n in (f"{parameter}_meas", parameter) if n in inputs), None)
             if name is None:
                 raise ValueError(f"the controller has no input for update({parameter}=...)")
@@ -135,7 +229,7 @@ class DirectLedges:
             def decimal_ticks(t0, h):
                 return None
 
-        c = core()
+        c = self.cores
         stop_time = self.system.stop_time if stop_time is None else stop_time
         h, t0 = self.h, self.t0
         n_steps = int(round((stop_time - t0) / h))
@@ -248,3 +342,69 @@ def check_against_master(system, stop_time=2.0):
             bad.append(name)
     bad += [name for name in master if name not in COLUMNS]
     return bad
+
+
+def mismatching_columns(rows, reference):
+    """The :data:`COLUMNS` in which two recorded runs differ in any bit (all of them if their lengths differ)."""
+    import numpy as np
+
+    a, b = np.array(rows, dtype=np.float64), np.array(reference, dtype=np.float64)
+    if a.shape != b.shape:
+        return [f"(rows: {a.shape} against {b.shape})"]
+    return [name for i, name in enumerate(COLUMNS)
+            if not np.array_equal(a[:, i].copy().view(np.int64), b[:, i].copy().view(np.int64))]
+
+
+def main(argv=None):
+    """Time the direct loop of an SSP's system (pure sources, or ``--compiled-cores``); print the times."""
+    parser = argparse.ArgumentParser(description="The ledges scenario's model cores stepped directly, without FMI.")
+    parser.add_argument("--ssp", default=str(ROOT / "ssp" / "ledges.ssp"))
+    parser.add_argument("--stop-time", type=float, default=None, help="default: the system's stop time")
+    parser.add_argument("--repeat", type=int, default=5, help="measured runs, after one warm-up")
+    parser.add_argument("--compiled-cores", action="store_true",
+                        help="step seavis_core with the modules of build_fmus.COMPILED_CORES compiled as in the FMUs")
+    parser.add_argument("--check", action="store_true",
+                        help="compare the recorded rows bit for bit: the compiled cores' against the pure "
+                             "sources' (in this process); the pure sources' against the master")
+    parser.add_argument("--json", action="store_true", help="print one JSON line")
+    args = parser.parse_args(argv)
+    sys.path.insert(0, str(ROOT))  # the orchestrator
+    from orchestrator.ssp import read_system
+
+    with tempfile.TemporaryDirectory(prefix="seavis_direct_") as tmp:
+        system = read_system(Path(args.ssp), work_dir=Path(tmp) / "system")
+        stop = system.stop_time if args.stop_time is None else args.stop_time
+        out = {"variant": "compiled_cores" if args.compiled_cores else "pure_sources", "ssp": str(args.ssp),
+               "stop_time": stop, "repeat": args.repeat, "python": sys.version.split()[0]}
+        if args.compiled_cores:
+            cores, out["compiled_modules"] = compiled_core_package(Path(tmp) / "cores")
+        else:
+            cores = core()
+        direct = DirectLedges(system, cores)
+        out["warm_up_s"] = direct.run(stop)[1]
+        times = []
+        for _ in range(args.repeat):
+            steps, seconds, _ = direct.run(stop)
+            times.append(seconds)
+        out.update(steps=steps if times else int(round((stop - system.start_time) / system.base_step)), times=times)
+        if times:
+            out["best"] = min(times)
+        if args.check:
+            if args.compiled_cores:
+                out["checked_against"] = "pure-source direct loop (bench_seavis_core), same process"
+                rows = direct.run(stop, record=True)[2]
+                out["mismatching_columns"] = mismatching_columns(rows, DirectLedges(system).run(stop, record=True)[2])
+            else:
+                out["checked_against"] = "our master (in memory)"
+                out["mismatching_columns"] = check_against_master(system, stop)
+            out["bit_identical"] = not out["mismatching_columns"]
+    if args.json:
+        print(json.dumps(out))
+    else:
+        for key, value in out.items():
+            print(f"{key}: {value}")
+    return 0 if out.get("bit_identical", True) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

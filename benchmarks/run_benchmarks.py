@@ -13,8 +13,10 @@ Measures, side by side, each the best of ``--repeat`` runs after a warm-up
    through our master with CSV recording, in-memory recording and none:
    wall time, real-time factor;
 2. the same model cores stepped directly in one loop without FMI
-   (:mod:`direct_loop`, bit-identical results) and the FMI floor of that
-   system (:func:`fmi_floor.ledges_floor`), and the ratios;
+   (:mod:`direct_loop`, bit-identical results): from the pure-Python sources,
+   and in a process of its own with the cores compiled as in the FMUs
+   (``build_fmus.COMPILED_CORES``, bit-identical to the pure loop); and the
+   FMI floor of that system (:func:`fmi_floor.ledges_floor`), and the ratios;
 3. the chain of three Lag FMUs (:mod:`chain`, 200 Hz, 4000 macro steps)
    through our master, fmpy's ``simulate_ssp`` and libcosim, in macro steps/s;
 4. the FMI floor of that chain (:class:`fmi_floor.ChainFloor`): raw ctypes
@@ -265,7 +267,14 @@ def bench_ledges(work_dir, repeat):
         mismatches, direct_error = ["(no direct loop)"], f"{type(error).__name__}: {error}"
     results = take_turns(variants, repeat)
     results["direct_loop_error"] = direct_error
-    for entry in [e for e in results.values() if isinstance(e, dict)]:
+    # The direct loop with the compiled cores runs in a child process (its seavis_core would clash with the
+    # FMUs' copies in this one), so it cannot take turns with the variants above: it runs right after them,
+    # with the same repeat count, and reports its own measured times.
+    compiled, compiled_error = direct_loop_compiled(repeat)
+    if compiled is not None:
+        results["direct_loop_compiled"] = compiled
+    results["direct_loop_compiled_error"] = compiled_error
+    for entry in [e for e in results.values() if isinstance(e, dict) and "best" in e]:
         entry["value"] = None
         entry["real_time_factor"] = (LEDGES_STOP - system.start_time) / entry["best"]
         entry["us_per_step"] = entry["best"] / steps * 1e6
@@ -276,10 +285,40 @@ def bench_ledges(work_dir, repeat):
                              "real_time_factor": info["real_time_factor"]}
     results["steps"] = steps
     results["bit_identical_to_direct_loop"] = not mismatches
+    # The compiled direct loop against the pure one (rows recorded in the child; None: not compared).
+    results["compiled_direct_loop_bit_identical"] = compiled["bit_identical_to_pure_direct_loop"] if compiled else None
+    results["compiled_direct_loop_mismatching_columns"] = compiled["mismatching_columns"] if compiled else None
     results["stale_fmu_sources"] = stale_sources(system)
     results["mismatching_columns"] = mismatches
     results["columns"] = len((folder / "results.csv").open().readline().split(","))
     return results
+
+
+def direct_loop_compiled(repeat):
+    """The ledges direct loop with the cores compiled as in the FMUs, timed in a child process.
+
+    Runs ``direct_loop.py --compiled-cores --check``: ``repeat`` runs after a warm-up, and its rows
+    compared with the pure-source loop's. Returns ``(entry, None)``, ``entry`` holding ``times``,
+    ``best``, ``median``, the compiled modules and the comparison, or ``(None, error)``.
+    """
+    command = [sys.executable, str(HERE / "direct_loop.py"), "--compiled-cores", "--ssp", str(LEDGES_SSP),
+               "--stop-time", repr(LEDGES_STOP), "--repeat", str(repeat), "--json", "--check"]
+    try:
+        done = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=900)
+    except (OSError, subprocess.SubprocessError) as error:
+        return None, f"{type(error).__name__}: {error}"
+    lines = [line for line in done.stdout.splitlines() if line.startswith("{")]
+    if not lines:
+        tail = (done.stderr or done.stdout).strip().splitlines()[-1:] or ["no output"]
+        return None, f"exit status {done.returncode}: {tail[0]}"
+    data = json.loads(lines[-1])
+    if not data.get("times"):
+        return None, "the child measured no run"
+    entry = {"times": data["times"], "best": min(data["times"]), "median": statistics.median(data["times"]),
+             "value": None, "compiled_modules": data.get("compiled_modules"),
+             "bit_identical_to_pure_direct_loop": data.get("bit_identical"),
+             "mismatching_columns": data.get("mismatching_columns")}
+    return entry, None
 
 
 def bench_omsimulator(lag_fmu, chain_ssp, work_dir, repeat):
@@ -455,16 +494,24 @@ def report(results):
                            ("master_none", "our master, no recording"),
                            ("master_python_loop_csv", "our master, Python tick loop, CSV recording"),
                            ("fmi_floor", "FMI floor: the same FMI calls and copies only"),
-                           ("direct_loop", "direct loop: seavis_core cores, no FMI")):
+                           ("direct_loop", "direct loop: pure-Python seavis_core sources, no FMI"),
+                           ("direct_loop_compiled", "direct loop: seavis_core cores compiled as in the FMUs, no FMI")):
             e = led.get(key)
             if e is None:
-                lines.append(f"  {label:<58s}failed: {led.get('direct_loop_error')}")
+                lines.append(f"  {label:<64s}failed: {led.get(key + '_error')}")
                 continue
-            lines.append(f"  {label:<58s}{e['best']:8.3f}{e['real_time_factor']:11.1f}{e['us_per_step']:11.1f}"
+            lines.append(f"  {label:<64s}{e['best']:8.3f}{e['real_time_factor']:11.1f}{e['us_per_step']:11.1f}"
                          f"{e['best'] / direct:12.2f}{LEDGES_STOP / e['median']:14.1f}")
         lines.append(f"  results of the master and the direct loop bit-identical: "
                      f"{'yes' if led['bit_identical_to_direct_loop'] else 'NO: ' + ', '.join(led['mismatching_columns'])}"
                      f"; run_system's run.json: real_time_factor {led['run_system']['real_time_factor']}")
+        if "direct_loop_compiled" in led:
+            same = led["compiled_direct_loop_bit_identical"]
+            lines.append("  (the compiled direct loop runs in its own process, after the others, not in turns with "
+                         "them)")
+            lines.append("  results of the compiled and the pure direct loop bit-identical: " + (
+                "yes" if same else "not compared" if same is None
+                else "NO: " + ", ".join(led["compiled_direct_loop_mismatching_columns"] or [])))
         if led.get("stale_fmu_sources"):
             lines.append(f"  WARNING: the FMUs were built from other sources than components/ "
                          f"({', '.join(led['stale_fmu_sources'])}): run `make fmus`")
