@@ -15,6 +15,8 @@ instead (connect them to ``sensors.delta_*_meas``): the choice on hardware, or
 with servos whose data differ from the defaults.
 """
 
+from typing import Optional
+
 from .errors import ParameterError
 from .servo import ServoBank
 
@@ -22,7 +24,7 @@ from .servo import ServoBank
 FLAP_ANGLE_SOURCES = ("model", "sensors")
 
 
-def check_flap_angle_source(value):
+def check_flap_angle_source(value: object) -> None:
     """Raise :class:`~seavis_core.errors.ParameterError` unless ``value`` is a known source."""
     if value not in FLAP_ANGLE_SOURCES:
         raise ParameterError("flap_angle_source", f"must be one of {', '.join(map(repr, FLAP_ANGLE_SOURCES))}, "
@@ -38,10 +40,10 @@ class FlapAngleModel:
         The copy; ``servos.angles`` are the predicted deflections [rad].
     """
 
-    def __init__(self):
+    def __init__(self) -> None:
         self.servos = ServoBank()
 
-    def begin(self, previous_command):
+    def begin(self, previous_command: list[float]) -> list[float]:
         """Predicted deflections at the start of this controller step [rad].
 
         ``previous_command`` (the controller's last output, [rad]) is what the
@@ -50,56 +52,27 @@ class FlapAngleModel:
         self.servos.commands[:] = previous_command
         return self.servos.angles
 
-    def end(self, time, dt):
+    def end(self, time: float, dt: float) -> None:
         """Advance the copy over the step ``[time, time + dt)``."""
         self.servos.step(dt, time)
 
 
-class FlapFeedbackController:
-    """Base of the LQR and PID cores: :meth:`update` supplies the flap angles their control law feeds back.
+def flap_angle_model(source: str) -> Optional[FlapAngleModel]:
+    """The ``flap_model`` of a controller core for ``flap_angle_source`` ``source`` (validated by the parameters).
 
-    Subclasses set ``flap_model`` (a :class:`FlapAngleModel`, or None for
-    ``flap_angle_source = "sensors"``) and ``command`` (their last output), and
-    implement ``_control`` with the arguments of :meth:`update`.
-    """
+    A :class:`FlapAngleModel` for ``"model"``, None for ``"sensors"``. The cores (LQR and PID) use
+    it the same way in their ``update`` (the flap angles their control law feeds back)::
 
-    flap_model = None
-    command = None
-
-    def _use_flap_angle_source(self, source):
-        """Set :attr:`flap_model` for ``flap_angle_source`` ``source`` (validated by the parameters)."""
-        self.flap_model = FlapAngleModel() if source == "model" else None
-
-    def update(self, time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref,
-               delta_port=0.0, delta_stbd=0.0, delta_tail=0.0):
-        """Commanded deflections for the step ``[time, time + dt)``.
-
-        Parameters
-        ----------
-        time, dt : float
-            Start of the step and its length [s].
-        altitude, z_dot : float
-            Measured height above the seabed [m] and depth rate [m/s].
-        phi, theta, p, q : float
-            Measured roll and pitch [rad] and body rates [rad/s].
-        U : float
-            Flow speed [m/s].
-        altitude_ref : float
-            Wanted height above the seabed [m].
-        delta_port, delta_stbd, delta_tail : float, optional
-            Measured flap angles [rad] (Hall sensors); used only with
-            ``flap_angle_source = "sensors"``.
-
-        Returns
-        -------
-        list of float
-            ``[u_port, u_stbd, u_tail]`` [rad], saturated (the :attr:`command` list).
-        """
         model = self.flap_model
-        if model is None:
-            return self._control(time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref,
-                                 delta_port, delta_stbd, delta_tail)
-        delta = model.begin(self.command)
-        command = self._control(time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref, *delta)
+        if model is None:                      # "sensors": the inputs delta_*_meas
+            return self._control(..., delta_port, delta_stbd, delta_tail)
+        delta_port, delta_stbd, delta_tail = model.begin(self.command)
+        command = self._control(..., delta_port, delta_stbd, delta_tail)
         model.end(time, dt)
         return command
+
+    Written out in each core rather than inherited from a base class here: each core module is
+    compiled with mypyc as its own group, and a compiled class cannot subclass a class of
+    another group.
+    """
+    return FlapAngleModel() if source == "model" else None

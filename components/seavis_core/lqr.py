@@ -56,11 +56,13 @@ LQR as written is :mod:`seavis_core.paper_lqr` (:mod:`seavis_core.lqr_designs` c
 
 import json
 import math
+import os
 from bisect import bisect_right
 from dataclasses import dataclass, fields
+from typing import Any, Mapping, Optional, Sequence, Union
 
 from .errors import ParameterError, require_finite, require_non_negative, require_positive
-from .flap_angles import FlapFeedbackController, check_flap_angle_source
+from .flap_angles import FlapAngleModel, check_flap_angle_source, flap_angle_model
 from .parameters import param
 from .units import DEG
 
@@ -68,6 +70,9 @@ from .units import DEG
 TABLE_FORMAT = "seavis-lqr-gains/2"
 #: File name of the gain table inside an FMU's resources.
 TABLE_FILE = "lqr_gains.json"
+
+#: A path accepted by the table readers.
+TablePath = Union[str, "os.PathLike[str]"]
 
 
 @dataclass
@@ -79,11 +84,11 @@ class ControllerParameters:
                                             "must be covered by the gain table")
     max_speed: float = param(5.0, "m/s", "highest flow speed of the operating range; the gain table must cover it")
     flap_limit: float = param(20.0 * DEG, "rad", "saturation of every commanded flap deflection (symmetric)")
-    flap_angle_source: str = param("model", None, "flap angles fed back: 'model' (the controller's own copy of "
+    flap_angle_source: str = param("model", None, "flap angles fed back: 'model' (the controller's own copy of "  # type: ignore[arg-type]
                                                   "the servo model; ICD connectors only) or 'sensors' (the "
                                                   "inputs delta_*_meas)")
 
-    def validate(self):
+    def validate(self) -> "ControllerParameters":
         """Raise :class:`~seavis_core.errors.ParameterError` naming the first bad value."""
         for f in fields(self):
             if f.type in (bool, "bool"):
@@ -115,17 +120,17 @@ class LQRParameters(ControllerParameters):
     ablation studies (docs/CONTROLLERS.md); the paper design has neither and ignores them.
     """
 
-    design: str = param("cascaded", None, "'cascaded' (the project's servo-aware cascaded LQR, for the physical "
+    design: str = param("cascaded", None, "'cascaded' (the project's servo-aware cascaded LQR, for the physical "  # type: ignore[arg-type]
                                           "plant) or 'paper' (the paper's LQR as written, seavis_core.paper_lqr)")
-    design_model: str = param("physical", None, "design 'paper' only: whose A(U), B(U) K(U) was computed on, "
+    design_model: str = param("physical", None, "design 'paper' only: whose A(U), B(U) K(U) was computed on, "  # type: ignore[arg-type]
                                                 "'physical' (our linearisation) or 'reference' (the reference's "
                                                 "hand-written model)")
-    seabed_feedforward: bool = param(True, None, "cascaded design: the outer loop adds the estimated seabed "
+    seabed_feedforward: bool = param(True, None, "cascaded design: the outer loop adds the estimated seabed "  # type: ignore[arg-type]
                                                  "rate to the depth-rate command (false: that term is 0)")
-    flap_angle_feedback: bool = param(True, None, "cascaded design: the inner LQR feeds back the flap angles "
+    flap_angle_feedback: bool = param(True, None, "cascaded design: the inner LQR feeds back the flap angles "  # type: ignore[arg-type]
                                                   "(false: the commanded angles, the servos taken as ideal)")
 
-    def validate(self):
+    def validate(self) -> "LQRParameters":
         """Raise :class:`~seavis_core.errors.ParameterError` naming the first bad value."""
         super().validate()
         if self.design not in LQR_DESIGNS:
@@ -137,6 +142,38 @@ class LQRParameters(ControllerParameters):
         if self.design == "cascaded" and self.design_model != "physical":
             raise ParameterError("design_model", f"{self.design_model!r} needs design = 'paper': the cascaded "
                                                  f"design is computed on the physical model only")
+        return self
+
+
+#: Values of the PID's ``plant`` parameter: whose gain table runs (the keys of ``seavis_core.pid.TABLE_FILES``).
+PID_PLANTS = ("physical", "reference")
+
+
+@dataclass
+class PIDParameters(ControllerParameters):
+    """Run-time parameters of the scheduled PID (:mod:`seavis_core.pid`; SI units); see :class:`ControllerParameters`.
+
+    ``demand_limit`` and ``altitude_scale`` change the tuned design, for ablation studies
+    (docs/CONTROLLERS.md); their defaults run the table as tuned.
+
+    Defined here, next to its base class, and imported by :mod:`seavis_core.pid`: each core
+    module is compiled with mypyc as its own group, and a compiled class cannot subclass a
+    class of another group.
+    """
+
+    plant: str = param("physical", None, "whose gain table runs: 'physical' (tuned on the nonlinear model, "  # type: ignore[arg-type]
+                                         "pid_gains.json) or 'reference' (tuned on the reference's linear "
+                                         "model, the reference's structure, pid_gains_reference.json)")
+    demand_limit: bool = param(True, None, "limit the altitude channel's demand to the table's +-v_max(U) "  # type: ignore[arg-type]
+                                           "(false: no limit)")
+    altitude_scale: float = param(0.0, "1", "> 0: this altitude scale factor replaces the tuned one (the "
+                                            "altitude channel's P, I, D scale with it); <= 0: the table's")
+
+    def validate(self) -> "PIDParameters":
+        """Raise :class:`~seavis_core.errors.ParameterError` naming the first bad value."""
+        super().validate()
+        if self.plant not in PID_PLANTS:
+            raise ParameterError("plant", f"must be one of {', '.join(map(repr, PID_PLANTS))}, got {self.plant!r}")
         return self
 
 
@@ -156,9 +193,9 @@ class GainSchedule:
     to the grid; it allocates nothing.
     """
 
-    def __init__(self, speeds, gains):
-        self.speeds = [float(s) for s in speeds]
-        self.gains = [[[float(v) for v in row] for row in matrix] for matrix in gains]
+    def __init__(self, speeds: Sequence[float], gains: Sequence[Sequence[Sequence[float]]]) -> None:
+        self.speeds: list[float] = [float(s) for s in speeds]
+        self.gains: list[list[list[float]]] = [[[float(v) for v in row] for row in matrix] for matrix in gains]
         if len(self.speeds) < 1 or len(self.speeds) != len(self.gains):
             raise ValueError("gain table: need one gain matrix per speed and at least one speed")
         if any(b <= a for a, b in zip(self.speeds, self.speeds[1:])):
@@ -168,19 +205,19 @@ class GainSchedule:
             if len(matrix) != shape[0] or any(len(row) != shape[1] for row in matrix):
                 raise ValueError("gain table: all gain matrices must have the same shape")
         self.rows, self.columns = shape
-        self.current = [list(row) for row in self.gains[0]]
+        self.current: list[list[float]] = [list(row) for row in self.gains[0]]
 
     @property
-    def lowest(self):
+    def lowest(self) -> float:
         """Lowest grid speed [m/s]."""
         return self.speeds[0]
 
     @property
-    def highest(self):
+    def highest(self) -> float:
         """Highest grid speed [m/s]."""
         return self.speeds[-1]
 
-    def interpolate(self, U):
+    def interpolate(self, U: float) -> list[list[float]]:
         """Gains at flow speed ``U`` [m/s] (clamped to the grid), into :attr:`current`."""
         speeds = self.speeds
         if U <= speeds[0] or len(speeds) == 1:
@@ -198,12 +235,12 @@ class GainSchedule:
                 out_r[c] = lo_r[c] + w * (hi_r[c] - lo_r[c])
         return out
 
-    def _copy(self, matrix):
+    def _copy(self, matrix: list[list[float]]) -> None:
         for r in range(self.rows):
             self.current[r][:] = matrix[r]
 
 
-def load_gain_table(path):
+def load_gain_table(path: TablePath) -> dict[str, Any]:
     """Read a gain table written by :func:`seavis_design.lqr_design.write_gain_table`.
 
     Returns
@@ -219,7 +256,7 @@ def load_gain_table(path):
     return read_table(path, TABLE_FORMAT)
 
 
-def read_table(path, table_format):
+def read_table(path: TablePath, table_format: str) -> dict[str, Any]:
     """A build-time table shipped in an FMU's resources (JSON dict), checked to be of ``table_format``."""
     with open(path, encoding="utf-8") as handle:
         table = json.load(handle)
@@ -228,7 +265,7 @@ def read_table(path, table_format):
     return table
 
 
-def check_speed_range(params, schedule):
+def check_speed_range(params: ControllerParameters, schedule: GainSchedule) -> None:
     """Raise :class:`ParameterError` if the grid does not cover ``enable_speed``..``max_speed``."""
     if params.enable_speed < schedule.lowest:
         raise ParameterError("enable_speed", f"{params.enable_speed!r} m/s is below the gain table's "
@@ -239,7 +276,7 @@ def check_speed_range(params, schedule):
                                           f"{schedule.highest!r} m/s)")
 
 
-class LQRController(FlapFeedbackController):
+class LQRController:
     """Cascaded LQR: outer altitude PI with terrain feedforward, reference shaping, inner LQR, anti-windup.
 
     Parameters
@@ -267,11 +304,12 @@ class LQRController(FlapFeedbackController):
         The same before saturation [rad].
     """
 
-    def __init__(self, table, params=None):
+    def __init__(self, table: Mapping[str, Any], params: Optional[LQRParameters] = None) -> None:
         self.params = (params or LQRParameters()).validate()
         if self.params.design != "cascaded":
             raise ParameterError("design", f"LQRController is the cascaded design, got {self.params.design!r}")
-        self._use_flap_angle_source(self.params.flap_angle_source)
+        #: The controller's servo model (flap_angle_source 'model'), or None (the inputs delta_*_meas).
+        self.flap_model: Optional[FlapAngleModel] = flap_angle_model(self.params.flap_angle_source)
         # Inner gains per flap: K (6) | K_servo (3) | K_delay (3) | n_u (1): one 3×13 schedule.
         inner = [[list(k) + list(ks) + list(kd) + [nu] for k, ks, kd, nu in zip(K, K_s, K_d, n_u)]
                  for K, K_s, K_d, n_u in zip(table["K"], table["K_servo"], table["K_delay"], table["n_u"])]
@@ -288,7 +326,8 @@ class LQRController(FlapFeedbackController):
         self.flap_reference_rate = float(table["flap_reference_rate"])
         self.prefilter_bandwidth = float(table["prefilter_bandwidth"])
         self.seabed_filter_time = float(table["seabed_filter_time"])
-        self._coefficients_dt = None
+        self._coefficients_dt: Optional[float] = None  # the dt of _seabed_a, _seabed_lag, _lead (none yet)
+        self._seabed_a = self._seabed_lag = self._lead = 0.0
         self.integral = 0.0
         self.tracking_integral = 0.0
         self.integrating = True
@@ -299,8 +338,8 @@ class LQRController(FlapFeedbackController):
         self.z_dot_reference = 0.0
         self.z_dot_reference_rate = 0.0
         self.pitch_reference = 0.0
-        self.command = [0.0, 0.0, 0.0]
-        self.unsaturated = [0.0, 0.0, 0.0]
+        self.command: list[float] = [0.0, 0.0, 0.0]
+        self.unsaturated: list[float] = [0.0, 0.0, 0.0]
         self._feedforward = [0.0, 0.0, 0.0]
         self._previous_feedforward = [0.0, 0.0, 0.0]
         self._reference = [0.0, 0.0, 0.0]
@@ -309,7 +348,7 @@ class LQRController(FlapFeedbackController):
         self._stage1 = self._stage2 = 0.0
         self._restart = True  # (re)initialise the filters on the next active step
 
-    def _coefficients(self, dt):
+    def _coefficients(self, dt: float) -> tuple[float, float, float]:
         if dt != self._coefficients_dt:
             a = math.exp(-dt / self.seabed_filter_time)
             self._seabed_a = a
@@ -318,9 +357,47 @@ class LQRController(FlapFeedbackController):
             self._coefficients_dt = dt
         return self._seabed_a, self._seabed_lag, self._lead
 
-    def _control(self, time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref,
-                 delta_port, delta_stbd, delta_tail):
-        # The control law (FlapFeedbackController.update supplies the flap angles).
+    def update(self, time: float, dt: float, altitude: float, z_dot: float, phi: float, theta: float, p: float,
+               q: float, U: float, altitude_ref: float,
+               delta_port: float = 0.0, delta_stbd: float = 0.0, delta_tail: float = 0.0) -> list[float]:
+        """Commanded deflections for the step ``[time, time + dt)``.
+
+        Parameters
+        ----------
+        time, dt : float
+            Start of the step and its length [s].
+        altitude, z_dot : float
+            Measured height above the seabed [m] and depth rate [m/s].
+        phi, theta, p, q : float
+            Measured roll and pitch [rad] and body rates [rad/s].
+        U : float
+            Flow speed [m/s].
+        altitude_ref : float
+            Wanted height above the seabed [m].
+        delta_port, delta_stbd, delta_tail : float, optional
+            Measured flap angles [rad] (Hall sensors); used only with
+            ``flap_angle_source = "sensors"``.
+
+        Returns
+        -------
+        list of float
+            ``[u_port, u_stbd, u_tail]`` [rad], saturated (the :attr:`command` list).
+        """
+        # The flap angles the control law feeds back (seavis_core.flap_angles.flap_angle_model).
+        model = self.flap_model
+        if model is None:
+            return self._control(time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref,
+                                 delta_port, delta_stbd, delta_tail)
+        delta_port, delta_stbd, delta_tail = model.begin(self.command)
+        command = self._control(time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref,
+                                delta_port, delta_stbd, delta_tail)
+        model.end(time, dt)
+        return command
+
+    def _control(self, time: float, dt: float, altitude: float, z_dot: float, phi: float, theta: float,
+                 p: float, q: float, U: float, altitude_ref: float,
+                 delta_port: float, delta_stbd: float, delta_tail: float) -> list[float]:
+        # The control law (update supplies the flap angles).
         P = self.params
         command = self.command
         depth = self._depth

@@ -38,12 +38,10 @@ table's ``altitude_scale``).
 """
 
 import os
-from dataclasses import dataclass
+from typing import Any, Mapping, Optional
 
-from .errors import ParameterError
-from .flap_angles import FlapFeedbackController
-from .lqr import ControllerParameters, GainSchedule, check_speed_range, read_table
-from .parameters import param
+from .flap_angles import FlapAngleModel, flap_angle_model
+from .lqr import GainSchedule, PIDParameters, TablePath, check_speed_range, read_table
 
 #: Identifier of the table format written by :mod:`seavis_design.pid_design`.
 TABLE_FORMAT = "seavis-pid-gains/2"
@@ -51,46 +49,22 @@ TABLE_FORMAT = "seavis-pid-gains/2"
 TABLE_FILE = "pid_gains.json"
 
 
-#: The table for each value of the ``plant`` parameter (both in the PID FMU's resources).
+#: The table for each value of the ``plant`` parameter (``lqr.PID_PLANTS``; both in the PID FMU's resources).
 TABLE_FILES = {"physical": TABLE_FILE, "reference": "pid_gains_reference.json"}
 
 
-@dataclass
-class PIDParameters(ControllerParameters):
-    """Run-time parameters of the scheduled PID (SI units); see :class:`ControllerParameters`.
-
-    ``demand_limit`` and ``altitude_scale`` change the tuned design, for ablation studies
-    (docs/CONTROLLERS.md); their defaults run the table as tuned.
-    """
-
-    plant: str = param("physical", None, "whose gain table runs: 'physical' (tuned on the nonlinear model, "
-                                         "pid_gains.json) or 'reference' (tuned on the reference's linear "
-                                         "model, the reference's structure, pid_gains_reference.json)")
-    demand_limit: bool = param(True, None, "limit the altitude channel's demand to the table's +-v_max(U) "
-                                           "(false: no limit)")
-    altitude_scale: float = param(0.0, "1", "> 0: this altitude scale factor replaces the tuned one (the "
-                                            "altitude channel's P, I, D scale with it); <= 0: the table's")
-
-    def validate(self):
-        """Raise :class:`~seavis_core.errors.ParameterError` naming the first bad value."""
-        super().validate()
-        if self.plant not in TABLE_FILES:
-            raise ParameterError("plant", f"must be one of {', '.join(map(repr, TABLE_FILES))}, got {self.plant!r}")
-        return self
-
-
-def pid_controller(resources, params=None):
+def pid_controller(resources: TablePath, params: Optional[PIDParameters] = None) -> "PIDController":
     """The PID core for ``params.plant``, its table read from the folder ``resources`` (a PID FMU's resources)."""
     params = (params or PIDParameters()).validate()
     return PIDController(load_pid_table(os.path.join(resources, TABLE_FILES[params.plant])), params)
 
 
-def load_pid_table(path):
+def load_pid_table(path: TablePath) -> dict[str, Any]:
     """Read a table written by :func:`seavis_design.pid_design.write_pid_table` (JSON dict)."""
     return read_table(path, TABLE_FORMAT)
 
 
-class PIDController(FlapFeedbackController):
+class PIDController:
     """Three PID channels, integrator reset on error sign change, allocation T(U), flap-angle loop, saturation.
 
     Parameters
@@ -116,9 +90,10 @@ class PIDController(FlapFeedbackController):
         Last flap commands after and before saturation [rad].
     """
 
-    def __init__(self, table, params=None):
+    def __init__(self, table: Mapping[str, Any], params: Optional[PIDParameters] = None) -> None:
         self.params = (params or PIDParameters()).validate()
-        self._use_flap_angle_source(self.params.flap_angle_source)
+        #: The controller's servo model (flap_angle_source 'model'), or None (the inputs delta_*_meas).
+        self.flap_model: Optional[FlapAngleModel] = flap_angle_model(self.params.flap_angle_source)
         # One 3×6 matrix per speed: [T | (P, I, D) of the channel in that row], one interpolation;
         # the altitude demand limit rides in a 1×1 schedule.
         # altitude_scale > 0 replaces the tuned scale: the altitude row's P, I, D by the ratio (else as tabled).
@@ -136,17 +111,37 @@ class PIDController(FlapFeedbackController):
             raise ValueError("pid table: T must be 3x3 and P, I, D 3 long")
         check_speed_range(self.params, self.schedule)
         self.flap_loop_gain = float(table["flap_loop_gain"])
-        self.integrals = [0.0, 0.0, 0.0]
-        self.demand = [0.0, 0.0, 0.0]
-        self.allocated = [0.0, 0.0, 0.0]
-        self.command = [0.0, 0.0, 0.0]
-        self.unsaturated = [0.0, 0.0, 0.0]
-        self._last_error = [0.0, 0.0, 0.0]
+        self.integrals: list[float] = [0.0, 0.0, 0.0]
+        self.demand: list[float] = [0.0, 0.0, 0.0]
+        self.allocated: list[float] = [0.0, 0.0, 0.0]
+        self.command: list[float] = [0.0, 0.0, 0.0]
+        self.unsaturated: list[float] = [0.0, 0.0, 0.0]
+        self._last_error: list[float] = [0.0, 0.0, 0.0]
         self.active = False
 
-    def _control(self, time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref,
-                 delta_port, delta_stbd, delta_tail):
-        # The control law (FlapFeedbackController.update supplies the flap angles).
+    def update(self, time: float, dt: float, altitude: float, z_dot: float, phi: float, theta: float, p: float,
+               q: float, U: float, altitude_ref: float,
+               delta_port: float = 0.0, delta_stbd: float = 0.0, delta_tail: float = 0.0) -> list[float]:
+        """Commanded deflections ``[u_port, u_stbd, u_tail]`` [rad] for the step ``[time, time + dt)``.
+
+        The arguments and the result as in :meth:`seavis_core.lqr.LQRController.update` (one signature
+        for both cores, so that one FMU replaces the other).
+        """
+        # The flap angles the control law feeds back (seavis_core.flap_angles.flap_angle_model).
+        model = self.flap_model
+        if model is None:
+            return self._control(time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref,
+                                 delta_port, delta_stbd, delta_tail)
+        delta_port, delta_stbd, delta_tail = model.begin(self.command)
+        command = self._control(time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref,
+                                delta_port, delta_stbd, delta_tail)
+        model.end(time, dt)
+        return command
+
+    def _control(self, time: float, dt: float, altitude: float, z_dot: float, phi: float, theta: float,
+                 p: float, q: float, U: float, altitude_ref: float,
+                 delta_port: float, delta_stbd: float, delta_tail: float) -> list[float]:
+        # The control law (update supplies the flap angles).
         P = self.params
         command = self.command
         if time < P.start_time - 1e-9 or U < P.enable_speed:
