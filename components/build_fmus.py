@@ -64,7 +64,7 @@ CORE = HERE / "seavis_core"
 #: Where compiled core modules are kept between builds (see :func:`compiled_core`).
 COMPILED_CACHE = HERE.parent / "build" / "mypyc"
 #: ``seavis_core`` modules shipped compiled with mypyc too (see the module docstring).
-COMPILED_CORES = ("vehicle",)
+COMPILED_CORES = ("vehicle", "lqr", "flap_angles", "pid")
 SLAVES = HERE / "slaves"
 #: The slave kit every FMU carries next to its script: the import header and the base classes.
 KIT = ("seavis_resources.py", "seavis_slavekit.py")
@@ -258,6 +258,9 @@ def compiled_core(module, cache=COMPILED_CACHE):
         except OSError:  # another build put it there first
             if not all(f.is_file() for f in files):
                 raise
+    for older in cache.glob(f"{module}-*"):  # compiled from sources that have changed since
+        if older != target and older.is_dir():
+            shutil.rmtree(older, ignore_errors=True)
     return files
 
 

@@ -84,7 +84,7 @@ class ControllerParameters:
                                             "must be covered by the gain table")
     max_speed: float = param(5.0, "m/s", "highest flow speed of the operating range; the gain table must cover it")
     flap_limit: float = param(20.0 * DEG, "rad", "saturation of every commanded flap deflection (symmetric)")
-    flap_angle_source: str = param("model", None, "flap angles fed back: 'model' (the controller's own copy of "  # type: ignore[arg-type]
+    flap_angle_source: str = param("model", None, "flap angles fed back: 'model' (the controller's own copy of "
                                                   "the servo model; ICD connectors only) or 'sensors' (the "
                                                   "inputs delta_*_meas)")
 
@@ -120,14 +120,14 @@ class LQRParameters(ControllerParameters):
     ablation studies (docs/CONTROLLERS.md); the paper design has neither and ignores them.
     """
 
-    design: str = param("cascaded", None, "'cascaded' (the project's servo-aware cascaded LQR, for the physical "  # type: ignore[arg-type]
+    design: str = param("cascaded", None, "'cascaded' (the project's servo-aware cascaded LQR, for the physical "
                                           "plant) or 'paper' (the paper's LQR as written, seavis_core.paper_lqr)")
-    design_model: str = param("physical", None, "design 'paper' only: whose A(U), B(U) K(U) was computed on, "  # type: ignore[arg-type]
+    design_model: str = param("physical", None, "design 'paper' only: whose A(U), B(U) K(U) was computed on, "
                                                 "'physical' (our linearisation) or 'reference' (the reference's "
                                                 "hand-written model)")
-    seabed_feedforward: bool = param(True, None, "cascaded design: the outer loop adds the estimated seabed "  # type: ignore[arg-type]
+    seabed_feedforward: bool = param(True, None, "cascaded design: the outer loop adds the estimated seabed "
                                                  "rate to the depth-rate command (false: that term is 0)")
-    flap_angle_feedback: bool = param(True, None, "cascaded design: the inner LQR feeds back the flap angles "  # type: ignore[arg-type]
+    flap_angle_feedback: bool = param(True, None, "cascaded design: the inner LQR feeds back the flap angles "
                                                   "(false: the commanded angles, the servos taken as ideal)")
 
     def validate(self) -> "LQRParameters":
@@ -161,10 +161,10 @@ class PIDParameters(ControllerParameters):
     class of another group.
     """
 
-    plant: str = param("physical", None, "whose gain table runs: 'physical' (tuned on the nonlinear model, "  # type: ignore[arg-type]
+    plant: str = param("physical", None, "whose gain table runs: 'physical' (tuned on the nonlinear model, "
                                          "pid_gains.json) or 'reference' (tuned on the reference's linear "
                                          "model, the reference's structure, pid_gains_reference.json)")
-    demand_limit: bool = param(True, None, "limit the altitude channel's demand to the table's +-v_max(U) "  # type: ignore[arg-type]
+    demand_limit: bool = param(True, None, "limit the altitude channel's demand to the table's +-v_max(U) "
                                            "(false: no limit)")
     altitude_scale: float = param(0.0, "1", "> 0: this altitude scale factor replaces the tuned one (the "
                                             "altitude channel's P, I, D scale with it); <= 0: the table's")

@@ -6,11 +6,11 @@ and description, so that nothing is listed twice.
 """
 
 from dataclasses import field, fields
-from typing import Any
+from typing import Any, Optional
 
 
-def param(default: Any, unit: str, description: str) -> Any:
-    """A dataclass field carrying its SI ``unit`` and ``description``.
+def param(default: Any, unit: Optional[str], description: str) -> Any:
+    """A dataclass field carrying its SI ``unit`` (None for a Boolean or String) and ``description``.
 
     Typed ``Any`` so that type checkers (and mypyc, which compiles the cores, see
     ``components/build_fmus.py``) take the field for its default value.
