@@ -3,5 +3,6 @@
 from setuptools import Extension, setup
 
 setup(ext_modules=[Extension("orchestrator.tickloop", ["orchestrator/tickloop.c"],
+                             depends=["orchestrator/shortest_double.h"],
                              extra_compile_args=["-O2", "-std=c99", "-Wall", "-Wextra", "-Wno-unused-parameter",
                                                  "-Wno-missing-field-initializers", "-Wno-cast-function-type"])])

@@ -9,14 +9,17 @@
  * through the pointers the shared libraries export (the FMI C interface, nothing bypassed) and holds
  * the GIL throughout, as ctypes.PyDLL calls do: pythonfmu FMUs run Python code inside every call.
  *
- * format_rows turns a block of doubles into CSV lines with the text Python's repr() gives each float
- * (PyOS_double_to_string with 'r', as float.__repr__ does), so results.csv stays byte-identical.
+ * format_rows turns a block of doubles into CSV lines with the text Python's repr() gives each float,
+ * so results.csv stays byte-identical: shortest_double.h's Schubfach where the compiler has 128-bit
+ * integers, else PyOS_double_to_string with 'r' as float.__repr__ does (format_rows_reference always).
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <math.h>
 #include <stdint.h>
 #include <string.h>
+
+#include "shortest_double.h"
 
 typedef int (*set_real_fn)(void *, const unsigned int *, size_t, const double *);
 typedef int (*do_step_fn)(void *, double, double, int);
@@ -306,10 +309,16 @@ static int repr_into(double value, char *text) {
     return (int)n;
 }
 
-/* format_rows(rows, n_rows, width) -> bytes: "v,v,...\n" per row, each v as repr(float).
+#if SHORTEST_DOUBLE_AVAILABLE
+#define text_into sd_text /* the same text as repr_into, about ten times faster */
+#else
+#define text_into repr_into
+#endif
+
+/* format_rows(rows, n_rows, width) -> bytes: "v,v,...\n" per row, each v as repr(float), by text_of.
  * A column's text is reused while its bits do not change from one row to the next (held outputs,
  * constants), which is most values of a multi-rate run. */
-static PyObject *format_rows(PyObject *module, PyObject *args) {
+static PyObject *format_rows_with(PyObject *args, int (*text_of)(double, char *)) {
     Py_buffer block;
     Py_ssize_t n_rows, width;
     if (!PyArg_ParseTuple(args, "y*nn", &block, &n_rows, &width)) return NULL;
@@ -337,7 +346,7 @@ static PyObject *format_rows(PyObject *module, PyObject *args) {
             uint64_t bits;
             memcpy(&bits, &value, sizeof bits);
             if (cache_length[c] < 0 || cache_bits[c] != bits) {
-                int n = repr_into(value, cache + c * 32);
+                int n = text_of(value, cache + c * 32);
                 if (n < 0) goto fail;
                 cache_length[c] = n;
                 cache_bits[c] = bits;
@@ -357,9 +366,47 @@ fail:
     return NULL;
 }
 
+static PyObject *format_rows(PyObject *module, PyObject *args) { return format_rows_with(args, text_into); }
+
+static PyObject *format_rows_reference(PyObject *module, PyObject *args) {
+    return format_rows_with(args, repr_into);
+}
+
+static PyObject *double_text(PyObject *module, PyObject *arg) {
+    double value = PyFloat_AsDouble(arg);
+    if (value == -1.0 && PyErr_Occurred()) return NULL;
+    char text[32];
+    int n = text_into(value, text);
+    return n < 0 ? NULL : PyUnicode_FromStringAndSize(text, n);
+}
+
+/* For the tests: the 126-bit g of 10^e as (g_hi, g_lo), e = e_min ..., and the floor(log) multipliers. */
+static PyObject *shortest_double_tables(PyObject *module, PyObject *unused) {
+#if SHORTEST_DOUBLE_AVAILABLE
+    PyObject *g = PyList_New(SD_E_MAX - SD_E_MIN + 1);
+    if (!g) return NULL;
+    for (int e = SD_E_MIN; e <= SD_E_MAX; e++) {
+        PyObject *pair = Py_BuildValue("(KK)", (unsigned long long)sd_g_hi[e - SD_E_MIN],
+                                       (unsigned long long)sd_g_lo[e - SD_E_MIN]);
+        if (!pair) return Py_DECREF(g), NULL;
+        PyList_SET_ITEM(g, e - SD_E_MIN, pair);
+    }
+    return Py_BuildValue("{s:i,s:N,s:L,s:L,s:L}", "e_min", SD_E_MIN, "g", g, "log10_2_m",
+                         (long long)SD_LOG10_2_M, "log10_3_4_b", (long long)SD_LOG10_3_4_B, "log2_10_m",
+                         (long long)SD_LOG2_10_M);
+#else
+    Py_RETURN_NONE;
+#endif
+}
+
 static PyMethodDef module_methods[] = {
     {"format_rows", format_rows, METH_VARARGS,
      "format_rows(block, n_rows, width) -> bytes: CSV lines of a C-contiguous block of doubles, values as repr()"},
+    {"format_rows_reference", format_rows_reference, METH_VARARGS,
+     "format_rows_reference(block, n_rows, width) -> bytes: format_rows by PyOS_double_to_string (benchmarks)"},
+    {"double_text", double_text, METH_O, "double_text(x) -> str: the text format_rows gives x, repr(float(x))"},
+    {"shortest_double_tables", shortest_double_tables, METH_NOARGS,
+     "shortest_double_tables() -> dict: shortest_double.h's tables, for the tests (None without them)"},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef tickloop_module = {
@@ -368,6 +415,9 @@ static struct PyModuleDef tickloop_module = {
     module_methods};
 
 PyMODINIT_FUNC PyInit_tickloop(void) {
+#if SHORTEST_DOUBLE_AVAILABLE
+    sd_init();
+#endif
     if (PyType_Ready(&StepLoopType) < 0) return NULL;
     PyObject *module = PyModule_Create(&tickloop_module);
     if (!module) return NULL;
