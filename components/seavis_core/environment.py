@@ -53,8 +53,11 @@ Disturbance reading (``disturbance_reading``)
 import bisect
 import csv
 import math
+import os
+from collections.abc import Iterable
 from dataclasses import dataclass, fields
 from pathlib import Path
+from typing import Any, Final, Optional, Union
 
 import numpy as np
 
@@ -75,21 +78,28 @@ DISTURBANCE_READINGS = ("acceleration", "force")
 
 #: Times within this many seconds of a hold boundary or a reference step count as past it
 #: (absorbs the rounding of accumulated master times such as 400 × 0.005 s).
-TIME_TOLERANCE = 1e-9
+TIME_TOLERANCE: Final = 1e-9
 
 #: Disturbance intervals drawn per block.
-DRAW_BLOCK = 64
+DRAW_BLOCK: Final = 64
+
+#: A file path as the functions below accept it.
+StrPath = Union[str, os.PathLike[str]]
+#: A (heave, roll, pitch) triple [N, N*m, N*m or m/s^2, rad/s^2, rad/s^2].
+Triple = tuple[float, float, float]
+#: :meth:`EnvironmentModel.outputs`.
+Outputs = tuple[float, float, float, float, float, float, float, float, float]
 
 
 # -- seabed ---------------------------------------------------------------------
 class FlatSeabed:
     """A seabed at constant ``depth`` [m]."""
 
-    def __init__(self, depth, source="flat"):
+    def __init__(self, depth: float, source: str = "flat") -> None:
         self.constant = float(depth)
         self.source = source
 
-    def depth(self, x):
+    def depth(self, x: float) -> float:
         """Seabed depth [m] at along-track position ``x`` [m]."""
         return self.constant
 
@@ -107,9 +117,9 @@ class SeabedProfile:
     """
 
     #: Relative deviation from a uniform grid (fraction of a cell) still treated as uniform.
-    UNIFORM_TOLERANCE = 1e-6
+    UNIFORM_TOLERANCE: Final = 1e-6
 
-    def __init__(self, xs, depths, source="table"):
+    def __init__(self, xs: Iterable[float], depths: Iterable[float], source: str = "table") -> None:
         self.xs = [float(v) for v in xs]
         self.depths = [float(v) for v in depths]
         self.source = source
@@ -130,7 +140,7 @@ class SeabedProfile:
                            for i in range(n))
         self._inv_cell = 1.0 / cell
 
-    def depth(self, x):
+    def depth(self, x: float) -> float:
         """Seabed depth [m] at along-track position ``x`` [m]."""
         if x <= self._x0:
             return self._d0
@@ -151,7 +161,11 @@ class SeabedProfile:
         return self.depths[i] + (x - xs[i]) * self._slopes[i]
 
 
-def read_profile_csv(path):
+#: Either seabed (:func:`make_seabed`); both have ``depth(x)``.
+Seabed = Union[FlatSeabed, SeabedProfile]
+
+
+def read_profile_csv(path: StrPath) -> SeabedProfile:
     """Read a seabed CSV file (header row, then ``x_m, seabed_depth_m`` rows).
 
     Returns
@@ -164,7 +178,8 @@ def read_profile_csv(path):
         Naming ``profile`` and the file, if it cannot be read or is malformed.
     """
     path = Path(path)
-    xs, depths = [], []
+    xs: list[float] = []
+    depths: list[float] = []
     try:
         with open(path, newline="", encoding="utf-8-sig") as stream:
             rows = list(csv.reader(stream))
@@ -195,7 +210,7 @@ def read_profile_csv(path):
     return SeabedProfile(xs, depths, source=f"'{path}'")
 
 
-def make_seabed(profile, flat_depth, ledges_csv=LEDGES_CSV):
+def make_seabed(profile: str, flat_depth: float, ledges_csv: StrPath = LEDGES_CSV) -> Seabed:
     """The seabed for the ``profile`` parameter (see module docstring).
 
     ``ledges_csv`` locates the shipped course; an FMU passes the copy in its own
@@ -216,13 +231,14 @@ def make_seabed(profile, flat_depth, ledges_csv=LEDGES_CSV):
 
 
 # -- altitude reference -------------------------------------------------------------
-def parse_altitude_steps(text, name="altitude_steps"):
+def parse_altitude_steps(text: str, name: str = "altitude_steps") -> tuple[list[float], list[float]]:
     """Parse ``"t1:value1;t2:value2"`` into two lists (times [s], altitudes [m]).
 
     Whitespace is ignored, as are empty entries (a trailing ``;``); times must
     be finite and strictly increasing, altitudes finite and > 0.
     """
-    times, values = [], []
+    times: list[float] = []
+    values: list[float] = []
     for entry in text.split(";"):
         entry = entry.strip()
         if not entry:
@@ -247,31 +263,35 @@ def parse_altitude_steps(text, name="altitude_steps"):
 
 
 # -- parameters -----------------------------------------------------------------
+#: The unit of a string parameter: none (``param`` types its unit as ``str``).
+NO_UNIT: Any = None
+
+
 @dataclass
 class EnvironmentParameters:
     """Parameters of the environment (units SI; string parameters have unit ``None``)."""
 
-    profile: str = param("ledges", None, "seabed: 'ledges' (shipped test course), 'flat' (flat_depth) or the "
-                                         "path of a CSV file with header and columns x_m, seabed_depth_m")
+    profile: str = param("ledges", NO_UNIT, "seabed: 'ledges' (shipped test course), 'flat' (flat_depth) or the "
+                                            "path of a CSV file with header and columns x_m, seabed_depth_m")
     flat_depth: float = param(29.84, "m", "seabed depth of the 'flat' profile (first depth of 'ledges')")
-    speed_mode: str = param("ramp", None, "tow speed: 'ramp' (0 to survey_speed over ramp_time) or "
-                                          "'accelerate' (min(survey_speed, acceleration*t))")
+    speed_mode: str = param("ramp", NO_UNIT, "tow speed: 'ramp' (0 to survey_speed over ramp_time) or "
+                                             "'accelerate' (min(survey_speed, acceleration*t))")
     survey_speed: float = param(5.0, "m/s", "tow speed after the ramp / final speed when accelerating")
     ramp_time: float = param(1.0, "s", "duration of the linear speed ramp in 'ramp' mode")
     acceleration: float = param(0.1, "m/s2", "constant acceleration in 'accelerate' mode")
     altitude_ref_start: float = param(1.0, "m", "altitude reference above the seabed from the start until "
                                                 "the first altitude step (constant without steps)")
-    altitude_steps: str = param("", None, "altitude reference steps 't1:value1;t2:value2' (s: absolute "
-                                          "altitude in m from that time on); empty = constant altitude_ref_start")
+    altitude_steps: str = param("", NO_UNIT, "altitude reference steps 't1:value1;t2:value2' (s: absolute "
+                                             "altitude in m from that time on); empty = constant altitude_ref_start")
     disturbance_sigma: float = param(0.0, "1", "standard deviation of the normalised disturbance draws "
                                                "(0 = off; the paper's disturbed test uses 0.4)")
     disturbance_gain_heave: float = param(2.0, "N", "heave disturbance force per unit draw")
     disturbance_gain_roll: float = param(15.0, "N.m", "roll disturbance moment per unit draw")
     disturbance_gain_pitch: float = param(5.0, "N.m", "pitch disturbance moment per unit draw")
-    disturbance_reading: str = param("acceleration", None, "what the disturbance draws are: 'acceleration' "
-                                                           "(the reference's reading: outputs a_heave, "
-                                                           "alpha_roll, alpha_pitch; forces 0) or 'force' "
-                                                           "(outputs F_heave, M_roll, M_pitch; accelerations 0)")
+    disturbance_reading: str = param("acceleration", NO_UNIT, "what the disturbance draws are: 'acceleration' "
+                                                              "(the reference's reading: outputs a_heave, "
+                                                              "alpha_roll, alpha_pitch; forces 0) or 'force' "
+                                                              "(outputs F_heave, M_roll, M_pitch; accelerations 0)")
     disturbance_accel_gain_heave: float = param(2.0, "m/s2", "heave disturbance acceleration per unit draw "
                                                              "(acceleration reading)")
     disturbance_accel_gain_roll: float = param(15.0 * DEG, "rad/s2", "roll disturbance angular acceleration "
@@ -287,7 +307,7 @@ class EnvironmentParameters:
     disturbance_x_end: float = param(148.0, "m", "... and x <= disturbance_x_end")
     seed: float = param(0.0, "1", "seed of the disturbance generator (whole number >= 0)")
 
-    def validate(self):
+    def validate(self) -> "EnvironmentParameters":
         """Raise :class:`~seavis_core.errors.ParameterError` naming the first bad value."""
         for f in fields(self):
             value = getattr(self, f.name)
@@ -334,17 +354,17 @@ class DisturbanceSequence:
         Mean hold time and its uniform half-spread [s], ``0 <= jitter < hold``.
     """
 
-    def __init__(self, seed, hold, jitter=0.0):
+    def __init__(self, seed: float, hold: float, jitter: float = 0.0) -> None:
         self._rng = np.random.Generator(np.random.PCG64(int(seed)))
         self.hold = float(hold)
         self.jitter = float(jitter)
-        self._draws = []       # ξ_k, one (heave, roll, pitch) triple per interval
-        self._bounds = [0.0]   # start of interval k; the last entry ends the last drawn interval
+        self._draws: list[tuple[float, ...]] = []  # ξ_k, one (heave, roll, pitch) triple per interval
+        self._bounds: list[float] = [0.0]  # start of interval k; the last entry ends the last drawn interval
         self._cursor = 0
 
-    def _extend(self):
-        normals = self._rng.standard_normal((DRAW_BLOCK, 3)).tolist()
-        uniforms = self._rng.random(DRAW_BLOCK).tolist()
+    def _extend(self) -> None:
+        normals: list[list[float]] = self._rng.standard_normal((DRAW_BLOCK, 3)).tolist()
+        uniforms: list[float] = self._rng.random(DRAW_BLOCK).tolist()
         for triple, u in zip(normals, uniforms):
             k = len(self._draws)
             self._draws.append(tuple(triple))
@@ -353,13 +373,13 @@ class DisturbanceSequence:
             else:
                 self._bounds.append((k + 1) * self.hold)
 
-    def draw(self, k):
+    def draw(self, k: int) -> tuple[float, ...]:
         """The k-th standard-normal triple ξ_k (heave, roll, pitch)."""
         while k >= len(self._draws):
             self._extend()
         return self._draws[k]
 
-    def interval(self, t):
+    def interval(self, t: float) -> int:
         """Index of the hold interval containing time ``t`` [s] (0 for t < 0)."""
         t = t + TIME_TOLERANCE
         bounds = self._bounds
@@ -372,12 +392,12 @@ class DisturbanceSequence:
         self._cursor = k
         return k
 
-    def bounds(self, k):
+    def bounds(self, k: int) -> tuple[float, float]:
         """Start and end time [s] of the k-th hold interval."""
         self.draw(k)
         return self._bounds[k], self._bounds[k + 1]
 
-    def at(self, t):
+    def at(self, t: float) -> tuple[float, ...]:
         """ξ at time ``t`` [s]."""
         return self.draw(self.interval(t))
 
@@ -395,7 +415,7 @@ class EnvironmentModel:
         Where the shipped ``ledges`` course is (default: next to this module).
     """
 
-    def __init__(self, params=None, ledges_csv=LEDGES_CSV):
+    def __init__(self, params: Optional[EnvironmentParameters] = None, ledges_csv: StrPath = LEDGES_CSV) -> None:
         self.params = (params or EnvironmentParameters()).validate()
         P = self.params
         self.seabed = make_seabed(P.profile, P.flat_depth, ledges_csv)
@@ -412,12 +432,12 @@ class EnvironmentModel:
             gains = (P.disturbance_gain_heave, P.disturbance_gain_roll, P.disturbance_gain_pitch)
         else:
             gains = (P.disturbance_accel_gain_heave, P.disturbance_accel_gain_roll, P.disturbance_accel_gain_pitch)
-        self._gains = tuple(gain * P.disturbance_sigma for gain in gains)
+        self._gains: tuple[float, ...] = tuple(gain * P.disturbance_sigma for gain in gains)
         self._x_start, self._x_end = P.disturbance_x_start, P.disturbance_x_end
         self.disturbances = DisturbanceSequence(validate_seed("seed", P.seed), P.disturbance_hold,
                                                 P.disturbance_hold_jitter)
 
-    def speed(self, t):
+    def speed(self, t: float) -> float:
         """Tow speed U [m/s] at time ``t`` [s]."""
         if t <= 0.0:
             return 0.0
@@ -428,7 +448,7 @@ class EnvironmentModel:
             return self._speed
         return self._speed * t / self._ramp_time
 
-    def altitude_reference(self, t):
+    def altitude_reference(self, t: float) -> float:
         """Altitude reference [m] at time ``t`` [s]."""
         times = self._step_times
         if not times:
@@ -436,7 +456,7 @@ class EnvironmentModel:
         i = bisect.bisect_right(times, t + TIME_TOLERANCE)
         return self._step_values[i - 1] if i else self._ref0
 
-    def disturbance(self, t, x):
+    def disturbance(self, t: float, x: float) -> Triple:
         """The disturbance at time ``t`` and position ``x``, in the units of :attr:`reading`.
 
         Returns
@@ -452,7 +472,7 @@ class EnvironmentModel:
         g = self._gains
         return g[0] * heave, g[1] * roll, g[2] * pitch
 
-    def outputs(self, t, x):
+    def outputs(self, t: float, x: float) -> Outputs:
         """All outputs at time ``t`` [s] and position ``x`` [m].
 
         Returns
@@ -461,7 +481,9 @@ class EnvironmentModel:
             ``(U, seabed_depth, altitude_ref, F_heave, M_roll, M_pitch, a_heave, alpha_roll, alpha_pitch)``
             in m/s, m, m, N, N·m, N·m, m/s², rad/s², rad/s² (the three of the other reading 0).
         """
-        n = self.disturbance(t, x)
+        n_heave, n_roll, n_pitch = self.disturbance(t, x)
         if self.reading == "force":
-            return (self.speed(t), self.seabed.depth(x), self.altitude_reference(t), *n, 0.0, 0.0, 0.0)
-        return (self.speed(t), self.seabed.depth(x), self.altitude_reference(t), 0.0, 0.0, 0.0, *n)
+            return (self.speed(t), self.seabed.depth(x), self.altitude_reference(t),
+                    n_heave, n_roll, n_pitch, 0.0, 0.0, 0.0)
+        return (self.speed(t), self.seabed.depth(x), self.altitude_reference(t),
+                0.0, 0.0, 0.0, n_heave, n_roll, n_pitch)

@@ -48,6 +48,7 @@ channel's noise sequence.
 
 import math
 from dataclasses import dataclass, fields
+from typing import Final, Optional
 
 import numpy as np
 
@@ -56,17 +57,17 @@ from .parameters import param
 from .units import DEG
 
 #: Samples drawn per noise block (one row per measurement).
-NOISE_BLOCK = 1024
+NOISE_BLOCK: Final = 1024
 
 #: Measured channels in noise-column and reading order.
-CHANNELS = ("altitude", "depth", "z_dot", "phi", "theta", "p", "q", "a_z",
-            "delta_port", "delta_stbd", "delta_tail")
+CHANNELS: Final = ("altitude", "depth", "z_dot", "phi", "theta", "p", "q", "a_z",
+                   "delta_port", "delta_stbd", "delta_tail")
 
 #: Largest seed accepted (seeds travel as FMI Reals, exact up to 2**53).
-MAX_SEED = 2 ** 53
+MAX_SEED: Final = 2 ** 53
 
 
-def validate_seed(name, value):
+def validate_seed(name: str, value: float) -> int:
     """Return ``value`` as an int, or raise :class:`ParameterError` unless it is a whole number in [0, 2**53]."""
     if not (abs(value) < float("inf")) or value != int(value) or not 0 <= value <= MAX_SEED:
         raise ParameterError(name, f"must be a whole number in [0, 2**53], got {value!r}")
@@ -110,7 +111,7 @@ class SensorParameters:
     adc_bits: float = param(10.0, "1", "Hall sensor ADC resolution in bits (whole number 0..24; "
                                        "0 = no quantisation)")
 
-    def validate(self):
+    def validate(self) -> "SensorParameters":
         """Raise :class:`~seavis_core.errors.ParameterError` naming the first bad value."""
         for f in fields(self):
             require_finite(f.name, getattr(self, f.name))
@@ -144,7 +145,7 @@ class SensorSuite:
         Number of :meth:`measure` calls so far.
     """
 
-    def __init__(self, params=None):
+    def __init__(self, params: Optional[SensorParameters] = None) -> None:
         self.params = (params or SensorParameters()).validate()
         P = self.params
         sigmas = (P.sonar_sigma, P.depth_sigma, P.z_dot_sigma, P.imu_angle_sigma, P.imu_angle_sigma,
@@ -152,10 +153,10 @@ class SensorSuite:
         biases = (P.sonar_bias, P.depth_bias, 0.0, P.phi_bias, P.theta_bias, P.p_bias, P.q_bias, P.a_z_bias,
                   0.0, 0.0, 0.0)
         #: (column, bias, sigma) of every channel that is not exact.
-        self._noisy = tuple((i, biases[i], sigmas[i]) for i in range(len(CHANNELS))
-                            if sigmas[i] != 0.0 or biases[i] != 0.0)
+        self._noisy: tuple[tuple[int, float, float], ...] = tuple(
+            (i, biases[i], sigmas[i]) for i in range(len(CHANNELS)) if sigmas[i] != 0.0 or biases[i] != 0.0)
         self._rng = np.random.Generator(np.random.PCG64(validate_seed("seed", P.seed)))
-        self._block = []
+        self._block: list[list[float]] = []
         self._row = NOISE_BLOCK  # forces a draw on first use
         self._max_range = P.sonar_max_range
         self._held_range = P.sonar_max_range
@@ -167,15 +168,18 @@ class SensorSuite:
             self._inv_lsb = 1.0 / self._lsb
         else:
             self._codes = 0
-        self.readings = [0.0] * len(CHANNELS)
+            self._mid = 0
+            self._lsb = 0.0  # unused (no quantisation); set so that every attribute exists
+            self._inv_lsb = 0.0
+        self.readings: list[float] = [0.0] * len(CHANNELS)
         self.samples = 0
 
     @property
-    def lsb(self):
+    def lsb(self) -> Optional[float]:
         """Angle of one ADC code [rad] (``None`` without quantisation)."""
         return self._lsb if self._codes else None
 
-    def quantise(self, angle):
+    def quantise(self, angle: float) -> float:
         """Hall-sensor ADC reading of ``angle`` [rad] (identity when ``adc_bits`` is 0)."""
         if not self._codes:
             return angle
@@ -186,7 +190,7 @@ class SensorSuite:
             code = self._codes - 1
         return (code - self._mid) * self._lsb
 
-    def _noise_row(self):
+    def _noise_row(self) -> list[float]:
         if self._row >= NOISE_BLOCK:
             self._block = self._rng.standard_normal((NOISE_BLOCK, len(CHANNELS))).tolist()
             self._row = 0
@@ -194,7 +198,8 @@ class SensorSuite:
         self._row += 1
         return row
 
-    def measure(self, z, z_dot, phi, theta, p, q, a_z, seabed_depth, delta_port, delta_stbd, delta_tail):
+    def measure(self, z: float, z_dot: float, phi: float, theta: float, p: float, q: float, a_z: float,
+                seabed_depth: float, delta_port: float, delta_stbd: float, delta_tail: float) -> list[float]:
         """Take one sample of every sensor from the true values (SI) and return :attr:`readings`."""
         values = self.readings
         values[0] = seabed_depth - z
@@ -218,9 +223,8 @@ class SensorSuite:
         else:
             self._held_range = values[0]
         if self._codes:
-            quantise = self.quantise
-            values[8] = quantise(values[8])
-            values[9] = quantise(values[9])
-            values[10] = quantise(values[10])
+            values[8] = self.quantise(values[8])
+            values[9] = self.quantise(values[9])
+            values[10] = self.quantise(values[10])
         self.samples += 1
         return values
