@@ -64,7 +64,7 @@ CORE = HERE / "seavis_core"
 #: Where compiled core modules are kept between builds (see :func:`compiled_core`).
 COMPILED_CACHE = HERE.parent / "build" / "mypyc"
 #: ``seavis_core`` modules shipped compiled with mypyc too (see the module docstring).
-COMPILED_CORES = ("vehicle", "lqr", "flap_angles", "pid")
+COMPILED_CORES = ("vehicle", "environment", "sensors", "lqr", "flap_angles", "pid")
 SLAVES = HERE / "slaves"
 #: The slave kit every FMU carries next to its script: the import header and the base classes.
 KIT = ("seavis_resources.py", "seavis_slavekit.py")

@@ -57,7 +57,7 @@ import os
 from collections.abc import Iterable
 from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import Any, Final, Optional, Union
+from typing import Final, Optional, Union
 
 import numpy as np
 
@@ -263,32 +263,30 @@ def parse_altitude_steps(text: str, name: str = "altitude_steps") -> tuple[list[
 
 
 # -- parameters -----------------------------------------------------------------
-#: The unit of a string parameter: none (``param`` types its unit as ``str``).
-NO_UNIT: Any = None
 
 
 @dataclass
 class EnvironmentParameters:
     """Parameters of the environment (units SI; string parameters have unit ``None``)."""
 
-    profile: str = param("ledges", NO_UNIT, "seabed: 'ledges' (shipped test course), 'flat' (flat_depth) or the "
+    profile: str = param("ledges", None, "seabed: 'ledges' (shipped test course), 'flat' (flat_depth) or the "
                                             "path of a CSV file with header and columns x_m, seabed_depth_m")
     flat_depth: float = param(29.84, "m", "seabed depth of the 'flat' profile (first depth of 'ledges')")
-    speed_mode: str = param("ramp", NO_UNIT, "tow speed: 'ramp' (0 to survey_speed over ramp_time) or "
+    speed_mode: str = param("ramp", None, "tow speed: 'ramp' (0 to survey_speed over ramp_time) or "
                                              "'accelerate' (min(survey_speed, acceleration*t))")
     survey_speed: float = param(5.0, "m/s", "tow speed after the ramp / final speed when accelerating")
     ramp_time: float = param(1.0, "s", "duration of the linear speed ramp in 'ramp' mode")
     acceleration: float = param(0.1, "m/s2", "constant acceleration in 'accelerate' mode")
     altitude_ref_start: float = param(1.0, "m", "altitude reference above the seabed from the start until "
                                                 "the first altitude step (constant without steps)")
-    altitude_steps: str = param("", NO_UNIT, "altitude reference steps 't1:value1;t2:value2' (s: absolute "
+    altitude_steps: str = param("", None, "altitude reference steps 't1:value1;t2:value2' (s: absolute "
                                              "altitude in m from that time on); empty = constant altitude_ref_start")
     disturbance_sigma: float = param(0.0, "1", "standard deviation of the normalised disturbance draws "
                                                "(0 = off; the paper's disturbed test uses 0.4)")
     disturbance_gain_heave: float = param(2.0, "N", "heave disturbance force per unit draw")
     disturbance_gain_roll: float = param(15.0, "N.m", "roll disturbance moment per unit draw")
     disturbance_gain_pitch: float = param(5.0, "N.m", "pitch disturbance moment per unit draw")
-    disturbance_reading: str = param("acceleration", NO_UNIT, "what the disturbance draws are: 'acceleration' "
+    disturbance_reading: str = param("acceleration", None, "what the disturbance draws are: 'acceleration' "
                                                               "(the reference's reading: outputs a_heave, "
                                                               "alpha_roll, alpha_pitch; forces 0) or 'force' "
                                                               "(outputs F_heave, M_roll, M_pitch; accelerations 0)")
