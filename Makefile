@@ -18,8 +18,8 @@ BUILD_ONLY := scipy|control|mypy|mypy_extensions|librt|ast_serialize|pathspec
 # compiles the hot core modules into the FMUs). `make lock` rewrites both.
 setup: $(VENV)/.installed
 
-# setup.py and the C source: `pip install -e .` compiles orchestrator/tickloop.c (gcc and the Python headers).
-$(VENV)/.installed: pyproject.toml requirements.lock setup.py orchestrator/tickloop.c
+# setup.py and the C sources: `pip install -e .` compiles orchestrator/tickloop.c with shortest_double.h (gcc and the Python headers).
+$(VENV)/.installed: pyproject.toml requirements.lock setup.py orchestrator/tickloop.c orchestrator/shortest_double.h
 	@$(PYTHON) -c "import os, sysconfig; raise SystemExit(not os.path.exists(os.path.join(sysconfig.get_paths()['include'], 'Python.h')))" \
 	  && { command -v cc || command -v gcc; } >/dev/null 2>&1 \
 	  || { echo "installing a C compiler and the Python headers for orchestrator/tickloop.c (apt-get)"; \
