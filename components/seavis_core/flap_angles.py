@@ -15,7 +15,7 @@ instead (connect them to ``sensors.delta_*_meas``): the choice on hardware, or
 with servos whose data differ from the defaults.
 """
 
-from typing import Optional
+from typing import Any, Optional
 
 from .errors import ParameterError
 from .servo import ServoBank
@@ -60,19 +60,33 @@ class FlapAngleModel:
 def flap_angle_model(source: str) -> Optional[FlapAngleModel]:
     """The ``flap_model`` of a controller core for ``flap_angle_source`` ``source`` (validated by the parameters).
 
-    A :class:`FlapAngleModel` for ``"model"``, None for ``"sensors"``. The cores (LQR and PID) use
-    it the same way in their ``update`` (the flap angles their control law feeds back)::
-
-        model = self.flap_model
-        if model is None:                      # "sensors": the inputs delta_*_meas
-            return self._control(..., delta_port, delta_stbd, delta_tail)
-        delta_port, delta_stbd, delta_tail = model.begin(self.command)
-        command = self._control(..., delta_port, delta_stbd, delta_tail)
-        model.end(time, dt)
-        return command
-
-    Written out in each core rather than inherited from a base class here: each core module is
-    compiled with mypyc as its own group, and a compiled class cannot subclass a class of
-    another group.
+    A :class:`FlapAngleModel` for ``"model"``, None for ``"sensors"`` (see :func:`control_step`).
     """
     return FlapAngleModel() if source == "model" else None
+
+
+def control_step(core: Any, time: float, dt: float, altitude: float, z_dot: float, phi: float, theta: float,
+                 p: float, q: float, U: float, altitude_ref: float,
+                 delta_port: float, delta_stbd: float, delta_tail: float) -> list[float]:
+    """One step of a controller core's control law, fed the flap angles its ``flap_angle_source`` names.
+
+    The ``update`` of both cores (LQR and PID): ``core._control`` with the measured flap angles
+    (``delta_*``, ``"sensors"``), or with those its :attr:`flap_model` predicts from ``core.command``,
+    its previous output (``"model"``), which then advances over the step. A function rather than
+    a base class: each core module is compiled with mypyc as its own group, and a compiled class
+    cannot subclass a class of another group.
+
+    Returns
+    -------
+    list of float
+        The core's ``command``, ``[u_port, u_stbd, u_tail]`` [rad].
+    """
+    model = core.flap_model
+    if model is None:
+        return core._control(time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref,
+                             delta_port, delta_stbd, delta_tail)
+    delta_port, delta_stbd, delta_tail = model.begin(core.command)
+    command = core._control(time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref,
+                            delta_port, delta_stbd, delta_tail)
+    model.end(time, dt)
+    return command

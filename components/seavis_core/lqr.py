@@ -62,7 +62,7 @@ from dataclasses import dataclass, fields
 from typing import Any, Mapping, Optional, Sequence, Union
 
 from .errors import ParameterError, require_finite, require_non_negative, require_positive
-from .flap_angles import FlapAngleModel, check_flap_angle_source, flap_angle_model
+from .flap_angles import FlapAngleModel, check_flap_angle_source, control_step, flap_angle_model
 from .parameters import param
 from .units import DEG
 
@@ -383,16 +383,8 @@ class LQRController:
         list of float
             ``[u_port, u_stbd, u_tail]`` [rad], saturated (the :attr:`command` list).
         """
-        # The flap angles the control law feeds back (seavis_core.flap_angles.flap_angle_model).
-        model = self.flap_model
-        if model is None:
-            return self._control(time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref,
-                                 delta_port, delta_stbd, delta_tail)
-        delta_port, delta_stbd, delta_tail = model.begin(self.command)
-        command = self._control(time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref,
-                                delta_port, delta_stbd, delta_tail)
-        model.end(time, dt)
-        return command
+        return control_step(self, time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref,
+                            delta_port, delta_stbd, delta_tail)
 
     def _control(self, time: float, dt: float, altitude: float, z_dot: float, phi: float, theta: float,
                  p: float, q: float, U: float, altitude_ref: float,

@@ -40,7 +40,7 @@ table's ``altitude_scale``).
 import os
 from typing import Any, Mapping, Optional
 
-from .flap_angles import FlapAngleModel, flap_angle_model
+from .flap_angles import FlapAngleModel, control_step, flap_angle_model
 from .lqr import GainSchedule, PIDParameters, TablePath, check_speed_range, read_table
 
 #: Identifier of the table format written by :mod:`seavis_design.pid_design`.
@@ -127,16 +127,8 @@ class PIDController:
         The arguments and the result as in :meth:`seavis_core.lqr.LQRController.update` (one signature
         for both cores, so that one FMU replaces the other).
         """
-        # The flap angles the control law feeds back (seavis_core.flap_angles.flap_angle_model).
-        model = self.flap_model
-        if model is None:
-            return self._control(time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref,
-                                 delta_port, delta_stbd, delta_tail)
-        delta_port, delta_stbd, delta_tail = model.begin(self.command)
-        command = self._control(time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref,
-                                delta_port, delta_stbd, delta_tail)
-        model.end(time, dt)
-        return command
+        return control_step(self, time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref,
+                            delta_port, delta_stbd, delta_tail)
 
     def _control(self, time: float, dt: float, altitude: float, z_dot: float, phi: float, theta: float,
                  p: float, q: float, U: float, altitude_ref: float,
