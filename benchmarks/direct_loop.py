@@ -175,10 +175,10 @@ class DirectLedges:
                           float(veh_p.get("z0", 28.84)))
         self._sen_params = _parameters(c.sensors.SensorParameters, sen_p)
         self._srv_params = _parameters(c.servo.ServoParameters, srv_p)
-        self._controller_arguments = self._plan_controller_arguments(system, ctl, c)
+        self._controller_arguments = self._plan_controller_arguments(system, ctl)
 
     @staticmethod
-    def _plan_controller_arguments(system, ctl, cores=None):
+    def _plan_controller_arguments(system, ctl):
         """``f(env, sensors, vehicle, servos) -> arguments`` of the controller core's ``update`` after (time, dt).
 
         The controller's slave passes ``update`` its inputs named like the
@@ -197,16 +197,12 @@ class DirectLedges:
         for column in COLUMNS[1:]:
             instance, name = column.split(".", 1)
             columns.setdefault(instance, []).append(name)
-        cores = core() if cores is None else cores
-        update = (cores.lqr.LQRController if Path(ctl.source or str(ctl.fmu)).stem == "LQR"
-                  else cores.pid.PIDController).update
-        try:
-            signature = inspect.signature(update)
-        except (TypeError, ValueError):  # a compiled method without a signature: the source's is the same
-            signature = inspect.signature((core().lqr.LQRController if Path(ctl.source or str(ctl.fmu)).stem == "LQR"
-                                           else core().pid.PIDController).update)
+        # The pure sources' signature, which the compiled cores share (a compiled method may have none).
+        sources = core()
+        update = (sources.lqr.LQRController if Path(ctl.source or str(ctl.fmu)).stem == "LQR"
+                  else sources.pid.PIDController).update
         expressions = []
-        for parameter in list(signature.parameters)[3:]:  # self, time, dt
+        for parameter in list(inspect.signature(update).parameters)[3:]:  # self, time, dt
             name = next((n for n in (f"{parameter}_meas", parameter) if n in inputs), None)
             if name is None:
                 raise ValueError(f"the controller has no input for update({parameter}=...)")

@@ -278,19 +278,19 @@ def _draw_axes(parts, frame, x_ticks, y_ticks):
     parts.append(f'<rect x="{frame.left:.1f}" y="{frame.top:.1f}" width="{frame.width:.1f}" '
                  f'height="{frame.height:.1f}" fill="none" stroke="#888" stroke-width="1"/>')
     labels, note = tick_labels(xs, x_step)
-    for p, text in zip(frame.px(xs).tolist(), labels):
-        parts.append(f'<text x="{p:.1f}" y="{bottom + 13:.1f}" text-anchor="middle" '
-                     f'font-size="{TICK_FONT_SIZE}">{text}</text>')
+    parts += [_tick_text(p, bottom + 13, text, "middle") for p, text in zip(frame.px(xs).tolist(), labels)]
     if note:
-        parts.append(f'<text x="{frame.left + frame.width:.1f}" y="{bottom + 26:.1f}" text-anchor="end" '
-                     f'font-size="{TICK_FONT_SIZE}">{note}</text>')
+        parts.append(_tick_text(frame.left + frame.width, bottom + 26, note, "end"))
     labels, note = tick_labels(ys, y_step)
-    for p, text in zip(frame.py(ys).tolist(), labels):
-        parts.append(f'<text x="{frame.left - 5:.1f}" y="{p + 4:.1f}" text-anchor="end" '
-                     f'font-size="{TICK_FONT_SIZE}">{text}</text>')
+    parts += [_tick_text(frame.left - 5, p + 4, text, "end") for p, text in zip(frame.py(ys).tolist(), labels)]
     if note:
-        parts.append(f'<text x="{frame.left + 4:.1f}" y="{frame.top + 12:.1f}" '
-                     f'font-size="{TICK_FONT_SIZE}">{note}</text>')
+        parts.append(_tick_text(frame.left + 4, frame.top + 12, note))
+
+
+def _tick_text(x, y, text, anchor=None):
+    """An SVG ``<text>`` of a tick label or an axis note at (x, y) [px]."""
+    anchor = f' text-anchor="{anchor}"' if anchor else ""
+    return f'<text x="{x:.1f}" y="{y:.1f}"{anchor} font-size="{TICK_FONT_SIZE}">{text}</text>'
 
 
 def _draw_lines(parts, frame, panel, columns):
