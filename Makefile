@@ -6,16 +6,16 @@ BIN    := $(VENV)/bin
 PY     := $(BIN)/python
 FMU_NAMES := Environment ROTV ROTVReference Sensors Servos LQR PID
 FMU_FILES := $(FMU_NAMES:%=fmus/%.fmu)
-CORE_SOURCES := $(wildcard components/seavis_core/*.py components/seavis_core/data/* components/seavis_design/*.py) components/slaves/seavis_slavekit.py components/slaves/seavis_resources.py components/build_fmus.py
+CORE_SOURCES := $(wildcard components/seavis_core/*.py components/seavis_core/*.pxd components/seavis_core/data/* components/seavis_design/*.py) components/slaves/seavis_slavekit.py components/slaves/seavis_resources.py components/build_fmus.py
 
 # Packages only the build needs (requirements-build.lock), never an FMU at run time.
-BUILD_ONLY := scipy|control|mypy|mypy_extensions|librt|ast_serialize|pathspec
+BUILD_ONLY := scipy|control|mypy|mypy_extensions|librt|ast_serialize|pathspec|Cython
 
 .PHONY: setup fmus ssp report paper test benchmark lock clean check-pages
 
 # The exact versions CI used: requirements.lock (run time and tests), requirements-build.lock
-# (the build extra: scipy and python-control, for designing the gain tables, and mypy, whose mypyc
-# compiles the hot core modules into the FMUs). `make lock` rewrites both.
+# (the build extra: scipy and python-control, for designing the gain tables, and mypy and Cython, which
+# compile the hot core modules into the FMUs). `make lock` rewrites both.
 setup: $(VENV)/.installed
 
 # setup.py and the C sources: `pip install -e .` compiles orchestrator/tickloop.c with shortest_double.h (gcc and the Python headers).

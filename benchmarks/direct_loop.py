@@ -12,7 +12,7 @@ It reproduces the master's results bit for bit (:func:`check_against_master`).
 (``bench_seavis_core``), so it never mixes with the copies the FMUs import
 into the same interpreter.
 
-The FMUs run some cores compiled with mypyc (``build_fmus.COMPILED_CORES``),
+The FMUs run some cores compiled (by mypyc or Cython, ``build_fmus.COMPILED_CORES``),
 which only import under their real package name ``seavis_core``. The same loop
 with those compiled cores runs in a process of its own (the caller's may hold
 the FMUs' copies of ``seavis_core``)::
@@ -81,7 +81,7 @@ def compiled_core_package(folder):
 
     The package is the sources of ``components/seavis_core`` plus, for every module of
     ``build_fmus.COMPILED_CORES``, the extension files of ``build_fmus.compiled_core``
-    (compiled once into ``build/mypyc/``). Only for a process of its own: it refuses to run
+    (compiled once into ``build/compiled/``). Only for a process of its own: it refuses to run
     where a ``seavis_core`` is imported already (an FMU's copy, say).
 
     Returns
@@ -95,7 +95,7 @@ def compiled_core_package(folder):
         If ``seavis_core`` is imported already, or a compiled module was imported from anything
         but its extension (``__file__`` not ending with the interpreter's ``EXT_SUFFIX``).
     build_fmus.CompileError
-        If mypyc is missing or cannot compile a module.
+        If a compiler is missing or cannot compile a module.
     """
     loaded = sorted(m for m in sys.modules if m == COMPILED_NAME or m.startswith(COMPILED_NAME + "."))
     if loaded:

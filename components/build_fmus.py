@@ -16,20 +16,22 @@ to :data:`FMUS`, its name to ``FMU_NAMES`` in the Makefile and
 ``tests/conftest.py``, and its expected data and artefacts to
 ``tests/test_fmu_resources.py``.
 
-The hot core modules (:data:`COMPILED_CORES`: the physics and the controllers stepped at
-every base step) are also shipped compiled with mypyc, as CPython extension modules
-for the building interpreter (``seavis_core/vehicle.cpython-311-x86_64-linux-gnu.so``
-and its ``vehicle__mypyc`` runtime), next to their sources. A host running that
-Python imports the extension, which the import system prefers to the source; any
-other host imports the source. Both compute the same doubles: mypyc turns the
-annotated float arithmetic into C arithmetic on doubles in the same order, and
-``math`` functions into the same libm calls, compiled with ``-ffp-contract=off``
-so that no multiply-add is fused (``tests/test_compiled_cores.py`` checks a whole
-system bit for bit against FMUs built with ``--pure-python``). Each module is its
-own mypyc group inside ``seavis_core``, so the import header's module-cache reset
-(``slaves/seavis_resources.py``) covers it too. Compiling takes about 10 s a
-module; the results are kept in ``build/mypyc/``, keyed by the sources, mypy's
-version and the interpreter.
+The hot core modules (:data:`COMPILED_CORES`: the physics, the servos and the controllers
+stepped at every base step) are also shipped compiled, as CPython extension modules for
+the building interpreter (``seavis_core/vehicle.cpython-311-x86_64-linux-gnu.so``), next
+to their sources. A host running that Python imports the extension, which the import
+system prefers to the source; any other host imports the source. Most are compiled by
+mypyc from their type annotations (each with its ``<module>__mypyc`` runtime beside it);
+``servo.py`` carries no annotations and stays as it is, so Cython compiles it with the
+types declared in ``servo.pxd`` beside it (:data:`PXD_TYPED_CORES`). Both compute the
+same doubles: they turn the float arithmetic into C arithmetic on doubles in the same
+order, and ``math`` functions into the same libm calls, compiled with
+``-ffp-contract=off`` so that no multiply-add is fused (``tests/test_compiled_cores.py``
+checks whole systems bit for bit against FMUs built with ``--pure-python``). Each module
+is its own extension inside ``seavis_core``, so the import header's module-cache reset
+(``slaves/seavis_resources.py``) covers it too. Compiling takes about 10 s a module; the
+results are kept in ``build/compiled/``, keyed by the sources, the compiler's version and
+the interpreter.
 
 Every Python file in ``resources/`` also gets its bytecode for the building
 interpreter (``__pycache__/NAME.cpython-311.pyc``, checked-hash: the
@@ -62,9 +64,14 @@ from pythonfmu.builder import FmuBuilder  # noqa: E402
 
 CORE = HERE / "seavis_core"
 #: Where compiled core modules are kept between builds (see :func:`compiled_core`).
-COMPILED_CACHE = HERE.parent / "build" / "mypyc"
-#: ``seavis_core`` modules shipped compiled with mypyc too (see the module docstring).
-COMPILED_CORES = ("vehicle", "environment", "sensors", "lqr", "flap_angles", "pid")
+COMPILED_CACHE = HERE.parent / "build" / "compiled"
+#: ``seavis_core`` modules shipped compiled too (see the module docstring).
+COMPILED_CORES = ("vehicle", "environment", "sensors", "lqr", "flap_angles", "pid", "servo")
+#: Those of :data:`COMPILED_CORES` that Cython compiles with the types of ``<module>.pxd``; mypyc compiles the others.
+PXD_TYPED_CORES = ("servo",)
+#: C flags added to the interpreter's own for every compiled core: no fused multiply-add, so the doubles are
+#: those of the sources; no debug information, which would only make the FMUs larger.
+COMPILE_CFLAGS = "-ffp-contract=off -g0"
 SLAVES = HERE / "slaves"
 #: The slave kit every FMU carries next to its script: the import header and the base classes.
 KIT = ("seavis_resources.py", "seavis_slavekit.py")
@@ -189,25 +196,60 @@ def core_modules(script):
 
 
 class CompileError(RuntimeError):
-    """A core module that mypyc could not compile (the message names it and the log)."""
+    """A core module that its compiler could not compile (the message names it and the log)."""
 
 
-def _compile_key(module):
-    """What a compiled ``module`` depends on: every core source, mypy's version, the interpreter's ABI."""
-    from mypy.version import __version__ as mypy_version
+def _compiler(module):
+    """``(name, version)`` of the compiler of ``module``: Cython for :data:`PXD_TYPED_CORES`, else mypyc.
 
+    Raises :class:`CompileError` if that compiler is not installed.
+    """
+    try:
+        if module in PXD_TYPED_CORES:
+            from Cython import __version__ as version
+
+            return "cython", version
+        from mypy.version import __version__ as version
+
+        return "mypyc", version
+    except ImportError:
+        tool = "Cython" if module in PXD_TYPED_CORES else "mypyc"
+        raise CompileError(f"compiling seavis_core.{module} needs {tool} (pip install -r requirements-build.lock), "
+                           "or build with --pure-python") from None
+
+
+def compiled_names(module):
+    """File names of the extension of ``seavis_core.<module>``: the module, and mypyc's runtime for mypyc."""
+    suffix = sysconfig.get_config_var("EXT_SUFFIX")
+    if module in PXD_TYPED_CORES:
+        return [f"{module}{suffix}"]
+    return [f"{module}{suffix}", f"{module}__mypyc{suffix}"]
+
+
+def _compile_key(module, compiler):
+    """What a compiled ``module`` depends on: every core source and .pxd, the compiler and flags, the interpreter."""
     digest = hashlib.sha256()
-    for part in (module, mypy_version, sys.version, sysconfig.get_config_var("EXT_SUFFIX") or ""):
+    for part in (module, *compiler, COMPILE_CFLAGS, sys.version, sysconfig.get_config_var("EXT_SUFFIX") or ""):
         digest.update(part.encode() + b"\0")
-    for source in sorted(CORE.glob("*.py")):
+    for source in sorted([*CORE.glob("*.py"), *CORE.glob("*.pxd")]):
         digest.update(source.name.encode() + b"\0" + source.read_bytes() + b"\0")
     return digest.hexdigest()[:16]
 
 
-def compiled_core(module, cache=COMPILED_CACHE):
-    """The extension files of ``seavis_core.<module>`` compiled with mypyc for this interpreter.
+def _compile_command(module, compiler):
+    """The command that compiles ``seavis_core/<module>.py`` in place, run in a copy of the package's parent."""
+    if compiler == "mypyc":
+        return [sys.executable, "-m", "mypyc", f"seavis_core/{module}.py"]
+    # cythonize reads seavis_core/<module>.pxd beside the source; -i builds the extension in place.
+    return [sys.executable, "-m", "Cython.Build.Cythonize", "-i", "-q", "-3", f"seavis_core/{module}.py"]
 
-    Compiled once per state of the sources (:func:`_compile_key`) and kept in ``cache``.
+
+def compiled_core(module, cache=COMPILED_CACHE):
+    """The extension files of ``seavis_core.<module>`` compiled for this interpreter.
+
+    mypyc compiles it from its annotations, or Cython with the types of its ``.pxd``
+    (:data:`PXD_TYPED_CORES`). Compiled once per state of the sources (:func:`_compile_key`)
+    and kept in ``cache``.
 
     Parameters
     ----------
@@ -219,35 +261,33 @@ def compiled_core(module, cache=COMPILED_CACHE):
     Returns
     -------
     list of Path
-        The module's extension (``vehicle.<EXT_SUFFIX>``) and its mypyc runtime (``vehicle__mypyc.<EXT_SUFFIX>``).
+        The module's extension (``vehicle.<EXT_SUFFIX>``) and, from mypyc, its runtime
+        (``vehicle__mypyc.<EXT_SUFFIX>``); see :func:`compiled_names`.
 
     Raises
     ------
     CompileError
-        If mypy is missing or mypyc fails; the message names the module and the log to read.
+        If the compiler is missing or fails; the message names the module and the log to read.
     """
-    try:
-        import mypyc  # noqa: F401 - only to report its absence clearly
-    except ImportError:
-        raise CompileError(f"compiling seavis_core.{module} needs mypyc (pip install -r requirements-build.lock), "
-                           "or build with --pure-python") from None
+    compiler, version = _compiler(module)
     cache = Path(cache)
-    target = cache / f"{module}-{_compile_key(module)}"
-    suffix = sysconfig.get_config_var("EXT_SUFFIX")
-    files = [target / f"{module}{suffix}", target / f"{module}__mypyc{suffix}"]
+    target = cache / f"{module}-{_compile_key(module, (compiler, version))}"
+    files = [target / name for name in compiled_names(module)]
     if all(f.is_file() for f in files):
         return files
     cache.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(prefix=f"mypyc_{module}_", dir=cache) as workdir:
+    with tempfile.TemporaryDirectory(prefix=f"{compiler}_{module}_", dir=cache) as workdir:
         shutil.copytree(CORE, Path(workdir) / "seavis_core", ignore=shutil.ignore_patterns("__pycache__", "data"))
         env = dict(os.environ, MYPYC_DEBUG_LEVEL="0",
-                   CFLAGS=(os.environ.get("CFLAGS", "") + " -ffp-contract=off").strip())
-        done = subprocess.run([sys.executable, "-m", "mypyc", f"seavis_core/{module}.py"], cwd=workdir, env=env,
+                   CFLAGS=(os.environ.get("CFLAGS", "") + " " + COMPILE_CFLAGS).strip())
+        done = subprocess.run(_compile_command(module, compiler), cwd=workdir, env=env,
                               capture_output=True, text=True)
-        if done.returncode != 0:
+        missing = [f.name for f in files if not (Path(workdir) / "seavis_core" / f.name).is_file()]
+        if done.returncode != 0 or missing:
             log = cache / f"{module}.log"
             log.write_text(done.stdout + done.stderr, encoding="utf-8")
-            raise CompileError(f"mypyc could not compile seavis_core/{module}.py (exit status {done.returncode}); "
+            raise CompileError(f"{compiler} could not compile seavis_core/{module}.py (exit status "
+                               f"{done.returncode}{', no ' + ', '.join(missing) if missing else ''}); "
                                f"its output is in {log}")
         staged = Path(workdir) / "staged"
         staged.mkdir()
