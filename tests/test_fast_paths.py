@@ -149,6 +149,22 @@ def test_kit_get_set_real_match_pythonfmu(kit_slave):
     assert slave.hidden == 2.0 and slave.get_real(custom + inputs) == [4.0, 9.0, -0.0, 3.0]
 
 
+def test_kit_plans_follow_a_reused_list_of_references(kit_slave):
+    # The last list and its plan are kept: a caller that changes the same list in place, repeats it
+    # or alternates lists still gets the values of the references it passes now.
+    slave, Fmi2Slave = kit_slave
+    refs = _refs(slave, "a", "b")
+    slave.set_real(refs, [1.0, 2.0])
+    assert slave.get_real(refs) == [1.0, 2.0]
+    refs[1] = _refs(slave, "c")[0]
+    slave.set_real(refs, [5.0, 6.0])
+    assert (slave.a, slave.b, slave.c) == (5.0, 2.0, 6.0)
+    assert slave.get_real(refs) == [5.0, 6.0] == Fmi2Slave.get_real(slave, refs)
+    for vrs in (refs, _refs(slave, "x"), refs, _refs(slave, "custom"), refs):
+        assert slave.get_real(vrs) == Fmi2Slave.get_real(slave, vrs)
+    assert slave.get_real(tuple(refs)) == [5.0, 6.0]  # not a list: no last-list plan, the same values
+
+
 def test_kit_errors_match_pythonfmu(kit_slave):
     slave, Fmi2Slave = kit_slave
     for vrs in (_refs(slave, "count"), [10 ** 6], _refs(slave, "x") + _refs(slave, "count")):

@@ -15,7 +15,10 @@ its type and call a getter/setter closure per value (~0.4 µs each, called by
 the master for every input and output at every step). :class:`SeaVisSlave`
 replaces them by a plan made once per list of value references: an
 ``operator.attrgetter`` of all the attribute names (one C call), and a
-``__dict__`` update for setting. Only variables with pythonfmu's default
+``__dict__`` update for setting. The master passes every instance the same
+list of inputs and of outputs at every step, so the last list and its plan
+are also kept and compared first (one list comparison instead of a tuple, its
+hash and a lookup). Only variables with pythonfmu's default
 accessors on plain attributes take the fast path; any other list goes through
 pythonfmu's methods, so values, types and errors are the same.
 """
@@ -51,6 +54,7 @@ class SeaVisSlave(Fmi2Slave):
         self._unit_of = {}
         self._real_getters = {}  # tuple of value references -> (attrgetter or None, single value?)
         self._real_setters = {}  # tuple of value references -> attribute name(s), or None (pythonfmu's path)
+        self._get_key = self._get_plan = self._set_key = self._set_names = None  # the last list and its plan
         # pythonfmu turns an exception escaping do_step into fmi2Fatal without its message;
         # report it through the FMU logger and return fmi2Error instead (shadowing the method).
         step = self.do_step
@@ -67,10 +71,15 @@ class SeaVisSlave(Fmi2Slave):
 
     # -- fast value access (see the module docstring) ------------------------
     def get_real(self, vrs):
-        try:
-            read, single = self._real_getters[tuple(vrs)]
-        except KeyError:
-            read, single = self._plan_real_getter(tuple(vrs))
+        if vrs.__class__ is list and vrs == self._get_key:
+            read, single = self._get_plan
+        else:
+            try:
+                read, single = self._real_getters[tuple(vrs)]
+            except KeyError:
+                read, single = self._plan_real_getter(tuple(vrs))
+            if vrs.__class__ is list:
+                self._get_key, self._get_plan = vrs[:], (read, single)
         if single:
             return [float(read(self))]
         if read is None:
@@ -78,10 +87,15 @@ class SeaVisSlave(Fmi2Slave):
         return list(map(float, read(self)))
 
     def set_real(self, vrs, values):
-        try:
-            names = self._real_setters[tuple(vrs)]
-        except KeyError:
-            names = self._plan_real_setter(tuple(vrs))
+        if vrs.__class__ is list and vrs == self._set_key:
+            names = self._set_names
+        else:
+            try:
+                names = self._real_setters[tuple(vrs)]
+            except KeyError:
+                names = self._plan_real_setter(tuple(vrs))
+            if vrs.__class__ is list:
+                self._set_key, self._set_names = vrs[:], names
         if names is None:
             return Fmi2Slave.set_real(self, vrs, values)
         if names.__class__ is str:
