@@ -155,9 +155,12 @@ class FixedStepAlgorithm:
         Which loop :meth:`advance` runs: ``"native"`` (the C loop of
         :mod:`orchestrator.native_loop`) or ``"python"`` (the compiled step,
         tick by tick; also what :meth:`step` always runs).
+    processes : int
+        How many processes step the slaves in :meth:`advance` (the C loop only;
+        :mod:`orchestrator.process_split`). :meth:`step` always steps them here.
     """
 
-    def __init__(self, slaves, decimations, exchange, base_step, start_time, step_loop=None):
+    def __init__(self, slaves, decimations, exchange, base_step, start_time, step_loop=None, processes=1):
         self.slaves = slaves
         self.decimations = decimations
         self.base_step = base_step
@@ -184,7 +187,10 @@ class FixedStepAlgorithm:
             step_loop = native_loop.NATIVE if native_loop.available() else native_loop.PYTHON
         self.step_loop = step_loop
         self._stop = ctypes.c_char(0)  # set by request_stop (e.g. from a signal handler)
-        self._native = native_loop.NativeTicks(slaves, decimations, exchange, self.outputs, self._stop) \
+        if processes != 1 and step_loop != native_loop.NATIVE:
+            raise ValueError(f"stepping in {processes} processes needs the C tick loop (orchestrator.tickloop), "
+                             f"not the {step_loop} loop")
+        self._native = native_loop.NativeTicks(slaves, decimations, exchange, self.outputs, self._stop, processes) \
             if step_loop == native_loop.NATIVE else None
 
     def time_at(self, tick):
@@ -202,6 +208,22 @@ class FixedStepAlgorithm:
         for source, source_index, input_index in feeds:
             inputs[input_index] = source[source_index]
         slave.set_inputs()
+
+    @property
+    def processes(self):
+        """The processes that step the slaves (more than one only once the first block has been stepped)."""
+        return self._native.processes if self._native is not None else 1
+
+    def instances_by_process(self):
+        """The slave names each stepping process steps, the master's process first."""
+        if self._native is None:
+            return [[s.name for s in self.slaves]]
+        return self._native.instances_by_process()
+
+    def close(self):
+        """End the other stepping processes, if any (:meth:`NativeTicks.close`)."""
+        if self._native is not None:
+            self._native.close()
 
     def request_stop(self):
         """Make :meth:`advance` return after the base step in progress (safe in a signal handler)."""

@@ -95,6 +95,11 @@ def _add_run_parser(sub):
     run.add_argument("--no-report", action="store_true", help="write the results file and run.json only")
     run.add_argument("--fmu-dir", default="fmus",
                      help="for an SSP folder or .ssd: where to find FMUs by file name (default: fmus)")
+    run.add_argument("--processes", default="1", metavar="N",
+                     help="step the instances in N processes, forked after initialisation and split by the time "
+                          "each takes in the first second (default 1; same results; for a long run on a machine "
+                          "with N free cores, not inside a campaign). Only for FMUs that start no threads and hold "
+                          "no files or sockets, e.g. pythonfmu's (docs/MASTER.md)")
 
 
 def _add_sweep_parser(sub):
@@ -158,13 +163,17 @@ def cmd_run(args):
 
     overrides = overrides_from(args.param)
     start, stop, interval = number_options(args, ("--start-time", "--stop-time", "--output-interval"))
+    processes, = number_options(args, ("--processes",), "whole")
+    if processes < 1:
+        raise InputError([Problem("--processes", str(processes), "must be 1 or more", "give e.g. --processes 2")])
     with loaded_system(args.system, args.fmu_dir) as system:
         out = Path(args.out) if args.out else Path("reports") / safe_name(system.name)
         outcome, out = run_system(system, out, overrides, stop_time=stop,
                                   progress=progress_wanted(args), report=not args.no_report,
                                   overwrite=args.overwrite, option="--out" if args.out else "results folder",
                                   start_time=start, results_format=args.results_format,
-                                  output_interval=interval, output_variables=args.output_variables)
+                                  output_interval=interval, output_variables=args.output_variables,
+                                  processes=processes)
     results = RESULT_FILES[args.results_format]
     if outcome.status == "completed" and not outcome.report_error:
         if not args.quiet:

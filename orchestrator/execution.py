@@ -119,12 +119,16 @@ class Execution:
     step_loop : {"native", "python"}, optional
         For :class:`~orchestrator.algorithm.FixedStepAlgorithm`: the C tick loop (the default where it
         is built, see :mod:`orchestrator.native_loop`) or the compiled Python step; same results.
+    processes : int, optional
+        For :class:`~orchestrator.algorithm.FixedStepAlgorithm` with the C loop: step the instances in
+        this many processes (:mod:`orchestrator.process_split`; same results). Default 1.
     """
 
-    def __init__(self, system, overrides=None, algorithm=FixedStepAlgorithm, step_loop=None):
+    def __init__(self, system, overrides=None, algorithm=FixedStepAlgorithm, step_loop=None, processes=1):
         self.system = system
         self.algorithm_class = algorithm
         self.step_loop = step_loop
+        self.processes = processes
         self.overrides = dict(overrides or {})
         self.observers = []
         self.manipulators = []
@@ -187,8 +191,17 @@ class Execution:
                               slave.input_names.index(input_name)))
             exchange.append(feeds)
         options = {} if self.step_loop is None else {"step_loop": self.step_loop}
-        self.algorithm = self.algorithm_class(self.slaves, decimations, exchange, system.base_step,
-                                              system.start_time, **options)
+        if self.processes != 1:
+            options["processes"] = self.processes
+        try:
+            self.algorithm = self.algorithm_class(self.slaves, decimations, exchange, system.base_step,
+                                                  system.start_time, **options)
+        except ValueError as error:  # several processes without the C loop
+            self.close()
+            if self.processes == 1:
+                raise
+            raise InputError([Problem(_system_file(system), f"processes = {self.processes}", str(error),
+                                      "run it in one process")]) from None
         self.decimations = dict(zip((c.name for c in system.components), decimations))
 
     def _check_parameters(self, descriptions):
@@ -305,6 +318,9 @@ class Execution:
             began = wallclock.perf_counter()
             if self._blockwise():
                 t = self._step_blocks(n_steps, progress, progress_every)
+            elif self.processes != 1:
+                raise RunError(f"stepping in {self.processes} processes needs whole blocks of steps: "
+                               "run without manipulators and with observers that take rows, or in one process")
             else:
                 t = self._step_each(n_steps, progress, progress_every)
             outcome = RunOutcome("completed", t, n_steps, wallclock.perf_counter() - began)
@@ -381,7 +397,10 @@ class Execution:
         return t
 
     def close(self):
-        """Terminate and free every instance."""
+        """End any other stepping processes, then terminate and free every instance."""
+        close = getattr(getattr(self, "algorithm", None), "close", None)
+        if close is not None:
+            close()
         for slave in self.slaves:
             slave.close()
 

@@ -22,6 +22,7 @@ import ctypes
 import os
 from array import array
 
+from . import process_split
 from .errors import RunError
 
 try:
@@ -34,6 +35,9 @@ LOOP_VARIABLE = "ORCHESTRATOR_STEP_LOOP"
 
 #: What ``run.json`` calls each loop.
 NATIVE, PYTHON = "native", "python"
+
+#: The failed call ``StepLoop.run`` reports when another stepping process ended.
+CALL_PARTNER = 5
 
 
 def available():
@@ -63,9 +67,12 @@ class NativeTicks:
         All slaves' outputs side by side.
     stop : ctypes.c_char
         A flag: once set (non-zero), :meth:`run` returns after the tick in progress.
+    processes : int
+        How many processes step the instances (:mod:`orchestrator.process_split`): with more than
+        one, the first block runs here alone, timed, and the others are split after it.
     """
 
-    def __init__(self, slaves, decimations, exchange, outputs, stop):
+    def __init__(self, slaves, decimations, exchange, outputs, stop, processes=1):
         starts = [0]
         for slave in slaves:
             starts.append(starts[-1] + slave._n_outputs)
@@ -82,6 +89,9 @@ class NativeTicks:
         keep = (slaves, outputs, stop, [(s.fmu, s._input_refs, s.input_values, s._output_refs, s.output_values)
                                   for s in slaves])
         self._loop = tickloop.StepLoop(specs, _pointer(outputs), starts[-1], ctypes.addressof(stop), keep)
+        self._n_outputs = starts[-1]
+        self.processes = max(1, min(int(processes), len(slaves)))
+        self.split = None  # the ProcessSplit, once the first block has been timed
 
     def run(self, first_tick, ticks, time_at, rows):
         """Advance ``ticks`` base ticks from ``first_tick``; return ``(ticks done, RunError or None)``.
@@ -92,9 +102,26 @@ class NativeTicks:
         when the stop flag is set.
         """
         times = array("d", map(time_at, range(first_tick, first_tick + ticks + self.max_decimation + 1)))
-        done, failed, call, status = self._loop.run(first_tick, ticks, times, rows)
+        errors = {}
+        if self.split is not None:
+            (done, failed, call, status), errors = self.split.run(first_tick, ticks, times, rows)
+        elif self.processes > 1:
+            self._loop.timing(True)
+            done, failed, call, status = self._loop.run(first_tick, ticks, times, rows)
+            costs = self._loop.timing(False)
+            if failed < 0 and call != CALL_PARTNER:
+                self._split(process_split.balance(costs, self.processes), first_tick + done, time_at)
+        else:
+            done, failed, call, status = self._loop.run(first_tick, ticks, times, rows)
+        if -1 in errors:  # an exception raised inside an FMU's Python code in another process
+            return done, RunError(errors[-1][0])
+        if call == CALL_PARTNER:
+            return done, process_split.partner_error(self.split.processes, status)
         if failed < 0:
             return done, None
+        if failed in errors:
+            message, instance, variable = errors[failed]
+            return done, RunError(message, instance=instance, variable=variable)
         slave = self.slaves[failed]
         try:
             if call == 4:
@@ -104,6 +131,24 @@ class NativeTicks:
         except RunError as error:
             return done, error
         raise AssertionError(f"the C loop stopped at {slave.name} without a failure to report")  # pragma: no cover
+
+    def _split(self, owners, next_tick, time_at):
+        """Fork the other processes and give each its instances (all instances on one process: no split)."""
+        if max(owners) == 0:
+            self.processes = 1
+            return
+        self.split = process_split.ProcessSplit(self._loop, self.slaves, owners, next_tick, self._n_outputs,
+                                                time_at, self.max_decimation)
+        self.processes = self.split.processes
+
+    def instances_by_process(self):
+        """The instance names each process stepped, the master's first (one list without a split)."""
+        return self.split.instances() if self.split is not None else [[s.name for s in self.slaves]]
+
+    def close(self):
+        """End the other processes, if any (each terminates and frees the instances it stepped)."""
+        if self.split is not None:
+            self.split.close()
 
     @property
     def ticks_done(self):

@@ -20,9 +20,14 @@ def source_commit():
     return done.stdout.strip() or None if done.returncode == 0 else None
 
 
-def master_info(step_loop):
-    """``run.json``'s ``master``: the package version, its source commit and which tick loop ran."""
-    return {"version": __version__, "commit": source_commit(), "step_loop": step_loop}
+def master_info(step_loop, instances_by_process=None):
+    """``run.json``'s ``master``: the package version, its source commit, which tick loop ran and, when
+    given, the instances each stepping process stepped (``processes`` is their number)."""
+    info = {"version": __version__, "commit": source_commit(), "step_loop": step_loop}
+    if instances_by_process is not None:
+        info["processes"] = len(instances_by_process)
+        info["instances_by_process"] = instances_by_process
+    return info
 
 
 def now_utc():

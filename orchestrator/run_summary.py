@@ -154,8 +154,13 @@ def _master(info):
     master = info.get("master")
     if not isinstance(master, dict):
         return "not recorded in run.json"
-    return (f"{value_text(master.get('version'))}, {value_text(master.get('commit'))}, "
+    text = (f"{value_text(master.get('version'))}, {value_text(master.get('commit'))}, "
             f"{value_text(master.get('step_loop'))}")
+    split = master.get("instances_by_process")
+    if isinstance(split, list) and len(split) > 1:
+        text += f", {len(split)} stepping processes (" + "; ".join(
+            ", ".join(value_text(name) for name in names) for names in split if isinstance(names, list)) + ")"
+    return text
 
 
 def _href(target, report_dir):

@@ -29,6 +29,7 @@ import platform
 import signal
 from pathlib import Path
 
+from .algorithm import FixedStepAlgorithm
 from .application import GENERIC, application_for, application_named
 from .errors import InputError, MasterError, Problem
 from .execution import Execution, RunOutcome
@@ -115,9 +116,15 @@ def run_info(execution, outcome, stop_time, application=GENERIC, recording=None)
         "columns": columns,
         "python": platform.python_version(),
         "fmpy": fmpy.__version__,
-        "master": master_info(getattr(execution.algorithm, "step_loop", "python")),
+        "master": master_info(getattr(execution.algorithm, "step_loop", "python"), _instances_by_process(execution)),
         "started_at": execution.started_at,
     }
+
+
+def _instances_by_process(execution):
+    """The instance names each stepping process stepped, the master's first (one list in one process)."""
+    split = getattr(execution.algorithm, "instances_by_process", None)
+    return split() if split is not None else [[s.name for s in execution.slaves]]
 
 
 class _StopOnSignals:
@@ -167,7 +174,7 @@ RUN_FILES = (*RESULT_FILES.values(), "run.json", "metrics.json", "report.html")
 
 def run_system(system, out_dir, overrides=None, stop_time=None, progress=None, report=True, algorithm=None,
                overwrite=True, option="--out", start_time=None, results_format="csv", output_interval=None,
-               output_variables=None):
+               output_variables=None, processes=1):
     """Run ``system`` and write its results folder.
 
     Parameters
@@ -202,6 +209,8 @@ def run_system(system, out_dir, overrides=None, stop_time=None, progress=None, r
         base step (default: every base step).
     output_variables : list of str, optional
         Record only these ``instance.variable`` columns (and ``time``).
+    processes : int
+        Step the instances in this many processes (:mod:`orchestrator.process_split`; same results).
 
     Returns
     -------
@@ -224,7 +233,7 @@ def run_system(system, out_dir, overrides=None, stop_time=None, progress=None, r
         raise InputError(problems)
     folder = ResultsFolder(out_dir, RUN_FILES, option, overwrite)
     folder.check()
-    execution = Execution(system, overrides) if algorithm is None else Execution(system, overrides, algorithm)
+    execution = Execution(system, overrides, algorithm or FixedStepAlgorithm, processes=processes)
     try:
         recording = Recording(results_format, every, output_interval, selected_columns(output_variables, execution))
     except BaseException:

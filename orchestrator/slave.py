@@ -85,6 +85,8 @@ class FmuSlave:
         self._do_step = dll.fmi2DoStep
         self.alive = True
         self.worst_status = 0
+        #: Set when another process steps this instance (:mod:`orchestrator.process_split`): this copy is stale.
+        self.stepped_elsewhere = False
 
     def _check_names(self, inputs, outputs):
         problems = []
@@ -184,7 +186,9 @@ class FmuSlave:
         self.alive = False
         if self.worst_status >= 4:
             return
-        if self.worst_status < 3:
+        # A copy another process stepped (and terminates there) is only freed: terminating it here would
+        # let an FMU act on a state that is not the run's.
+        if self.worst_status < 3 and not self.stepped_elsewhere:
             try:
                 self.fmu.terminate()
             except Exception:  # a failed FMU may refuse to terminate; it must still be freed

@@ -9,6 +9,15 @@
  * through the pointers the shared libraries export (the FMI C interface, nothing bypassed) and holds
  * the GIL throughout, as ctypes.PyDLL calls do: pythonfmu FMUs run Python code inside every call.
  *
+ * Shared stepping (StepLoop.share, orchestrator/process_split.py): the slaves are split among
+ * processes forked after initialisation, each stepping its own with this same loop. After its gets
+ * at tick k a process copies its slaves' outputs into a shared buffer (one per parity of k) and
+ * publishes k + 1; once every process has published it, each copies the others' outputs in and goes
+ * on. All inputs of tick k come from the outputs of tick k - 1, as in one process, so every FMU gets
+ * the same calls with the same doubles. A failure is published with the tick: every process stops
+ * at that tick, and all report the failure the single-process loop would (the first by phase and
+ * slave order). Process 0 (the master's) publishes the stop flag, so all stop after the same tick.
+ *
  * format_rows turns a block of doubles into CSV lines with the text Python's repr() gives each float,
  * so results.csv stays byte-identical: shortest_double.h's Schubfach where the compiler has 128-bit
  * integers, else PyOS_double_to_string with 'r' as float.__repr__ does (format_rows_reference always).
@@ -16,8 +25,13 @@
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <math.h>
+#include <sched.h>
 #include <stdint.h>
 #include <string.h>
+#include <sys/types.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
 
 #include "shortest_double.h"
 
@@ -25,7 +39,32 @@ typedef int (*set_real_fn)(void *, const unsigned int *, size_t, const double *)
 typedef int (*do_step_fn)(void *, double, double, int);
 typedef int (*get_real_fn)(void *, const unsigned int *, size_t, double *);
 
-enum { CALL_NONE = 0, CALL_SET = 1, CALL_STEP = 2, CALL_GET = 3, CALL_NONFINITE = 4 };
+enum { CALL_NONE = 0, CALL_SET = 1, CALL_STEP = 2, CALL_GET = 3, CALL_NONFINITE = 4, CALL_PARTNER = 5 };
+
+/* -- shared stepping ---------------------------------------------------------------------------- */
+#define MAX_PROCESSES 16
+/* Busy-wait this long for a partner, then yield the processor between looks: a process waiting on the
+ * same core as the one it waits for must not hold the core for long. */
+#define SPIN_NANOSECONDS 20000
+
+typedef struct {
+    long long tick; /* the tick the process failed at, or -1 */
+    int phase;      /* 0: fmi2SetReal or fmi2DoStep, 1: fmi2GetReal or a non-finite output */
+    int slave, call, status;
+} Failure;
+
+typedef struct {
+    volatile long long value;
+    char pad[56]; /* one cache line per process: no false sharing between the counters */
+} Counter;
+
+typedef struct {
+    Counter published[MAX_PROCESSES]; /* per process: the ticks done, counted from tick 0 (k + 1 after tick k) */
+    volatile long long stop_after;    /* written by process 0: every process stops after this tick (-1: none) */
+    volatile int aborted;             /* set by process 0 when a process ended: the others stop waiting */
+    Failure failure[MAX_PROCESSES];
+    double outputs[];                 /* 2 x n_outputs: the packed outputs after even and after odd ticks */
+} Shared;
 
 typedef struct {
     set_real_fn set_real;
@@ -44,6 +83,9 @@ typedef struct {
     Py_ssize_t *feed_input;  /* index into this slave's inputs */
     double *last_set;        /* the inputs as last passed to fmi2SetReal */
     int has_set;             /* whether last_set holds anything yet */
+    Py_ssize_t output_start; /* index of its first output in the packed outputs */
+    int owner;               /* the process that steps it (0 unless shared) */
+    long long nanoseconds;   /* spent in its FMI calls while timing is on */
 } Slave;
 
 typedef struct {
@@ -56,6 +98,12 @@ typedef struct {
     Py_ssize_t ticks_done; /* of the last run() call, also when it raised */
     const volatile char *stop; /* set (by a signal handler) to end run() after the current tick */
     PyObject *keep_alive; /* the Python objects that own the memory and libraries pointed to */
+    int timing;           /* whether run() adds up each slave's time in its FMI calls */
+    Shared *shared;       /* NULL: this process steps every slave */
+    int me, n_processes;
+    pid_t partners[MAX_PROCESSES]; /* process 0: the others' ids, to notice one ending */
+    pid_t parent;                  /* another process: process 0's id */
+    int partner_status;            /* the wait status of a partner found ended */
 } StepLoop;
 
 static void *pointer_of(PyObject *object) {
@@ -172,6 +220,14 @@ static int StepLoop_init(StepLoop *self, PyObject *args, PyObject *kwargs) {
         return -1;
     }
     self->n_outputs = n_outputs;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        Slave *s = &self->slaves[i];
+        s->output_start = s->n_outputs ? s->output_values - self->outputs : 0;
+        if (s->n_outputs && (!self->outputs || s->output_start < 0 || s->output_start + s->n_outputs > n_outputs)) {
+            PyErr_SetString(PyExc_ValueError, "a slave's outputs must lie inside the packed outputs");
+            return -1;
+        }
+    }
     Py_INCREF(keep_alive);
     Py_XSETREF(self->keep_alive, keep_alive);
     return 0;
@@ -188,13 +244,104 @@ static int finite_values(const double *values, Py_ssize_t n) {
     return 1;
 }
 
+static long long now_ns(void) {
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (long long)ts.tv_sec * 1000000000LL + ts.tv_nsec;
+}
+
+static inline void cpu_relax(void) {
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#endif
+}
+
+/* Whether a partner process has ended. Process 0 reaps it, keeps its wait status and tells the others. */
+static int partner_ended(StepLoop *self) {
+    if (self->me != 0) return self->shared->aborted || getppid() != self->parent;
+    for (int q = 1; q < self->n_processes; q++) {
+        int status;
+        if (self->partners[q] > 0 && waitpid(self->partners[q], &status, WNOHANG) == self->partners[q]) {
+            self->partners[q] = -1;
+            self->partner_status = status;
+            __atomic_store_n(&self->shared->aborted, 1, __ATOMIC_RELEASE);
+            return 1;
+        }
+    }
+    return 0;
+}
+
+/* Publish this process's outputs and failure of tick k, wait for every other process to publish it,
+ * then take in their outputs. Returns 0 to go on; 1 when a process failed at tick k (*failure is then the
+ * one to report) or the stop flag ends the run after it (*stop set); -1 when a partner ended. */
+static int exchange_tick(StepLoop *self, long long k, Failure *failure, int *stop) {
+    Shared *sh = self->shared;
+    double *published = sh->outputs + (k & 1) * self->n_outputs;
+    for (Py_ssize_t i = 0; i < self->n_slaves; i++) {
+        Slave *s = &self->slaves[i];
+        if (s->owner == self->me && s->n_outputs)
+            memcpy(published + s->output_start, self->outputs + s->output_start, (size_t)s->n_outputs * sizeof(double));
+    }
+    sh->failure[self->me] = *failure;
+    if (self->me == 0 && *self->stop) sh->stop_after = k;
+    __atomic_store_n(&sh->published[self->me].value, k + 1, __ATOMIC_RELEASE);
+    long long spin_until = 0;
+    for (int q = 0; q < self->n_processes; q++) {
+        unsigned long looks = 0;
+        while (q != self->me && __atomic_load_n(&sh->published[q].value, __ATOMIC_ACQUIRE) < k + 1) {
+            if (++looks % 64) {
+                cpu_relax();
+                continue;
+            }
+            if (!spin_until) spin_until = now_ns() + SPIN_NANOSECONDS;
+            if (now_ns() < spin_until) continue;
+            sched_yield();
+            if (looks % (64 * 1024) == 0 && partner_ended(self)) return -1;
+        }
+    }
+    int any = 0;
+    for (int q = 0; q < self->n_processes; q++) {
+        const Failure *f = &sh->failure[q];
+        if (f->tick == k && (!any || f->phase < failure->phase || (f->phase == failure->phase && f->slave < failure->slave))) {
+            *failure = *f;
+            any = 1;
+        }
+    }
+    if (any) return 1;
+    for (Py_ssize_t i = 0; i < self->n_slaves; i++) {
+        Slave *s = &self->slaves[i];
+        if (s->owner != self->me && s->n_outputs)
+            memcpy(self->outputs + s->output_start, published + s->output_start, (size_t)s->n_outputs * sizeof(double));
+    }
+    *stop = sh->stop_after == k;
+    return *stop;
+}
+
+/* One FMI call of slave s, timed when timing is on. */
+#define TIMED(self, s, call)                                   \
+    ((self)->timing ? timed_call_begin(&(s)->nanoseconds) : 0, \
+     status = (call),                                          \
+     (self)->timing ? timed_call_end(&(s)->nanoseconds) : 0, status)
+
+static inline int timed_call_begin(long long *total) {
+    *total -= now_ns();
+    return 0;
+}
+
+static inline int timed_call_end(long long *total) {
+    *total += now_ns();
+    return 0;
+}
+
 /* run(first_tick, ticks, times, rows) -> (ticks done, failed slave, failed call, status).
  *
  * times[j] is the time of tick first_tick + j, for j = 0 .. ticks + max_decimation; after tick j,
  * row j of rows (a C-contiguous double buffer of at least ticks rows of 1 + n_outputs values, or
  * None) gets the time times[j + 1] and all outputs. On the first FMI status above fmi2Warning or
  * non-finite output the loop stops: "ticks done" counts the ticks completed before it. It also
- * stops after any tick at whose end the stop flag is set. */
+ * stops after any tick at whose end the stop flag is set. Shared, it steps only this process's
+ * slaves and exchanges outputs after every tick (exchange_tick); failed call CALL_PARTNER (failed
+ * slave -1, status the wait status, or -1 if unknown) says that another process ended. */
 static PyObject *StepLoop_run(StepLoop *self, PyObject *args) {
     long long first_tick;
     Py_ssize_t ticks;
@@ -223,61 +370,143 @@ static PyObject *StepLoop_run(StepLoop *self, PyObject *args) {
         row = rows.buf;
     }
     const double *time = times.buf;
-    Py_ssize_t done = 0, failed = -1;
-    int call = CALL_NONE, status = 0;
+    const int me = self->me;
+    Py_ssize_t done = 0;
+    int status = 0;
+    Failure failure = {-1, 0, -1, CALL_NONE, 0};
     for (; done < ticks; done++) {
         const long long k = first_tick + done;
         const double t = time[done];
         for (Py_ssize_t i = 0; i < self->n_slaves; i++) {
             Slave *s = &self->slaves[i];
-            if (k % s->decimation) continue;
+            if (k % s->decimation || s->owner != me) continue;
             for (Py_ssize_t j = 0; j < s->n_feeds; j++) s->input_values[s->feed_input[j]] = self->outputs[s->feed_source[j]];
             if (s->n_inputs && !(s->has_set && same_bits(s->input_values, s->last_set, s->n_inputs))) {
-                if ((status = s->set_real(s->component, s->input_refs, (size_t)s->n_inputs, s->input_values)) > 1) {
-                    failed = i, call = CALL_SET;
-                    goto stop;
+                if (TIMED(self, s, s->set_real(s->component, s->input_refs, (size_t)s->n_inputs, s->input_values)) > 1) {
+                    failure = (Failure){k, 0, (int)i, CALL_SET, status};
+                    goto tick_end;
                 }
                 memcpy(s->last_set, s->input_values, (size_t)s->n_inputs * sizeof(double));
                 s->has_set = 1;
             }
-            if ((status = s->do_step(s->component, t, time[done + s->decimation] - t, 1)) > 1) {
-                failed = i, call = CALL_STEP;
-                goto stop;
+            if (TIMED(self, s, s->do_step(s->component, t, time[done + s->decimation] - t, 1)) > 1) {
+                failure = (Failure){k, 0, (int)i, CALL_STEP, status};
+                goto tick_end;
             }
         }
         for (Py_ssize_t i = 0; i < self->n_slaves; i++) {
             Slave *s = &self->slaves[i];
-            if (k % s->decimation || !s->n_outputs) continue;
-            if ((status = s->get_real(s->component, s->output_refs, (size_t)s->n_outputs, s->output_values)) > 1) {
-                failed = i, call = CALL_GET;
-                goto stop;
+            if (k % s->decimation || !s->n_outputs || s->owner != me) continue;
+            if (TIMED(self, s, s->get_real(s->component, s->output_refs, (size_t)s->n_outputs, s->output_values)) > 1) {
+                failure = (Failure){k, 1, (int)i, CALL_GET, status};
+                goto tick_end;
             }
             if (!finite_values(s->output_values, s->n_outputs)) {
-                failed = i, call = CALL_NONFINITE, status = 0;
-                goto stop;
+                failure = (Failure){k, 1, (int)i, CALL_NONFINITE, 0};
+                goto tick_end;
             }
         }
+    tick_end:;
+        int stop = 0;
+        if (self->shared) {
+            const int outcome = exchange_tick(self, k, &failure, &stop);
+            if (outcome < 0) {
+                failure = (Failure){k, 0, -1, CALL_PARTNER, self->partner_status};
+                break;
+            }
+        } else {
+            stop = *self->stop != 0;
+        }
+        if (failure.tick == k) break;
         if (row) {
             row[0] = time[done + 1];
             if (self->n_outputs) memcpy(row + 1, self->outputs, (size_t)self->n_outputs * sizeof(double));
             row += width;
         }
-        if (*self->stop) {
+        if (stop) {
             done++;
             break;
         }
     }
-stop:
     self->ticks_done = done;
     PyBuffer_Release(&times);
     if (rows.buf) PyBuffer_Release(&rows);
     if (PyErr_Occurred()) return NULL; /* an FMU's Python code left an exception set */
-    return Py_BuildValue("(nnii)", done, failed, call, status);
+    return Py_BuildValue("(nnii)", done, failure.tick >= 0 ? (Py_ssize_t)failure.slave : (Py_ssize_t)-1,
+                         failure.call, failure.status);
+}
+
+/* share(address, size, me, n_processes, owners, partner_ids, parent_id): step only this process's slaves
+ * (owners[i] is the process of slave i) in lockstep with the others through the shared memory at address
+ * (of at least shared_size(n_outputs) bytes, prepared by init_shared). */
+static PyObject *StepLoop_share(StepLoop *self, PyObject *args) {
+    PyObject *address, *owners, *partner_ids;
+    Py_ssize_t size;
+    int me, n_processes;
+    long parent;
+    if (!PyArg_ParseTuple(args, "OniiOOl", &address, &size, &me, &n_processes, &owners, &partner_ids, &parent))
+        return NULL;
+    if (n_processes < 2 || n_processes > MAX_PROCESSES || me < 0 || me >= n_processes) {
+        PyErr_Format(PyExc_ValueError, "processes must be 2 to %d, and this one among them", MAX_PROCESSES);
+        return NULL;
+    }
+    if (size < (Py_ssize_t)(sizeof(Shared) + 2 * self->n_outputs * sizeof(double))) {
+        PyErr_SetString(PyExc_ValueError, "the shared memory is too small");
+        return NULL;
+    }
+    PyObject *owner_list = PySequence_Fast(owners, "owners must be a sequence");
+    if (!owner_list) return NULL;
+    PyObject *pid_list = PySequence_Fast(partner_ids, "partner ids must be a sequence");
+    if (!pid_list) {
+        Py_DECREF(owner_list);
+        return NULL;
+    }
+    int ok = PySequence_Fast_GET_SIZE(owner_list) == self->n_slaves && PySequence_Fast_GET_SIZE(pid_list) < MAX_PROCESSES;
+    for (Py_ssize_t i = 0; ok && i < self->n_slaves; i++) {
+        long owner = PyLong_AsLong(PySequence_Fast_GET_ITEM(owner_list, i));
+        ok = owner >= 0 && owner < n_processes;
+        self->slaves[i].owner = (int)owner;
+    }
+    memset(self->partners, 0, sizeof(self->partners));
+    for (Py_ssize_t q = 0; ok && q < PySequence_Fast_GET_SIZE(pid_list); q++)
+        self->partners[q + 1] = (pid_t)PyLong_AsLong(PySequence_Fast_GET_ITEM(pid_list, q));
+    Py_DECREF(owner_list);
+    Py_DECREF(pid_list);
+    if (PyErr_Occurred()) return NULL;
+    if (!ok) {
+        PyErr_SetString(PyExc_ValueError, "one owner per slave, each a process index, and fewer partners than processes");
+        return NULL;
+    }
+    self->shared = pointer_of(address);
+    if (PyErr_Occurred()) return NULL;
+    self->me = me;
+    self->n_processes = n_processes;
+    self->parent = (pid_t)parent;
+    self->partner_status = -1;
+    Py_RETURN_NONE;
+}
+
+/* timing(on) -> the seconds each slave spent in its FMI calls since timing was last switched on. */
+static PyObject *StepLoop_timing(StepLoop *self, PyObject *args) {
+    int on;
+    if (!PyArg_ParseTuple(args, "p", &on)) return NULL;
+    PyObject *seconds = PyList_New(self->n_slaves);
+    if (!seconds) return NULL;
+    for (Py_ssize_t i = 0; i < self->n_slaves; i++) {
+        PyList_SET_ITEM(seconds, i, PyFloat_FromDouble(self->slaves[i].nanoseconds * 1e-9));
+        if (on) self->slaves[i].nanoseconds = 0;
+    }
+    self->timing = on;
+    return seconds;
 }
 
 static PyMethodDef StepLoop_methods[] = {
     {"run", (PyCFunction)StepLoop_run, METH_VARARGS,
      "run(first_tick, ticks, times, rows) -> (ticks done, failed slave or -1, failed call, status)"},
+    {"share", (PyCFunction)StepLoop_share, METH_VARARGS,
+     "share(address, size, me, n_processes, owners, partner_ids, parent_id): step only this process's slaves"},
+    {"timing", (PyCFunction)StepLoop_timing, METH_VARARGS,
+     "timing(on) -> seconds each slave spent in its FMI calls since timing was last switched on"},
     {NULL, NULL, 0, NULL}};
 
 #include <structmember.h>
@@ -399,7 +628,39 @@ static PyObject *shortest_double_tables(PyObject *module, PyObject *unused) {
 #endif
 }
 
+/* shared_size(n_outputs) -> bytes of shared memory that StepLoop.share needs. */
+static PyObject *shared_size(PyObject *module, PyObject *arg) {
+    Py_ssize_t n_outputs = PyLong_AsSsize_t(arg);
+    if (n_outputs < 0) {
+        if (!PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "n_outputs must be >= 0");
+        return NULL;
+    }
+    return PyLong_FromSsize_t((Py_ssize_t)(sizeof(Shared) + 2 * (size_t)n_outputs * sizeof(double)));
+}
+
+/* init_shared(address, first_tick): memory for StepLoop.share, every process at first_tick, no failure, no stop. */
+static PyObject *init_shared(PyObject *module, PyObject *args) {
+    PyObject *address;
+    long long first_tick;
+    if (!PyArg_ParseTuple(args, "OL", &address, &first_tick)) return NULL;
+    Shared *sh = pointer_of(address);
+    if (!sh) {
+        if (!PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "no shared memory");
+        return NULL;
+    }
+    for (int q = 0; q < MAX_PROCESSES; q++) {
+        sh->published[q].value = first_tick;
+        sh->failure[q] = (Failure){-1, 0, -1, CALL_NONE, 0};
+    }
+    sh->stop_after = -1;
+    sh->aborted = 0;
+    Py_RETURN_NONE;
+}
+
 static PyMethodDef module_methods[] = {
+    {"shared_size", shared_size, METH_O, "shared_size(n_outputs) -> bytes of shared memory StepLoop.share needs"},
+    {"init_shared", init_shared, METH_VARARGS,
+     "init_shared(address, first_tick): prepare shared memory for StepLoop.share (before forking)"},
     {"format_rows", format_rows, METH_VARARGS,
      "format_rows(block, n_rows, width) -> bytes: CSV lines of a C-contiguous block of doubles, values as repr()"},
     {"format_rows_reference", format_rows_reference, METH_VARARGS,
