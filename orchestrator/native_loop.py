@@ -109,7 +109,7 @@ class NativeTicks:
             self._loop.timing(True)
             done, failed, call, status = self._loop.run(first_tick, ticks, times, rows)
             costs = self._loop.timing(False)
-            if failed < 0 and call != CALL_PARTNER:
+            if done == ticks and failed < 0:  # not after a failure or a stop: the run ends there
                 self._split(process_split.balance(costs, self.processes), first_tick + done, time_at)
         else:
             done, failed, call, status = self._loop.run(first_tick, ticks, times, rows)

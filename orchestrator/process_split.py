@@ -230,7 +230,9 @@ class ProcessSplit:
         try:
             signal.signal(signal.SIGINT, signal.SIG_IGN)  # the master stops every process after the same tick
             signal.signal(signal.SIGTERM, signal.SIG_IGN)
-            ctypes.CDLL(None).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)  # end with the master, whatever happens
+            prctl = getattr(ctypes.CDLL(None), "prctl", None)  # Linux: end with the master, whatever happens
+            if prctl is not None:
+                prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
             if os.getppid() != master:
                 os._exit(1)
             self.loop.share(self._address, self._size, me, self.processes, self.owners, [], master)
@@ -247,6 +249,7 @@ class ProcessSplit:
                     slave.close()
         except BaseException:  # noqa: BLE001 - reported on stderr; the master notices this process ending
             traceback.print_exc()
+            sys.stderr.flush()
             code = 1
         finally:
             os._exit(code)

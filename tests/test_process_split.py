@@ -30,12 +30,26 @@ ROOT = Path(__file__).resolve().parents[1]
 pytestmark = pytest.mark.skipif(not native_loop.available(), reason="the C tick loop is not built (make setup)")
 
 
-def child_processes():
-    """Ids of this process's children that are still running (zombies are not counted)."""
+def forked_children(pid=None):
+    """Ids of the running children of process ``pid`` (default: this one) that are forks of it.
+
+    A fork runs the same command line; children started otherwise (the master's FMU probes, an
+    earlier test's servers) and zombies are not counted.
+    """
+    pid = os.getpid() if pid is None else pid
+    command = Path(f"/proc/{pid}/cmdline").read_bytes()
     found = set()
-    for task in Path(f"/proc/{os.getpid()}/task").iterdir():
+    for task in Path(f"/proc/{pid}/task").iterdir():
         found |= {int(p) for p in (task / "children").read_text().split()}
-    return {pid for pid in found if Path(f"/proc/{pid}/stat").read_text().split(") ")[-1][:1] != "Z"}
+    running = set()
+    for child in found:
+        try:
+            if (Path(f"/proc/{child}/cmdline").read_bytes() == command
+                    and Path(f"/proc/{child}/stat").read_text().split(") ")[-1][:1] != "Z"):
+                running.add(child)
+        except OSError:  # it ended meanwhile
+            pass
+    return running
 
 
 # -- the split -------------------------------------------------------------------------------
@@ -75,7 +89,7 @@ def test_every_split_gives_the_bytes_of_one_process(ledges_pid, tmp_path, monkey
     names = [c.name for c in ledges_pid.components]
     assert instances == [[n for n, o in zip(names, owners) if o == p] for p in range(max(owners) + 1)]
     assert split == one
-    assert child_processes() == set()  # every other process has ended
+    assert forked_children() == set()  # every other process has ended
 
 
 @pytest.mark.parametrize("processes", [2, 3])
@@ -115,7 +129,7 @@ def test_a_failure_in_any_process_ends_the_run_as_in_one(test_fmus, tmp_path, mo
         (expected.error, expected.instance, expected.variable, expected.steps)
     assert outcome.steps == 300  # t = 1.5 s, after the first block of 200 steps that ran in one process
     assert split == one
-    assert child_processes() == set()
+    assert forked_children() == set()
 
 
 def test_a_python_failure_inside_another_process_keeps_the_models_message(test_fmus, tmp_path, monkeypatch):
@@ -152,8 +166,7 @@ def test_a_process_that_dies_fails_the_run_and_keeps_the_rows(test_fmus, tmp_pat
         children = set()
         while not children and time.monotonic() < deadline:
             time.sleep(0.2)
-            children = {int(p) for task in Path(f"/proc/{master.pid}/task").iterdir()
-                        for p in (task / "children").read_text().split()}
+            children = forked_children(master.pid)
         assert len(children) == 1, "the run never split"
         time.sleep(1.0)  # the other process is now hanging in faulty's fmi2DoStep at t = 1.5 s
         os.kill(children.pop(), signal.SIGKILL)
