@@ -10,8 +10,9 @@ Measures, side by side, each the best of ``--repeat`` runs after a warm-up
 (the variants of a section take turns, so a busy machine hurts them alike):
 
 1. the ledges scenario (``ssp/ledges.ssp``, LQR, 5 m/s, ``--stop-time 21``)
-   through our master with CSV recording, in-memory recording and none:
-   wall time, real-time factor;
+   through our master with CSV recording, in-memory recording and none, and
+   with CSV recording stepped by two processes (``run --processes 2``,
+   checked bit-identical to one): wall time, real-time factor;
 2. the same model cores stepped directly in one loop without FMI
    (:mod:`direct_loop`, bit-identical results): from the pure-Python sources,
    and in a process of its own with the cores compiled as in the FMUs
@@ -136,16 +137,22 @@ def take_turns(variants, repeat):
     return results
 
 
-def _our_master(system, observer, out_dir=None, step_loop=None):
-    """A function timing one run of ``system`` through our master: seconds from the first step to the end."""
+def _our_master(system, observer, out_dir=None, step_loop=None, processes=1):
+    """A function timing one run of ``system`` through our master: seconds from the first step to the end.
+
+    With ``processes`` > 1 the instances are stepped by that many processes (``run --processes``); the
+    CSV then goes to ``results_<processes>_processes.csv``, and the time includes forking them.
+    """
     from orchestrator.execution import Execution
     from orchestrator.observers import CsvObserver, MemoryObserver
 
+    csv_name = "results.csv" if processes == 1 else f"results_{processes}_processes.csv"
+
     def run():
-        execution = Execution(system, step_loop=step_loop)
+        execution = Execution(system, step_loop=step_loop, processes=processes)
         last = None
         if observer == "csv":
-            execution.add_observer(CsvObserver(Path(out_dir) / "results.csv"))
+            execution.add_observer(CsvObserver(Path(out_dir) / csv_name))
         elif observer == "memory":
             memory = MemoryObserver()
             execution.add_observer(memory)
@@ -257,6 +264,7 @@ def bench_ledges(work_dir, repeat):
         ("fmi_floor", lambda: ledges_floor(system)[0]),
         ("master_memory", _our_master(system, "memory")),
         ("master_python_loop_csv", _our_master(system, "csv", work_dir, step_loop="python")),
+        ("master_csv_2_processes", _our_master(system, "csv", work_dir, processes=2)),
     ]
     try:
         direct = DirectLedges(system)
@@ -266,6 +274,8 @@ def bench_ledges(work_dir, repeat):
     except Exception as error:  # noqa: BLE001 - e.g. a controller core whose interface is changing
         mismatches, direct_error = ["(no direct loop)"], f"{type(error).__name__}: {error}"
     results = take_turns(variants, repeat)
+    results["two_processes_bit_identical"] = ((Path(work_dir) / "results_2_processes.csv").read_bytes()
+                                              == (Path(work_dir) / "results.csv").read_bytes())
     results["direct_loop_error"] = direct_error
     # The direct loop with the compiled cores runs in a child process (its seavis_core would clash with the
     # FMUs' copies in this one), so it cannot take turns with the variants above: it runs right after them,
@@ -449,6 +459,11 @@ def targets(results):
         rtf = (LEDGES_STOP - 0.0) / led["master_csv"]["median"]
         out.append({"target": "ledges stepping (CSV recording, median) >= 100x real time", "value": round(rtf, 1),
                     "unit": "x", "met": rtf >= TARGET_REAL_TIME_NOW})
+        if "master_csv_2_processes" in led:
+            rtf = (LEDGES_STOP - 0.0) / led["master_csv_2_processes"]["median"]
+            out.append({"target": "ledges stepping (CSV recording, median), run --processes 2 >= 100x real time",
+                        "value": round(rtf, 1), "unit": "x",
+                        "met": rtf >= TARGET_REAL_TIME_NOW and led["two_processes_bit_identical"]})
     whole = results.get("whole_run")
     if whole:
         seconds = whole["with_report"]["median"]
@@ -493,6 +508,7 @@ def report(results):
                            ("master_memory", "our master, in-memory recording"),
                            ("master_none", "our master, no recording"),
                            ("master_python_loop_csv", "our master, Python tick loop, CSV recording"),
+                           ("master_csv_2_processes", "our master, CSV recording, 2 stepping processes"),
                            ("fmi_floor", "FMI floor: the same FMI calls and copies only"),
                            ("direct_loop", "direct loop: pure-Python seavis_core sources, no FMI"),
                            ("direct_loop_compiled", "direct loop: seavis_core cores compiled as in the FMUs, no FMI")):
@@ -502,6 +518,9 @@ def report(results):
                 continue
             lines.append(f"  {label:<64s}{e['best']:8.3f}{e['real_time_factor']:11.1f}{e['us_per_step']:11.1f}"
                          f"{e['best'] / direct:12.2f}{LEDGES_STOP / e['median']:14.1f}")
+        if "two_processes_bit_identical" in led:
+            lines.append("  results of 2 stepping processes and of one bit-identical: "
+                         + ("yes" if led["two_processes_bit_identical"] else "NO"))
         lines.append(f"  results of the master and the direct loop bit-identical: "
                      f"{'yes' if led['bit_identical_to_direct_loop'] else 'NO: ' + ', '.join(led['mismatching_columns'])}"
                      f"; run_system's run.json: real_time_factor {led['run_system']['real_time_factor']}")
