@@ -45,7 +45,7 @@ enum { CALL_NONE = 0, CALL_SET = 1, CALL_STEP = 2, CALL_GET = 3, CALL_NONFINITE 
 #define MAX_PROCESSES 16
 /* Busy-wait this long for a partner, then yield the processor between looks: a process waiting on the
  * same core as the one it waits for must not hold the core for long. */
-#define SPIN_NANOSECONDS 20000
+#define SPIN_NANOSECONDS 50000
 
 typedef struct {
     long long tick; /* the tick the process failed at, or -1 */
