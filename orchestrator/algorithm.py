@@ -211,7 +211,7 @@ class FixedStepAlgorithm:
 
     @property
     def processes(self):
-        """The processes that step the slaves (more than one only once the first block has been stepped)."""
+        """How many processes step the slaves: as asked until the first block, then as split (1: not split)."""
         return self._native.processes if self._native is not None else 1
 
     def instances_by_process(self):
@@ -248,7 +248,12 @@ class FixedStepAlgorithm:
         except BaseException as error:  # raised inside an FMU's Python code
             done, failure = self._native.ticks_done, error
         self.tick = first + done
+        if self._native.split is not None:  # this process now holds stale copies of the others' slaves
+            self.step = self._step_after_split
         return done, failure
+
+    def _step_after_split(self):
+        raise RuntimeError("the slaves are stepped by several processes now: advance() only, not step()")
 
     def _advance_each(self, ticks, rows):
         """:meth:`advance` with the compiled Python step, tick by tick."""

@@ -163,9 +163,12 @@ def cmd_run(args):
 
     overrides = overrides_from(args.param)
     start, stop, interval = number_options(args, ("--start-time", "--stop-time", "--output-interval"))
+    from .process_split import MAX_PROCESSES
+
     processes, = number_options(args, ("--processes",), "whole")
-    if processes < 1:
-        raise InputError([Problem("--processes", str(processes), "must be 1 or more", "give e.g. --processes 2")])
+    if not 1 <= processes <= MAX_PROCESSES:
+        raise InputError([Problem("--processes", str(processes), f"must be 1 to {MAX_PROCESSES}",
+                                  "give e.g. --processes 2")])
     with loaded_system(args.system, args.fmu_dir) as system:
         out = Path(args.out) if args.out else Path("reports") / safe_name(system.name)
         outcome, out = run_system(system, out, overrides, stop_time=stop,

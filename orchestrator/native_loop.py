@@ -90,7 +90,10 @@ class NativeTicks:
                                   for s in slaves])
         self._loop = tickloop.StepLoop(specs, _pointer(outputs), starts[-1], ctypes.addressof(stop), keep)
         self._n_outputs = starts[-1]
-        self.processes = max(1, min(int(processes), len(slaves)))
+        if not 1 <= processes <= process_split.MAX_PROCESSES:
+            raise ValueError(f"the instances can be stepped by 1 to {process_split.MAX_PROCESSES} processes, "
+                             f"not {processes}")
+        self.processes = min(int(processes), max(1, len(slaves)))
         self.split = None  # the ProcessSplit, once the first block has been timed
 
     def run(self, first_tick, ticks, time_at, rows):

@@ -39,6 +39,9 @@ from array import array
 
 from .errors import RunError
 
+#: The most processes that can step one system (``MAX_PROCESSES`` of ``orchestrator/tickloop.c``).
+MAX_PROCESSES = 16
+
 #: A block command: first tick and number of ticks (a negative count ends the process).
 _COMMAND = struct.Struct("<qq")
 _LENGTH = struct.Struct("<I")
@@ -145,27 +148,31 @@ class ProcessSplit:
         self._address = ctypes.addressof(ctypes.c_char.from_buffer(self._memory))
         tickloop.init_shared(self._address, first_tick)
         self._children = []  # (pid, command write end, result read end)
+        self.broken = None  # why no further block can be stepped, once a block has failed
         master = os.getpid()
         sys.stdout.flush()
         sys.stderr.flush()
-        for process in range(1, self.processes):
-            commands, results = os.pipe(), os.pipe()
-            pid = os.fork()
-            if pid == 0:
-                os.close(commands[1])
-                os.close(results[0])
-                for _, command_end, result_end in self._children:  # the earlier children's pipes are not ours
-                    os.close(command_end)
-                    os.close(result_end)
-                self._serve(process, master, commands[0], results[1])  # never returns
-            os.close(commands[0])
-            os.close(results[1])
-            self._children.append((pid, commands[1], results[0]))
+        # No signal handler may run between a fork and the child's own handlers (it would run the master's).
+        blocked = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
+        try:
+            for process in range(1, self.processes):
+                commands, results = os.pipe(), os.pipe()
+                pid = os.fork()
+                if pid == 0:
+                    self._child(process, master, commands, results, blocked)  # never returns
+                os.close(commands[0])
+                os.close(results[1])
+                self._children.append((pid, commands[1], results[0]))
+            loop.share(self._address, self._size, 0, self.processes, self.owners,
+                       [pid for pid, _, _ in self._children], master)
+        except BaseException:
+            self._kill()
+            raise
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
         for index, slave in enumerate(slaves):
             if self.owners[index] != 0:
                 slave.stepped_elsewhere = True
-        loop.share(self._address, self._size, 0, self.processes, self.owners,
-                   [pid for pid, _, _ in self._children], master)
 
     def instances(self):
         """The instance names each process steps, process 0 first."""
@@ -180,17 +187,33 @@ class ProcessSplit:
         (tuple, dict)
             ``(ticks done, failed slave, failed call, status)`` as ``StepLoop.run`` gives it
             (the same in every process), and ``{slave index: (message, instance, variable)}`` from
-            the processes whose own instance failed.
+            the processes whose own instance failed (slave index -1: an exception in one of them).
+
+        Raises
+        ------
+        RunError
+            If an earlier block ended the run (the processes no longer step together).
+        BaseException
+            What the master's loop raised (e.g. KeyboardInterrupt at a second Ctrl-C while it
+            waited): the other processes are then killed, their instances with them.
         """
-        for _, command_end, _ in self._children:
-            try:
-                os.write(command_end, _COMMAND.pack(first_tick, ticks))
-            except OSError:  # that process has ended: the loop notices it instead of waiting for it
-                pass
+        if self.broken is not None:
+            raise RunError(f"the stepping processes cannot go on: {self.broken}")
         try:
+            for _, command_end, _ in self._children:
+                try:
+                    os.write(command_end, _COMMAND.pack(first_tick, ticks))
+                except BrokenPipeError:  # that process has ended: the loop notices it instead of waiting
+                    pass
             outcome = self.loop.run(first_tick, ticks, times, rows)
-        finally:
-            errors = self._collect()
+        except BaseException as error:
+            self.broken = f"{type(error).__name__} in the master's process"
+            self._kill()
+            raise
+        errors = self._collect()
+        done, failed, call, _ = outcome
+        if failed >= 0 or call != 0 or errors:
+            self.broken = "a block ended with a failure"
         return outcome, errors
 
     def _collect(self):
@@ -202,57 +225,84 @@ class ProcessSplit:
         return errors
 
     def close(self):
-        """End the other processes (each terminates and frees its instances first) and wait for them."""
-        for pid, command_end, result_end in self._children:
-            try:
-                os.write(command_end, _COMMAND.pack(0, -1))
-            except OSError:  # it has ended already
-                pass
-            os.close(command_end)
-        deadline = time.monotonic() + _CLOSE_TIMEOUT
-        for pid, _, result_end in self._children:
-            try:
-                while os.waitpid(pid, os.WNOHANG) == (0, 0):
-                    if time.monotonic() > deadline:  # stuck in an FMU's terminate: it must not outlive the run
-                        os.kill(pid, signal.SIGKILL)
-                        os.waitpid(pid, 0)
-                        break
+        """End the other processes (each terminates and frees its instances first) and wait for them.
+
+        A process that has not ended after :data:`_CLOSE_TIMEOUT` seconds, or when
+        waiting is interrupted, is killed.
+        """
+        try:
+            for pid, command_end, result_end in self._children:
+                try:
+                    os.write(command_end, _COMMAND.pack(0, -1))
+                except OSError:  # it has ended already
+                    pass
+            deadline = time.monotonic() + _CLOSE_TIMEOUT
+            for pid, _, _ in self._children:
+                while not _reaped(pid) and time.monotonic() < deadline:
                     time.sleep(0.001)
-            except ChildProcessError:  # reaped by the C loop, which noticed it ending
-                pass
+        finally:
+            self._kill()
+
+    def _kill(self):
+        """Stop every other process at once (they stop waiting, then SIGKILL), reap them, close the pipes."""
+        from . import tickloop
+
+        tickloop.abort_shared(self._address)
+        for pid, command_end, result_end in self._children:
+            if not _reaped(pid):
+                try:
+                    os.kill(pid, signal.SIGKILL)
+                except ProcessLookupError:
+                    pass
+                _reaped(pid, block=True)
+            os.close(command_end)
             os.close(result_end)
         self._children = []
 
     # -- another process's side -------------------------------------------------
-    def _serve(self, me, master, command_end, result_end):
-        """Step this process's share of every block the master sends, until told to end; never returns."""
-        code = 0
+    def _child(self, me, master, commands, results, blocked):
+        """A forked process's whole life: serve blocks, then end (never returns into the master's code)."""
+        code = 1
         try:
             signal.signal(signal.SIGINT, signal.SIG_IGN)  # the master stops every process after the same tick
             signal.signal(signal.SIGTERM, signal.SIG_IGN)
-            prctl = getattr(ctypes.CDLL(None), "prctl", None)  # Linux: end with the master, whatever happens
-            if prctl is not None:
-                prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
-            if os.getppid() != master:
-                os._exit(1)
-            self.loop.share(self._address, self._size, me, self.processes, self.owners, [], master)
-            while True:
-                command = _read_exactly(command_end, _COMMAND.size)
-                if command is None:
-                    break
-                first_tick, ticks = _COMMAND.unpack(command)
-                if ticks < 0:
-                    break
-                _write_message(result_end, self._step_block(me, first_tick, ticks))
-            for slave, owner in zip(self.slaves, self.owners):
-                if owner == me:
-                    slave.close()
+            signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
+            os.close(commands[1])
+            os.close(results[0])
+            for _, command_end, result_end in self._children:  # the earlier children's pipes are not ours
+                os.close(command_end)
+                os.close(result_end)
+            code = self._serve(me, master, commands[0], results[1])
         except BaseException:  # noqa: BLE001 - reported on stderr; the master notices this process ending
             traceback.print_exc()
-            sys.stderr.flush()
-            code = 1
         finally:
+            for stream in (sys.stdout, sys.stderr):
+                try:
+                    stream.flush()
+                except Exception:  # noqa: BLE001 - nothing more can be reported
+                    pass
             os._exit(code)
+
+    def _serve(self, me, master, command_end, result_end):
+        """Step this process's share of every block the master sends until told to end; return the exit code."""
+        prctl = getattr(ctypes.CDLL(None), "prctl", None)  # Linux: end with the master, whatever happens
+        if prctl is not None:
+            prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+        if os.getppid() != master:
+            return 1
+        self.loop.share(self._address, self._size, me, self.processes, self.owners, [], master)
+        while True:
+            command = _read_exactly(command_end, _COMMAND.size)
+            if command is None:
+                return 1
+            first_tick, ticks = _COMMAND.unpack(command)
+            if ticks < 0:
+                break
+            _write_message(result_end, self._step_block(me, first_tick, ticks))
+        for slave, owner in zip(self.slaves, self.owners):
+            if owner == me:
+                slave.close()
+        return 0
 
     def _step_block(self, me, first_tick, ticks):
         """``(ticks done, error)``: error ``(slave index, message, instance, variable)`` if an own instance failed."""
@@ -272,6 +322,14 @@ class ProcessSplit:
         except RunError as error:
             return done, (failed, str(error), error.instance, getattr(error, "variable", None))
         return done, (failed, f"{slave.name}: failed", slave.name, None)
+
+
+def _reaped(pid, block=False):
+    """Whether child ``pid`` has ended (and is reaped now); also True if it cannot be waited for."""
+    try:
+        return os.waitpid(pid, 0 if block else os.WNOHANG) != (0, 0)
+    except ChildProcessError:  # reaped already (the C loop does when it notices a process ending)
+        return True
 
 
 def partner_error(processes, status):

@@ -25,6 +25,7 @@
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <math.h>
+#include <errno.h>
 #include <sched.h>
 #include <stdint.h>
 #include <string.h>
@@ -256,14 +257,16 @@ static inline void cpu_relax(void) {
 #endif
 }
 
-/* Whether a partner process has ended. Process 0 reaps it, keeps its wait status and tells the others. */
+/* Whether a partner process has ended, or the run was aborted. Process 0 reaps an ended partner, keeps
+ * its wait status and tells the others (a partner it cannot wait for any more counts as ended). */
 static int partner_ended(StepLoop *self) {
-    if (self->me != 0) return self->shared->aborted || getppid() != self->parent;
+    if (__atomic_load_n(&self->shared->aborted, __ATOMIC_ACQUIRE)) return 1;
+    if (self->me != 0) return getppid() != self->parent;
     for (int q = 1; q < self->n_processes; q++) {
-        int status;
-        if (self->partners[q] > 0 && waitpid(self->partners[q], &status, WNOHANG) == self->partners[q]) {
-            self->partners[q] = -1;
-            self->partner_status = status;
+        int status = -1;
+        const pid_t reaped = waitpid(self->partners[q], &status, WNOHANG);
+        if (reaped == self->partners[q] || (reaped < 0 && errno == ECHILD)) {
+            self->partner_status = reaped < 0 ? -1 : status;
             __atomic_store_n(&self->shared->aborted, 1, __ATOMIC_RELEASE);
             return 1;
         }
@@ -273,7 +276,8 @@ static int partner_ended(StepLoop *self) {
 
 /* Publish this process's outputs and failure of tick k, wait for every other process to publish it,
  * then take in their outputs. Returns 0 to go on; 1 when a process failed at tick k (*failure is then the
- * one to report) or the stop flag ends the run after it (*stop set); -1 when a partner ended. */
+ * one to report) or the stop flag ends the run after it (*stop set); -1 when a partner ended; -2 when a
+ * signal handler raised while process 0 waited (the others are told to stop; the exception is set). */
 static int exchange_tick(StepLoop *self, long long k, Failure *failure, int *stop) {
     Shared *sh = self->shared;
     double *published = sh->outputs + (k & 1) * self->n_outputs;
@@ -296,7 +300,14 @@ static int exchange_tick(StepLoop *self, long long k, Failure *failure, int *sto
             if (!spin_until) spin_until = now_ns() + SPIN_NANOSECONDS;
             if (now_ns() < spin_until) continue;
             sched_yield();
-            if (looks % (64 * 1024) == 0 && partner_ended(self)) return -1;
+            if (looks % (64 * 1024)) continue;
+            /* Process 0 runs the master's signal handlers here: Ctrl-C sets the stop flag, and a second one
+             * raises KeyboardInterrupt, which must end a wait for a partner stuck in an FMU. */
+            if (self->me == 0 && PyErr_CheckSignals() < 0) {
+                __atomic_store_n(&sh->aborted, 1, __ATOMIC_RELEASE);
+                return -2;
+            }
+            if (partner_ended(self)) return -1;
         }
     }
     int any = 0;
@@ -410,6 +421,7 @@ static PyObject *StepLoop_run(StepLoop *self, PyObject *args) {
         int stop = 0;
         if (self->shared) {
             const int outcome = exchange_tick(self, k, &failure, &stop);
+            if (outcome == -2) break; /* the signal handler's exception is returned below */
             if (outcome < 0) {
                 failure = (Failure){k, 0, -1, CALL_PARTNER, self->partner_status};
                 break;
@@ -461,7 +473,8 @@ static PyObject *StepLoop_share(StepLoop *self, PyObject *args) {
         Py_DECREF(owner_list);
         return NULL;
     }
-    int ok = PySequence_Fast_GET_SIZE(owner_list) == self->n_slaves && PySequence_Fast_GET_SIZE(pid_list) < MAX_PROCESSES;
+    int ok = PySequence_Fast_GET_SIZE(owner_list) == self->n_slaves &&
+             PySequence_Fast_GET_SIZE(pid_list) == (me == 0 ? n_processes - 1 : 0);
     for (Py_ssize_t i = 0; ok && i < self->n_slaves; i++) {
         long owner = PyLong_AsLong(PySequence_Fast_GET_ITEM(owner_list, i));
         ok = owner >= 0 && owner < n_processes;
@@ -474,7 +487,7 @@ static PyObject *StepLoop_share(StepLoop *self, PyObject *args) {
     Py_DECREF(pid_list);
     if (PyErr_Occurred()) return NULL;
     if (!ok) {
-        PyErr_SetString(PyExc_ValueError, "one owner per slave, each a process index, and fewer partners than processes");
+        PyErr_SetString(PyExc_ValueError, "one owner per slave, each a process index, and process 0 needs the other processes' ids");
         return NULL;
     }
     self->shared = pointer_of(address);
@@ -657,7 +670,19 @@ static PyObject *init_shared(PyObject *module, PyObject *args) {
     Py_RETURN_NONE;
 }
 
+/* abort_shared(address): tell every process stepping through this shared memory to stop waiting. */
+static PyObject *abort_shared(PyObject *module, PyObject *address) {
+    Shared *sh = pointer_of(address);
+    if (!sh) {
+        if (!PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "no shared memory");
+        return NULL;
+    }
+    __atomic_store_n(&sh->aborted, 1, __ATOMIC_RELEASE);
+    Py_RETURN_NONE;
+}
+
 static PyMethodDef module_methods[] = {
+    {"abort_shared", abort_shared, METH_O, "abort_shared(address): every process sharing it stops waiting"},
     {"shared_size", shared_size, METH_O, "shared_size(n_outputs) -> bytes of shared memory StepLoop.share needs"},
     {"init_shared", init_shared, METH_VARARGS,
      "init_shared(address, first_tick): prepare shared memory for StepLoop.share (before forking)"},
@@ -682,6 +707,10 @@ PyMODINIT_FUNC PyInit_tickloop(void) {
     if (PyType_Ready(&StepLoopType) < 0) return NULL;
     PyObject *module = PyModule_Create(&tickloop_module);
     if (!module) return NULL;
+    if (PyModule_AddIntConstant(module, "MAX_PROCESSES", MAX_PROCESSES) < 0) {
+        Py_DECREF(module);
+        return NULL;
+    }
     Py_INCREF(&StepLoopType);
     if (PyModule_AddObject(module, "StepLoop", (PyObject *)&StepLoopType) < 0) {
         Py_DECREF(&StepLoopType);

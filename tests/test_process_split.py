@@ -69,7 +69,21 @@ def run_csv(system, tmp_path, name, processes, owners=None, monkeypatch=None, st
     execution.add_observer(CsvObserver(path))
     outcome = execution.run(stop_time)
     split = execution.algorithm.instances_by_process()
+    if len(split) > 1:  # the master's copies of the others' instances are stale: no more single steps
+        with pytest.raises(RuntimeError, match="advance"):
+            execution.algorithm.step()
     return path.read_bytes(), outcome, split
+
+
+def split_of(system, owners):
+    names = [c.name for c in system.components]
+    return [[n for n, o in zip(names, owners) if o == p] for p in range(max(owners) + 1)]
+
+
+def test_the_process_limit_is_the_c_loops():
+    from orchestrator import tickloop
+
+    assert process_split.MAX_PROCESSES == tickloop.MAX_PROCESSES
 
 
 @pytest.fixture(scope="module")
@@ -86,8 +100,7 @@ def test_every_split_gives_the_bytes_of_one_process(ledges_pid, tmp_path, monkey
     assert outcome.ok and len(one.splitlines()) == 1202
     split, outcome, instances = run_csv(ledges_pid, tmp_path, "split", max(owners) + 1, owners, monkeypatch)
     assert outcome.ok, outcome.error
-    names = [c.name for c in ledges_pid.components]
-    assert instances == [[n for n, o in zip(names, owners) if o == p] for p in range(max(owners) + 1)]
+    assert instances == split_of(ledges_pid, owners)
     assert split == one
     assert forked_children() == set()  # every other process has ended
 
@@ -124,6 +137,7 @@ def test_a_failure_in_any_process_ends_the_run_as_in_one(test_fmus, tmp_path, mo
     system = faulty_system(test_fmus, mode)
     one, expected, _ = run_csv(system, tmp_path, "one", 1)
     split, outcome, instances = run_csv(system, tmp_path, "split", 2, owners, monkeypatch)
+    assert instances == split_of(system, owners)
     assert expected.status == outcome.status == "failed"
     assert (outcome.error, outcome.instance, outcome.variable, outcome.steps) == \
         (expected.error, expected.instance, expected.variable, expected.steps)
@@ -135,13 +149,14 @@ def test_a_failure_in_any_process_ends_the_run_as_in_one(test_fmus, tmp_path, mo
 def test_a_python_failure_inside_another_process_keeps_the_models_message(test_fmus, tmp_path, monkeypatch):
     system = faulty_system(test_fmus, None, fail_at=1.25, model="KitFault")
     _, expected, _ = run_csv(system, tmp_path, "one", 1)
-    _, outcome, _ = run_csv(system, tmp_path, "split", 2, [0, 1], monkeypatch)
+    _, outcome, instances = run_csv(system, tmp_path, "split", 2, [0, 1], monkeypatch)
+    assert instances == [["source"], ["faulty"]]
     assert "ZeroDivisionError: deliberate failure inside the model" in outcome.error
     assert (outcome.error, outcome.instance, outcome.steps) == (expected.error, expected.instance, expected.steps)
     assert outcome.instance == "faulty" and outcome.steps == 250
 
 
-KILL_SCRIPT = """
+HANG_SCRIPT = """
 import sys
 sys.path[:0] = {paths!r}
 from orchestrator import process_split
@@ -156,20 +171,26 @@ print(outcome.status, outcome.steps, outcome.error, flush=True)
 """
 
 
-def test_a_process_that_dies_fails_the_run_and_keeps_the_rows(test_fmus, tmp_path):
-    script = KILL_SCRIPT.format(paths=[str(ROOT)], lag=str(test_fmus["Lag"]), faulty=str(test_fmus["Faulty"]),
-                                out=str(tmp_path / "out"))
+def start_hanging_run(test_fmus, out):
+    """A master stepping 'faulty' in a second process, which hangs in its fmi2DoStep at t = 1.5 s for 60 s."""
+    script = HANG_SCRIPT.format(paths=[str(ROOT)], lag=str(test_fmus["Lag"]), faulty=str(test_fmus["Faulty"]),
+                                out=str(out))
     master = subprocess.Popen([sys.executable, "-c", script], cwd=ROOT, stdout=subprocess.PIPE,
                               stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    children = set()
+    while not children and time.monotonic() < deadline:
+        time.sleep(0.2)
+        children = forked_children(master.pid)
+    assert len(children) == 1, "the run never split"
+    time.sleep(1.0)  # the other process is now hanging at t = 1.5 s
+    return master, children.pop()
+
+
+def test_a_process_that_dies_fails_the_run_and_keeps_the_rows(test_fmus, tmp_path):
+    master, child = start_hanging_run(test_fmus, tmp_path / "out")
     try:
-        deadline = time.monotonic() + 60
-        children = set()
-        while not children and time.monotonic() < deadline:
-            time.sleep(0.2)
-            children = forked_children(master.pid)
-        assert len(children) == 1, "the run never split"
-        time.sleep(1.0)  # the other process is now hanging in faulty's fmi2DoStep at t = 1.5 s
-        os.kill(children.pop(), signal.SIGKILL)
+        os.kill(child, signal.SIGKILL)
         out, err = master.communicate(timeout=60)
     finally:
         master.kill()
@@ -180,14 +201,38 @@ def test_a_process_that_dies_fails_the_run_and_keeps_the_rows(test_fmus, tmp_pat
     assert len(rows) == 1 + 301 and rows[-1].startswith("1.5,")
 
 
+def test_a_second_ctrl_c_ends_a_wait_for_a_stuck_process(test_fmus, tmp_path):
+    master, child = start_hanging_run(test_fmus, tmp_path / "out")
+    try:
+        master.send_signal(signal.SIGINT)  # asks for a stop after the step in progress, which cannot end
+        time.sleep(1.0)
+        began = time.monotonic()
+        master.send_signal(signal.SIGINT)
+        out, err = master.communicate(timeout=30)
+        waited = time.monotonic() - began
+    finally:
+        master.kill()
+    status, steps, _ = out.split(" ", 2)
+    assert (status, steps) == ("interrupted", "300"), err
+    assert waited < 20  # not the 60 s the other process hangs
+    assert not Path(f"/proc/{child}").exists()  # killed with its stuck instance, and reaped
+    rows = (tmp_path / "out" / "results.csv").read_text().splitlines()
+    assert len(rows) == 1 + 301 and rows[-1].startswith("1.5,")
+
+
 def test_ctrl_c_stops_every_process_after_the_same_step(tmp_path):
     command = [sys.executable, "-m", "orchestrator", "run", str(ROOT / "ssp" / "ledges.ssp"), "--stop-time", "5000",
                "--no-report", "--quiet"]
+    # Its own process group, signalled as a terminal does: every process gets SIGINT, only the master acts.
     master = subprocess.Popen([*command, "--out", str(tmp_path / "split"), "--processes", "2"], cwd=ROOT,
-                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    results = tmp_path / "split" / "results.csv"
     try:
-        time.sleep(4.0)
-        master.send_signal(signal.SIGINT)
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and not (forked_children(master.pid) and results.exists()
+                                                   and results.stat().st_size > 2_000_000):
+            time.sleep(0.2)
+        os.killpg(master.pid, signal.SIGINT)
         master.communicate(timeout=60)
     finally:
         master.kill()
@@ -198,11 +243,12 @@ def test_ctrl_c_stops_every_process_after_the_same_step(tmp_path):
     done = subprocess.run([*command, "--out", str(tmp_path / "one"), "--stop-time", repr(end)], cwd=ROOT,
                           capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr
-    assert (tmp_path / "split" / "results.csv").read_bytes() == (tmp_path / "one" / "results.csv").read_bytes()
+    assert results.read_bytes() == (tmp_path / "one" / "results.csv").read_bytes()
 
 
 # -- bad input --------------------------------------------------------------------------------
-@pytest.mark.parametrize("value, words", [("0", "--processes: 0: must be 1 or more"),
+@pytest.mark.parametrize("value, words", [("0", "--processes: 0: must be 1 to 16"),
+                                          ("17", "--processes: 17: must be 1 to 16"),
                                           ("two", "--processes: 'two': is not")])
 def test_a_bad_processes_option_is_one_line_and_exit_2(tmp_path, value, words):
     done = subprocess.run([sys.executable, "-m", "orchestrator", "run", str(ROOT / "ssp" / "ledges.ssp"),
