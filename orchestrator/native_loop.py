@@ -19,6 +19,7 @@ GIL, as ``ctypes.PyDLL`` calls do (pythonfmu FMUs run Python inside each call).
 """
 
 import ctypes
+import math
 import os
 from array import array
 
@@ -38,6 +39,9 @@ NATIVE, PYTHON = "native", "python"
 
 #: The failed call ``StepLoop.run`` reports when another stepping process ended.
 CALL_PARTNER = 5
+
+#: Slices the first block is stepped in while the instances are timed for the split (see ``_timed_run``).
+TIMED_SLICES = 4
 
 
 def available():
@@ -85,6 +89,8 @@ class NativeTicks:
                 [(starts[source] + output, input_index) for source, output, input_index in feeds]))
         self.slaves = slaves
         self.max_decimation = max(decimations, default=1)
+        self._period = math.lcm(*decimations) if decimations else 1  # ticks after which the rate pattern repeats
+        self._stop = stop
         # The loop points into these: it keeps them (and the slaves' libraries) alive as long as it lives.
         keep = (slaves, outputs, stop, [(s.fmu, s._input_refs, s.input_values, s._output_refs, s.output_values)
                                   for s in slaves])
@@ -109,10 +115,8 @@ class NativeTicks:
         if self.split is not None:
             (done, failed, call, status), errors = self.split.run(first_tick, ticks, times, rows)
         elif self.processes > 1:
-            self._loop.timing(True)
-            done, failed, call, status = self._loop.run(first_tick, ticks, times, rows)
-            costs = self._loop.timing(False)
-            if done == ticks and failed < 0:  # not after a failure or a stop: the run ends there
+            (done, failed, call, status), costs = self._timed_run(first_tick, ticks, times, rows)
+            if costs is not None:  # not after a failure or a stop: the run ends there
                 self._split(process_split.balance(costs, self.processes), first_tick + done, time_at)
         else:
             done, failed, call, status = self._loop.run(first_tick, ticks, times, rows)
@@ -134,6 +138,31 @@ class NativeTicks:
         except RunError as error:
             return done, error
         raise AssertionError(f"the C loop stopped at {slave.name} without a failure to report")  # pragma: no cover
+
+    def _timed_run(self, first_tick, ticks, times, rows):
+        """The block in slices of whole rate periods, here, timing each instance's FMI calls.
+
+        Returns the loop's result for the whole block and each instance's cost: its least
+        time a tick over the slices of full length (a burst of the host's noise in one slice
+        does not decide the split), or None when a failure or the stop flag ended the block.
+        """
+        length = max(self._period, ticks // TIMED_SLICES // self._period * self._period)
+        done, costs = 0, None
+        while done < ticks:
+            n = min(length, ticks - done)
+            self._loop.timing(True)
+            part, failed, call, status = self._loop.run(first_tick + done, n, times[done:],
+                                                        None if rows is None else rows[done:done + n])
+            seconds = self._loop.timing(False)
+            done += part
+            if part < n or failed >= 0 or call or self._stop.value != b"\x00":
+                return (done, failed, call, status), None
+            per_tick = [s / n for s in seconds]
+            if costs is None:
+                costs = per_tick
+            elif n == length:  # a shorter last slice may hold fewer of the slower instances' steps
+                costs = [min(a, b) for a, b in zip(costs, per_tick)]
+        return (done, -1, 0, 0), costs
 
     def _split(self, owners, next_tick, time_at):
         """Fork the other processes and give each its instances (all instances on one process: no split)."""

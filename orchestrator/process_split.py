@@ -4,7 +4,8 @@ pythonfmu FMUs run their Python inside every FMI call, on the GIL of the
 process that loaded them, so one process steps them one after another
 whatever the number of cores. With ``processes = n``, the master initialises
 every instance as usual, steps the first block of base ticks alone while the C
-loop times each instance's FMI calls, and then forks ``n − 1`` processes.
+loop times each instance's FMI calls (``NativeTicks._timed_run``: in slices,
+each instance's least time a tick), and then forks ``n − 1`` processes.
 Each process holds a copy of every instance but steps only its share
 (:func:`balance`, the costliest first onto the least loaded process) with the
 same C loop (``orchestrator/tickloop.c``, ``StepLoop.share``): after every base

@@ -146,6 +146,26 @@ def test_a_failure_in_any_process_ends_the_run_as_in_one(test_fmus, tmp_path, mo
     assert forked_children() == set()
 
 
+@pytest.mark.parametrize("mode", [2, 3])
+def test_a_failure_in_the_timed_first_block_ends_the_run_before_any_split(test_fmus, tmp_path, monkeypatch, mode):
+    system = faulty_system(test_fmus, mode, fail_at=0.6)  # the first block (1 s) is stepped here, in slices
+    one, expected, _ = run_csv(system, tmp_path, "one", 1)
+    split, outcome, instances = run_csv(system, tmp_path, "split", 2, [0, 1], monkeypatch)
+    assert instances == [["source", "faulty"]] and forked_children() == set()
+    assert (outcome.status, outcome.error, outcome.steps) == (expected.status, expected.error, expected.steps)
+    assert outcome.steps == 120 and split == one
+
+
+def test_the_split_uses_each_instances_least_cost_a_tick_over_the_slices(test_fmus, tmp_path, monkeypatch):
+    seen = []
+    monkeypatch.setattr(process_split, "balance", lambda costs, n: seen.append(list(costs)) or [0, 1])
+    system = faulty_system(test_fmus, 0, fail_at=99.0)
+    outcome = Execution(system, processes=2).run()
+    assert outcome.ok and len(seen) == 1
+    costs = seen[0]
+    assert len(costs) == 2 and all(0 < c < 0.01 for c in costs)  # seconds a tick: microseconds, not a block
+
+
 def test_a_python_failure_inside_another_process_keeps_the_models_message(test_fmus, tmp_path, monkeypatch):
     system = faulty_system(test_fmus, None, fail_at=1.25, model="KitFault")
     _, expected, _ = run_csv(system, tmp_path, "one", 1)
