@@ -197,13 +197,18 @@ def start_hanging_run(test_fmus, out):
                                 out=str(out))
     master = subprocess.Popen([sys.executable, "-c", script], cwd=ROOT, stdout=subprocess.PIPE,
                               stderr=subprocess.PIPE, text=True)
+    # A process the master forks to start another program (git, an FMU probe) has the master's command
+    # line only until it execs: the stepping process is the fork still there a second later.
     deadline = time.monotonic() + 60
     children = set()
-    while not children and time.monotonic() < deadline:
+    while time.monotonic() < deadline:
         time.sleep(0.2)
         children = forked_children(master.pid)
+        if len(children) == 1:
+            time.sleep(1.0)  # the stepping process is now hanging at t = 1.5 s
+            if forked_children(master.pid) == children:
+                break
     assert len(children) == 1, "the run never split"
-    time.sleep(1.0)  # the other process is now hanging at t = 1.5 s
     return master, children.pop()
 
 
