@@ -209,11 +209,6 @@ class FixedStepAlgorithm:
             inputs[input_index] = source[source_index]
         slave.set_inputs()
 
-    @property
-    def processes(self):
-        """How many processes step the slaves: as asked until the first block, then as split (1: not split)."""
-        return self._native.processes if self._native is not None else 1
-
     def instances_by_process(self):
         """The slave names each stepping process steps, the master's process first."""
         if self._native is None:

@@ -171,7 +171,6 @@ class NativeTicks:
             return
         self.split = process_split.ProcessSplit(self._loop, self.slaves, owners, next_tick, self._n_outputs,
                                                 time_at, self.max_decimation)
-        self.processes = self.split.processes
 
     def instances_by_process(self):
         """The instance names each process stepped, the master's first (one list without a split)."""
