@@ -314,15 +314,10 @@ class ProcessSplit:
             return self.loop.ticks_done, (-1, f"{type(error).__name__}: {error}", None, None)
         if failed < 0 or self.owners[failed] != me:
             return done, None
-        slave = self.slaves[failed]
-        try:
-            if call == 4:
-                slave._raise_non_finite()
-            slave._fail({1: "fmi2SetReal", 2: "fmi2DoStep", 3: "fmi2GetReal"}[call], status,
-                        times[done] if call == 2 else None)
-        except RunError as error:
-            return done, (failed, str(error), error.instance, getattr(error, "variable", None))
-        return done, (failed, f"{slave.name}: failed", slave.name, None)
+        from .native_loop import loop_failure  # native_loop imports this module
+
+        error = loop_failure(self.slaves[failed], call, status, times[done])
+        return done, (failed, str(error), error.instance, getattr(error, "variable", None))
 
 
 def _reaped(pid, block=False):

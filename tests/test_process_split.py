@@ -163,7 +163,7 @@ def test_the_split_uses_each_instances_least_cost_a_tick_over_the_slices(test_fm
     outcome = Execution(system, processes=2).run()
     assert outcome.ok and len(seen) == 1
     costs = seen[0]
-    assert len(costs) == 2 and all(0 < c < 0.01 for c in costs)  # seconds a tick: microseconds, not a block
+    assert len(costs) == 2 and all(0 < c < 1e-4 for c in costs)  # seconds a tick (about 7 us), not a slice's
 
 
 def test_a_python_failure_inside_another_process_keeps_the_models_message(test_fmus, tmp_path, monkeypatch):
