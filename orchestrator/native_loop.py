@@ -44,21 +44,6 @@ CALL_PARTNER = 5
 TIMED_SLICES = 4
 
 
-def loop_failure(slave, call, status, step_time):
-    """The :class:`RunError` of ``slave`` for the C loop's failed ``call`` (1 set, 2 step, 3 get, 4 non-finite).
-
-    ``step_time`` is the start of the tick it failed in [s], named for a failed ``fmi2DoStep``.
-    """
-    try:
-        if call == 4:
-            slave._raise_non_finite()
-        name = {1: "fmi2SetReal", 2: "fmi2DoStep", 3: "fmi2GetReal"}[call]
-        slave._fail(name, status, step_time if call == 2 else None)
-    except RunError as error:
-        return error
-    raise AssertionError(f"the C loop stopped at {slave.name} without a failure to report")  # pragma: no cover
-
-
 def available():
     """Whether the C loop is built and not switched off by :data:`LOOP_VARIABLE`."""
     return tickloop is not None and os.environ.get(LOOP_VARIABLE, NATIVE) != PYTHON
@@ -144,7 +129,7 @@ class NativeTicks:
         if failed in errors:
             message, instance, variable = errors[failed]
             return done, RunError(message, instance=instance, variable=variable)
-        return done, loop_failure(self.slaves[failed], call, status, times[done])
+        return done, process_split.loop_failure(self.slaves[failed], call, status, times[done])
 
     def _timed_run(self, first_tick, ticks, times, rows):
         """The block in slices of whole rate periods, here, timing each instance's FMI calls.

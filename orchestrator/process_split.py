@@ -314,10 +314,24 @@ class ProcessSplit:
             return self.loop.ticks_done, (-1, f"{type(error).__name__}: {error}", None, None)
         if failed < 0 or self.owners[failed] != me:
             return done, None
-        from .native_loop import loop_failure  # native_loop imports this module
-
         error = loop_failure(self.slaves[failed], call, status, times[done])
         return done, (failed, str(error), error.instance, getattr(error, "variable", None))
+
+
+def loop_failure(slave, call, status, step_time):
+    """The :class:`RunError` of ``slave`` for a failed ``call`` of the C loop (``orchestrator/tickloop.c``:
+    1 ``fmi2SetReal``, 2 ``fmi2DoStep``, 3 ``fmi2GetReal``, 4 a non-finite output).
+
+    ``step_time`` is the start of the tick it failed in [s], named for a failed ``fmi2DoStep``.
+    """
+    try:
+        if call == 4:
+            slave._raise_non_finite()
+        name = {1: "fmi2SetReal", 2: "fmi2DoStep", 3: "fmi2GetReal"}[call]
+        slave._fail(name, status, step_time if call == 2 else None)
+    except RunError as error:
+        return error
+    raise AssertionError(f"the C loop stopped at {slave.name} without a failure to report")  # pragma: no cover
 
 
 def _reaped(pid, block=False):
