@@ -61,6 +61,7 @@ FMU_TYPE = "application/x-fmu-sharedlibrary"
 PARAMETER_SET_TYPE = "application/x-ssp-parameter-set"
 KINDS = ("input", "output", "parameter")
 TYPES = ("Real", "Integer", "Boolean", "String")
+FMI2_INTEGER_MIN, FMI2_INTEGER_MAX = -2 ** 31, 2 ** 31 - 1  # fmi2Integer is a 32-bit C int
 STEP_TOLERANCE = 1e-9
 
 BASE_UNITS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
@@ -311,8 +312,25 @@ def is_whole_multiple(step, base, tolerance=STEP_TOLERANCE):
     if not (_finite(step) and _finite(base)) or step <= 0 or base <= 0:
         return False
     ratio = step / base
+    if not math.isfinite(ratio):  # e.g. a 1e308 s hint over a 0.005 s base step: no whole number of steps
+        return False
     whole = round(ratio)
     return whole >= 1 and abs(ratio - whole) <= tolerance * ratio
+
+
+def nearest_multiple(step, base):
+    """The whole multiple ``n * base`` (``n >= 1``) nearest ``step``; ``None`` if there is no such number.
+
+    ``None`` when ``step / base`` overflows to infinity (e.g. a 1e308 s hint over a
+    5e-324 s base step), where ``round`` would raise ``OverflowError``.
+    """
+    if not (_finite(step) and _finite(base)) or step <= 0 or base <= 0:
+        return None
+    ratio = step / base
+    if not math.isfinite(ratio):
+        return None
+    nearest = max(1, round(ratio)) * base
+    return nearest if math.isfinite(nearest) else None
 
 
 def _experiment_problems(system, names):
@@ -372,12 +390,11 @@ def _structure_problems(system, names):
                                         f"use one of {', '.join(TYPES)}"))
         if component.step_size is not None and _finite(system.base_step) and system.base_step > 0:
             if not is_whole_multiple(component.step_size, system.base_step):
+                nearest = nearest_multiple(component.step_size, system.base_step)
                 problems.append(Problem(names.file, names.step_hint(component.name),
                                         f"step size {component.step_size!r} s is not a positive whole multiple of "
                                         f"the base step {system.base_step!r} s",
-                                        f"use a multiple such as "
-                                        f"{max(1, round(component.step_size / system.base_step)) * system.base_step:g}"
-                                        if _finite(component.step_size) and component.step_size > 0 else
+                                        f"use a multiple such as {nearest:g}" if nearest is not None else
                                         "use a positive multiple of the base step"))
     fed = {}
     for index, connection in enumerate(system.connections):
@@ -518,6 +535,12 @@ def _fmu_problems(system, names, components, limits, descriptions):
                                         f"in the FMU {shown}",
                                         "bind it as ssv:"
                                         f"{'Integer' if variable.type == 'Enumeration' else variable.type}"))
+                continue
+            if variable.type in ("Integer", "Enumeration") and not FMI2_INTEGER_MIN <= value <= FMI2_INTEGER_MAX:
+                # an fmi2Integer is a C int: a larger value would be cut to its low 32 bits without a word
+                problems.append(Problem(file, where, f"value {value} is outside the range of an fmi2Integer "
+                                        f"({FMI2_INTEGER_MIN} to {FMI2_INTEGER_MAX})",
+                                        "give a whole number in that range"))
                 continue
             unit = info.parameter_units.get((component.name, name)) if info is not None else None
             if unit is not None and unit != variable_unit(variable):
