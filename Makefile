@@ -24,6 +24,10 @@ $(VENV)/.installed: pyproject.toml requirements.lock setup.py orchestrator/tickl
 	  && { command -v cc || command -v gcc; } >/dev/null 2>&1 \
 	  || { echo "installing a C compiler and the Python headers for orchestrator/tickloop.c (apt-get)"; \
 	       apt-get update -qq && apt-get install -y -qq gcc libc6-dev python3-dev >/dev/null; }
+	@# Ecos (ecospy, a test peer: tests/test_interop_ecos.py) loads Debian's libtbb12.
+	@ldconfig -p 2>/dev/null | grep -q 'libtbb\.so\.12' \
+	  || { echo "installing libtbb12 for Ecos (ecospy) (apt-get)"; \
+	       apt-get update -qq && apt-get install -y -qq libtbb12 >/dev/null; }
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -r requirements.lock
