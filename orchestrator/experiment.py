@@ -24,6 +24,7 @@ element (or command-line option) the value came from.
 """
 
 import math
+import sys
 
 from .algorithm import TIME_DECIMALS
 from .errors import InputError, Problem
@@ -35,7 +36,10 @@ WHOLE_STEPS_TOLERANCE = 1e-9
 
 
 def _finite(value):
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+    """A finite int or float (an int beyond the float range, e.g. 10**400, is not: float() would overflow)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return False
+    return abs(value) <= sys.float_info.max if isinstance(value, int) else math.isfinite(value)
 
 
 def time_problems(start, stop, base_step, file, stop_element, step_element, chosen="stop"):
@@ -81,6 +85,9 @@ def time_problems(start, stop, base_step, file, stop_element, step_element, chos
                         f"steps, more than the {MAX_BASE_STEPS:.0e} one run may take",
                         "give a larger base step or a shorter run")]
     whole = round(steps)
+    if whole < 1:  # e.g. a 1e308 s base step over a 1 s run: zero steps would round to a run of nothing
+        return [Problem(file, step_element, f"base step {base_step!r} s is longer than the run from {start!r} s "
+                        f"to {stop!r} s ({steps:.3g} base steps)", "give a base step no longer than the run")]
     if abs(steps - whole) > WHOLE_STEPS_TOLERANCE * max(1.0, steps) and chosen == "start":
         earlier = stop - math.ceil(steps) * base_step
         later = stop - math.floor(steps) * base_step
@@ -104,6 +111,13 @@ def base_steps(start, stop, base_step, file="--stop-time", stop_element="value",
     int
     """
     problems = time_problems(start, stop, base_step, file, stop_element, step_element)
+    # time_problems leaves a bad start time and base step to the SSD reader; a System built in code was not read
+    if not _finite(start):
+        problems.append(Problem(file, "start time", f"start time {start!r} is not a finite number",
+                                "give the start time in seconds"))
+    if not _finite(base_step) or base_step <= 0:
+        problems.append(Problem(file, step_element, f"base step {base_step!r} is not a positive finite number",
+                                "give the base step in seconds, e.g. 0.005"))
     if problems:
         raise InputError(problems)
     return int(round((stop - start) / base_step))

@@ -115,3 +115,54 @@ def test_an_integer_parameter_outside_the_fmi2integer_range_is_refused(tmp_path,
     assert problem.element == "ssv:Parameter 'plant.n'"
     assert problem.message == f"value {value} is outside the range of an fmi2Integer (-2147483648 to 2147483647)"
     assert problem.hint == "give a whole number in that range"
+
+
+# -- orchestrator.experiment: the run's grid, also for a System built in code (not read, so not validated) ---------
+
+EXTREMES = [0.0, 1.0, -1.0, 0.005, 1e-10, 5e-324, 1e308, -1e308, 1.7976931348623157e308, float("inf"),
+            float("-inf"), float("nan"), 10 ** 400, -10 ** 400, 2 ** 70]
+
+
+@pytest.mark.parametrize("start", EXTREMES)
+def test_base_steps_is_a_whole_number_of_steps_or_an_input_error(start):
+    from orchestrator.experiment import MAX_BASE_STEPS, base_steps
+
+    for stop in EXTREMES:
+        for base_step in EXTREMES:
+            try:
+                steps = base_steps(start, stop, base_step)
+            except InputError as error:
+                assert error.problems and all("\n" not in str(p) for p in error.problems)
+            else:
+                assert isinstance(steps, int) and 1 <= steps <= MAX_BASE_STEPS, (start, stop, base_step, steps)
+
+
+def test_a_base_step_longer_than_the_run_is_refused():
+    from orchestrator.experiment import base_steps
+
+    with pytest.raises(InputError) as caught:
+        base_steps(0.0, 1.0, 1e308, "--stop-time", "1.0", "baseStepSize")
+    (problem,) = caught.value.problems
+    assert str(problem) == ("--stop-time: baseStepSize: base step 1e+308 s is longer than the run from 0.0 s to "
+                            "1.0 s (1e-308 base steps); give a base step no longer than the run")
+
+
+@pytest.mark.parametrize("start, base_step, words", [
+    (float("nan"), 0.005, "start time nan is not a finite number"),
+    (10 ** 400, 0.005, "is not a finite number"),
+    (0.0, float("nan"), "base step nan is not a positive finite number"),
+    (0.0, -0.005, "base step -0.005 is not a positive finite number"),
+    (0.0, 0.0, "base step 0.0 is not a positive finite number")])
+def test_base_steps_refuses_a_start_time_or_base_step_that_makes_no_grid(start, base_step, words):
+    from orchestrator.experiment import base_steps
+
+    with pytest.raises(InputError) as caught:
+        base_steps(start, 1.0, base_step)
+    assert any(words in p.message for p in caught.value.problems)
+
+
+def test_one_base_step_is_the_shortest_run():
+    from orchestrator.experiment import base_steps
+
+    assert base_steps(0.0, 0.005, 0.005) == 1
+    assert base_steps(0.0, 1.0, 0.005) == 200
