@@ -17,7 +17,9 @@ Terrain segments are found from the recorded seabed under the vehicle, so
 they work for any profile: stretches whose seabed slope stays under
 :data:`FLAT_SLOPE` are flat; the others are "slope" or, steeper than
 :data:`LEDGE_SLOPE_DEG` somewhere, "ledge", "up" where the seabed rises
-(depth decreases) and "down" where it falls.
+(depth decreases) and "down" where it falls. Every row from the settle time
+on is in exactly one segment's metrics (:func:`row_segments`): a segment's
+rows run from its ``x_start`` to the next segment's ``x_start``.
 """
 
 import math
@@ -205,8 +207,32 @@ def compute_metrics(series, settle_time=0.0):
     x = series["vehicle.x"]
     segments = find_segments(x[keep], series["environment.seabed_depth"][keep])
     result = {"overall": _window_metrics(series, keep, error), "segments": [], "actuation": actuation(series, keep)}
+    segment_of_row = row_segments(x, segments)
     for i, segment in enumerate(segments):
-        upper = x <= segment["x_end"] if i == len(segments) - 1 else x < segment["x_end"]
-        mask = keep & (x >= segment["x_start"]) & upper
+        mask = keep & (segment_of_row == i)
         result["segments"].append({**segment, **_window_metrics(series, mask, error)})
     return result
+
+
+def row_segments(x, segments):
+    """The index in ``segments`` of the one segment each row belongs to.
+
+    A row belongs to the last segment whose ``x_start`` is at or before its ``x``;
+    rows before the first segment's start belong to the first. A segment's
+    ``x_end`` is its last 0.1 m grid point and the next one starts a grid step
+    later, so the rows in between belong to the segment before: bounding a
+    segment by its own ``x_end`` left them in none.
+
+    Parameters
+    ----------
+    x : ndarray
+        Along-track position of each row [m].
+    segments : list of dict
+        :func:`find_segments` output, in track order.
+
+    Returns
+    -------
+    ndarray of int
+    """
+    later_starts = np.array([segment["x_start"] for segment in segments[1:]], dtype=float)
+    return np.searchsorted(later_starts, x, side="right")
