@@ -23,6 +23,7 @@ class PID(ControllerSlave):
     parameters_class = PIDParameters
     make_controller = staticmethod(pid_controller)
     inputs, outputs = CONTROLLER_INPUTS, CONTROLLER_OUTPUTS
+    icd_period = 0.02  # s: the ICD's 50 Hz, the default of sample_period (the controller keeps its own rate)
 
     # Defined in this script, not only in the base: pythonfmu 0.7 releases one reference to this script's
     # globals at every instantiation that it never took (docs/INTEROP.md, section 0); the functions a script

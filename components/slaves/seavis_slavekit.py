@@ -21,7 +21,16 @@ are also kept and compared first (one list comparison instead of a tuple, its
 hash and a lookup). Only variables with pythonfmu's default
 accessors on plain attributes take the fast path; any other list goes through
 pythonfmu's methods, so values, types and errors are the same.
+
+A component slower than the base step keeps its own rate with
+:meth:`SeaVisSlave.add_sample_period` and :meth:`SeaVisSlave.sampled_step`: it
+samples its inputs and changes its outputs only at its own instants
+``t0 + k·T`` (``T`` the parameter ``sample_period``, ``t0`` the start of the
+first step) and holds them in between, however small the communication step a
+master gives it (:class:`SampleClock`).
 """
+
+from decimal import Decimal
 
 from operator import attrgetter
 from xml.etree.ElementTree import Element, SubElement
@@ -35,6 +44,69 @@ from seavis_core.units import DEFAULT_DISPLAY_UNIT, UNIT_DEFINITIONS
 
 #: Distinct value-reference lists remembered per instance (the master uses two or three).
 _PLAN_CACHE_SIZE = 64
+
+#: Fraction of the sample period under which an own instant counts as a step's boundary (absorbs the rounding
+#: of a master's time points, or their drift when a master accumulates them); ``seavis_core.servo`` uses the same.
+SAMPLE_TOLERANCE = 1e-6
+
+#: Times with at most this many decimals are counted in exact decimals (as the master's time points are).
+_SAMPLE_DECIMALS = 12
+
+
+class SampleClock:
+    """The own instants ``t0 + k·T`` of a component that keeps its own rate (``T`` = ``period``).
+
+    ``t0`` is the start of the first step. Instants are counted, never accumulated: when ``t0`` and ``T``
+    have at most 12 decimals, instant ``k`` is the exact decimal ``t0 + k·T`` correctly rounded, which is
+    the time point our master computes for the same instant (``orchestrator.algorithm.tick_time``; the
+    master's code is not in the FMU), so stepping such a component at ``T`` passes it the master's own
+    times and step sizes; otherwise ``t0 + k·T`` in floating point. An instant within
+    :data:`SAMPLE_TOLERANCE` · ``T`` of a step's end belongs to the next step.
+    """
+
+    def __init__(self, period):
+        self.period = period
+        self.tolerance = SAMPLE_TOLERANCE * period
+        self.count = 0          # own instants done
+        self.start = None       # t0, set by the first step
+        self._decimal = None    # (N0, D, 10**p): t0 = N0/10**p, T = D/10**p
+
+    def instant(self, k):
+        """Instant ``k`` [s] (after the first step has set ``t0``)."""
+        if self._decimal is not None:
+            n0, d, scale = self._decimal
+            return (n0 + k * d) / scale
+        return self.start + k * self.period
+
+    def due(self, current_time, step_size):
+        """``(time, dt)`` of every own instant in the step ``[current_time, current_time + step_size)``, in order.
+
+        ``dt`` is the interval to the next instant. A step shorter than ``T`` holds none or one, a longer
+        one can hold several.
+        """
+        if self.start is None:
+            self.start = current_time
+            self._decimal = _exact_decimals(current_time, self.period)
+        end = current_time + step_size - self.tolerance
+        instants = []
+        time = self.instant(self.count)
+        while time < end:
+            self.count += 1
+            following = self.instant(self.count)
+            instants.append((time, following - time))
+            time = following
+        return instants
+
+
+def _exact_decimals(start, period):
+    """``(N0, D, 10**p)`` for ``start`` and ``period`` as written (``repr``), or None beyond 12 decimals."""
+    values = [Decimal(repr(float(start))), Decimal(repr(float(period)))]
+    if not all(value.is_finite() for value in values):
+        return None
+    places = max(0, *(-value.as_tuple().exponent for value in values))
+    if places > _SAMPLE_DECIMALS:
+        return None
+    return int(values[0].scaleb(places)), int(values[1].scaleb(places)), 10 ** places
 
 
 def _is_default_accessor(function):
@@ -192,6 +264,31 @@ class SeaVisSlave(Fmi2Slave):
             else:
                 self.add_parameter(name, unit, description, default)
 
+    def add_sample_period(self, default):
+        """Keep this component's own rate: declare the parameter ``sample_period`` [s] (``default``: its ICD rate).
+
+        Its ``do_step`` then calls :meth:`sampled_step`, which runs the component's update only at its own
+        instants; the clock starts when initialisation ends, with the period set by then.
+        """
+        self.add_parameter("sample_period", "s",
+                           "own sample period: inputs are sampled and outputs change only at t0 + k*sample_period "
+                           "(t0: the first step's start), held in between, whatever communication step the master "
+                           "uses (default: the ICD rate)", default)
+        self.sample_clock = None
+
+    def start_sample_clock(self):
+        """A new :class:`SampleClock` for the parameter ``sample_period`` (at the end of initialisation)."""
+        period = self.sample_period
+        if not (0.0 < period < float("inf")):
+            raise ParameterError("sample_period", f"must be a finite number > 0 [s], got {period!r}")
+        self.sample_clock = SampleClock(period)
+
+    def sampled_step(self, current_time, step_size, update):
+        """Call ``update(time, dt)`` at every own instant in this step (:meth:`SampleClock.due`); True."""
+        for time, dt in self.sample_clock.due(current_time, step_size):
+            update(time, dt)
+        return True
+
     def parameter_values(self, parameters_class):
         """The core's parameter dataclass filled with this instance's current parameter values."""
         return parameters_class(**{name: getattr(self, name) for name, *_ in parameter_specs(parameters_class)})
@@ -205,6 +302,8 @@ class SeaVisSlave(Fmi2Slave):
         # Build here, not in __init__, so that parameters set by the master are used;
         # a bad value fails initialisation with a message that names the parameter.
         try:
+            if hasattr(self, "sample_clock"):  # a component that keeps its own rate (add_sample_period)
+                self.start_sample_clock()
             self.build_core()
         except ParameterError as error:
             self.log(f"{self.__class__.__name__} '{self.instance_name}': {error}", status=3, category="logStatusError")
@@ -263,6 +362,8 @@ class ControllerSlave(SeaVisSlave):
     #: ``seavis_core.lqr.CONTROLLER_INPUTS`` / ``CONTROLLER_OUTPUTS``, set by the subclass's script. Not imported
     #: here: an import at instantiation could resolve ``seavis_core`` to another FMU's (deleted) copy.
     inputs = outputs = ()
+    #: The ICD rate's period [s], the default of the parameter ``sample_period`` (set by the subclass's script).
+    icd_period = None
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -271,14 +372,18 @@ class ControllerSlave(SeaVisSlave):
             self.add_input(name, unit, description)
         for name, unit, description in self.outputs:
             self.add_output(name, unit, description, discrete=True)
+        self.add_sample_period(self.icd_period)
         self.controller = None
 
     def build_core(self):
         self.controller = self.make_controller(self.resources, self.parameter_values(self.parameters_class))
 
     def do_step(self, current_time, step_size):
+        return self.sampled_step(current_time, step_size, self._update_commands)
+
+    def _update_commands(self, time, dt):
+        """One control step at the own instant ``time``, over ``dt`` to the next, on the inputs as set."""
         self.u_port, self.u_stbd, self.u_tail = self.controller.update(
-            current_time, step_size, self.altitude_meas, self.z_dot_meas, self.phi_meas, self.theta_meas,
+            time, dt, self.altitude_meas, self.z_dot_meas, self.phi_meas, self.theta_meas,
             self.p_meas, self.q_meas, self.U, self.altitude_ref,
             self.delta_port_meas, self.delta_stbd_meas, self.delta_tail_meas)
-        return True
