@@ -5,11 +5,24 @@ its own and they are missing, the fixtures build them into a temporary folder,
 so every test runs against real FMUs either way.
 """
 
+import os
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
+
+# Property tests (issue 25). "ci": the same examples on every run (derandomized, no example database, no
+# deadline: a slow machine must not turn a test red), so a red CI run is red again on a re-run and locally with
+# HYPOTHESIS_PROFILE=ci. "dev": random examples, more of them where a test does not set its own max_examples,
+# and the failures remembered in .hypothesis/ (replayed first next time). CI=true (as CI services set it)
+# selects "ci", anything else "dev"; HYPOTHESIS_PROFILE overrides both. A test's own @settings values win.
+settings.register_profile("ci", derandomize=True, database=None, deadline=None, print_blob=True)
+settings.register_profile("dev", max_examples=300)
+HYPOTHESIS_PROFILE = os.environ.get("HYPOTHESIS_PROFILE") or (
+    "ci" if os.environ.get("CI", "").strip().lower() in ("true", "1", "yes") else "dev")
+settings.load_profile(HYPOTHESIS_PROFILE)
 # Imported when pytest starts, before any FMU runs in this process: an FMU's own copy of pythonfmu
 # (in its resources) would otherwise be the `pythonfmu` that builds the test FMUs, and it has no binaries.
 from pythonfmu.builder import FmuBuilder

@@ -13,7 +13,7 @@ import zipfile
 from pathlib import Path
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from lxml import etree
 
@@ -506,9 +506,24 @@ def _xml_text(value):
     return "".join(c for c in value if c in "\t\n\r" or ord(c) >= 0x20)
 
 
+#: One edit of the playground: (what, which, value); ``which`` picks the component or connector (modulo their
+#: number) or the time attribute.
+HOSTILE_EDITS = st.one_of(
+    st.tuples(st.just("instance"), st.integers(0, 9), HOSTILE_NAMES),
+    st.tuples(st.just("connector"), st.integers(0, 99), HOSTILE_NAMES),
+    st.tuples(st.just("time"), st.sampled_from(["startTime", "stopTime"]), HOSTILE_NUMBERS),
+    st.tuples(st.just("step"), st.none(), HOSTILE_NUMBERS),
+    st.tuples(st.just("hint"), st.none(), HOSTILE_NUMBERS),
+    st.tuples(st.just("ssv"), st.none(), HOSTILE_NUMBERS))
+
+
+# Failures hypothesis found, kept as explicit examples (issue 25): a 1e308 s hint over the 0.005 s base step,
+# and a 0.02 s hint over a 5e-324 s base step, made validate.py call round(inf) (OverflowError).
+@example(edits=[("hint", None, "1e308")])
+@example(edits=[("step", None, "5e-324")])
 @settings(max_examples=150, deadline=5000, suppress_health_check=[HealthCheck.too_slow])
-@given(data=st.data())
-def test_hostile_names_and_numbers_give_input_errors_or_runnable_systems(playground, data):
+@given(edits=st.lists(HOSTILE_EDITS, min_size=1, max_size=4))
+def test_hostile_names_and_numbers_give_input_errors_or_runnable_systems(playground, edits):
     from orchestrator.experiment import time_problems
     from orchestrator.ssp.names import connector_name_problem, instance_name_problem
 
@@ -517,30 +532,28 @@ def test_hostile_names_and_numbers_give_input_errors_or_runnable_systems(playgro
     original_ssv = ssv_path.read_bytes()
     ssd, ssv = etree.fromstring(valid), etree.fromstring(original_ssv)
     components = ssd.findall(".//{*}Component")
-    for _ in range(data.draw(st.integers(1, 4))):
-        what = data.draw(st.sampled_from(["instance", "connector", "time", "step", "hint", "ssv"]))
+    for what, which, value in edits:
         if what == "instance":
-            component = data.draw(st.sampled_from(components))
-            old, new = component.get("name"), _xml_text(data.draw(HOSTILE_NAMES))
+            component = components[which % len(components)]
+            old, new = component.get("name"), _xml_text(value)
             component.set("name", new)
             for connection in ssd.iter("{*}Connection"):  # keep the connections pointing at it
                 for end in ("startElement", "endElement"):
                     if connection.get(end) == old:
                         connection.set(end, new)
         elif what == "connector":
-            connector = data.draw(st.sampled_from(list(ssd.iter("{*}Connector"))))
-            connector.set("name", _xml_text(data.draw(HOSTILE_NAMES)))
+            connectors = list(ssd.iter("{*}Connector"))
+            connectors[which % len(connectors)].set("name", _xml_text(value))
         elif what == "time":
-            experiment = ssd.find(".//{*}DefaultExperiment")
-            experiment.set(data.draw(st.sampled_from(["startTime", "stopTime"])), data.draw(HOSTILE_NUMBERS))
+            ssd.find(".//{*}DefaultExperiment").set(which, value)
         elif what == "step":
-            ssd.find(".//{*}FixedStepAlgorithm").set("baseStepSize", data.draw(HOSTILE_NUMBERS))
+            ssd.find(".//{*}FixedStepAlgorithm").set("baseStepSize", value)
         elif what == "hint":
             for hint in ssd.iter("{*}StepSizeHint"):
-                hint.set("value", data.draw(HOSTILE_NUMBERS))
+                hint.set("value", value)
         else:
-            for value in ssv.iter("{*}Real"):
-                value.set("value", data.draw(HOSTILE_NUMBERS))
+            for real in ssv.iter("{*}Real"):
+                real.set("value", value)
     (folder / "SystemStructure.ssd").write_bytes(etree.tostring(ssd))
     ssv_path.write_bytes(etree.tostring(ssv))
     try:
