@@ -140,10 +140,14 @@ def ledges_floor(system, stop_time=None):
             for source, output, input_name in execution.plan.feeds[component.name]:
                 i, src = index[component.name], index[source]
                 feeds[i].append((slaves[src].output_names.index(output), src, slaves[i].input_names.index(input_name)))
-        for i, s in enumerate(slaves):
-            namespace.update({f"c{i}": s._component, f"set{i}": s._set_real, f"do{i}": s._do_step,
-                              f"get{i}": s._get_real, f"ir{i}": s._input_refs, f"iv{i}": s.input_values,
-                              f"or{i}": s._output_refs, f"ov{i}": s.output_values,
+        for i, s in enumerate(slaves):  # ledges exchanges Reals only: one group each way (FmuSlave.calls)
+            calls = s.calls
+            namespace.update({f"c{i}": calls.component, f"do{i}": calls.do_step, f"iv{i}": s.input_values,
+                              f"ov{i}": s.output_values,
+                              **({f"set{i}": calls.inputs[0].function, f"ir{i}": calls.inputs[0].refs}
+                                 if calls.inputs else {}),
+                              **({f"get{i}": calls.outputs[0].function, f"or{i}": calls.outputs[0].refs}
+                                 if calls.outputs else {}),
                               f"ivm{i}": memoryview(np.frombuffer(s.input_values)) if len(s.input_values) else None,
                               f"ovm{i}": memoryview(np.frombuffer(s.output_values)) if len(s.output_values) else None,
                               f"h{i}": algorithm.decimations[i] * system.base_step})

@@ -315,13 +315,18 @@ class FixedStepAlgorithm:
             return memoryview(np.frombuffer(buffer, dtype=np.float64)) if len(buffer) else None
 
         for i, slave in enumerate(slaves):
+            calls = slave.calls
             namespace.update({
-                f"c{i}": slave._component, f"set{i}": slave._set_real, f"do{i}": slave._do_step,
-                f"get{i}": slave._get_real, f"ir{i}": slave._input_refs, f"iv{i}": slave.input_values,
-                f"or{i}": slave._output_refs, f"ov{i}": slave.output_values, f"fail{i}": slave._fail,
-                f"nonfinite{i}": slave._raise_non_finite,
+                f"c{i}": calls.component, f"do{i}": calls.do_step, f"iv{i}": slave.input_values,
+                f"ov{i}": slave.output_values, f"fail{i}": slave.fail, f"nonfinite{i}": slave.raise_non_finite,
                 f"ivm{i}": values(slave.input_values), f"ovm{i}": values(slave.output_values),
+                # A slave with Integer or Boolean values converts them in its own set_inputs/get_outputs.
+                f"setall{i}": slave.set_inputs, f"getall{i}": slave.get_outputs,
             })
+            if calls.real_only and calls.inputs:
+                namespace.update({f"set{i}": calls.inputs[0].function, f"ir{i}": calls.inputs[0].refs})
+            if calls.real_only and calls.outputs:
+                namespace.update({f"get{i}": calls.outputs[0].function, f"or{i}": calls.outputs[0].refs})
 
         gather = self._gather_plan(exchange)
         if gather is not None:
@@ -349,15 +354,20 @@ class FixedStepAlgorithm:
                     for src, src_index, dst_index in exchange[i]:
                         lines.append(f"{pad}ivm{i}[{dst_index}] = ovm{src}[{src_index}]")
             for i in due:
-                n_in = slaves[i]._n_inputs
-                if n_in:
+                n_in = slaves[i].n_inputs
+                if n_in and not slaves[i].calls.real_only:
+                    lines.append(f"{pad}setall{i}()")
+                elif n_in:
                     lines.append(f"{pad}if (s := set{i}(c{i}, ir{i}, {n_in}, iv{i})) > 1: "
                                  f"fail{i}('fmi2SetReal', s, None)")
                 lines.append(f"{pad}if (s := do{i}(c{i}, t, dt{self.decimations[i]}, 1)) > 1: "
                              f"fail{i}('fmi2DoStep', s, t)")
             for i in due:
-                n_out = slaves[i]._n_outputs
+                n_out = slaves[i].n_outputs
                 if not n_out:
+                    continue
+                if not slaves[i].calls.real_only:
+                    lines.append(f"{pad}getall{i}()  # every type, with its non-finite check")
                     continue
                 lines.append(f"{pad}if (s := get{i}(c{i}, or{i}, {n_out}, ov{i})) > 1: "
                              f"fail{i}('fmi2GetReal', s, None)")

@@ -25,6 +25,7 @@ from typing import Optional
 
 from .algorithm import FixedStepAlgorithm, decimation_factor
 from .errors import InputError, Problem, RunError
+from .fmi_values import did_you_mean, exchange_kind, value_problem
 from .probe import probe_fmus
 from .provenance import now_utc
 from .slave import FmuSlave
@@ -90,12 +91,13 @@ class ExchangePlan:
 
 
 def plan_exchange(system, model_descriptions):
-    """Build the exchange plan: all Real outputs of every FMU are recorded."""
+    """Build the exchange plan: every Real, Integer (and Enumeration) and Boolean output of every FMU is
+    recorded; String outputs are not (the master exchanges no String, :func:`string_connection_problems`)."""
     plan = ExchangePlan()
     for component in system.components:
         description = model_descriptions[component.name]
         plan.outputs[component.name] = [v.name for v in description.modelVariables
-                                        if v.causality == "output" and v.type == "Real"]
+                                        if v.causality == "output" and exchange_kind(v.type) is not None]
         plan.inputs[component.name] = []
         plan.feeds[component.name] = []
     for connection in system.connections:
@@ -163,6 +165,9 @@ class Execution:
             check_fmu_archive(fmu)  # zip-slip, symlinks, zip bombs: before fmpy extracts anything
         descriptions = {c.name: read_model_description(str(c.fmu)) for c in system.components}
         self._check_parameters(descriptions)
+        problems = string_connection_problems(system, descriptions)
+        if problems:
+            raise InputError(problems)
         # A binary that crashes when loaded would take the master with it: load each FMU in a child first.
         probe_fmus((c.fmu, component_file(system, c), c.name, descriptions[c.name].coSimulation.modelIdentifier)
                    for c in system.components)
@@ -181,19 +186,11 @@ class Execution:
         except BaseException:
             self.close()
             raise
-        index = {c.name: i for i, c in enumerate(system.components)}
-        exchange = []
-        for component, slave in zip(system.components, self.slaves):
-            feeds = []
-            for source, output, input_name in self.plan.feeds[component.name]:
-                source_slave = self.slaves[index[source]]
-                feeds.append((index[source], source_slave.output_names.index(output),
-                              slave.input_names.index(input_name)))
-            exchange.append(feeds)
         options = {} if self.step_loop is None else {"step_loop": self.step_loop}
         if self.processes != 1:
             options["processes"] = self.processes
         try:
+            exchange = self._exchange()
             self.algorithm = self.algorithm_class(self.slaves, decimations, exchange, system.base_step,
                                                   system.start_time, **options)
         except ValueError as error:  # several processes without the C loop
@@ -202,7 +199,23 @@ class Execution:
                 raise
             raise InputError([Problem(_system_file(system), f"processes = {self.processes}", str(error),
                                       "run it in one process")]) from None
+        except BaseException:  # every instance is freed, whatever stopped the set-up
+            self.close()
+            raise
         self.decimations = dict(zip((c.name for c in system.components), decimations))
+
+    def _exchange(self):
+        """For every slave, the ``(source slave, source output index, input index)`` of each input it is fed."""
+        index = {c.name: i for i, c in enumerate(self.system.components)}
+        exchange = []
+        for component, slave in zip(self.system.components, self.slaves):
+            feeds = []
+            for source, output, input_name in self.plan.feeds[component.name]:
+                source_slave = self.slaves[index[source]]
+                feeds.append((index[source], source_slave.output_names.index(output),
+                              slave.input_names.index(input_name)))
+            exchange.append(feeds)
+        return exchange
 
     def _check_parameters(self, descriptions):
         """Every override names a parameter of a known instance, with a value of its type; all problems at once.
@@ -235,9 +248,9 @@ class Execution:
                                         f"{did_you_mean(name, parameters)}",
                                         f"its parameters: {', '.join(sorted(parameters)) or 'none'}"))
             else:
-                error = value_problem(variable, value)
+                error = value_problem(variable.type, value)
                 if error:
-                    problems.append(Problem(file, element, f"{error}", f"give a {variable.type} value"))
+                    problems.append(Problem(file, element, f"{value!r} {error}", f"give a {variable.type} value"))
         if problems:
             raise InputError(problems)
 
@@ -245,6 +258,11 @@ class Execution:
     def columns(self):
         """Result column names: ``time``, then ``instance.connector`` for every output."""
         return ["time"] + [f"{s.name}.{o}" for s in self.slaves for o in s.output_names]
+
+    @property
+    def column_kinds(self):
+        """The FMI type of every column of :attr:`columns` as exchanged: ``"Real"``, ``"Integer"`` or ``"Boolean"``."""
+        return ["Real"] + [exchange_kind(s.variables[o].type) for s in self.slaves for o in s.output_names]
 
     def add_observer(self, observer):
         self.observers.append(observer)
@@ -309,7 +327,7 @@ class Execution:
                 self.prepare(stop_time)
             buffers = [s.output_values for s in self.slaves]
             for observer in self.observers:
-                observer.start(self.columns, buffers)
+                observer.start(self.columns, buffers, self.column_kinds)
             for manipulator in self.manipulators:
                 manipulator.start(self)
             for observer in self.observers:
@@ -405,46 +423,17 @@ class Execution:
             slave.close()
 
 
-def did_you_mean(name, candidates, containing=False):
-    """``" (did you mean 'x'?)"`` for the closest of ``candidates`` to ``name``, or ``""``.
-
-    Parameters
-    ----------
-    name : str
-        What was typed.
-    candidates : iterable of str
-        The names it may have meant.
-    containing : bool
-        Prefer candidates that contain ``name`` (case-insensitive, 3 characters
-        or more): a parameter given by the end of its name (``sigma`` for
-        ``disturbance_sigma``) is too short for a close match.
-    """
-    import difflib
-
-    candidates = list(candidates)
-    close = [c for c in candidates if len(name) > 2 and name.lower() in c.lower()][:3] if containing else []
-    close = close or difflib.get_close_matches(name, candidates, n=3, cutoff=0.6)
-    return f" (did you mean {' or '.join(repr(c) for c in close)}?)" if close else ""
-
-
-def value_problem(variable, value):
-    """Why ``value`` cannot be given to ``variable`` (text), or ``""``."""
-    import math
-
-    try:
-        if variable.type == "Real":
-            number = float(value)
-            if not math.isfinite(number):
-                return f"{value!r} is not a finite number"
-        elif variable.type in ("Integer", "Enumeration"):
-            if float(value) != int(float(value)):
-                return f"{value!r} is not a whole number"
-        elif variable.type == "Boolean":
-            if str(value).strip().lower() not in ("true", "false", "1", "0", "1.0", "0.0"):
-                return f"{value!r} is not true or false"
-    except (TypeError, ValueError, OverflowError):
-        return f"{value!r} is not a {variable.type} value"
-    return ""
+def string_connection_problems(system, model_descriptions):
+    """One problem per connection between String variables, which the master does not exchange."""
+    problems = []
+    for connection in system.connections:
+        variables = {v.name: v for v in model_descriptions[connection.start_element].modelVariables}
+        variable = variables.get(connection.start_connector)
+        if variable is not None and exchange_kind(variable.type) is None:
+            problems.append(Problem(_system_file(system), f"connection {connection.source} -> {connection.target}",
+                                    f"connects {variable.type} variables, which this master does not exchange",
+                                    "remove the connection or set the value as a parameter"))
+    return problems
 
 
 def _system_file(system):

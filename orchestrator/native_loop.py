@@ -37,9 +37,6 @@ LOOP_VARIABLE = "ORCHESTRATOR_STEP_LOOP"
 #: What ``run.json`` calls each loop.
 NATIVE, PYTHON = "native", "python"
 
-#: The failed call ``StepLoop.run`` reports when another stepping process ended.
-CALL_PARTNER = 5
-
 #: Slices the first block is stepped in while the instances are timed for the split (see ``_timed_run``).
 TIMED_SLICES = 4
 
@@ -55,6 +52,16 @@ def _address(function):
 
 def _pointer(buffer):
     return ctypes.addressof(buffer) if buffer is not None and len(buffer) else None
+
+
+#: The C loop's number for each kind of value group (``KIND_*`` of ``orchestrator/tickloop.c``).
+_KINDS = {"Real": "KIND_REAL", "Integer": "KIND_INTEGER", "Boolean": "KIND_BOOLEAN"}
+
+
+def _groups(groups):
+    """A slave's :class:`~orchestrator.slave.ValueGroup` s as the C loop reads them."""
+    return [(_address(g.function), ctypes.addressof(g.refs), g.start, g.count, getattr(tickloop, _KINDS[g.kind]))
+            for g in groups]
 
 
 class NativeTicks:
@@ -79,25 +86,25 @@ class NativeTicks:
     def __init__(self, slaves, decimations, exchange, outputs, stop, processes=1):
         starts = [0]
         for slave in slaves:
-            starts.append(starts[-1] + slave._n_outputs)
+            starts.append(starts[-1] + slave.n_outputs)
         specs = []
         for slave, decimation, feeds in zip(slaves, decimations, exchange):
+            calls = slave.calls
             specs.append((
-                _address(slave._set_real), _address(slave._do_step), _address(slave._get_real),
-                slave._component, _pointer(slave._input_refs), _pointer(slave.input_values), slave._n_inputs,
-                _pointer(slave._output_refs), _pointer(slave.output_values), slave._n_outputs, decimation,
-                [(starts[source] + output, input_index) for source, output, input_index in feeds]))
+                _address(calls.do_step), calls.component, _pointer(slave.input_values), slave.n_inputs,
+                _pointer(slave.output_values), slave.n_outputs, decimation,
+                [(starts[source] + output, input_index) for source, output, input_index in feeds],
+                _groups(calls.inputs), _groups(calls.outputs)))
         self.slaves = slaves
         self.max_decimation = max(decimations, default=1)
         self._period = math.lcm(*decimations) if decimations else 1  # ticks after which the rate pattern repeats
         self._stop = stop
         # The loop points into these: it keeps them (and the slaves' libraries) alive as long as it lives.
-        keep = (slaves, outputs, stop, [(s.fmu, s._input_refs, s.input_values, s._output_refs, s.output_values)
-                                  for s in slaves])
+        keep = (slaves, outputs, stop, [(s.fmu, s.calls, s.input_values, s.output_values) for s in slaves])
         self._loop = tickloop.StepLoop(specs, _pointer(outputs), starts[-1], ctypes.addressof(stop), keep)
         self._n_outputs = starts[-1]
-        if not 1 <= processes <= process_split.MAX_PROCESSES:
-            raise ValueError(f"the instances can be stepped by 1 to {process_split.MAX_PROCESSES} processes, "
+        if not 1 <= processes <= tickloop.MAX_PROCESSES:
+            raise ValueError(f"the instances can be stepped by 1 to {tickloop.MAX_PROCESSES} processes, "
                              f"not {processes}")
         self.processes = min(int(processes), max(1, len(slaves)))
         self.split = None  # the ProcessSplit, once the first block has been timed
@@ -122,7 +129,7 @@ class NativeTicks:
             done, failed, call, status = self._loop.run(first_tick, ticks, times, rows)
         if -1 in errors:  # an exception raised inside an FMU's Python code in another process
             return done, RunError(errors[-1][0])
-        if call == CALL_PARTNER:
+        if call == tickloop.CALL_PARTNER:
             return done, process_split.partner_error(self.split.processes, status)
         if failed < 0:
             return done, None
@@ -179,8 +186,13 @@ class NativeTicks:
         return self._loop.ticks_done
 
 
-def format_rows(rows):
-    """CSV bytes of a 2-D block of floats, ``repr`` text: :func:`orchestrator.observers.format_rows`, in C."""
+def format_rows(rows, whole=None):
+    """CSV bytes of a 2-D block of floats, ``repr`` text: :func:`orchestrator.observers.format_rows`, in C.
+
+    ``whole`` (one flag byte per column, or None) marks the columns written as whole numbers.
+    """
     rows = rows if rows.flags.c_contiguous else rows.copy()
     n_rows, width = rows.shape
-    return tickloop.format_rows(rows, n_rows, width)
+    if whole is None:
+        return tickloop.format_rows(rows, n_rows, width)
+    return tickloop.format_rows(rows, n_rows, width, bytes(whole))

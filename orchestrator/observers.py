@@ -1,6 +1,7 @@
 """Observers: what happens to the values recorded at every base step.
 
-An observer gets the column names once (:meth:`start`), then one row per base
+An observer gets the column names once (:meth:`start`, with each column's
+FMI type: ``Real``, ``Integer`` or ``Boolean``), then one row per base
 step (:meth:`observe`: the time and every slave's output buffer), and
 :meth:`finish` at the end of the run, however it ended. Rows are collected in a
 fixed-size block and handed on when the block is full, so memory stays bounded
@@ -10,7 +11,8 @@ whatever the run's length: a one-hour run at 200 Hz holds one block, not
 * :class:`CsvObserver` writes ``results.csv`` (``time`` first, then
   ``instance.connector``) as the run goes; an interrupted run keeps every
   completed row. Floats are written with ``repr`` (shortest round-trip form),
-  so a seeded run gives byte-identical files. The header is UTF-8 with CSV
+  so a seeded run gives byte-identical files; an Integer column as a whole
+  number (``3``) and a Boolean column as ``0``/``1``, as FMPy writes them. The header is UTF-8 with CSV
   quoting where a name needs it (a comma, a quote, a line break). When a
   block cannot be written (a full disk), the file is cut back to the end of
   the last complete block and :class:`RecordingError` stops the run.
@@ -41,8 +43,11 @@ BLOCK_ROWS = 1000
 TEXT_ROWS = 250
 
 
-def format_rows(rows):
+def format_rows(rows, whole=None):
     """CSV text of a 2-D block of floats: one line per row, values as ``repr``, joined by commas.
+
+    ``whole`` (one flag per column, or None) marks the columns written as whole numbers
+    (Integer and Boolean columns: ``3``, ``0``, ``1``) instead.
 
     Equal to ``"".join(",".join(map(repr, row)) + "\\n" for row in rows.tolist())``,
     but each distinct value is turned into text once (outputs that hold between
@@ -53,6 +58,10 @@ def format_rows(rows):
     """
     if not len(rows):
         return ""
+    if whole is not None and any(whole):
+        table = np.array([[str(int(v)) if flag else repr(v) for v, flag in zip(row, whole)] for row in rows.tolist()],
+                         dtype=object)
+        return "\n".join(map(",".join, table.tolist())) + "\n"
     bits = np.ascontiguousarray(rows, dtype=np.float64).view(np.int64)
     distinct, where = np.unique(bits, return_inverse=True)
     texts = np.array(repr(distinct.view(np.float64).tolist())[1:-1].split(", "), dtype=object)
@@ -60,8 +69,8 @@ def format_rows(rows):
     return "\n".join(map(",".join, table.tolist())) + "\n"
 
 
-def _format_ascii(rows):
-    return format_rows(rows).encode("ascii")
+def _format_ascii(rows, whole=None):
+    return format_rows(rows, whole).encode("ascii")
 
 
 def _adjacent(buffers):
@@ -87,9 +96,11 @@ class BlockObserver:
         self._slices = []
         self.rows_written = 0
 
-    def start(self, columns, buffers):
-        """Called once: column names (``time`` first) and the slaves' output buffers."""
+    def start(self, columns, buffers, kinds=None):
+        """Called once: column names (``time`` first), the slaves' output buffers, and each column's FMI type
+        (``"Real"``, ``"Integer"`` or ``"Boolean"``; None: all Real)."""
         self.columns = list(columns)
+        self.kinds = list(kinds) if kinds is not None else ["Real"] * len(self.columns)
         self._block = np.empty((self.block_rows, len(self.columns)))
         self._width = len(self.columns)
         self._flat = memoryview(self._block.reshape(-1))  # 1-D, format 'd', shares the block's memory
@@ -186,8 +197,10 @@ class CsvObserver(BlockObserver):
         self._kept_time = None
         self.failed = False
 
-    def start(self, columns, buffers):
-        super().start(columns, buffers)
+    def start(self, columns, buffers, kinds=None):
+        super().start(columns, buffers, kinds)
+        flags = [kind != "Real" for kind in self.kinds]
+        self._whole = bytes(flags) if any(flags) else None  # columns written as whole numbers
         try:
             self._fd = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o666)
         except OSError as error:
@@ -218,7 +231,7 @@ class CsvObserver(BlockObserver):
     def write_block(self, rows):
         text_of = native_loop.format_rows if native_loop.available() else _format_ascii
         for first in range(0, len(rows), TEXT_ROWS):
-            self._write(text_of(rows[first:first + TEXT_ROWS]))
+            self._write(text_of(rows[first:first + TEXT_ROWS], self._whole))
         self._good = os.lseek(self._fd, 0, os.SEEK_CUR)
         self._kept_time = float(rows[-1, 0])
 

@@ -40,8 +40,13 @@ from array import array
 
 from .errors import RunError
 
-#: The most processes that can step one system (``MAX_PROCESSES`` of ``orchestrator/tickloop.c``).
-MAX_PROCESSES = 16
+try:
+    from . import tickloop
+except ImportError:  # not compiled: no other stepping process without the C loop
+    tickloop = None
+
+#: The most processes that can step one system: ``MAX_PROCESSES`` of ``orchestrator/tickloop.c`` (1 without it).
+MAX_PROCESSES = tickloop.MAX_PROCESSES if tickloop is not None else 1
 
 #: A block command: first tick and number of ticks (a negative count ends the process).
 _COMMAND = struct.Struct("<qq")
@@ -136,8 +141,6 @@ class ProcessSplit:
     """
 
     def __init__(self, loop, slaves, owners, first_tick, n_outputs, time_at, max_decimation):
-        from . import tickloop
-
         self.loop = loop
         self.slaves = slaves
         self.owners = list(owners)
@@ -246,8 +249,6 @@ class ProcessSplit:
 
     def _kill(self):
         """Stop every other process at once (they stop waiting, then SIGKILL), reap them, close the pipes."""
-        from . import tickloop
-
         tickloop.abort_shared(self._address)
         for pid, command_end, result_end in self._children:
             if not _reaped(pid):
@@ -320,15 +321,14 @@ class ProcessSplit:
 
 def loop_failure(slave, call, status, step_time):
     """The :class:`RunError` of ``slave`` for a failed ``call`` of the C loop (``orchestrator/tickloop.c``:
-    1 ``fmi2SetReal``, 2 ``fmi2DoStep``, 3 ``fmi2GetReal``, 4 a non-finite output).
+    an FMI function of ``tickloop.CALL_NAMES``, or ``CALL_NONFINITE``, a non-finite output).
 
     ``step_time`` is the start of the tick it failed in [s], named for a failed ``fmi2DoStep``.
     """
     try:
-        if call == 4:
-            slave._raise_non_finite()
-        name = {1: "fmi2SetReal", 2: "fmi2DoStep", 3: "fmi2GetReal"}[call]
-        slave._fail(name, status, step_time if call == 2 else None)
+        if call == tickloop.CALL_NONFINITE:
+            slave.raise_non_finite()
+        slave.fail(tickloop.CALL_NAMES[call], status, step_time if call == tickloop.CALL_DO_STEP else None)
     except RunError as error:
         return error
     raise AssertionError(f"the C loop stopped at {slave.name} without a failure to report")  # pragma: no cover

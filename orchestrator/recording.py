@@ -16,8 +16,8 @@ from typing import Optional, Tuple
 import numpy as np
 
 from .errors import InputError, Problem
-from .execution import did_you_mean
 from .experiment import WHOLE_STEPS_TOLERANCE
+from .fmi_values import did_you_mean
 from .result_formats import FORMATS, RESULT_FILES
 
 
@@ -88,7 +88,7 @@ def interval_steps(interval, base_step, origin):
 
 def _outputs_hint(instance, outputs):
     if not outputs:
-        return f"{instance} has no Real output"
+        return f"{instance} has no Real, Integer or Boolean output"
     shown = ", ".join(outputs[:12]) + (f" and {len(outputs) - 12} more" if len(outputs) > 12 else "")
     return f"outputs of {instance}: {shown}"
 
@@ -113,7 +113,7 @@ def variable_problem(name, slaves, system_name):
     if declared is not None:
         what = f"a {declared.causality} {declared.type} variable"
         return Problem("--output-variables", name, f"'{variable}' is {what} of {instance}, not a recorded output "
-                       f"(Real outputs are recorded){did_you_mean(variable, outputs)}",
+                       f"(Real, Integer and Boolean outputs are recorded){did_you_mean(variable, outputs)}",
                        _outputs_hint(instance, outputs))
     return Problem("--output-variables", name,
                    f"{instance} has no output '{variable}'{did_you_mean(variable, outputs)}",
@@ -160,12 +160,13 @@ class SelectedRows:
     def __getattr__(self, name):  # what the runner asks the results observer (e.g. ``failed``)
         return getattr(self.__dict__["inner"], name)
 
-    def start(self, columns, buffers):
+    def start(self, columns, buffers, kinds=None):
         if self.selected is None:
             self._positions = None
-            self.inner.start(columns, buffers)
+            self.inner.start(columns, buffers, kinds)
             return
         position = {name: index for index, name in enumerate(columns)}
+        kinds = list(kinds) if kinds is not None else ["Real"] * len(columns)
         self._positions = np.array([0] + [position[name] for name in self.selected])
         self._buffer = (ctypes.c_double * len(self.selected))()
         target = np.frombuffer(self._buffer, dtype=np.float64)
@@ -177,7 +178,7 @@ class SelectedRows:
                 into, take = (np.array(part) for part in zip(*wanted))
                 self._gather.append((target, into, np.frombuffer(buffer, dtype=np.float64), take))
             first += size
-        self.inner.start(["time"] + self.selected, [self._buffer])
+        self.inner.start(["time"] + self.selected, [self._buffer], [kinds[p] for p in self._positions])
 
     def observe(self, time):
         count = self._count

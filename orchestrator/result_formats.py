@@ -1,17 +1,20 @@
 """The results file of a run in each format: ``results.csv``, ``results.parquet`` or ``results.mat``.
 
-Every format holds the same values, bit for bit (doubles as computed), with
+Every format holds the same values, bit for bit (doubles as computed; an
+Integer or Boolean output as its whole number), with
 ``time`` first and then ``instance.connector``, and is written block by block
 as the run goes (:class:`~orchestrator.observers.BlockObserver`), so memory
 stays bounded however long the run:
 
 * ``csv``: :class:`~orchestrator.observers.CsvObserver` (floats as ``repr``).
-* ``parquet``: :class:`ParquetObserver`, one row group per block; each
+* ``parquet``: :class:`ParquetObserver`, one row group per block, a Real
+  column as ``double``, an Integer as ``int32``, a Boolean as ``bool``; each
   field's metadata carries the column's ``unit``, ``description`` and
   ``fmu`` (as ``run.json``'s ``columns``), the schema's metadata the system.
 * ``mat``: :class:`MatObserver`, the OpenModelica/Dymola result layout
   (:mod:`orchestrator.matv4`), which OMEdit's plot view, OpenModelica's
-  readers, DyMat and ``scipy.io.loadmat`` open.
+  readers, DyMat and ``scipy.io.loadmat`` open; like OpenModelica, it holds
+  Integer and Boolean variables as doubles (a Boolean 0 or 1).
 
 What each file holds when a run ends early (docs/MASTER.md, "What a results
 folder guarantees"): after an FMU failure, Ctrl-C or SIGTERM, every row up to
@@ -110,8 +113,8 @@ class MatObserver(BlockObserver):
         self.failed = False
         self._count_at = self._last_time_at = None
 
-    def start(self, columns, buffers):
-        super().start(columns, buffers)
+    def start(self, columns, buffers, kinds=None):
+        super().start(columns, buffers, kinds)
         if [c["name"] for c in self.column_info] != self.columns:
             raise ValueError("the column descriptions do not match the recorded columns")
         self.failed = True  # until the header is written
@@ -216,6 +219,18 @@ def field_metadata(column):
     return metadata
 
 
+def _arrow_column(values, kind):
+    """One column of a block as an Arrow array of its kind's type, from its bytes."""
+    import pyarrow as pa
+
+    if kind == "Real":
+        return pa.Array.from_buffers(pa.float64(), len(values), [None, pa.py_buffer(values)])
+    if kind == "Integer":
+        return pa.Array.from_buffers(pa.int32(), len(values), [None, pa.py_buffer(values.astype(np.int32))])
+    return pa.Array.from_buffers(pa.bool_(), len(values), [None, pa.py_buffer(np.packbits(values != 0.0,
+                                                                                         bitorder="little"))])
+
+
 class ParquetObserver(BlockObserver):
     """Writes ``results.parquet``: one row group per block, units and descriptions in the fields' metadata."""
 
@@ -232,16 +247,18 @@ class ParquetObserver(BlockObserver):
         self._kept_time = None
         self._groups = 0
 
-    def start(self, columns, buffers):
+    def start(self, columns, buffers, kinds=None):
         import pyarrow as pa
         import pyarrow.parquet as pq
 
-        super().start(columns, buffers)
+        super().start(columns, buffers, kinds)
         if [c["name"] for c in self.column_info] != self.columns:
             raise ValueError("the column descriptions do not match the recorded columns")
         self.failed = True  # until the writer is open
-        self._schema = pa.schema([pa.field(c["name"], pa.float64(), nullable=False, metadata=field_metadata(c))
-                                  for c in self.column_info],
+        arrow_types = {"Real": pa.float64(), "Integer": pa.int32(), "Boolean": pa.bool_()}
+        self._types = [arrow_types[kind] for kind in self.kinds]
+        self._schema = pa.schema([pa.field(c["name"], arrow_type, nullable=False, metadata=field_metadata(c))
+                                  for c, arrow_type in zip(self.column_info, self._types)],
                                  metadata={key: str(value) for key, value in self.metadata.items()})
         self._footer_base = self.FOOTER_BASE + 2 * len(self._schema.serialize())
         self._per_group = sum(self.FOOTER_PER_CHUNK + 2 * len(c["name"].encode("utf-8")) for c in self.column_info)
@@ -270,8 +287,8 @@ class ParquetObserver(BlockObserver):
             raise self._failure(error) from None
         # From the columns' bytes: pa.array() of a numpy array would import pandas (half a second).
         columns = np.ascontiguousarray(rows.T, dtype=np.float64)
-        table = pa.Table.from_arrays([pa.Array.from_buffers(pa.float64(), len(column), [None, pa.py_buffer(column)])
-                                      for column in columns], schema=self._schema)
+        table = pa.Table.from_arrays([_arrow_column(column, kind) for column, kind in zip(columns, self.kinds)],
+                                     schema=self._schema)
         try:
             self._writer.write_table(table, row_group_size=len(rows))
         except Exception:  # noqa: BLE001 - pyarrow wraps the sink's OSError in its own error

@@ -5,6 +5,15 @@ instantiate, set start values, initialise) and then exposes the three calls the
 master makes every step — set inputs, ``doStep``, get outputs — as raw ctypes
 calls on preallocated arrays, so that the per-step loop allocates nothing and
 skips fmpy's Python wrappers.
+
+The exchanged values of every FMI type (Real, Integer, Boolean) live in one
+buffer of doubles per direction, Real first, then Integer, then Boolean
+(:data:`~orchestrator.fmi_values.EXCHANGED_KINDS`); an fmi2Integer and an
+fmi2Boolean are exactly doubles (a Boolean 0.0 or 1.0). :attr:`FmuSlave.calls`
+(:class:`FmiCalls`) is the public surface the step loops call through: the
+instance, its ``fmi2DoStep`` and one :class:`ValueGroup` per type present,
+with the ``fmi2Set*``/``fmi2Get*`` function, the value references and where
+the group lies in the buffer.
 """
 
 import ctypes
@@ -12,13 +21,90 @@ import math
 import os
 import re
 import sys
+from dataclasses import dataclass
+from typing import Optional, Tuple
 
 from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave, fmi2Real, fmi2ValueReference
+from fmpy.fmi2 import FMU2Slave, fmi2Boolean, fmi2Integer, fmi2Real, fmi2ValueReference
 
 from .errors import InputError, Problem, RunError
+from .fmi_values import EXCHANGED_KINDS, coerce, exchange_kind
 
 _FMI2_STATUS = {0: "ok", 1: "warning", 2: "discard", 3: "error", 4: "fatal", 5: "pending"}
+
+#: The FMI function of each kind and direction, and the C type of its values.
+_SETTERS = {"Real": "fmi2SetReal", "Integer": "fmi2SetInteger", "Boolean": "fmi2SetBoolean"}
+_GETTERS = {"Real": "fmi2GetReal", "Integer": "fmi2GetInteger", "Boolean": "fmi2GetBoolean"}
+_C_TYPES = {"Real": fmi2Real, "Integer": fmi2Integer, "Boolean": fmi2Boolean}
+
+
+@dataclass(frozen=True)
+class ValueGroup:
+    """The values of one FMI type in a slave's input (or output) buffer: one ``fmi2Set*`` (``fmi2Get*``) call.
+
+    Attributes
+    ----------
+    kind : str
+        ``"Real"``, ``"Integer"`` or ``"Boolean"``.
+    function : ctypes function
+        The FMU's ``fmi2SetReal``/``fmi2SetInteger``/``fmi2SetBoolean`` (inputs) or the getter (outputs).
+    name : str
+        That function's FMI name (``"fmi2SetInteger"``), for messages.
+    refs : ctypes array of fmi2ValueReference
+    start, count : int
+        Where the group's values lie in the buffer of doubles.
+    scratch : ctypes array of fmi2Integer/fmi2Boolean, or None
+        The values in the FMU's own C type (None for Real: the doubles are passed as they are).
+    """
+
+    kind: str
+    function: object
+    name: str
+    refs: object
+    start: int
+    count: int
+    scratch: Optional[object]
+
+
+@dataclass(frozen=True)
+class FmiCalls:
+    """What a step loop calls on one instance (:attr:`FmuSlave.calls`).
+
+    Attributes
+    ----------
+    component : int
+        The ``fmi2Component`` (an address).
+    do_step : ctypes function
+        The FMU's ``fmi2DoStep``.
+    inputs, outputs : tuple of ValueGroup
+        One group per FMI type present, in buffer order (Real first).
+    """
+
+    component: int
+    do_step: object
+    inputs: Tuple[ValueGroup, ...]
+    outputs: Tuple[ValueGroup, ...]
+
+    @property
+    def real_only(self):
+        """Whether every exchanged value is a Real (one group or none each way, starting at 0)."""
+        return all(group.kind == "Real" for group in self.inputs + self.outputs)
+
+
+def _groups(dll, names, variables, functions):
+    groups, start = [], 0
+    for kind in EXCHANGED_KINDS:
+        refs = [variables[n].valueReference for n in names if exchange_kind(variables[n].type) == kind]
+        if refs:
+            groups.append(ValueGroup(kind, getattr(dll, functions[kind]), functions[kind], _refs(refs), start,
+                                     len(refs), None if kind == "Real" else (_C_TYPES[kind] * len(refs))()))
+            start += len(refs)
+    return tuple(groups)
+
+
+def _in_buffer_order(names, variables):
+    """``names`` grouped as the buffers hold them (Real, Integer, Boolean), each group in the order given."""
+    return [n for kind in EXCHANGED_KINDS for n in names if exchange_kind(variables[n].type) == kind]
 
 
 class FmuSlave:
@@ -70,19 +156,17 @@ class FmuSlave:
         except Exception as error:  # fmpy raises bare Exception (no library, NULL instance); OSError from dlopen
             raise InputError([Problem(self.display, name, f"cannot be instantiated: {' '.join(str(error).split())}"
                                       f"{self._last_messages()}", "fix or rebuild the FMU")]) from None
-        self.input_names = list(inputs)
-        self.output_names = list(outputs)
-        self._input_refs = _refs([self.variables[n].valueReference for n in inputs])
-        self._output_refs = _refs([self.variables[n].valueReference for n in outputs])
+        #: The exchanged variables, as the buffers hold them: Real first, then Integer, then Boolean.
+        self.input_names = _in_buffer_order(inputs, self.variables)
+        self.output_names = _in_buffer_order(outputs, self.variables)
         self.input_values = (fmi2Real * len(inputs))()
         self.output_values = (fmi2Real * len(outputs))()
-        self._n_inputs = len(inputs)
-        self._n_outputs = len(outputs)
+        self.n_inputs = len(inputs)
+        self.n_outputs = len(outputs)
         dll = self.fmu.dll
-        self._component = self.fmu.component
-        self._set_real = dll.fmi2SetReal
-        self._get_real = dll.fmi2GetReal
-        self._do_step = dll.fmi2DoStep
+        self.calls = FmiCalls(self.fmu.component, dll.fmi2DoStep,
+                              _groups(dll, self.input_names, self.variables, _SETTERS),
+                              _groups(dll, self.output_names, self.variables, _GETTERS))
         self.alive = True
         self.worst_status = 0
         #: Set when another process steps this instance (:mod:`orchestrator.process_split`): this copy is stale.
@@ -98,6 +182,10 @@ class FmuSlave:
             elif variable.causality != kind:
                 problems.append(Problem(self.display, f"{self.name}.{name}",
                                         f"is a {variable.causality} in the FMU, not an {kind}"))
+            elif exchange_kind(variable.type) is None:
+                problems.append(Problem(self.display, f"{self.name}.{name}",
+                                        f"is a {variable.type} {kind}, which the master does not exchange",
+                                        "connect only Real, Integer and Boolean variables"))
         if problems:
             raise InputError(problems)
 
@@ -115,7 +203,7 @@ class FmuSlave:
                 _set_value(self.fmu, variable, value)
             except (TypeError, ValueError) as error:
                 problems.append(Problem(self.display, f"{self.name}.{name}",
-                                        f"cannot set {variable.type} to {value!r}: {error}"))
+                                        f"cannot set {variable.type} to {value!r}: it {error}"))
         if problems:
             raise InputError(problems)
 
@@ -139,35 +227,58 @@ class FmuSlave:
 
     # -- per step (hot path) -----------------------------------------------
     def set_inputs(self):
-        """Pass :attr:`input_values` to the FMU."""
-        if self._n_inputs:
-            status = self._set_real(self._component, self._input_refs, self._n_inputs, self.input_values)
+        """Pass :attr:`input_values` to the FMU (one ``fmi2Set*`` call per FMI type)."""
+        calls = self.calls
+        values = self.input_values
+        for group in calls.inputs:
+            if group.scratch is None:  # Real: the doubles themselves (the group starts the buffer)
+                status = group.function(calls.component, group.refs, group.count, values)
+            else:
+                scratch, start = group.scratch, group.start
+                for j in range(group.count):
+                    scratch[j] = int(values[start + j]) if group.kind == "Integer" else values[start + j] != 0.0
+                status = group.function(calls.component, group.refs, group.count, scratch)
             if status > 1:
-                self._fail("fmi2SetReal", status, None)
+                self.fail(group.name, status, None)
 
     def do_step(self, time, step_size):
         """``fmi2DoStep`` from ``time`` over ``step_size`` seconds."""
-        status = self._do_step(self._component, time, step_size, 1)
+        status = self.calls.do_step(self.calls.component, time, step_size, 1)
         if status > 1:
-            self._fail("fmi2DoStep", status, time)
+            self.fail("fmi2DoStep", status, time)
 
     def get_outputs(self):
-        """Read the outputs into :attr:`output_values`; raise on NaN or infinity."""
-        if self._n_outputs:
-            status = self._get_real(self._component, self._output_refs, self._n_outputs, self.output_values)
+        """Read the outputs into :attr:`output_values` (one ``fmi2Get*`` call per FMI type); raise on NaN or infinity."""
+        calls = self.calls
+        values = self.output_values
+        for group in calls.outputs:
+            if group.scratch is None:
+                status = group.function(calls.component, group.refs, group.count, values)
+            else:
+                status = group.function(calls.component, group.refs, group.count, group.scratch)
+                if status <= 1:
+                    scratch, start = group.scratch, group.start
+                    for j in range(group.count):
+                        values[start + j] = scratch[j] if group.kind == "Integer" else float(scratch[j] != 0)
             if status > 1:
-                self._fail("fmi2GetReal", status, None)
-            total = sum(self.output_values)
+                self.fail(group.name, status, None)
+        if self.n_outputs:
+            total = sum(values)
             if total - total != 0.0:  # NaN or ±inf somewhere: find which
-                self._raise_non_finite()
+                self.raise_non_finite()
 
-    def _raise_non_finite(self):
+    def raise_non_finite(self):
         """Raise :class:`RunError` naming the first output that is NaN or infinite (if any)."""
         for name, value in zip(self.output_names, self.output_values):
             if not math.isfinite(value):
                 raise RunError(f"{self.name}.{name} became {value}", instance=self.name, variable=name)
 
-    def _fail(self, call, status, time):
+    def fail(self, call, status, time):
+        """Raise the :class:`RunError` of FMI function ``call`` (``"fmi2DoStep"``) returning ``status``.
+
+        ``time`` (the step's start [s], or None) is named in the message; the FMU's last
+        messages are appended, and ``status`` is remembered for :meth:`close`.
+        """
         self.worst_status = max(self.worst_status, status)
         at = f" at t = {time:.6g} s" if time is not None else ""
         raise RunError(f"{self.name}: {call} returned {_FMI2_STATUS.get(status, status)}{at}{self._last_messages()}",
@@ -308,30 +419,17 @@ def _refs(values):
 
 
 def _set_value(fmu, variable, value):
+    """Give ``value`` (coerced by :func:`orchestrator.fmi_values.coerce`) to ``variable``; ValueError if it does not fit."""
     vr = [variable.valueReference]
+    value = coerce(variable.type, value)
     if variable.type == "Real":
-        fmu.setReal(vr, [float(value)])
+        fmu.setReal(vr, [value])
     elif variable.type in ("Integer", "Enumeration"):
-        if float(value) != int(float(value)):
-            raise ValueError("not a whole number")
-        fmu.setInteger(vr, [int(float(value))])
+        fmu.setInteger(vr, [value])
     elif variable.type == "Boolean":
-        fmu.setBoolean(vr, [_as_bool(value)])
-    elif variable.type == "String":
-        fmu.setString(vr, [str(value)])
+        fmu.setBoolean(vr, [value])
     else:
-        raise TypeError(f"unsupported variable type {variable.type}")
-
-
-def _as_bool(value):
-    if isinstance(value, str):
-        lowered = value.strip().lower()
-        if lowered in ("true", "1"):
-            return True
-        if lowered in ("false", "0"):
-            return False
-        raise ValueError("expected true or false")
-    return bool(value)
+        fmu.setString(vr, [value])
 
 
 def fmi_callbacks(messages):

@@ -36,11 +36,30 @@
 
 #include "shortest_double.h"
 
-typedef int (*set_real_fn)(void *, const unsigned int *, size_t, const double *);
+/* fmi2SetReal/Integer/Boolean and fmi2GetReal/Integer/Boolean: the values are doubles for a Real group,
+ * fmi2Integer or fmi2Boolean (both C int) for the others. */
+typedef int (*values_fn)(void *, const unsigned int *, size_t, void *);
 typedef int (*do_step_fn)(void *, double, double, int);
-typedef int (*get_real_fn)(void *, const unsigned int *, size_t, double *);
 
-enum { CALL_NONE = 0, CALL_SET = 1, CALL_STEP = 2, CALL_GET = 3, CALL_NONFINITE = 4, CALL_PARTNER = 5 };
+/* The FMI types a slave's buffers hold, in this order (orchestrator/fmi_values.py EXCHANGED_KINDS). */
+enum { KIND_REAL = 0, KIND_INTEGER = 1, KIND_BOOLEAN = 2, N_KINDS = 3 };
+
+/* The failed call run() reports (exported to Python with the FMI function names, CALL_NAMES). */
+enum {
+    CALL_NONE = 0, CALL_SET_REAL = 1, CALL_DO_STEP = 2, CALL_GET_REAL = 3, CALL_NONFINITE = 4, CALL_PARTNER = 5,
+    CALL_SET_INTEGER = 6, CALL_SET_BOOLEAN = 7, CALL_GET_INTEGER = 8, CALL_GET_BOOLEAN = 9
+};
+static const int set_call[N_KINDS] = {CALL_SET_REAL, CALL_SET_INTEGER, CALL_SET_BOOLEAN};
+static const int get_call[N_KINDS] = {CALL_GET_REAL, CALL_GET_INTEGER, CALL_GET_BOOLEAN};
+
+/* The values of one FMI type in a slave's input (or output) doubles: one fmi2Set* (fmi2Get*) call. */
+typedef struct {
+    values_fn function;
+    const unsigned int *refs;
+    Py_ssize_t start, count; /* where the group lies in the slave's buffer */
+    int kind;
+    int *scratch; /* Integer and Boolean: the values in the FMU's C type */
+} Group;
 
 /* -- shared stepping ---------------------------------------------------------------------------- */
 #define MAX_PROCESSES 16
@@ -68,14 +87,12 @@ typedef struct {
 } Shared;
 
 typedef struct {
-    set_real_fn set_real;
     do_step_fn do_step;
-    get_real_fn get_real;
     void *component;
-    const unsigned int *input_refs;
+    Group inputs[N_KINDS], outputs[N_KINDS];
+    int n_input_groups, n_output_groups;
     double *input_values;
     Py_ssize_t n_inputs;
-    const unsigned int *output_refs;
     double *output_values;
     Py_ssize_t n_outputs;
     long decimation;
@@ -118,6 +135,10 @@ static void StepLoop_dealloc(StepLoop *self) {
             PyMem_Free(self->slaves[i].feed_source);
             PyMem_Free(self->slaves[i].feed_input);
             PyMem_Free(self->slaves[i].last_set);
+            for (int g = 0; g < N_KINDS; g++) {
+                PyMem_Free(self->slaves[i].inputs[g].scratch);
+                PyMem_Free(self->slaves[i].outputs[g].scratch);
+            }
         }
         PyMem_Free(self->slaves);
     }
@@ -125,35 +146,79 @@ static void StepLoop_dealloc(StepLoop *self) {
     Py_TYPE(self)->tp_free((PyObject *)self);
 }
 
-/* One slave from (set_real, do_step, get_real, component, input_refs, input_values, n_inputs,
- * output_refs, output_values, n_outputs, decimation, feeds); feeds: a sequence of
- * (packed output index, input index) pairs. Pointers are Python ints (ctypes addresses). */
+/* The groups of one direction from a sequence of (function, refs, start, count, kind); they must lie
+ * inside the n values of the buffer, one group per kind at most. Returns the number of groups or -1. */
+static int read_groups(PyObject *sequence, Group *groups, Py_ssize_t n) {
+    PyObject *list = PySequence_Fast(sequence, "groups must be a sequence");
+    if (!list) return -1;
+    const Py_ssize_t count = PySequence_Fast_GET_SIZE(list);
+    if (count > N_KINDS) {
+        Py_DECREF(list);
+        PyErr_SetString(PyExc_ValueError, "a slave has at most one group per FMI type each way");
+        return -1;
+    }
+    for (Py_ssize_t g = 0; g < count; g++) {
+        PyObject *function, *refs;
+        Group *group = &groups[g];
+        if (!PyArg_ParseTuple(PySequence_Fast_GET_ITEM(list, g), "OOnni;a group is (function, refs, start, count, kind)",
+                              &function, &refs, &group->start, &group->count, &group->kind)) {
+            Py_DECREF(list);
+            return -1;
+        }
+        group->function = (values_fn)pointer_of(function);
+        group->refs = pointer_of(refs);
+        if (PyErr_Occurred()) {
+            Py_DECREF(list);
+            return -1;
+        }
+        if (!group->function || !group->refs || group->kind < 0 || group->kind >= N_KINDS || group->count < 1 ||
+            group->start < 0 || group->start + group->count > n) {
+            Py_DECREF(list);
+            PyErr_SetString(PyExc_ValueError, "a group needs its function and refs, a kind, and to lie in its buffer");
+            return -1;
+        }
+        if (group->kind != KIND_REAL) {
+            group->scratch = PyMem_Calloc((size_t)group->count, sizeof(int));
+            if (!group->scratch) {
+                Py_DECREF(list);
+                PyErr_NoMemory();
+                return -1;
+            }
+        }
+    }
+    Py_DECREF(list);
+    return (int)count;
+}
+
+/* One slave from (do_step, component, input_values, n_inputs, output_values, n_outputs, decimation, feeds,
+ * input_groups, output_groups); feeds: a sequence of (packed output index, input index) pairs; groups: see
+ * read_groups. Pointers are Python ints (ctypes addresses). */
 static int read_slave(PyObject *spec, Slave *slave, Py_ssize_t n_outputs) {
-    PyObject *set_real, *do_step, *get_real, *component, *input_refs, *input_values, *output_refs,
-        *output_values, *feeds;
+    PyObject *do_step, *component, *input_values, *output_values, *feeds, *input_groups, *output_groups;
     Py_ssize_t n_in, n_out;
     long decimation;
-    if (!PyArg_ParseTuple(spec, "OOOOOOnOOnlO;a slave is a 12-tuple", &set_real, &do_step, &get_real,
-                          &component, &input_refs, &input_values, &n_in, &output_refs, &output_values,
-                          &n_out, &decimation, &feeds))
+    if (!PyArg_ParseTuple(spec, "OOOnOnlOOO;a slave is a 10-tuple", &do_step, &component, &input_values, &n_in,
+                          &output_values, &n_out, &decimation, &feeds, &input_groups, &output_groups))
         return -1;
     if (decimation < 1) {
         PyErr_SetString(PyExc_ValueError, "decimation must be at least 1");
         return -1;
     }
-    slave->set_real = (set_real_fn)pointer_of(set_real);
     slave->do_step = (do_step_fn)pointer_of(do_step);
-    slave->get_real = (get_real_fn)pointer_of(get_real);
     slave->component = pointer_of(component);
-    slave->input_refs = pointer_of(input_refs);
     slave->input_values = pointer_of(input_values);
-    slave->output_refs = pointer_of(output_refs);
     slave->output_values = pointer_of(output_values);
     if (PyErr_Occurred()) return -1;
-    if (!slave->set_real || !slave->do_step || !slave->get_real) {
-        PyErr_SetString(PyExc_ValueError, "a slave needs its fmi2SetReal, fmi2DoStep and fmi2GetReal");
+    if (!slave->do_step) {
+        PyErr_SetString(PyExc_ValueError, "a slave needs its fmi2DoStep");
         return -1;
     }
+    if (n_in < 0 || n_out < 0 || (n_in && !slave->input_values) || (n_out && !slave->output_values)) {
+        PyErr_SetString(PyExc_ValueError, "a slave's buffers are missing");
+        return -1;
+    }
+    if ((slave->n_input_groups = read_groups(input_groups, slave->inputs, n_in)) < 0) return -1;
+    if ((slave->n_output_groups = read_groups(output_groups, slave->outputs, n_out)) < 0) return -1;
     slave->n_inputs = n_in;
     slave->n_outputs = n_out;
     slave->decimation = decimation;
@@ -392,25 +457,44 @@ static PyObject *StepLoop_run(StepLoop *self, PyObject *args) {
             Slave *s = &self->slaves[i];
             if (k % s->decimation || s->owner != me) continue;
             for (Py_ssize_t j = 0; j < s->n_feeds; j++) s->input_values[s->feed_input[j]] = self->outputs[s->feed_source[j]];
-            if (s->n_inputs && !(s->has_set && same_bits(s->input_values, s->last_set, s->n_inputs))) {
-                if (TIMED(self, s, s->set_real(s->component, s->input_refs, (size_t)s->n_inputs, s->input_values)) > 1) {
-                    failure = (Failure){k, 0, (int)i, CALL_SET, status};
+            for (int g = 0; g < s->n_input_groups; g++) {
+                Group *group = &s->inputs[g];
+                const double *values = s->input_values + group->start;
+                if (s->has_set && same_bits(values, s->last_set + group->start, group->count)) continue;
+                void *passed = (void *)values;
+                if (group->kind != KIND_REAL) {
+                    for (Py_ssize_t j = 0; j < group->count; j++)
+                        group->scratch[j] = group->kind == KIND_INTEGER ? (int)values[j] : values[j] != 0.0;
+                    passed = group->scratch;
+                }
+                if (TIMED(self, s, group->function(s->component, group->refs, (size_t)group->count, passed)) > 1) {
+                    failure = (Failure){k, 0, (int)i, set_call[group->kind], status};
+                    s->has_set = 0; /* not all of last_set was given */
                     goto tick_end;
                 }
-                memcpy(s->last_set, s->input_values, (size_t)s->n_inputs * sizeof(double));
-                s->has_set = 1;
+                memcpy(s->last_set + group->start, values, (size_t)group->count * sizeof(double));
             }
+            s->has_set = 1;
             if (TIMED(self, s, s->do_step(s->component, t, time[done + s->decimation] - t, 1)) > 1) {
-                failure = (Failure){k, 0, (int)i, CALL_STEP, status};
+                failure = (Failure){k, 0, (int)i, CALL_DO_STEP, status};
                 goto tick_end;
             }
         }
         for (Py_ssize_t i = 0; i < self->n_slaves; i++) {
             Slave *s = &self->slaves[i];
             if (k % s->decimation || !s->n_outputs || s->owner != me) continue;
-            if (TIMED(self, s, s->get_real(s->component, s->output_refs, (size_t)s->n_outputs, s->output_values)) > 1) {
-                failure = (Failure){k, 1, (int)i, CALL_GET, status};
-                goto tick_end;
+            for (int g = 0; g < s->n_output_groups; g++) {
+                Group *group = &s->outputs[g];
+                double *values = s->output_values + group->start;
+                void *into = group->kind == KIND_REAL ? (void *)values : (void *)group->scratch;
+                if (TIMED(self, s, group->function(s->component, group->refs, (size_t)group->count, into)) > 1) {
+                    failure = (Failure){k, 1, (int)i, get_call[group->kind], status};
+                    goto tick_end;
+                }
+                if (group->kind == KIND_INTEGER)
+                    for (Py_ssize_t j = 0; j < group->count; j++) values[j] = (double)group->scratch[j];
+                else if (group->kind == KIND_BOOLEAN)
+                    for (Py_ssize_t j = 0; j < group->count; j++) values[j] = group->scratch[j] ? 1.0 : 0.0;
             }
             if (!finite_values(s->output_values, s->n_outputs)) {
                 failure = (Failure){k, 1, (int)i, CALL_NONFINITE, 0};
@@ -557,16 +641,29 @@ static int repr_into(double value, char *text) {
 #define text_into repr_into
 #endif
 
-/* format_rows(rows, n_rows, width) -> bytes: "v,v,...\n" per row, each v as repr(float), by text_of.
+/* A whole number's text (an Integer or Boolean column: "3", "0", "1"). */
+static int whole_into(double value, char *text) {
+    return snprintf(text, 32, "%lld", (long long)value);
+}
+
+/* format_rows(rows, n_rows, width[, whole]) -> bytes: "v,v,...\n" per row, each v as repr(float), by text_of;
+ * whole (one byte per column) marks the columns written as whole numbers instead.
  * A column's text is reused while its bits do not change from one row to the next (held outputs,
  * constants), which is most values of a multi-rate run. */
 static PyObject *format_rows_with(PyObject *args, int (*text_of)(double, char *)) {
     Py_buffer block;
     Py_ssize_t n_rows, width;
-    if (!PyArg_ParseTuple(args, "y*nn", &block, &n_rows, &width)) return NULL;
+    const char *whole = NULL;
+    Py_ssize_t n_whole = 0;
+    if (!PyArg_ParseTuple(args, "y*nn|y#", &block, &n_rows, &width, &whole, &n_whole)) return NULL;
     if (n_rows < 0 || width < 1 || block.len < (Py_ssize_t)(n_rows * width * sizeof(double))) {
         PyBuffer_Release(&block);
         PyErr_SetString(PyExc_ValueError, "the block holds fewer than n_rows x width doubles");
+        return NULL;
+    }
+    if (whole && n_whole != width) {
+        PyBuffer_Release(&block);
+        PyErr_SetString(PyExc_ValueError, "whole must hold one flag per column");
         return NULL;
     }
     const double *values = block.buf;
@@ -588,7 +685,7 @@ static PyObject *format_rows_with(PyObject *args, int (*text_of)(double, char *)
             uint64_t bits;
             memcpy(&bits, &value, sizeof bits);
             if (cache_length[c] < 0 || cache_bits[c] != bits) {
-                int n = text_of(value, cache + c * 32);
+                int n = whole && whole[c] ? whole_into(value, cache + c * 32) : text_of(value, cache + c * 32);
                 if (n < 0) goto fail;
                 cache_length[c] = n;
                 cache_bits[c] = bits;
@@ -687,7 +784,8 @@ static PyMethodDef module_methods[] = {
     {"init_shared", init_shared, METH_VARARGS,
      "init_shared(address, first_tick): prepare shared memory for StepLoop.share (before forking)"},
     {"format_rows", format_rows, METH_VARARGS,
-     "format_rows(block, n_rows, width) -> bytes: CSV lines of a C-contiguous block of doubles, values as repr()"},
+     "format_rows(block, n_rows, width[, whole]) -> bytes: CSV lines of a C-contiguous block of doubles, values as "
+     "repr(), or as whole numbers in the columns flagged in whole (one byte per column)"},
     {"format_rows_reference", format_rows_reference, METH_VARARGS,
      "format_rows_reference(block, n_rows, width) -> bytes: format_rows by PyOS_double_to_string (benchmarks)"},
     {"double_text", double_text, METH_O, "double_text(x) -> str: the text format_rows gives x, repr(float(x))"},
@@ -707,7 +805,27 @@ PyMODINIT_FUNC PyInit_tickloop(void) {
     if (PyType_Ready(&StepLoopType) < 0) return NULL;
     PyObject *module = PyModule_Create(&tickloop_module);
     if (!module) return NULL;
-    if (PyModule_AddIntConstant(module, "MAX_PROCESSES", MAX_PROCESSES) < 0) {
+    /* The numbers Python needs, from here only: the process limit, the kinds of a group, the failed calls. */
+    static const struct { const char *name; int value; } constants[] = {
+        {"MAX_PROCESSES", MAX_PROCESSES}, {"KIND_REAL", KIND_REAL}, {"KIND_INTEGER", KIND_INTEGER},
+        {"KIND_BOOLEAN", KIND_BOOLEAN}, {"CALL_SET_REAL", CALL_SET_REAL}, {"CALL_DO_STEP", CALL_DO_STEP},
+        {"CALL_GET_REAL", CALL_GET_REAL}, {"CALL_NONFINITE", CALL_NONFINITE}, {"CALL_PARTNER", CALL_PARTNER},
+        {"CALL_SET_INTEGER", CALL_SET_INTEGER}, {"CALL_SET_BOOLEAN", CALL_SET_BOOLEAN},
+        {"CALL_GET_INTEGER", CALL_GET_INTEGER}, {"CALL_GET_BOOLEAN", CALL_GET_BOOLEAN}};
+    for (size_t c = 0; c < sizeof constants / sizeof constants[0]; c++) {
+        if (PyModule_AddIntConstant(module, constants[c].name, constants[c].value) < 0) {
+            Py_DECREF(module);
+            return NULL;
+        }
+    }
+    /* CALL_NAMES: the FMI function of each failed call that is one (a non-finite output and an ended
+     * partner are not). */
+    PyObject *names = Py_BuildValue("{i:s,i:s,i:s,i:s,i:s,i:s,i:s}", CALL_SET_REAL, "fmi2SetReal", CALL_DO_STEP,
+                                    "fmi2DoStep", CALL_GET_REAL, "fmi2GetReal", CALL_SET_INTEGER, "fmi2SetInteger",
+                                    CALL_SET_BOOLEAN, "fmi2SetBoolean", CALL_GET_INTEGER, "fmi2GetInteger",
+                                    CALL_GET_BOOLEAN, "fmi2GetBoolean");
+    if (!names || PyModule_AddObject(module, "CALL_NAMES", names) < 0) {
+        Py_XDECREF(names);
         Py_DECREF(module);
         return NULL;
     }

@@ -17,7 +17,8 @@ from typing import Dict, List, Optional, Tuple
 
 from ..application import application_for
 from ..errors import InputError, Problem
-from ..execution import did_you_mean
+from ..fmi_values import EXPECTED, did_you_mean
+from ..fmi_values import value_problem as fmi_value_problem
 from ..system import System
 from .seeds import SEED_PARAMETER, derive_seed, seed_derivation
 
@@ -318,18 +319,11 @@ def parameter_list(parameters, component):
 
 
 def value_problem(variable, value):
-    """Why ``value`` does not fit the FMI type of ``variable`` (an fmpy variable), or None."""
-    if variable.type == "Real":
-        return None if isinstance(value, (int, float)) and not isinstance(value, bool) else "expected a number"
-    if variable.type in ("Integer", "Enumeration"):
-        if not isinstance(value, (int, float)) or float(value) != int(value):
-            return "expected a whole number"
+    """Why ``value`` does not fit the FMI type of ``variable`` (an fmpy variable), or None
+    (the rules of :mod:`orchestrator.fmi_values`, which ``run --param`` and the SSV check share)."""
+    if not fmi_value_problem(variable.type, value):
         return None
-    if variable.type == "Boolean":
-        if isinstance(value, bool) or value in (0, 1) or str(value).strip().lower() in ("true", "false"):
-            return None
-        return "expected true or false"
-    return None
+    return f"expected {EXPECTED.get(variable.type, 'a value of its type')}"
 
 
 class FileDigests:

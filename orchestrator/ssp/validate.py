@@ -42,6 +42,7 @@ from lxml import etree
 
 from ..errors import InputError, Problem
 from ..experiment import time_problems
+from ..fmi_values import value_problem
 from .archive import DEFAULT_LIMITS, check_fmu_archive, file_identity, parse_xml, read_file_bounded, read_member
 from .loops import algebraic_loops
 from .names import connector_name_problem, instance_name_problem
@@ -61,7 +62,6 @@ FMU_TYPE = "application/x-fmu-sharedlibrary"
 PARAMETER_SET_TYPE = "application/x-ssp-parameter-set"
 KINDS = ("input", "output", "parameter")
 TYPES = ("Real", "Integer", "Boolean", "String")
-FMI2_INTEGER_MIN, FMI2_INTEGER_MAX = -2 ** 31, 2 ** 31 - 1  # fmi2Integer is a 32-bit C int
 STEP_TOLERANCE = 1e-9
 
 BASE_UNITS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
@@ -432,6 +432,9 @@ def _structure_problems(system, names):
             if start.type != end.type:
                 problems.append(Problem(names.file, where, f"connects a {start.type} to a {end.type}",
                                         "connect connectors of the same type"))
+            elif start.type == "String":
+                problems.append(Problem(names.file, where, "connects String connectors, which this master does "
+                                        "not exchange", "remove the connection or set the value as a parameter"))
             elif start.unit != end.unit:
                 problems.append(Problem(names.file, where,
                                         f"connects unit '{start.unit or 'none'}' to unit '{end.unit or 'none'}'",
@@ -536,11 +539,11 @@ def _fmu_problems(system, names, components, limits, descriptions):
                                         "bind it as ssv:"
                                         f"{'Integer' if variable.type == 'Enumeration' else variable.type}"))
                 continue
-            if variable.type in ("Integer", "Enumeration") and not FMI2_INTEGER_MIN <= value <= FMI2_INTEGER_MAX:
-                # an fmi2Integer is a C int: a larger value would be cut to its low 32 bits without a word
-                problems.append(Problem(file, where, f"value {value} is outside the range of an fmi2Integer "
-                                        f"({FMI2_INTEGER_MIN} to {FMI2_INTEGER_MAX})",
-                                        "give a whole number in that range"))
+            why = value_problem(variable.type, value)  # the rules every other value goes by (fmi_values)
+            if why:
+                problems.append(Problem(file, where, f"value {value!r} {why}", "give a whole number in that range"
+                                        if variable.type in ("Integer", "Enumeration") else
+                                        f"give a {variable.type} value"))
                 continue
             unit = info.parameter_units.get((component.name, name)) if info is not None else None
             if unit is not None and unit != variable_unit(variable):
