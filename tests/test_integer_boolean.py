@@ -253,3 +253,37 @@ def test_a_string_connection_in_python_is_refused_before_any_instance_exists(cou
     assert [str(p) for p in raised.value.problems] == [
         f"{counting[0]}: connection counter.label -> gate.label_in: connects String variables, which this master "
         "does not exchange; remove the connection or set the value as a parameter"]
+
+
+def test_a_campaign_sweeps_integer_and_boolean_parameters(counting, tmp_path):
+    from orchestrator.campaign import Campaign, label_systems, parse_grid, run_campaign
+
+    system = read_system(counting[0], work_dir=tmp_path / "unpacked")
+    grid = parse_grid(["counter.increment=1,2", "gate.invert=true,false"])
+    result = run_campaign(Campaign(label_systems([system]), grid=grid, stop_time=0.1), tmp_path / "campaign",
+                          workers=0, keep_results=True, progress=False)
+    assert result.ran == 4 and not result.failed
+    runs = {case: load_series(tmp_path / "campaign" / "runs" / case / "results.csv")
+            for case in ("0000", "0001", "0002", "0003")}
+    # Case order: increment 1 (inverted, not inverted), then increment 2.
+    assert runs["0000"]["counter.count"][:4].tolist() == [0, 1, 2, 3]
+    assert runs["0002"]["counter.count"][:5].tolist() == [0, 2, 4, 6, 0]  # the gate saw 4 >= 3 at tick 2
+    assert runs["0000"]["gate.seen_flag"][:4].tolist() == [0.0, 1.0, 0.0, 1.0]  # inverted
+    assert runs["0001"]["gate.seen_flag"][:4].tolist() == [0.0, 0.0, 1.0, 0.0]
+
+
+@pytest.mark.parametrize("grid, words", [
+    ("counter.increment=1,1.5", "--grid: counter.increment: value 1.5: expected a whole number from -2147483648 to "
+                                "2147483647"),
+    ("counter.increment=1,3e9", "--grid: counter.increment: value 3000000000.0: expected a whole number from "
+                                "-2147483648 to 2147483647"),
+    ("gate.invert=true,maybe", "--grid: gate.invert: value 'maybe': expected true or false (or 1 or 0)"),
+])
+def test_a_campaign_refuses_values_that_do_not_fit_the_type(counting, tmp_path, grid, words):
+    from orchestrator.campaign import Campaign, label_systems, parse_grid
+    from orchestrator.errors import InputError
+
+    system = read_system(counting[0], work_dir=tmp_path / "unpacked")
+    with pytest.raises(InputError) as raised:
+        Campaign(label_systems([system]), grid=parse_grid([grid])).check()
+    assert [str(problem) for problem in raised.value.problems] == [words]
