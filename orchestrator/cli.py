@@ -13,6 +13,7 @@ import tempfile
 from pathlib import Path
 
 from .application import installed_applications
+from .command_line import Number, OneLineParser, guard_standard_output, read_numbers, report_output_failure
 from .errors import InputError, MasterError, Problem
 from .exit_status import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_OK, EXIT_RUN_FAILED, EXIT_TERMINATED
 from .overrides import overrides_from
@@ -28,7 +29,7 @@ def program_name(argv0=None):
 def _parser():
     from . import __version__
 
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog=program_name(),
         description="Fixed-step multi-rate co-simulation master for SSP systems of FMI 2.0 co-simulation FMUs: "
                     "run systems, compare runs, sweep parameters; installed applications add their own commands.")
@@ -161,14 +162,12 @@ def cmd_run(args):
     from .results_folder import safe_name
     from .runner import run_system
 
-    overrides = overrides_from(args.param)
-    start, stop, interval = number_options(args, ("--start-time", "--stop-time", "--output-interval"))
     from .process_split import MAX_PROCESSES
 
-    processes, = number_options(args, ("--processes",), "whole")
-    if not 1 <= processes <= MAX_PROCESSES:
-        raise InputError([Problem("--processes", str(processes), f"must be 1 to {MAX_PROCESSES}",
-                                  "give e.g. --processes 2")])
+    overrides = overrides_from(args.param)
+    numbers = read_numbers(args, {**RUN_NUMBERS, "--processes": Number("whole", 1, MAX_PROCESSES, example="2")})
+    start, stop, interval = (numbers[option] for option in ("--start-time", "--stop-time", "--output-interval"))
+    processes = numbers["--processes"]
     with loaded_system(args.system, args.fmu_dir) as system:
         out = Path(args.out) if args.out else Path("reports") / safe_name(system.name)
         outcome, out = run_system(system, out, overrides, stop_time=stop,
@@ -188,33 +187,35 @@ def cmd_run(args):
     if outcome.status == "completed":
         print(f"{system.name}: run completed; {outcome.report_error}; {results} and run.json are in {out}/",
               file=sys.stderr)
-        return EXIT_RUN_FAILED
+        return signal_status(outcome.report_error) or EXIT_RUN_FAILED
     print(f"{system.name}: run {outcome.status} at t = {outcome.end_time:g} s: {outcome.error}; "
           f"results up to then are in {out}/", file=sys.stderr)
     if outcome.status == "interrupted":
-        return EXIT_TERMINATED if "SIGTERM" in (outcome.error or "") else EXIT_INTERRUPTED
+        return signal_status(outcome.error) or EXIT_INTERRUPTED
     return EXIT_RUN_FAILED
 
 
-#: What a number option may hold: ``kind -> (convert, what the text must be, an example)``.
-NUMBER_KINDS = {"seconds": (float, "a number of seconds", "0.5"), "whole": (int, "a whole number", "2")}
+def signal_status(reason):
+    """130 or 143 for a record's reason that names Ctrl-C or SIGTERM (termination.REASONS), else None."""
+    import signal
+
+    from .termination import REASONS
+
+    for signum, status in ((signal.SIGTERM, EXIT_TERMINATED), (signal.SIGINT, EXIT_INTERRUPTED)):
+        if REASONS[signum] in (reason or ""):
+            return status
+    return None
 
 
-def number_options(args, options, kind="seconds"):
-    """The values of the command line's ``options`` (None where not given), each read as ``kind`` (a key of
-    :data:`NUMBER_KINDS`); :class:`InputError` for text that is no such number, one line per option
-    (argparse's own message would be the whole usage)."""
-    convert, what, example = NUMBER_KINDS[kind]
-    values, problems = [], []
-    for option in options:
-        text = getattr(args, option.lstrip("-").replace("-", "_"))
-        try:
-            values.append(None if text is None else convert(text))
-        except ValueError:
-            problems.append(Problem(option, repr(text), f"is not {what}", f"give e.g. {example}"))
-    if problems:
-        raise InputError(problems)
-    return values
+#: The numeric options of ``run`` and ``sweep``: each read and checked before anything runs (command_line.Number).
+RUN_NUMBERS = {"--start-time": Number("seconds", example="0"), "--stop-time": Number("seconds", example="0.5"),
+               "--output-interval": Number("seconds", 0.0, above=True, example="0.02")}
+#: Local Dask workers one campaign may start, and cases one campaign may hold.
+MAX_WORKERS, MAX_SEEDS = 256, 1_000_000
+SWEEP_NUMBERS = {"--stop-time": Number("seconds", 0.0, above=True, example="0.5"),
+                 "--seeds": Number("whole", 1, MAX_SEEDS, example="50"),
+                 "--base-seed": Number("whole", -2 ** 63, 2 ** 63 - 1, example="0"),
+                 "--workers": Number("whole", 0, MAX_WORKERS, example="2")}
 
 
 def cmd_compare(args):
@@ -301,26 +302,21 @@ def cmd_sweep(args):
     from .campaign import (CAMPAIGN_FILE, CASES_FILE, RUNS_DIR, TABLE_CSV, TABLE_PARQUET, Campaign, default_out_dir,
                            label_systems, parse_options, run_campaign)
     from .results_folder import ResultsFolder
-    from .termination import TerminateAsInterrupt
 
     # Numbers are read here, not by argparse, whose complaint would be the whole usage text; every problem of
     # the options is then reported at once.
-    problems, numbers = [], {}
-    for kind, option in (("seconds", "--stop-time"), ("whole", "--seeds"), ("whole", "--base-seed"),
-                         ("whole", "--workers")):
-        try:
-            numbers[option], = number_options(args, (option,), kind)
-        except InputError as error:
-            problems += error.problems
+    problems = []
+    try:
+        numbers = read_numbers(args, SWEEP_NUMBERS)
+    except InputError as error:
+        problems += error.problems
     try:
         grid, fixed, seed_params = parse_options(args.grid, args.param, args.seed_param)
     except InputError as error:
         problems += error.problems
-    workers = numbers.get("--workers")
-    if workers is not None and workers < 0:
-        problems.append(Problem("--workers", str(workers), "must be 0 (in this process) or more"))
     if problems:
         raise InputError(problems)
+    workers = numbers["--workers"]
     with contextlib.ExitStack() as stack:  # archives are extracted into temporary folders, removed at the end
         systems = [stack.enter_context(loaded_system(path, args.fmu_dir)) for path in args.systems]
         campaign = Campaign(label_systems(systems, args.systems), grid, fixed, numbers["--seeds"],
@@ -330,15 +326,15 @@ def cmd_sweep(args):
         members = (CASES_FILE, CAMPAIGN_FILE, TABLE_PARQUET, TABLE_CSV, RUNS_DIR, "report.html")
         folder = stack.enter_context(ResultsFolder(out, members, "--out" if args.out else "results folder",
                                                    overwrite=True, clean=False))
-        with TerminateAsInterrupt() as termination:  # SIGTERM ends the campaign as Ctrl-C does
-            result = run_campaign(campaign, folder.path, workers=workers, scheduler=args.scheduler,
-                                  keep_results=args.keep_results, resume=args.resume,
-                                  progress=progress_wanted(args))
+        # Ctrl-C and SIGTERM are handled inside: the running case is stopped and recorded, the files written whole.
+        result = run_campaign(campaign, folder.path, workers=workers, scheduler=args.scheduler,
+                              keep_results=args.keep_results, resume=args.resume, progress=progress_wanted(args))
     info = result.info
     if result.interrupted:
-        print(f"campaign {'terminated (SIGTERM)' if termination.terminated else 'interrupted'}: "
+        terminated = "SIGTERM" in (result.stopped_by or "")
+        print(f"campaign {'terminated (SIGTERM)' if terminated else 'interrupted'}: "
               f"{info['cases_done']} of {info['cases']} cases done in {out}/; continue with --resume", file=sys.stderr)
-        return EXIT_TERMINATED if termination.terminated else EXIT_INTERRUPTED
+        return EXIT_TERMINATED if terminated else EXIT_INTERRUPTED
     if not args.quiet:
         rate = info["timing"]["runs_per_minute"]
         print(f"campaign: {info['cases']} cases ({result.ran} run, {result.skipped} resumed), "
@@ -421,6 +417,18 @@ def unknown_command(word, commands):
 
 
 def _main(argv):
+    # Standard output that fails (full, closed, an encoding without a path's letters) does not change the
+    # status: what the command did is its exit status, the failure one line on stderr (command_line).
+    guard = guard_standard_output()
+    try:
+        return _command(argv)
+    finally:
+        report_output_failure(guard, program_name())
+        if guard is not None and sys.stdout is guard:
+            sys.stdout = guard.stream
+
+
+def _command(argv):
     parser, commands = _parser()
     first = (sys.argv[1:] if argv is None else argv)[:1]
     if first and not first[0].startswith("-") and first[0] not in commands:  # argparse would list every choice

@@ -42,6 +42,8 @@ from .errors import InputError, Problem
 PSEUDO_ROOTS = ("/proc", "/dev", "/sys")
 #: Bytes reserved after the first ``run.json`` for the final one (see :meth:`ResultsFolder.write_record`).
 RECORD_RESERVE = 64 * 1024
+#: The end of the name of a file :func:`write_file_atomically` is writing (``.NAME.PID.partial``).
+PARTIAL_SUFFIX = ".partial"
 _UNSAFE = re.compile(r"[^A-Za-z0-9._-]+")
 
 
@@ -62,6 +64,56 @@ def safe_name(name, fallback="system"):
         are dropped (no ``..``, no hidden folder); at most 100 characters.
     """
     return _UNSAFE.sub("_", str(name)).strip("._")[:100].strip("._") or fallback
+
+
+def write_file_atomically(path, data):
+    """Write ``data`` (bytes or str, UTF-8) to ``path`` so that a reader sees the old file or the new, whole.
+
+    The bytes go to a temporary file beside ``path`` that is flushed to disk
+    (``fsync``) and then renamed over it; the folder is synced too, so that
+    the rename survives a crash. A kill or a full disk leaves at most the
+    temporary file, never a torn ``path``; an :class:`OSError` is raised after
+    the temporary file has been removed.
+    """
+    path = Path(path)
+    data = data.encode("utf-8") if isinstance(data, str) else data
+    partial = path.with_name(f".{path.name}.{os.getpid()}{PARTIAL_SUFFIX}")
+    try:
+        fd = os.open(partial, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o666)
+        try:
+            view = memoryview(data)
+            while len(view):
+                view = view[os.write(fd, view):]
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+        os.replace(partial, path)
+    except BaseException:
+        try:
+            partial.unlink(missing_ok=True)
+        except OSError:
+            pass
+        raise
+    sync_folder(path.parent)
+
+
+def is_partial_name(name):
+    """Whether ``name`` is that of a temporary file of :func:`write_file_atomically`."""
+    return name.startswith(".") and name.endswith(PARTIAL_SUFFIX)
+
+
+def sync_folder(folder):
+    """``fsync`` a folder (a rename in it is then on disk); a file system that cannot is left as it is."""
+    try:
+        fd = os.open(folder, os.O_RDONLY | os.O_DIRECTORY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
 
 
 def is_pseudo_path(path):
@@ -161,7 +213,8 @@ class ResultsFolder:
             return [_os_problem(self.option, self.path, error, "read the folder")]
         if not names:
             return []
-        foreign = [name for name in names if name not in self.members]
+        # A record's temporary file left by a kill (write_file_atomically) belongs to the run that wrote it.
+        foreign = [name for name in names if name not in self.members and not is_partial_name(name)]
         if foreign:
             shown = ", ".join(foreign[:5]) + (", ..." if len(foreign) > 5 else "")
             return [Problem(self.option, str(self.path), f"is not empty and holds files no run writes ({shown})",
@@ -233,7 +286,8 @@ class ResultsFolder:
     def _remove_members(self):
         import shutil
 
-        for name in self.members:
+        partials = [entry.name for entry in os.scandir(self.path) if is_partial_name(entry.name)]
+        for name in [*self.members, *partials]:
             target = self.path / name
             if target.is_dir() and not target.is_symlink():
                 shutil.rmtree(target)

@@ -24,21 +24,22 @@ which (``"application"``).
 
 import dataclasses
 import json
+import math
 import os
 import platform
-import signal
 from pathlib import Path
 
 from .algorithm import FixedStepAlgorithm
 from .application import GENERIC, application_for, application_named
 from .errors import InputError, MasterError, Problem
 from .execution import Execution, RunOutcome
-from .experiment import run_times
+from .experiment import MAX_BASE_STEPS, run_times
 from .observers import os_reason
 from .provenance import master_info
 from .recording import Recording, format_problems, interval_steps, recording_observer, selected_columns
 from .result_formats import RESULT_FILES, results_observer
 from .results_folder import ResultsFolder
+from .termination import SignalStop
 
 
 def _fmu_info(execution):
@@ -127,39 +128,6 @@ def _instances_by_process(execution):
     return split() if split is not None else [[s.name for s in execution.slaves]]
 
 
-class _StopOnSignals:
-    """While running, SIGTERM and Ctrl-C ask the execution to stop after the current step.
-
-    A handler that raised instead could fire inside an FMU's own Python code
-    (pythonfmu FMUs run in this interpreter) and turn into an FMU failure. A
-    second Ctrl-C raises KeyboardInterrupt at once.
-    """
-
-    REASONS = {signal.SIGTERM: "terminated (SIGTERM)", signal.SIGINT: "interrupted (Ctrl-C)"}
-
-    def __init__(self, execution):
-        self.execution = execution
-        self._previous = {}
-
-    def __enter__(self):
-        for signum in self.REASONS:
-            try:
-                self._previous[signum] = signal.signal(signum, self._handle)
-            except ValueError:  # not the main thread (e.g. a Dask worker): leave signals alone
-                pass
-        return self
-
-    def _handle(self, signum, frame):
-        if signum == signal.SIGINT and self.execution.stop_reason is not None:
-            raise KeyboardInterrupt
-        self.execution.stop_reason = self.REASONS[signum]
-
-    def __exit__(self, *exc):
-        for signum, previous in self._previous.items():
-            signal.signal(signum, previous)
-        return False
-
-
 def _progress_bar(system, stop, enabled):
     """The run's progress on stderr (:mod:`orchestrator.progress`): a bar on a terminal, else a line every 5 s."""
     from .progress import SimulationMeter, reporter
@@ -227,7 +195,10 @@ def run_system(system, out_dir, overrides=None, stop_time=None, progress=None, r
     if start != system.start_time:
         system = dataclasses.replace(system, start_time=start)
     every, problems = interval_steps(output_interval, system.base_step,
-                                     f"baseStepSize of {system.origin or system.name}")
+                                     f"baseStepSize of {system.origin or system.name}") \
+        if not _too_many_steps(output_interval, system.base_step) else (None, [Problem(
+            "--output-interval", repr(output_interval), f"is more than the {MAX_BASE_STEPS:.0e} base steps of "
+            f"{system.base_step!r} s one run may take", "give at most the length of the run")])
     problems = format_problems(results_format) + problems
     if problems:
         raise InputError(problems)
@@ -249,6 +220,14 @@ def run_system(system, out_dir, overrides=None, stop_time=None, progress=None, r
         return _run_into(folder, execution, stop, progress, report, recording), out_dir
     finally:
         folder.close()
+
+
+def _too_many_steps(interval, base_step):
+    """Whether ``interval`` [s] is a finite positive number of more base steps than a run may take (1e308 s)."""
+    if not isinstance(interval, float) or not math.isfinite(interval) or interval <= 0:
+        return False  # interval_steps says what is wrong with it
+    ratio = interval / base_step
+    return not math.isfinite(ratio) or ratio > MAX_BASE_STEPS
 
 
 def _start_record(folder, execution, stop, application, recording):
@@ -289,30 +268,78 @@ def _run_into(folder, execution, stop, progress, report, recording):
     memory = _memory_observer(execution, stop, recording) if report else None
     shown = _progress_bar(system, stop, progress)
     outcome = None
-    try:
-        with _StopOnSignals(execution):
-            outcome = execution.run(stop, progress=None if progress is False else shown.update)
-    finally:
-        # A final line for a completed run; cmd_run says in one line where and why another one stopped.
-        shown.close(outcome.end_time if outcome is not None and outcome.ok else None)
-    info = run_info(execution, outcome, stop, application, recording)
-    try:
-        folder.write_record(info)
-    except OSError as error:
-        raise MasterError(f"{out_dir / 'run.json'}: cannot record how the run ended ({outcome.status} at "
-                          f"t = {outcome.end_time:g} s): {os_reason(error)}; {recording.file_name} is kept") from None
-    if report and outcome.steps > 1:
-        # The rows just recorded, unless the results file could not keep them all (then it is the record).
-        series = memory.series() if memory is not None and not getattr(results, "failed", False) else None
+    # Ctrl-C and SIGTERM stop the run after its current base step (not inside an FMU's code), and are only
+    # noted while a record is written: run.json is whole and says what happened (termination.SignalStop).
+    with SignalStop() as signals:
         try:
-            write_metrics_and_report(out_dir, info, series)
-        except OSError as error:  # e.g. the disk filled up: the results stay, the report does not
-            for name in ("metrics.json", "report.html"):
-                (out_dir / name).unlink(missing_ok=True)
-            outcome.report_error = f"cannot write the report into {out_dir}: {os_reason(error)}"
-            info["report_error"] = outcome.report_error
-            folder.write_record(info)
+            with signals.stopping(execution):
+                outcome = execution.run(stop, progress=None if progress is False else shown.update)
+        finally:
+            # A final line for a completed run; cmd_run says in one line where and why another one stopped.
+            with signals.holding():
+                shown.close(outcome.end_time if outcome is not None and outcome.ok else None)
+        with signals.holding():
+            if getattr(results, "failed", False):
+                kept_to_the_file(outcome, execution, results, recording)
+            info = run_info(execution, outcome, stop, application, recording)
+            try:
+                folder.write_record(info)
+            except OSError as error:
+                raise MasterError(f"{out_dir / 'run.json'}: cannot record how the run ended ({outcome.status} at "
+                                  f"t = {outcome.end_time:g} s): {os_reason(error)}; {recording.file_name} is "
+                                  f"kept") from None
+        if report and outcome.steps > 1:
+            # The rows just recorded, unless the results file could not keep them all (then it is the record).
+            series = memory.series() if memory is not None and not getattr(results, "failed", False) else None
+            _report_into(folder, info, series, outcome, signals)
     return outcome
+
+
+def kept_to_the_file(outcome, execution, results, recording):
+    """After the results file failed (a full disk): ``outcome`` says where its rows end, not where stepping did.
+
+    The file was cut back to its last complete block, so its last row is
+    that of base step ``(rows - 1) * every``; ``end_time`` and ``steps``
+    become that step's, and run.json claims no more than the file holds.
+    """
+    rows = results.rows_written
+    steps = max(rows - 1, 0) * recording.every
+    if steps < outcome.steps:
+        outcome.steps = steps
+        outcome.end_time = execution.algorithm.time_at(steps)
+
+
+def _report_into(folder, info, series, outcome, signals):
+    """``metrics.json`` and ``report.html``; a full disk or a signal leaves neither and says why in run.json.
+
+    The signal that stopped the run (if one did) leaves them to be written
+    for the rows kept; another one, before or while they are written, stops
+    them at once: they are only pages made from the files, which
+    ``write_metrics_and_report`` makes again.
+    """
+    out_dir = folder.path
+    why = None
+    expected = 1 if outcome.status == "interrupted" and signals.count else 0
+    if signals.count > expected:
+        why = f"not written: {signals.reason} after the run"
+    else:
+        try:
+            with signals.raising(earlier=False):
+                write_metrics_and_report(out_dir, info, series)
+        except OSError as error:  # e.g. the disk filled up: the results stay, the report does not
+            why = f"cannot write the report into {out_dir}: {os_reason(error)}"
+        except KeyboardInterrupt:
+            if signals.reason is None:
+                raise
+            why = f"not written: {signals.reason} while it was being written"
+    if why is None:
+        return
+    with signals.holding():
+        for name in ("metrics.json", "report.html"):
+            (out_dir / name).unlink(missing_ok=True)
+        outcome.report_error = why
+        info["report_error"] = why
+        folder.write_record(info)
 
 
 def _memory_observer(execution, stop, recording):

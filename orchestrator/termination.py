@@ -1,43 +1,164 @@
-"""SIGTERM handled like Ctrl-C, for commands that stop cleanly on :class:`KeyboardInterrupt` (a campaign).
+"""Ctrl-C and SIGTERM for commands that must stop cleanly: a request noted, or raised where that is safe.
 
-A campaign's engine ends on ``KeyboardInterrupt`` by writing its tables and
-``campaign.json`` ("interrupted") and closing its cluster; the default SIGTERM
-action would kill the process before any of that (and leave the cluster's
-semaphores to the resource tracker's "leaked semaphore" warning).
-:class:`TerminateAsInterrupt` raises :class:`Terminated` (a
-``KeyboardInterrupt``) in the main thread instead, and remembers that it did,
-so that the command can exit with 143 rather than 130.
+A handler that raises :class:`KeyboardInterrupt` wherever the main thread is
+can fire inside an FMU's own Python code (pythonfmu FMUs run in this
+interpreter), where it becomes an FMU failure (``fmi2GetReal returned
+fatal``), or between two writes of a record, which it then tears. The default
+SIGTERM action is worse: the process dies before any record says why.
+
+:class:`SignalStop` therefore handles both signals in two ways:
+
+* **noted** (the default): the signal is remembered and every execution
+  :meth:`SignalStop.stopping` watches is asked to stop after its current base
+  step (``Execution.stop_reason``); the command looks at
+  :attr:`SignalStop.reason` when the step, the record or the table it is
+  writing is whole;
+* **raised** inside :meth:`SignalStop.raising`: :class:`KeyboardInterrupt`
+  (:class:`Terminated` for SIGTERM) at once, for code that only waits (for
+  Dask, for child processes) or writes what can be thrown away (a report).
+
+A second Ctrl-C raises at once in either way, for a user who does not want
+to wait. :func:`forward_to_children` passes a signal on to this process's
+child processes (a command that runs its work as children, ``paper``).
 """
 
+import contextlib
+import os
 import signal
 
 
 class Terminated(KeyboardInterrupt):
-    """Raised in the main thread when SIGTERM arrives inside :class:`TerminateAsInterrupt`."""
+    """Raised in the main thread for SIGTERM where a signal is raised (see :class:`SignalStop`)."""
 
 
-class TerminateAsInterrupt:
-    """``with TerminateAsInterrupt() as stop:`` SIGTERM raises :class:`Terminated`; ``stop.terminated`` says if it came.
+#: What a record says about a run or campaign stopped by each signal.
+REASONS = {signal.SIGTERM: "terminated (SIGTERM)", signal.SIGINT: "interrupted (Ctrl-C)"}
+
+
+def interruption(signum):
+    """The exception a raised ``signum`` becomes: :class:`Terminated` for SIGTERM, else KeyboardInterrupt."""
+    return Terminated(REASONS[signal.SIGTERM]) if signum == signal.SIGTERM else KeyboardInterrupt()
+
+
+class SignalStop:
+    """``with SignalStop() as stop:`` SIGINT and SIGTERM noted (or raised), see the module docstring.
 
     Outside the main thread (where signals cannot be handled) it does nothing.
+
+    Attributes
+    ----------
+    signum : int or None
+        The first signal that came, or None.
     """
 
-    def __init__(self):
-        self.terminated = False
-        self._previous = None
+    def __init__(self, on_signal=None):
+        self.signum = None
+        #: How many signals came.
+        self.count = 0
+        self._previous = {}
+        self._watched = []
+        self._raise = 0
+        self._hold = 0
+        self._on_signal = on_signal
+
+    @property
+    def reason(self):
+        """``"interrupted (Ctrl-C)"`` or ``"terminated (SIGTERM)"`` once a signal came, else None."""
+        return None if self.signum is None else REASONS[self.signum]
+
+    @property
+    def terminated(self):
+        """Whether the signal was SIGTERM."""
+        return self.signum == signal.SIGTERM
+
+    def note(self, signum):
+        """Remember ``signum`` as if it had come (unless one came before); ask the watched executions to stop."""
+        if self.signum is None:
+            self.signum = signum
+        for execution in self._watched:
+            execution.stop_reason = REASONS[self.signum]
 
     def _handle(self, signum, frame):
-        self.terminated = True
-        raise Terminated("terminated (SIGTERM)")
+        again = self.signum is not None
+        self.count += 1
+        self.note(signum)
+        if self._on_signal is not None:
+            self._on_signal(signum)
+        if not self._hold and (self._raise or (again and signum == signal.SIGINT)):
+            raise interruption(self.signum)
+
+    def check(self):
+        """Raise the interruption now if a signal has come (for a loop between two whole steps)."""
+        if self.signum is not None:
+            raise interruption(self.signum)
+
+    @contextlib.contextmanager
+    def raising(self, earlier=True):
+        """Inside: a signal raises at once; with ``earlier``, one that came before raises on entry."""
+        if earlier:
+            self.check()
+        self._raise += 1
+        try:
+            yield self
+        finally:
+            self._raise -= 1
+
+    @contextlib.contextmanager
+    def holding(self):
+        """Inside: every signal is only noted, a second Ctrl-C too (a record is being written)."""
+        self._hold += 1
+        try:
+            yield self
+        finally:
+            self._hold -= 1
+
+    @contextlib.contextmanager
+    def stopping(self, execution):
+        """Inside: a signal (and one that came before) asks ``execution`` to stop after its current base step."""
+        if self.signum is not None:
+            execution.stop_reason = self.reason
+        self._watched.append(execution)
+        try:
+            yield execution
+        finally:
+            self._watched.remove(execution)
 
     def __enter__(self):
-        try:
-            self._previous = signal.signal(signal.SIGTERM, self._handle)
-        except ValueError:  # not the main thread
-            self._previous = None
+        for signum in REASONS:
+            try:
+                self._previous[signum] = signal.signal(signum, self._handle)
+            except ValueError:  # not the main thread (e.g. a Dask worker): leave signals alone
+                pass
         return self
 
     def __exit__(self, *exc):
-        if self._previous is not None:
-            signal.signal(signal.SIGTERM, self._previous)
+        for signum, previous in self._previous.items():
+            signal.signal(signum, previous)
+        self._previous = {}
         return False
+
+
+def child_pids(pid=None):
+    """The process ids of ``pid``'s (default: this process's) children, from ``/proc`` (Linux); [] elsewhere."""
+    pid = os.getpid() if pid is None else pid
+    children = []
+    try:
+        tasks = os.listdir(f"/proc/{pid}/task")
+    except OSError:
+        return children
+    for task in tasks:
+        try:
+            with open(f"/proc/{pid}/task/{task}/children", encoding="ascii") as handle:
+                children += [int(word) for word in handle.read().split()]
+        except (OSError, ValueError):
+            continue
+    return children
+
+
+def forward_to_children(signum):
+    """Send ``signum`` to every child process of this one (they stop as their own handlers say)."""
+    for child in child_pids():
+        try:
+            os.kill(child, signum)
+        except OSError:  # it ended meanwhile
+            pass

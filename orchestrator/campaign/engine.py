@@ -13,6 +13,7 @@ import math
 import os
 import platform
 import shutil
+import signal
 import time as wallclock
 import uuid
 from dataclasses import dataclass
@@ -21,8 +22,10 @@ from pathlib import Path
 
 from ..errors import InputError, MasterError, Problem
 from ..progress import CaseMeter, NoProgress, reporter, say
-from .table import (CAMPAIGN_FILE, CASES_FILE, COMPLETED, FAILED, LOST, RUNS_DIR, CaseLog, build_frame, case_row,
-                    write_case_files, write_tables)
+from ..results_folder import write_file_atomically
+from ..termination import SignalStop
+from .table import (CAMPAIGN_FILE, CASES_FILE, COMPLETED, DONE_STATUSES, FAILED, INTERRUPTED, LOST, RUNS_DIR, CaseLog,
+                    build_frame, case_row, write_case_files, write_tables)
 from .worker import make_bundle, one_line, probe_worker, release_executions, run_case
 
 #: Default number of local worker processes.
@@ -33,6 +36,8 @@ WORKER_TIMEOUT = 60.0
 #: Dask settings of the local workers: no statistical profiler, which samples every thread's stack every
 #: 10 ms under the GIL and so slowed a ledges case, Python code in the FMUs, by about 10 % (0.75 → 0.67 s).
 LOCAL_WORKER_CONFIG = {"distributed.worker.profile.enabled": False}
+#: The module every local worker runs at its start (its ``dask_setup``: SIGINT ignored).
+WORKER_PRELOAD = "orchestrator.campaign.worker"
 
 
 def connect(workers=DEFAULT_WORKERS, scheduler=None, note=None):
@@ -104,8 +109,10 @@ def local_cluster(workers, note):
 
     began = wallclock.perf_counter()
     note(f"starting {workers} local Dask worker process{'es' if workers != 1 else ''}…")
+    # Ctrl-C at a terminal reaches every process of the group: a worker would die of it mid-case, with
+    # tracebacks on our stderr. The campaign stops its workers itself, so they ignore SIGINT (worker.dask_setup).
     cluster = LocalCluster(n_workers=0, threads_per_worker=1, processes=True, dashboard_address=":0",
-                           silence_logs=logging.ERROR, config=LOCAL_WORKER_CONFIG)
+                           silence_logs=logging.ERROR, config=LOCAL_WORKER_CONFIG, preload=[WORKER_PRELOAD])
     client = Client(cluster)
 
     def close():
@@ -204,6 +211,8 @@ class CampaignResult:
     skipped: int
     info: dict
     interrupted: bool = False
+    #: ``"interrupted (Ctrl-C)"`` or ``"terminated (SIGTERM)"`` when a signal stopped the campaign.
+    stopped_by: str = None
 
     @property
     def failed(self):
@@ -271,7 +280,7 @@ def previous_campaign(campaign, out_dir, resume):
     path = Path(out_dir) / CAMPAIGN_FILE
     if not (resume and path.exists()):
         return None
-    previous = json.loads(path.read_text())
+    previous = read_campaign_record(path)
     if previous.get("digest") != campaign.digest():
         definition = campaign.definition()
         changed = [key for key in definition if previous.get("definition", {}).get(key) != definition[key]]
@@ -279,6 +288,41 @@ def previous_campaign(campaign, out_dir, resume):
                                   f"holds a different campaign (changed: {', '.join(changed) or 'FMUs'}); give "
                                   f"the same systems and options, or another --out, or drop --resume")])
     return previous
+
+
+def read_campaign_record(path):
+    """``campaign.json`` read as untrusted input: the record, or :class:`InputError` in one line.
+
+    Empty, torn, not UTF-8, not JSON, JSON that is no object or an object
+    without a campaign's digest and definition: each is one problem naming the
+    file and what to do.
+    """
+    def refused(what):
+        return InputError([Problem("--resume", str(path), f"{what}, not the record of a campaign",
+                                   "give the --out of an earlier sweep, another --out, or drop --resume")])
+
+    try:
+        data = Path(path).read_bytes()
+    except OSError as error:
+        raise InputError([Problem("--resume", str(path), f"cannot be read: {error.strerror or error}",
+                                  "give a folder you can read, or drop --resume")]) from None
+    if not data.strip():
+        raise refused("is empty")
+    try:
+        record = json.loads(data.decode("utf-8"))
+    except UnicodeDecodeError:
+        raise refused("is not UTF-8 text") from None
+    except ValueError as error:
+        raise refused(f"is not JSON ({one_line(error, 80)})") from None
+    except RecursionError:
+        raise refused("is JSON nested too deeply") from None
+    if not isinstance(record, dict):
+        raise refused(f"holds a JSON {type(record).__name__}")
+    if not isinstance(record.get("digest"), str) or not isinstance(record.get("definition", {}), dict):
+        raise refused("holds no campaign digest")
+    if not isinstance(record.get("invocations", []), list):
+        raise refused("holds invocations that are no list")
+    return record
 
 
 def cluster_for(todo, client, workers, scheduler, note=None):
@@ -296,11 +340,13 @@ def cluster_for(todo, client, workers, scheduler, note=None):
     return connect(workers, scheduler, note)
 
 
-def run_cases(campaign, todo, client, keep_results, record, began):
+def run_cases(campaign, todo, client, keep_results, record, began, stop):
     """Run ``todo`` in this process (``client`` None) or on Dask, recording each case with ``record``.
 
     ``record.begin(began)`` (``began``: a ``perf_counter`` value) is called
-    when the first case is handed out.
+    when the first case is handed out. ``stop`` (a :class:`~orchestrator.termination.SignalStop`): in this
+    process a signal stops the running case after its current base step (recorded ``interrupted``) and
+    no further case starts; with Dask it ends the wait at once (:func:`run_on_dask`).
     """
     stop_times = {i: campaign.stop_time_of(i) for i in range(len(campaign.systems))}
     bundle = make_bundle(campaign)
@@ -309,20 +355,28 @@ def run_cases(campaign, todo, client, keep_results, record, began):
         record.begin(began)
         try:
             for case in todo:
-                record(case, run_case(bundle, case.payload(stop_times[case.system]), keep_results))
+                if stop.signum is not None:
+                    break
+                record(case, run_case(bundle, case.payload(stop_times[case.system]), keep_results,
+                                      watch=stop.stopping))
         finally:
             release_executions()  # the instances this process kept between the cases
         return
     record.say(f"sending {len(bundle.systems)} system(s) and {len(bundle.blobs)} FMU(s) "
                f"({bundle.nbytes / 1e6:.1f} MB) to the workers, then {len(todo)} case(s)…")
     # Once to every worker, not once per task: the tasks refer to it by key.
-    bundle_future = client.scatter(bundle, broadcast=True, hash=False)
+    with stop.raising():
+        bundle_future = client.scatter(bundle, broadcast=True, hash=False)
     record.begin(began)
-    run_on_dask(client, bundle_future, todo, stop_times, keep_results, record)
+    run_on_dask(client, bundle_future, todo, stop_times, keep_results, record, stop)
 
 
-def run_on_dask(client, bundle_future, todo, stop_times, keep_results, record):
-    """Submit one task per case (the bundle already on every worker); record rows as they complete."""
+def run_on_dask(client, bundle_future, todo, stop_times, keep_results, record, stop):
+    """Submit one task per case (the bundle already on every worker); record rows as they complete.
+
+    A signal (``stop``) ends the wait at once: the cases then running on a worker are recorded
+    ``interrupted`` (their workers are stopped with the cluster), the others are not recorded.
+    """
     from distributed import as_completed
 
     token = uuid.uuid4().hex[:8]  # keys unique on a scheduler shared by several campaigns
@@ -332,7 +386,12 @@ def run_on_dask(client, bundle_future, todo, stop_times, keep_results, record):
             future = client.submit(run_case, bundle_future, case.payload(stop_times[case.system]), keep_results,
                                    key=f"campaign-case-{token}-{case.case_id}", pure=False)
             pending[future.key] = (future, case)
-        for future in as_completed([f for f, _ in pending.values()]):
+        finished = iter(as_completed([f for f, _ in pending.values()]))
+        while True:
+            with stop.raising():  # only waiting here: the row below is written whole
+                future = next(finished, None)
+            if future is None:
+                break
             _, case = pending.pop(future.key)
             try:
                 result = future.result()
@@ -341,10 +400,27 @@ def run_on_dask(client, bundle_future, todo, stop_times, keep_results, record):
                           "end_time_s": None, "wall_time_s": math.nan, "metrics": {}}
             record(case, result)
             future.release()
+    except KeyboardInterrupt:
+        if stop.signum is None:  # not a signal SignalStop saw: let it end the campaign as it came
+            raise
+        running = running_keys(client)
+        for key, (future, case) in list(pending.items()):
+            if key in running:
+                record(case, {"status": INTERRUPTED, "error": stop.reason, "end_time_s": None,
+                              "wall_time_s": math.nan, "metrics": {}})
     finally:
         for future, _ in pending.values():
             future.cancel()
         bundle_future.release()
+
+
+def running_keys(client):
+    """The keys of the tasks the scheduler has on a worker now (empty if it cannot say)."""
+    try:
+        processing = client.processing()
+    except Exception:  # noqa: BLE001 - a scheduler going away: nothing is known to be running
+        return set()
+    return {key for keys in processing.values() for key in keys}
 
 
 def timing_of(frame, ran, wall, setup, run_wall):
@@ -360,8 +436,8 @@ def timing_of(frame, ran, wall, setup, run_wall):
 
 
 def write_info(path, info):
-    """Write ``campaign.json``."""
-    Path(path).write_text(json.dumps(info, indent=2, default=str) + "\n")
+    """Write ``campaign.json`` atomically: a reader (``--resume``) finds the old record or the new, never a torn one."""
+    write_file_atomically(path, json.dumps(info, indent=2, default=str) + "\n")
 
 
 def run_campaign(campaign, out_dir, workers=DEFAULT_WORKERS, scheduler=None, client=None, keep_results=False,
@@ -398,60 +474,94 @@ def run_campaign(campaign, out_dir, workers=DEFAULT_WORKERS, scheduler=None, cli
     campaign.check()
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
+    with SignalStop() as stop:
+        return _run_campaign(campaign, out_dir, workers, scheduler, client, keep_results, resume, progress, report,
+                             stop)
+
+
+def _run_campaign(campaign, out_dir, workers, scheduler, client, keep_results, resume, progress, report, stop):
+    """:func:`run_campaign` with SIGINT and SIGTERM handled by ``stop`` (a :class:`~orchestrator.termination.SignalStop`).
+
+    Signals are noted, not raised, wherever a record is being written; what
+    only waits (Dask, the report) is stopped at once. However the cases end,
+    the tables and ``campaign.json`` are written whole; after a signal the
+    campaign's status is ``interrupted`` and the report is not written.
+    """
     cases = campaign.cases()
     by_id = {case.case_id: case for case in cases}
     previous = previous_campaign(campaign, out_dir, resume)
-    done_rows = CaseLog.read(out_dir / CASES_FILE) if previous is not None else {}
-    done = {cid for cid, row in done_rows.items() if cid in by_id and row.get("status") in (COMPLETED, FAILED)}
+    done_rows = CaseLog.read(out_dir / CASES_FILE, by_id) if previous is not None else {}
+    done = {cid for cid, row in done_rows.items() if row["status"] in DONE_STATUSES}
     todo = [case for case in cases if case.case_id not in done]
     began = wallclock.perf_counter()
     # Connect before touching OUT: an unreachable scheduler is bad input, and leaves OUT as it was.
     record = Recorder(campaign, out_dir, None, keep_results, progress, len(cases) - len(todo), len(cases))
-    client, cluster, close = cluster_for(todo, client, workers, scheduler, record.say)
+    with stop.raising():  # starting Dask only waits: Ctrl-C ends it at once, before OUT is touched
+        client, cluster, close = cluster_for(todo, client, workers, scheduler, record.say)
     if previous is None:
         shutil.rmtree(out_dir / RUNS_DIR, ignore_errors=True)
     log = record.log = CaseLog(out_dir / CASES_FILE, fresh=previous is None)
     info = {"digest": campaign.digest(), "definition": campaign.definition(), "status": "running",
             "cases": len(cases), "started": now(), "versions": versions(), "host": platform.node(),
             "cpu_count": os.cpu_count(), **info_for_report(campaign)}
-    write_info(out_dir / CAMPAIGN_FILE, info)
-    interrupted = False
     try:
+        write_info(out_dir / CAMPAIGN_FILE, info)
         if todo:
-            run_cases(campaign, todo, client, keep_results, record, began)
-    except KeyboardInterrupt:
-        interrupted = True
+            run_cases(campaign, todo, client, keep_results, record, began, stop)
+    except KeyboardInterrupt:  # a second Ctrl-C, in the middle of a case: that case is not recorded
+        stop.note(signal.SIGINT)
     finally:
-        record.end(interrupted)
-        log.close()
-        if close is not None:
-            close()
-    wall = wallclock.perf_counter() - began
-    rows = [row for cid, row in {**done_rows, **log.rows}.items() if cid in by_id]
-    frame = build_frame(rows, campaign)
-    write_tables(frame, out_dir)
-    finish_info(info, previous, frame, interrupted=interrupted, complete=len(rows) == len(cases), cluster=cluster,
-                ran=record.ran, skipped=len(cases) - len(todo),
-                timing=timing_of(frame, record.ran, wall, record.setup_time, record.run_time),
-                keep_results=keep_results)
-    write_info(out_dir / CAMPAIGN_FILE, info)
-    if report and len(frame):
+        with stop.holding():  # from here on every signal is only noted: the records below are written whole
+            record.end(stop.signum is not None)
+            log.close()
+            if close is not None:
+                close()
+    with stop.holding():
+        wall = wallclock.perf_counter() - began
+        rows = [row for cid, row in {**done_rows, **log.rows}.items() if cid in by_id]
+        frame = build_frame(rows, campaign)
+        write_tables(frame, out_dir)
+        complete = sum(row["status"] in DONE_STATUSES for row in rows) == len(cases)
+
+    def finish():
+        with stop.holding():
+            finish_info(info, previous, frame, interrupted=stop.signum is not None, complete=complete,
+                        cluster=cluster, ran=record.ran, skipped=len(cases) - len(todo),
+                        timing=timing_of(frame, record.ran, wall, record.setup_time, record.run_time),
+                        keep_results=keep_results, stopped_by=stop.reason)
+            write_info(out_dir / CAMPAIGN_FILE, info)
+            if stop.signum is not None:  # a report of an earlier invocation would describe another table
+                (out_dir / "report.html").unlink(missing_ok=True)
+
+    finish()
+    if report and len(frame) and stop.signum is None:
         from .report import write_campaign_report  # matplotlib: not on the workers, which import this package
 
-        write_campaign_report(out_dir, frame=frame, info=info)
-    return CampaignResult(out_dir, frame.to_dict("records"), record.ran, len(cases) - len(todo), info, interrupted)
+        try:
+            with stop.raising():  # only a page: a signal stops it at once, and the record says so
+                write_campaign_report(out_dir, frame=frame, info=info)
+        except KeyboardInterrupt:
+            if stop.signum is None:
+                raise
+            finish()
+    return CampaignResult(out_dir, frame.to_dict("records"), record.ran, len(cases) - len(todo), info,
+                          stop.signum is not None, stop.reason)
 
 
-def finish_info(info, previous, frame, interrupted, complete, cluster, ran, skipped, timing, keep_results):
+def finish_info(info, previous, frame, interrupted, complete, cluster, ran, skipped, timing, keep_results,
+                stopped_by=None):
     """Complete ``campaign.json`` (``info``, in place) with how this invocation ended and its history."""
     statuses = frame["status"] if "status" in frame else ()  # no case recorded yet: an empty table
-    counts = {status: int(sum(value == status for value in statuses)) for status in (COMPLETED, FAILED, LOST)}
+    counts = {status: int(sum(value == status for value in statuses))
+              for status in (COMPLETED, FAILED, LOST, INTERRUPTED)}
     info.update({
         "status": "interrupted" if interrupted else ("done" if complete else "incomplete"),
+        "stopped_by": stopped_by,
         "finished": now(), "cluster": cluster, "cases_run": ran, "cases_skipped": skipped,
-        "cases_done": len(frame), **{f"cases_{k}": v for k, v in counts.items()},
+        "cases_done": counts[COMPLETED] + counts[FAILED], **{f"cases_{k}": v for k, v in counts.items()},
         "timing": timing, "keep_results": keep_results,
     })
     history = previous.get("invocations", []) if previous is not None else []
-    info["invocations"] = history + [{key: info[key] for key in ("started", "finished", "status", "cluster",
-                                                                  "cases_run", "cases_skipped", "timing")}]
+    info["invocations"] = history + [{key: info[key] for key in ("started", "finished", "status", "stopped_by",
+                                                                  "cluster", "cases_run", "cases_skipped",
+                                                                  "timing")}]

@@ -21,6 +21,7 @@ import numpy as np
 from ..application import GENERIC, application_named
 from ..html import figure_section, format_number, page
 from ..mplsvg import plt, svg_of
+from ..results_folder import write_file_atomically
 from .rerun import is_missing, rerun_command
 from .table import CAMPAIGN_FILE, COMPLETED, NON_METRIC_COLUMNS, TABLE_PARQUET
 
@@ -247,5 +248,5 @@ def write_campaign_report(out_dir, frame=None, info=None, path=None):
     parts.append(f"<h2>Failed cases</h2>{failures_table(frame, info, group_cols)}")
     parts.append("<p>Full table: <code>metrics.parquet</code> / <code>metrics.csv</code> (SI units) next to this "
                  "report; definition and timing in <code>campaign.json</code>.</p>")
-    path.write_text(page(title, parts), encoding="utf-8")
+    write_file_atomically(path, page(title, parts))  # a stopped report leaves no half page
     return path

@@ -15,6 +15,7 @@ import os
 from pathlib import Path
 
 from ..line_table import cut_torn_tail
+from ..results_folder import write_file_atomically
 
 CASES_FILE = "cases.jsonl"
 CAMPAIGN_FILE = "campaign.json"
@@ -22,8 +23,11 @@ TABLE_PARQUET = "metrics.parquet"
 TABLE_CSV = "metrics.csv"
 RUNS_DIR = "runs"
 
-#: Status of a case: it ran to the stop time / it ran and failed / its task never returned.
-COMPLETED, FAILED, LOST = "completed", "failed", "lost"
+#: Status of a case: it ran to the stop time / it ran and failed / its task never returned / Ctrl-C or SIGTERM
+#: stopped it. ``--resume`` keeps completed and failed cases and runs the others again.
+COMPLETED, FAILED, LOST, INTERRUPTED = "completed", "failed", "lost", "interrupted"
+#: The statuses of a case that ``--resume`` counts as done.
+DONE_STATUSES = (COMPLETED, FAILED)
 #: Columns every row has, before the swept values (``system``, grid columns, seeds) and the metrics.
 NON_METRIC_COLUMNS = ("case_id", "case_index", "system", "seed_index", "status", "error", "end_time_s",
                       "wall_time_s")
@@ -51,10 +55,12 @@ def write_case_files(out_dir, case, result, row):
     """``OUT/runs/<case id>/``: the case's ``results.csv`` and ``run.json``, and ``metrics.json`` if completed."""
     folder = Path(out_dir) / RUNS_DIR / case.case_id
     folder.mkdir(parents=True, exist_ok=True)
-    (folder / "results.csv").write_bytes(gzip.decompress(result["csv_gz"]))
-    (folder / "run.json").write_text(result["run_info"])
+    # Each file replaced whole: a case run again (--resume) never leaves rows of its earlier run in the file.
+    (folder / "metrics.json").unlink(missing_ok=True)
+    write_file_atomically(folder / "results.csv", gzip.decompress(result["csv_gz"]))
+    write_file_atomically(folder / "run.json", result["run_info"])
     if result["status"] == COMPLETED:
-        (folder / "metrics.json").write_text(json.dumps(
+        write_file_atomically(folder / "metrics.json", json.dumps(
             {k: v for k, v in row.items() if k not in ("error",)}, indent=2, default=str) + "\n")
 
 
@@ -76,17 +82,32 @@ class CaseLog:
         self._file = open(self.path, "w" if fresh else "a", encoding="utf-8")
 
     @staticmethod
-    def read(path):
-        """``{case id: row}`` of a ``cases.jsonl`` (the last line for a case wins; a cut-off line is skipped)."""
+    def read(path, cases=None):
+        """``{case id: row}`` of a ``cases.jsonl`` (the last line for a case wins).
+
+        The file is untrusted: a line cut off, not JSON or not a row is
+        skipped, and so is (with ``cases``, ``{case id: Case}``) a row of no
+        case of the campaign or with another case index: such a case is run
+        again. Bytes that are not UTF-8 spoil their line only.
+        """
         rows = {}
         path = Path(path)
-        for line in path.read_text(encoding="utf-8").splitlines() if path.exists() else []:
+        try:
+            data = path.read_bytes()
+        except FileNotFoundError:
+            return rows
+        for line in data.decode("utf-8", errors="replace").splitlines():
             try:
                 row = json.loads(line)
             except ValueError:  # the line an interruption cut short
                 continue
-            if isinstance(row, dict) and "case_id" in row:
-                rows[row["case_id"]] = row
+            if not (isinstance(row, dict) and isinstance(row.get("case_id"), str) and isinstance(row.get("status"), str)):
+                continue
+            if cases is not None:
+                case = cases.get(row["case_id"])
+                if case is None or row.get("case_index") != case.index:
+                    continue
+            rows[row["case_id"]] = row
         return rows
 
     def add(self, row):
@@ -143,6 +164,10 @@ def build_frame(rows, campaign=None):
 
 def write_tables(frame, out_dir):
     """``metrics.parquet`` and ``metrics.csv`` of ``frame`` into ``out_dir``."""
+    import io
+
     out_dir = Path(out_dir)
-    frame.to_parquet(out_dir / TABLE_PARQUET, index=False)
-    frame.to_csv(out_dir / TABLE_CSV, index=False)
+    parquet = io.BytesIO()
+    frame.to_parquet(parquet, index=False)
+    write_file_atomically(out_dir / TABLE_PARQUET, parquet.getvalue())  # each table whole, old or new
+    write_file_atomically(out_dir / TABLE_CSV, frame.to_csv(index=False))

@@ -37,7 +37,7 @@ from ..application import application_for
 from ..slave import set_extract_root
 from ..system import System
 from .reuse import ExecutionPool
-from .table import COMPLETED, FAILED
+from .table import COMPLETED, FAILED, INTERRUPTED
 
 #: Folder of a worker's FMU files and temporary results, inside its local directory.
 SCRATCH_NAME = "orchestrator-campaign"
@@ -166,7 +166,8 @@ def one_line(text, limit=2000):
     return text if len(text) <= limit else text[:limit - 1] + "…"
 
 
-def execute(system, overrides, stop_time, keep_results=False, scratch=None, metrics=None, pool=None, key=None):
+def execute(system, overrides, stop_time, keep_results=False, scratch=None, metrics=None, pool=None, key=None,
+            watch=None):
     """Run one system with ``overrides``; return the result dict (see :func:`run_case`).
 
     Parameters
@@ -188,7 +189,13 @@ def execute(system, overrides, stop_time, keep_results=False, scratch=None, metr
         case); default: a new execution, freed after the run.
     key : hashable, optional
         Which of ``pool``'s executions runs ``system`` (e.g. campaign and system index).
+    watch : callable, optional
+        ``watch(execution)``, a context manager held while the execution runs: in the campaign's own
+        process, :meth:`orchestrator.termination.SignalStop.stopping`, so that Ctrl-C or SIGTERM stops
+        the case after its current base step (status ``interrupted``) instead of inside an FMU.
     """
+    import contextlib
+
     from ..runner import run_info
 
     metrics = metrics or application_for(system).campaign_metrics
@@ -199,13 +206,15 @@ def execute(system, overrides, stop_time, keep_results=False, scratch=None, metr
     try:
         execution = _execution(system, overrides, stop_time, pool, key)
         memory, csv_path = _record(execution, keep_results, scratch)
-        outcome = execution.run(stop_time)
+        with watch(execution) if watch is not None else contextlib.nullcontext():
+            outcome = execution.run(stop_time)
         reusable = outcome.status != "interrupted"  # an interrupted run may leave an instance mid-call
         result["end_time_s"] = outcome.end_time
         if outcome.ok:
             result["status"] = COMPLETED
             result["metrics"] = metrics(memory.series())
         else:
+            result["status"] = INTERRUPTED if outcome.status == "interrupted" else FAILED
             result["error"] = one_line(outcome.error or outcome.status)
         if keep_results:
             info = run_info(execution, outcome, stop_time)
@@ -245,12 +254,15 @@ def _record(execution, keep_results, scratch):
         return memory, None
     folder = Path(scratch or PROCESS.scratch_dir()) / "results"
     folder.mkdir(parents=True, exist_ok=True)
-    csv_path = folder / f"{os.getpid()}-{threading.get_ident()}.csv"
+    # A file of its own per case: no handle of an earlier case (one interrupted, say) can write into it.
+    handle, name = tempfile.mkstemp(prefix=f"{os.getpid()}-", suffix=".csv", dir=folder)
+    os.close(handle)
+    csv_path = Path(name)
     execution.add_observer(CsvObserver(csv_path))
     return memory, csv_path
 
 
-def run_case(bundle, payload, keep_results=False):
+def run_case(bundle, payload, keep_results=False, watch=None):
     """Dask task: run one case of ``bundle`` described by ``payload`` (:meth:`~.definition.Case.payload`).
 
     Returns
@@ -259,7 +271,7 @@ def run_case(bundle, payload, keep_results=False):
         ``{"case_id", "status", "error", "end_time_s", "wall_time_s", "metrics"}``
         (plus ``csv_gz`` and ``run_info`` with ``keep_results``); times in s,
         ``metrics`` from the system's application. One case at a time per
-        process (see the module doc).
+        process (see the module doc). ``watch``: see :func:`execute`.
     """
     with PROCESS.lock:
         system = PROCESS.systems(bundle)[payload["system"]]
@@ -267,9 +279,25 @@ def run_case(bundle, payload, keep_results=False):
         overrides = {(instance, name): value for instance, name, value in payload["overrides"]}
         result = execute(system, overrides, payload["stop_time"], keep_results,
                          metrics=application.campaign_metrics, pool=PROCESS.executions,
-                         key=(bundle.key, payload["system"]))
+                         key=(bundle.key, payload["system"]), watch=watch)
     result["case_id"] = payload["case_id"]
     return result
+
+
+def dask_setup(worker):
+    """Run by each local Dask worker as it starts (``preload``): ignore SIGINT.
+
+    Ctrl-C at a terminal reaches every process of its group. The campaign's
+    own process handles it (the running cases are recorded ``interrupted``)
+    and stops its workers itself; a worker that took it would die mid-case
+    and print tracebacks onto the campaign's standard error.
+    """
+    import signal
+
+    try:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the worker process's main thread: nothing to change there
+        pass
 
 
 def probe_worker():
