@@ -15,6 +15,9 @@
   its ``.ssv`` files) and validates against the SSP 1.0 schemas shipped with
   fmpy; every ``modelDescription.xml`` validates against the FMI 2.0 schema
   (``fmpy.validate_fmu``, plus the schema directly).
+* ``fmpy.ssp.simulate_ssp``, which steps every FMU at one 5 ms step, gives our results at the ICD's rates
+  within 1e-9 (the controllers keep their own 50 Hz rate), and the remaining difference is exactly its time
+  arithmetic and its zero-started connectors (issue 24.1).
 """
 
 import io
@@ -177,3 +180,127 @@ def test_documented_fmpy_snippet_runs(fmu_dir, tmp_path):
     rows, t, z, z_dot = done.stdout.split()
     assert (int(rows), float(t)) == (201, 1.0)
     assert 28.84 < float(z) < 29.5 and 0.0 < float(z_dot) < 1.0  # the documented "starts to dive"
+
+
+# -- fmpy.ssp.simulate_ssp: a single-step master (issue 24.1) ----------------------------------------------------
+
+#: Run in a fresh interpreter: ``simulate_ssp`` on an archive at one 5 ms step, and the same Jacobi loop built
+#: from fmpy's own ``instantiate_fmu``/``do_step`` with our master's time points and an initial exchange (the
+#: two things simulate_ssp does differently). Writes both to an ``.npz`` (``fmpy.*`` and ``exact.*`` columns).
+SIMULATE_SSP = textwrap.dedent("""
+    import os, sys
+    import numpy as np
+    from fmpy import extract
+    from fmpy.ssp.simulation import add_path, do_step, instantiate_fmu, simulate_ssp
+    from fmpy.ssp.ssd import find_components, find_connectors, get_connections, read_ssd
+    path, stop, out = sys.argv[1], float(sys.argv[2]), sys.argv[3]
+    result = simulate_ssp(path, stop_time=stop, step_size=0.005)
+    columns = {f"fmpy.{name}": result[name] for name in result.dtype.names}
+    ssd = read_ssd(path)
+    add_path(ssd.system)
+    components, connectors = find_components(ssd.system), find_connectors(ssd.system)
+    connections = get_connections(ssd.system)
+    folder = extract(path)
+    for connector in connectors:
+        connector.value = 0.0
+    for component in components:
+        instantiate_fmu(component, folder, 0.0, stop, None)
+        for connector in component.connectors:  # the initial exchange: outputs as initialisation left them
+            if connector.kind == "output":
+                connector.value = component.fmu.getReal([component.variables[connector.name].valueReference])[0]
+    for start, end in connections:
+        end.value = start.value
+    rows = []
+    for k in range(round(stop / 0.005)):
+        t, t_next = (5 * k) / 1000, (5 * (k + 1)) / 1000   # our master's time points, exact decimals
+        for component in components:
+            do_step(component, t, t_next - t)
+        for start, end in connections:
+            end.value = start.value
+        rows.append([connector.value for connector in connectors])
+    for i, connector in enumerate(connectors):
+        columns[f"exact.{connector.path}"] = np.array([row[i] for row in rows])
+    np.savez(out, **columns)
+    sys.stdout.flush(); os._exit(0)   # skip finalisation (pythonfmu 0.7's abort at exit, section 0)
+""")
+
+#: Relative to max(1, |value|): the issue's acceptance bound for a single-rate master at the ICD's rates.
+SINGLE_STEP_TOLERANCE = 1e-9
+#: Sensor outputs whose first step FMPy computes from zero inputs (it starts every connector at 0).
+FIRST_ROW_ONLY = ("sensors.altitude_meas", "sensors.depth_meas")
+SIMULATE_SSP_STOP = {"ledges": 25.0, "ledges_pid": 10.0}   #: s: the whole ledges course; 10 s of the PID
+
+
+def _ours(ssp_path, stop):
+    from orchestrator.execution import Execution
+    from orchestrator.observers import MemoryObserver
+    from orchestrator.ssp import read_system
+
+    execution = Execution(read_system(ssp_path))
+    memory = MemoryObserver()
+    execution.add_observer(memory)
+    outcome = execution.run(stop)
+    assert outcome.ok, outcome.error
+    return memory.series()
+
+
+@pytest.fixture(scope="module")
+def simulate_ssp_runs(ssp_dir, tmp_path_factory):
+    """System name -> (our master's results at the ICD's rates, the runner's columns)."""
+    import numpy as np
+
+    runs = {}
+    for name, stop in SIMULATE_SSP_STOP.items():
+        out = tmp_path_factory.mktemp("simulate_ssp") / f"{name}.npz"
+        done = subprocess.run([sys.executable, "-c", SIMULATE_SSP, str(ssp_dir / f"{name}.ssp"), repr(stop), str(out)],
+                              capture_output=True, text=True, timeout=300, cwd=tmp_path_factory.getbasetemp())
+        assert done.returncode == 0, done.stderr[-2000:]
+        runs[name] = (_ours(ssp_dir / f"{name}.ssp", stop), dict(np.load(out)))
+    return runs
+
+
+def _relative(ours, theirs):
+    import numpy as np
+
+    return np.abs(ours - theirs) / np.maximum(1.0, np.abs(ours))
+
+
+@pytest.mark.parametrize("name", SIMULATE_SSP_STOP)
+def test_simulate_ssp_at_one_step_gives_our_results_at_the_icd_rates(simulate_ssp_runs, name):
+    """FMPy's single-step helper runs the controller at 5 ms; keeping its own rate, it computes the ICD's system.
+
+    FMPy's row ``i`` holds the values after the step from its time ``t_i``: our row ``i + 1``. Every output
+    column agrees within 1e-9 relative (measured: at most 7.6e-12 over the whole ledges course, from FMPy's
+    accumulated time, see the next test) but for the sensors' first row.
+    """
+    ours, runs = simulate_ssp_runs[name]
+    n = len(ours["time"]) - 1
+    assert len(runs["fmpy.time"]) >= n  # FMPy accumulates time and may step once more before the stop time
+    assert abs(runs["fmpy.time"][:n] - ours["time"][:n]).max() < 1e-11
+    outputs = [column for column in ours if column != "time"]
+    assert {"controller.u_port", "servos.delta_port", "vehicle.z"} <= set(outputs)
+    for column in outputs:
+        difference = _relative(ours[column][1:], runs[f"fmpy.{column}"][:n])
+        first = 1 if column in FIRST_ROW_ONLY else 0
+        assert difference[first:].max() <= SINGLE_STEP_TOLERANCE, (column, int(difference[first:].argmax()))
+    # Their first step took z = 0 and seabed_depth = 0 from FMPy's zero-started connectors (measured on ledges:
+    # altitude 0.0004 m instead of 1.0004 m, depth -0.012 m instead of 28.83 m).
+    for column in FIRST_ROW_ONLY:
+        assert abs(ours[column][1] - runs[f"fmpy.{column}"][0]) > 0.99, column
+
+
+@pytest.mark.parametrize("name", SIMULATE_SSP_STOP)
+def test_simulate_ssp_differs_only_by_its_time_points_and_its_zero_start(simulate_ssp_runs, name):
+    """The remaining difference, exactly: FMPy's loop with our time points and an initial exchange is our run.
+
+    simulate_ssp accumulates ``time += step_size`` and passes the constant 0.005 s, where our master passes
+    ``t_k = 5k/1000`` (exact decimals) and ``t_{k+1} - t_k``; and it starts every connector at 0 instead of the
+    outputs initialisation left. With both changed, fmpy's own ``instantiate_fmu``/``do_step`` in the same
+    Jacobi loop give our results bit for bit, every output column from the first step on.
+    """
+    ours, runs = simulate_ssp_runs[name]
+    n = len(ours["time"]) - 1
+    for column in (column for column in ours if column != "time"):
+        exact, mine = runs[f"exact.{column}"], ours[column][1:]
+        assert len(exact) == n
+        assert (exact == mine).all(), (column, int((exact != mine).argmax()))
