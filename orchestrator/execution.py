@@ -25,7 +25,7 @@ from typing import Optional
 
 from .algorithm import FixedStepAlgorithm, decimation_factor
 from .errors import InputError, Problem, RunError
-from .fmi_values import did_you_mean, exchange_kind, value_problem
+from .fmi_values import EXPECTED, did_you_mean, exchange_kind, value_problem
 from .probe import probe_fmus
 from .provenance import now_utc
 from .slave import FmuSlave
@@ -250,7 +250,8 @@ class Execution:
             else:
                 error = value_problem(variable.type, value)
                 if error:
-                    problems.append(Problem(file, element, f"{value!r} {error}", f"give a {variable.type} value"))
+                    problems.append(Problem(file, element, f"{value!r} {error}",
+                                            f"give {EXPECTED.get(variable.type, 'a value of its type')}"))
         if problems:
             raise InputError(problems)
 

@@ -83,7 +83,7 @@ def coerce(fmi_type, value):
             return _BOOLEAN_WORDS[word]
         value = read_text(value)
         if isinstance(value, str):
-            raise ValueError(f"is not {'true or false' if fmi_type == 'Boolean' else f'a {fmi_type} value'}")
+            raise ValueError("is not true or false" if fmi_type == "Boolean" else f"is not {_a(fmi_type)} value")
     if fmi_type == "Boolean":
         if isinstance(value, bool):
             return value
@@ -91,7 +91,7 @@ def coerce(fmi_type, value):
             return bool(value)
         raise ValueError("is not true or false")
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ValueError(f"is not a {fmi_type} value")
+        raise ValueError(f"is not {_a(fmi_type)} value")
     if fmi_type == "Real":
         try:
             number = float(value)
@@ -109,6 +109,10 @@ def coerce(fmi_type, value):
             raise ValueError(f"is outside the range of an fmi2Integer ({FMI2_INTEGER_MIN} to {FMI2_INTEGER_MAX})")
         return int(value)
     raise ValueError(f"cannot be given: the FMI type {fmi_type!r} is not supported")
+
+
+def _a(fmi_type):
+    return f"{'an' if fmi_type[:1] in 'AEIOU' else 'a'} {fmi_type}"
 
 
 def value_problem(fmi_type, value):
