@@ -24,6 +24,11 @@ libcosim, initialises all instances together) and OMSimulator's extra row at
 the stop time (we take the first row per time point). The tolerance is
 :data:`TOLERANCE`.
 
+Since the controllers keep their own 50 Hz rate whatever step a master gives them (issue 24.1), our master
+at a single rate computes exactly the ICD's system (tested here without OMSimulator), and OMSimulator's runs
+are also compared with our master at the ICD's rates, within the issue's 1e-9 (those tests skip without
+OMSimulator: it was not installed when they were written, so they have not run yet).
+
 OMSimulator runs in child processes: its command line is one anyway, and a
 child keeps its FMU instances (and the abort at exit pythonfmu's finalisers
 sometimes cause in C hosts, docs/INTEROP.md section 0) out of pytest.
@@ -425,6 +430,47 @@ def test_ledges_dialect_in_the_cli(oms, ssp_dir, ours_single_rate, name, tmp_pat
     theirs = read_oms_csv(tmp_path / "cli.csv")
     sensors = [c for c in ours if c.startswith("sensors.")]
     assert_same(ours, theirs, outputs(ours), skip_first_row=sensors)
+
+
+@pytest.fixture(scope="module")
+def ours_icd_rates(ssp_dir):
+    """System name -> our master's run of its archive as shipped (the controller at 0.02 s), for STOP seconds."""
+    return {name: run_ours(read_system(ssp_dir / f"{name}.ssp"), STOP) for name in SYSTEMS}
+
+
+#: Relative to max(1, |value|): the issue's acceptance bound for a single-rate master against the ICD's rates.
+ICD_RATES_TOLERANCE = 1e-9
+
+
+@pytest.mark.parametrize("name", SYSTEMS)
+def test_our_master_at_one_rate_computes_the_icd_rates(ours_single_rate, ours_icd_rates, name):
+    """The controller keeps its own rate: stepped at the base step, every output equals the shipped system's."""
+    single, icd = ours_single_rate[name], ours_icd_rates[name]
+    assert set(single) == set(icd) and "controller.u_port" in icd
+    for column in icd:
+        assert (single[column] == icd[column]).all(), (column, int((single[column] != icd[column]).argmax()))
+
+
+@pytest.mark.parametrize("name", SYSTEMS)
+def test_python_api_on_the_unchanged_archive_gives_the_icd_rates(oms, ssp_dir, ours_icd_rates, name, tmp_path):
+    run = oms.python(PYTHON_SSP, [str(ssp_dir / f"{name}.ssp"), STOP, H, "py.csv"], tmp_path)
+    assert run.returncode == 0, run.stdout + run.stderr
+    ours = ours_icd_rates[name]
+    theirs = read_oms_csv(tmp_path / "py.csv", prefix=f"{name}.")
+    sensors = [c for c in ours if c.startswith("sensors.")]
+    assert assert_same(ours, theirs, outputs(ours), skip_first_row=sensors) <= ICD_RATES_TOLERANCE
+
+
+@pytest.mark.parametrize("name", SYSTEMS)
+def test_cli_on_the_dialect_gives_the_icd_rates(oms, ssp_dir, ours_icd_rates, name, tmp_path):
+    archive = omsimulator_dialect(ssp_dir / f"{name}.ssp", tmp_path / f"{name}_omsim.ssp").path
+    run = oms.run_cli(f"--stopTime={STOP}", "--resultFile=cli.csv", "--stripRoot=true", "--emitEvents=false",
+                      archive, cwd=tmp_path)
+    assert run.returncode == 0, run.stdout + run.stderr
+    ours = ours_icd_rates[name]
+    theirs = read_oms_csv(tmp_path / "cli.csv")
+    sensors = [c for c in ours if c.startswith("sensors.")]
+    assert assert_same(ours, theirs, outputs(ours), skip_first_row=sensors) <= ICD_RATES_TOLERANCE
 
 
 def test_the_cli_refuses_the_unchanged_archive(oms, ssp_dir, tmp_path):
