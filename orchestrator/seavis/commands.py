@@ -1,9 +1,12 @@
 """The SeaVis application's subcommands: ``build-ssp`` and ``paper``."""
 
+import signal
 import sys
 
+from ..command_line import Number, read_numbers
 from ..exit_status import EXIT_OK, EXIT_RUN_FAILED
 from ..progress import add_progress_option, progress_wanted
+from ..termination import SignalStop, forward_to_children
 
 
 def cmd_build_ssp(args):
@@ -26,21 +29,30 @@ def _add_paper_parser(sub):
                     "linearisation check and every difference from the paper.")
     paper.add_argument("--out", default="reports/paper", help="output folder (default: reports/paper)")
     paper.add_argument("--ssp-dir", default="ssp", help="folder with the packed systems (default: ssp)")
-    paper.add_argument("--stop-time-scale", type=float, default=1.0, metavar="S",
+    paper.add_argument("--stop-time-scale", default="1", metavar="S",
                        help="multiply every run's stop time by S (quick checks; most claims then become "
                             "'not comparable')")
-    paper.add_argument("--jobs", type=int, metavar="N", help="runs at a time (default: 2, or 1 on one CPU)")
+    paper.add_argument("--jobs", metavar="N", help="runs at a time, 1 to 64 (default: 2, or 1 on one CPU)")
     paper.add_argument("--no-run", action="store_true", help="rebuild index.html from the results already in OUT")
     paper.add_argument("--quiet", action="store_true", help="no summary and, unless --progress is given, no progress")
     add_progress_option(paper, "the number of runs, then one line per run as it ends (exit status, wall time)",
                         shown_as="plain lines, on a terminal too")
 
 
+#: The paper's numeric options, checked before anything runs (one line each, exit 2).
+PAPER_NUMBERS = {"--stop-time-scale": Number("factor", 0.0, 1000.0, above=True, example="0.1"),
+                 "--jobs": Number("whole", 1, 64, example="2")}
+
+
 def cmd_paper(args):
     from .paper import reproduce
 
-    result = reproduce(args.out, args.ssp_dir, args.stop_time_scale, args.jobs, not progress_wanted(args),
-                       run=not args.no_run)
+    numbers = read_numbers(args, PAPER_NUMBERS)
+    # The runs are child processes: a signal is passed on to them as SIGTERM (each stops after its base step
+    # and records it; a Ctrl-C that reached them too is not doubled), and the wait for them ends at once.
+    with SignalStop(on_signal=lambda signum: forward_to_children(signal.SIGTERM)) as stop, stop.raising():
+        result = reproduce(args.out, args.ssp_dir, numbers["--stop-time-scale"], numbers["--jobs"],
+                           not progress_wanted(args), run=not args.no_run)
     if not args.quiet:
         print(f"paper: {result.summary_line()}; report {result.path}")
     failed = [name for name, run in result.runs.items() if run.status != "completed"]
