@@ -30,10 +30,17 @@ class SystemBuilder:
     (with units) and the parameters that are bound. ``build()`` reports every
     problem at once (missing FMUs, unknown parameters, bad connections ...) as
     an :class:`InputError`.
+
+    ``step_order`` (instance names, each once) makes the master step the
+    instances one after another in that order each base tick, each taking its
+    inputs from the outputs as they are at that moment (Gauss-Seidel); the
+    default ``()`` is the usual Jacobi exchange (docs/MASTER.md, "Order of
+    exchange").
     """
 
-    def __init__(self, name, *, description="", start_time=0.0, stop_time=1.0, base_step=0.005):
+    def __init__(self, name, *, description="", start_time=0.0, stop_time=1.0, base_step=0.005, step_order=()):
         self.name = name
+        self.step_order = tuple(step_order)  # checked by build(): every instance once
         self.description = description
         self.start_time = start_time
         self.stop_time = stop_time
@@ -86,7 +93,7 @@ class SystemBuilder:
                                                       variable.unit if variable.type == "Real" else None))
         system = System(name=self.name, components=components, connections=list(self._connections),
                         base_step=self.base_step, start_time=self.start_time, stop_time=self.stop_time,
-                        description=self.description)
+                        description=self.description, step_order=self.step_order)
         if any(description is None for description in descriptions.values()):
             raise InputError(problems)  # without the FMU's connectors every connection to it would be reported
         if check:

@@ -4,7 +4,9 @@
 FMU instances (:class:`~orchestrator.slave.FmuSlave`), applies the SSP's
 parameter bindings and any overrides, initialises the instances, and steps
 them with :class:`~orchestrator.algorithm.FixedStepAlgorithm` while observers
-record every output at every base step.
+record every output at every base step; a system that declares a sequential
+order of exchange is stepped by
+:class:`~orchestrator.sequential_algorithm.SequentialAlgorithm` instead.
 
 Initialisation is one pass in the SSD's component order: before each
 instance leaves initialisation mode its inputs are set from the outputs of the
@@ -18,6 +20,7 @@ every instance is terminated and freed; :meth:`Execution.run` returns a
 :class:`RunOutcome` saying where and why it stopped.
 """
 
+import functools
 import time as wallclock
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -28,8 +31,11 @@ from .errors import InputError, Problem, RunError
 from .fmi_values import EXPECTED, did_you_mean, exchange_kind, value_problem
 from .probe import probe_fmus
 from .provenance import now_utc
+from .reference_algorithm import ReferenceAlgorithm
+from .sequential_algorithm import SequentialAlgorithm
 from .slave import FmuSlave
 from .ssp.archive import check_fmu_archive
+from .ssp.exchange_order import step_order_problems
 
 
 class TerminationRequested(BaseException):
@@ -128,7 +134,7 @@ class Execution:
 
     def __init__(self, system, overrides=None, algorithm=FixedStepAlgorithm, step_loop=None, processes=1):
         self.system = system
-        self.algorithm_class = algorithm
+        self.algorithm_class = exchange_algorithm(system, algorithm)
         self.step_loop = step_loop
         self.processes = processes
         self.overrides = dict(overrides or {})
@@ -159,6 +165,11 @@ class Execution:
         from fmpy import read_model_description
 
         system = self.system
+        if system.step_order and self.processes != 1:
+            raise InputError([Problem(_system_file(system), f"processes = {self.processes}",
+                                      "the system declares a sequential order of exchange, in which each component "
+                                      "waits for the outputs of the one before it, so one process steps them all",
+                                      "run it without --processes")])
         decimations = [decimation_factor(c.step_size, system.base_step, str(system.origin or system.name),
                                          f"Component '{c.name}' osp:StepSizeHint") for c in system.components]
         for fmu in sorted({str(c.fmu) for c in system.components}):
@@ -422,6 +433,19 @@ class Execution:
             close()
         for slave in self.slaves:
             slave.close()
+
+
+def exchange_algorithm(system, algorithm=FixedStepAlgorithm):
+    """The algorithm class a run of ``system`` uses: ``algorithm``, or for a system that declares a step order
+    (``System.step_order``) :class:`~orchestrator.sequential_algorithm.SequentialAlgorithm` in that order in place
+    of either Jacobi one (docs/MASTER.md, "Order of exchange")."""
+    if not system.step_order or algorithm not in (FixedStepAlgorithm, ReferenceAlgorithm):
+        return algorithm
+    problems = step_order_problems(system, _system_file(system), "step_order")  # a System built in code is unchecked
+    if problems:
+        raise InputError(problems)
+    index = {component.name: i for i, component in enumerate(system.components)}
+    return functools.partial(SequentialAlgorithm, order=[index[name] for name in system.step_order])
 
 
 def string_connection_problems(system, model_descriptions):

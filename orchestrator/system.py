@@ -8,7 +8,7 @@ dataclasses, SI units, no XML.
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Dict, List, Optional, Union
+from typing import Dict, List, Optional, Tuple, Union
 
 ParameterValue = Union[float, int, bool, str]
 
@@ -101,6 +101,12 @@ class System:
         Free text for reports.
     origin : Path or None
         The file or folder the system was read from.
+    step_order : tuple of str
+        Empty: the usual Jacobi exchange (every input of tick ``k`` is an
+        output as it was at ``t_k``). Otherwise every instance name once, in
+        the order the master steps them each base tick, each one's inputs taken
+        from the outputs as they are at that moment (Gauss-Seidel; our own
+        SSD annotation, which other masters ignore: docs/MASTER.md).
     """
 
     name: str
@@ -111,6 +117,7 @@ class System:
     stop_time: float = 21.0
     description: str = ""
     origin: Optional[Path] = None
+    step_order: Tuple[str, ...] = ()
 
     def component(self, name):
         """The component called ``name`` (``KeyError`` if there is none)."""

@@ -26,7 +26,7 @@ from collections import OrderedDict
 
 from ..algorithm import FixedStepAlgorithm
 from ..errors import RunError
-from ..execution import Execution
+from ..execution import Execution, exchange_algorithm
 
 #: Idle executions a pool keeps (the least recently used is freed first): a campaign has a few systems.
 IDLE_LIMIT = 4
@@ -45,6 +45,7 @@ class ReusableExecution(Execution):
     def __init__(self, system, overrides=None, algorithm=FixedStepAlgorithm, **options):
         self._keep = False  # while building, a failure frees what was instantiated (Execution._build)
         self._make_algorithm = None
+        algorithm = exchange_algorithm(system, algorithm)  # the closure below hides it from Execution's choice
 
         def make_algorithm(*args, **kwargs):  # remembers how the construction made it: restart() makes it anew
             self._make_algorithm = lambda: algorithm(*args, **kwargs)
