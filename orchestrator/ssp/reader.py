@@ -23,7 +23,9 @@ What is read
   the SSD's folder as fmpy and libcosim do, or inline ``ssd:ParameterValues``)
   and an ``osp:StepSizeHint`` in an annotation of type
   ``com.opensimulationplatform``;
-* ``ssd:Connections`` between component connectors.
+* ``ssd:Connections`` between component connectors;
+* this master's own annotation of a sequential order of exchange in
+  ``ssd:DefaultExperiment`` (:mod:`.exchange_order`), checked like the rest.
 
 What is refused (reported as a problem, never silently ignored)
 ---------------------------------------------------------------
@@ -60,6 +62,7 @@ from ..errors import InputError, Problem
 from ..system import Component, Connection, Connector, System
 from .archive import DEFAULT_LIMITS, entry_name_problem, extract_archive, parse_xml, read_file_bounded
 from .xmlvalues import BOOLEAN_WORDS, INTEGER_PATTERN, element_children, parse_double, parse_finite, prefixed_tag, q
+from .exchange_order import EXCHANGE_ANNOTATION, read_step_order
 from .validate import (FMU_TYPE, NS, OSP_ANNOTATION, PARAMETER_SET_TYPE, SSD_NAME, SourceInfo, UnitDefinition,
                        attach_source_info, schema_problems, validate_system, BASE_UNITS)
 
@@ -78,6 +81,7 @@ class _Reader:
         self.problems = []
         self.info = SourceInfo(ssd=ssd_display)
         self.file = ssd_display
+        self.step_order = ()  # the sequential order of exchange, if ssd:DefaultExperiment declares one
 
     # -- helpers ---------------------------------------------------------------
     def problem(self, element, message, hint="", file=None):
@@ -143,7 +147,7 @@ class _Reader:
         description = system_element.get("description") or root.get("description") or ""
         components, connections = self.system(system_element)
         system = System(name=name, components=components, connections=connections, base_step=base_step,
-                        start_time=start, stop_time=stop, description=description)
+                        start_time=start, stop_time=stop, description=description, step_order=self.step_order)
         return system
 
     def unit(self, element):
@@ -179,7 +183,12 @@ class _Reader:
         else:
             stop = parse_double(element.get("stopTime"))
         steps = []
-        for annotation in element.findall("ssd:Annotations/ssc:Annotation", NS):
+        annotations = element.findall("ssd:Annotations/ssc:Annotation", NS)
+        self.step_order, line = read_step_order([a for a in annotations if a.get("type") == EXCHANGE_ANNOTATION],
+                                                self.at, self.problem)
+        if line is not None:
+            self.info.lines[("step_order",)] = line
+        for annotation in annotations:
             if annotation.get("type") != OSP_ANNOTATION:
                 continue
             for child in element_children(annotation):

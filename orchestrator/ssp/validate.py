@@ -26,6 +26,8 @@ Checks
   allows for start values, an ``input``) of the same type (ssv:Real for a
   Real -- libcosim skips values of another type with only a warning), and its
   ssv unit, if given, is the FMU's;
+* a declared sequential order of exchange lists every component once
+  (:mod:`.exchange_order`);
 * no algebraic loop (below).
 
 Algebraic loops are found by :mod:`.loops`.
@@ -44,6 +46,7 @@ from ..errors import InputError, Problem
 from ..experiment import time_problems
 from ..fmi_values import value_problem
 from .archive import DEFAULT_LIMITS, check_fmu_archive, file_identity, parse_xml, read_file_bounded, read_member
+from .exchange_order import EXCHANGE_NS, EXCHANGE_PREFIX, SEQUENTIAL_NAME, step_order_problems
 from .loops import algebraic_loops
 from .names import connector_name_problem, instance_name_problem
 
@@ -55,7 +58,8 @@ SSM_NS = "http://ssp-standard.org/SSP1/SystemStructureParameterMapping"
 SSB_NS = "http://ssp-standard.org/SSP1/SystemStructureSignalDictionary"
 OSP_NS = "http://opensimulationplatform.com/SSP/OSPAnnotations"
 #: Prefixes as libcosim expects them literally (it matches "ssd:Component" etc. as text).
-NS = {"ssd": SSD_NS, "ssc": SSC_NS, "ssv": SSV_NS, "ssm": SSM_NS, "ssb": SSB_NS, "osp": OSP_NS}
+NS = {"ssd": SSD_NS, "ssc": SSC_NS, "ssv": SSV_NS, "ssm": SSM_NS, "ssb": SSB_NS, "osp": OSP_NS,
+      EXCHANGE_PREFIX: EXCHANGE_NS}  # this master's own annotation of the order of exchange (.exchange_order)
 OSP_ANNOTATION = "com.opensimulationplatform"
 SSD_NAME = "SystemStructure.ssd"
 FMU_TYPE = "application/x-fmu-sharedlibrary"
@@ -565,6 +569,8 @@ def validate_system(system, limits=DEFAULT_LIMITS, descriptions=None) -> List[Pr
     problems = _experiment_problems(system, names)
     structure, components = _structure_problems(system, names)
     problems += structure
+    problems += step_order_problems(system, names.file, f"{SEQUENTIAL_NAME}{names._line(('step_order',))}"
+                                    if names.info is not None else "step_order")
     descriptions = {} if descriptions is None else descriptions
     problems += _fmu_problems(system, names, components, limits, descriptions)
     for cycle in algebraic_loops(system, {k: v for k, v in descriptions.items() if k in components and v is not None}):

@@ -32,6 +32,10 @@ step-size annotations in the form libcosim reads::
             <ssc:Annotation type="com.opensimulationplatform"><osp:StepSizeHint value="0.02"/></ssc:Annotation>
           </ssd:Annotations>
 
+A system with a sequential order of exchange (``System.step_order``) also
+gets this master's own annotation of it in ``ssd:DefaultExperiment``, after
+the OSP one (:mod:`.exchange_order`); other tools ignore it.
+
 (The ``Annotation`` element is in the ``ssc`` namespace: the SSP 1.0 schema
 defines ``TAnnotations`` there. All namespaces are declared on the root element
 with the usual prefixes, because libcosim matches ``ssd:Component`` etc. as
@@ -56,6 +60,7 @@ from lxml import etree
 
 from ..errors import InputError, Problem
 from .archive import entry_name_problem
+from .exchange_order import EXCHANGE_ANNOTATION, EXCHANGE_PREFIX
 from .validate import (BASE_UNITS, NS, OSP_ANNOTATION, SSD_NAME, UnitDefinition, load_model_description, schema,
                        readable)
 
@@ -240,8 +245,10 @@ def ssd_bytes(system, units: Optional[Mapping[str, UnitDefinition]] = None) -> b
     _check_names(system, where)
     if units is None:
         units = unit_definitions_from_fmus(system)
-    root = etree.Element(_q("ssd", "SystemStructureDescription"),
-                         nsmap={"ssc": NS["ssc"], "ssd": NS["ssd"], "ssv": NS["ssv"], "osp": NS["osp"]},
+    namespaces = {"ssc": NS["ssc"], "ssd": NS["ssd"], "ssv": NS["ssv"], "osp": NS["osp"]}
+    if system.step_order:  # declared only where used: a Jacobi system's SSD stays as it was, byte for byte
+        namespaces[EXCHANGE_PREFIX] = NS[EXCHANGE_PREFIX]
+    root = etree.Element(_q("ssd", "SystemStructureDescription"), nsmap=namespaces,
                          version="1.0", name=system.name, generationTool="orchestrator.ssp")
     system_element = etree.SubElement(root, _q("ssd", "System"), name=system.name)
     if system.description:
@@ -280,6 +287,12 @@ def ssd_bytes(system, units: Optional[Mapping[str, UnitDefinition]] = None) -> b
                                   stopTime=_number(system.stop_time))
     algorithm = etree.SubElement(_osp_annotation(experiment), _q("osp", "Algorithm"))
     etree.SubElement(algorithm, _q("osp", "FixedStepAlgorithm"), baseStepSize=_number(system.base_step))
+    if system.step_order:
+        annotation = etree.SubElement(experiment.find(_q("ssd", "Annotations")), _q("ssc", "Annotation"),
+                                      type=EXCHANGE_ANNOTATION)
+        sequential = etree.SubElement(annotation, _q(EXCHANGE_PREFIX, "SequentialExchange"))
+        for name in system.step_order:
+            etree.SubElement(sequential, _q(EXCHANGE_PREFIX, "Step"), component=name)
     return _serialise(root, "SystemStructureDescription.xsd", where)
 
 
