@@ -357,6 +357,8 @@ def system_digest(system, file_digest=None):
                                   sorted(component.parameters.items())], default=str).encode())
     digest.update(json.dumps([[c.source, c.target] for c in system.connections]).encode())
     digest.update(json.dumps([system.base_step, system.start_time, system.stop_time]).encode())
+    if system.step_order:  # a sequential exchange computes something else (a Jacobi system's digest is as before)
+        digest.update(json.dumps(["step_order", list(system.step_order)]).encode())
     return digest.hexdigest()
 
 

@@ -75,7 +75,7 @@ def make_bundle(campaign):
         system = entry.system
         systems.append(System(system.name, components, list(system.connections), system.base_step,
                               system.start_time, system.stop_time, system.description,
-                              str(system.origin) if system.origin else None))
+                              str(system.origin) if system.origin else None, system.step_order))
     return CampaignBundle(campaign.digest(), systems, blobs)
 
 
