@@ -8,9 +8,9 @@ master's annotation, :mod:`orchestrator.ssp.exchange_order`) is stepped one
 slave at a time in that order instead, each one's inputs taken from the
 outputs as they are at that moment: a slave reads the outputs its
 predecessors in the order produced in this very tick, and its successors'
-from the tick before. That is how a script that simulates a loop in sequence
-within each tick does it (read the plant, run the controller, move the servos,
-integrate the plant with the servos' new angles).
+from the tick before. That is how a script that simulates a feedback loop in
+sequence within each tick does it (read the plant's state, compute the
+command, move the actuators, integrate the plant with their new positions).
 
 It runs in Python only, one base step per call: the systems that declare an
 order are short runs that reproduce such a script, so the C tick loop is not
