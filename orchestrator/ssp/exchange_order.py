@@ -12,8 +12,8 @@ the OSP one, listing every component once in the order to step them::
         <ssc:Annotation type="com.opensimulationplatform"> ... </ssc:Annotation>
         <ssc:Annotation type="org.fmi-ssp-orchestrator.exchange">
           <orx:SequentialExchange>
-            <orx:Step component="environment"/>
-            <orx:Step component="sensors"/>
+            <orx:Step component="source"/>
+            <orx:Step component="filter"/>
             ...
           </orx:SequentialExchange>
         </ssc:Annotation>
