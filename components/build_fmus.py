@@ -98,6 +98,13 @@ def reference_pid_gain_table(workdir):
     return write_reference_pid_table(Path(workdir) / "pid_gains_reference.json")
 
 
+def reference_script_pid_table(workdir):
+    """The reference's own PID as its scripts ran it; write ``pid_gains_reference_script.json``; return its path."""
+    from seavis_design.reference_script import write_reference_pid_table
+
+    return write_reference_pid_table(Path(workdir) / "pid_gains_reference_script.json")
+
+
 def paper_lqr_gain_table(workdir):
     """Design the paper's LQR as written on both design models; write ``paper_lqr_gains.json``; return its path."""
     from seavis_design.paper_lqr_design import write_paper_gain_table
@@ -133,7 +140,8 @@ FMUS = {
     "Sensors": FmuSpec("seavis_sensors_fmu.py"),
     "Servos": FmuSpec("seavis_servos_fmu.py"),
     "LQR": FmuSpec("seavis_lqr_fmu.py", artefacts=(lqr_gain_table, paper_lqr_gain_table)),
-    "PID": FmuSpec("seavis_pid_fmu.py", artefacts=(pid_gain_table, reference_pid_gain_table)),
+    "PID": FmuSpec("seavis_pid_fmu.py", artefacts=(pid_gain_table, reference_pid_gain_table,
+                                                         reference_script_pid_table)),
 }
 
 

@@ -37,7 +37,7 @@ EXTRA_FILES = {
     "Sensors": set(),
     "Servos": set(),
     "LQR": {"lqr_gains.json", "paper_lqr_gains.json"},
-    "PID": {"pid_gains.json", "pid_gains_reference.json"},
+    "PID": {"pid_gains.json", "pid_gains_reference.json", "pid_gains_reference_script.json"},
 }
 SCRIPTS = {
     "Environment": "seavis_environment_fmu.py", "ROTV": "seavis_rotv_fmu.py",
@@ -184,9 +184,11 @@ def test_imported_cores_reads_every_import_form(tmp_path):
 
 
 def test_core_modules_follow_the_cores_own_imports():
-    # the PID script imports seavis_core.lqr and .pid; lqr needs flap_angles, which needs servo
+    # the PID script imports seavis_core.lqr and .pid; lqr needs flap_angles, which needs servo; pid needs
+    # reference_pid (the reference's own PID)
     assert build_fmus.core_modules("seavis_pid_fmu.py") == [
-        "__init__.py", "errors.py", "flap_angles.py", "lqr.py", "parameters.py", "pid.py", "servo.py", "units.py"]
+        "__init__.py", "errors.py", "flap_angles.py", "lqr.py", "parameters.py", "pid.py", "reference_pid.py",
+        "servo.py", "units.py"]
     assert build_fmus.core_modules("seavis_rotv_fmu.py") == [
         "__init__.py", "errors.py", "parameters.py", "units.py", "vehicle.py", "vehicle_connectors.py"]
 

@@ -16,7 +16,7 @@ from fmpy.validation import validate_fmu
 
 import build_fmus
 from seavis_core.errors import ParameterError
-from seavis_core.reference_plant import HEAVE_INERTIA, ReferencePlant, reference_matrices
+from seavis_core.reference_plant import HEAVE_INERTIA, ReferencePlant, angular_row_factor, reference_matrices
 from seavis_core.units import DEG, RAD_TO_DEG
 from seavis_design.linearise import linearise
 
@@ -99,6 +99,54 @@ def test_disturbances_are_added_to_the_accelerations():
     assert forced.outputs()["a_z"] == pytest.approx(0.4)
 
 
+# -- how the angular rows are read -----------------------------------------------------
+def _one_step_rates(angular_rows, accelerations=(0.0, 0.0, 0.0)):
+    """(ḧ, φ̈, ϑ̈) in the plant's degree units at a state and inputs that excite every row."""
+    plant = ReferencePlant(angular_rows=angular_rows)
+    plant.state = [0.0, 0.3, 0.2, 0.5, -0.4, 1.5, 0.7]
+    plant.set_inputs(4.0, 0.02, -0.01, 0.03, accelerations=accelerations)
+    A, B = plant.matrices()
+    x, u, n = plant.state[1:], plant.deflections_deg, plant.disturbance
+    rates = [sum(a * s for a, s in zip(ra, x)) + sum(b * v for b, v in zip(rb, u)) + d
+             for ra, rb, d in zip(A, B, n)]
+    return rates[1], rates[3], rates[5]
+
+
+def test_as_simulated_multiplies_the_roll_and_pitch_rows_by_180_over_pi():
+    """The reference's simulator read the rows' deg/s² as rad/s²: rows 4 and 6 × 180/π, the heave row as written."""
+    written, simulated = _one_step_rates("as written"), _one_step_rates("as simulated")
+    assert simulated[0] == written[0]
+    assert simulated[1] == pytest.approx(written[1] * 180.0 / math.pi, rel=1e-14)
+    assert simulated[2] == pytest.approx(written[2] * 180.0 / math.pi, rel=1e-14)
+    A_written, B_written = reference_matrices(4.0)
+    plant = ReferencePlant(angular_rows="as simulated")
+    plant.set_inputs(4.0, 0.0, 0.0, 0.0)
+    A, B = plant.matrices()
+    assert [A[i] for i in (0, 1, 2, 4)] == [A_written[i] for i in (0, 1, 2, 4)]
+    assert A[3] == [a * RAD_TO_DEG for a in A_written[3]] and B[5] == [b * RAD_TO_DEG for b in B_written[5]]
+
+
+def test_disturbances_are_added_after_the_rows_are_read():
+    """The final script added its draws to the accelerations it handed the simulator: not scaled by 180/π."""
+    push = (0.0, 0.1, -0.05)  # rad/s²
+    for rows in ("as written", "as simulated"):
+        quiet, pushed = _one_step_rates(rows), _one_step_rates(rows, push)
+        assert pushed[1] - quiet[1] == pytest.approx(0.1 * RAD_TO_DEG, rel=1e-12)
+        assert pushed[2] - quiet[2] == pytest.approx(-0.05 * RAD_TO_DEG, rel=1e-12)
+
+
+def test_as_written_is_the_default_and_keeps_the_rows():
+    assert ReferencePlant().row_factor == 1.0 and angular_row_factor("as written") == 1.0
+    assert angular_row_factor("as simulated") == RAD_TO_DEG
+
+
+@pytest.mark.parametrize("value", ["as_simulated", "As simulated", "", "simulated"])
+def test_a_bad_angular_rows_is_named(value):
+    with pytest.raises(ParameterError) as info:
+        ReferencePlant(angular_rows=value)
+    assert info.value.name == "angular_rows" and "'as written', 'as simulated'" in str(info.value)
+
+
 @pytest.mark.parametrize("name", ["heave_inertia", "roll_inertia", "pitch_inertia"])
 def test_bad_inertias_are_named(name):
     with pytest.raises(ParameterError) as info:
@@ -115,7 +163,8 @@ def test_fmu_validates_and_has_the_rotv_connectors(fmu):
     assert {n for n, v in by_name.items() if v.get("causality") == "input"} == ROTV_INPUTS
     assert {n for n, v in by_name.items() if v.get("causality") == "output"} == ROTV_OUTPUTS
     assert {n for n, v in by_name.items() if v.get("causality") == "parameter"} == {
-        "x0", "z0", "heave_inertia", "roll_inertia", "pitch_inertia"}
+        "x0", "z0", "heave_inertia", "roll_inertia", "pitch_inertia", "angular_rows"}
+    assert by_name["angular_rows"].find("String").get("start") == "as written"
     assert by_name["theta"].find("Real").get("unit") == "rad"
     assert by_name["alpha_pitch"].find("Real").get("unit") == "rad/s2"
 

@@ -47,7 +47,12 @@ Disturbance reading (``disturbance_reading``)
     readings use the same draws ξ_k for the same seed. The σ of the heave
     acceleration disturbance is ``accel_gain_heave·σ`` (0.8 m/s² at σ = 0.4) in
     the acceleration reading and ``gain_heave·σ/(m + Z_ẇ)`` (0.0069 m/s² on the
-    116.3 kg heave inertia) in the force reading.
+    116.3 kg heave inertia) in the force reading. ``"final_script"``: the
+    acceleration outputs with the gains of the reference's final simulation
+    script, 0.5 m/s², 10·π/180 and 5·π/180 rad/s² per unit draw (its text
+    writes π as 3.14, 0.05 % less; shared/reference/README.md, "Disturbance
+    test"); the ``disturbance_accel_gain_*`` are then not used. The systems
+    that bind it also bind that script's timing (a new draw every second).
 """
 
 import bisect
@@ -74,7 +79,9 @@ PROFILE_NAMES = ("ledges", "flat")
 #: Values of the ``speed_mode`` parameter.
 SPEED_MODES = ("ramp", "accelerate")
 #: Accepted values of ``disturbance_reading`` (module docstring).
-DISTURBANCE_READINGS = ("acceleration", "force")
+DISTURBANCE_READINGS = ("acceleration", "final_script", "force")
+#: The reference's final script's accelerations per unit draw: heave [m/s²], roll and pitch [rad/s²].
+FINAL_SCRIPT_ACCEL_GAINS: Final = (0.5, 10.0 * DEG, 5.0 * DEG)
 
 #: Times within this many seconds of a hold boundary or a reference step count as past it
 #: (absorbs the rounding of accumulated master times such as 400 × 0.005 s).
@@ -287,8 +294,12 @@ class EnvironmentParameters:
     disturbance_gain_roll: float = param(15.0, "N.m", "roll disturbance moment per unit draw")
     disturbance_gain_pitch: float = param(5.0, "N.m", "pitch disturbance moment per unit draw")
     disturbance_reading: str = param("acceleration", None, "what the disturbance draws are: 'acceleration' "
-                                                              "(the reference's reading: outputs a_heave, "
-                                                              "alpha_roll, alpha_pitch; forces 0) or 'force' "
+                                                              "(the paper's n added to the accelerations: outputs "
+                                                              "a_heave, alpha_roll, alpha_pitch with the "
+                                                              "disturbance_accel_gain_*; forces 0), "
+                                                              "'final_script' (the same outputs with the "
+                                                              "reference's final script's gains 0.5 m/s2, "
+                                                              "10 and 5 deg/s2 per unit draw) or 'force' "
                                                               "(outputs F_heave, M_roll, M_pitch; accelerations 0)")
     disturbance_accel_gain_heave: float = param(2.0, "m/s2", "heave disturbance acceleration per unit draw "
                                                              "(acceleration reading)")
@@ -428,6 +439,8 @@ class EnvironmentModel:
         self.reading = P.disturbance_reading.strip()
         if self.reading == "force":
             gains = (P.disturbance_gain_heave, P.disturbance_gain_roll, P.disturbance_gain_pitch)
+        elif self.reading == "final_script":
+            gains = FINAL_SCRIPT_ACCEL_GAINS
         else:
             gains = (P.disturbance_accel_gain_heave, P.disturbance_accel_gain_roll, P.disturbance_accel_gain_pitch)
         self._gains: tuple[float, ...] = tuple(gain * P.disturbance_sigma for gain in gains)

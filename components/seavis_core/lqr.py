@@ -110,6 +110,8 @@ class ControllerParameters:
 LQR_DESIGNS = ("cascaded", "paper")
 #: Values of ``design_model``: whose A(U), B(U) the paper design's K(U) was computed on.
 DESIGN_MODELS = ("physical", "reference")
+#: Values of ``paper_gains``: the paper's text, or the per-bin tables of one of the reference's scripts.
+PAPER_GAINS = ("text", "final_script", "gain_scheduling_script")
 
 
 @dataclass
@@ -125,6 +127,11 @@ class LQRParameters(ControllerParameters):
     design_model: str = param("physical", None, "design 'paper' only: whose A(U), B(U) K(U) was computed on, "
                                                 "'physical' (our linearisation) or 'reference' (the reference's "
                                                 "hand-written model)")
+    paper_gains: str = param("text", None, "design 'paper' only: 'text' (the paper's printed Q and R at every "
+                                           "speed, K(U) on each A(U), B(U), interpolated), 'final_script' or "
+                                           "'gain_scheduling_script' (the reference's per-bin Q and R, every K "
+                                           "on the rows as written at 5 or 2 m/s, piecewise constant over its "
+                                           "speed bins; design_model 'reference')")
     seabed_feedforward: bool = param(True, None, "cascaded design: the outer loop adds the estimated seabed "
                                                  "rate to the depth-rate command (false: that term is 0)")
     flap_angle_feedback: bool = param(True, None, "cascaded design: the inner LQR feeds back the flap angles "
@@ -139,6 +146,12 @@ class LQRParameters(ControllerParameters):
         if self.design_model not in DESIGN_MODELS:
             raise ParameterError("design_model", f"must be one of {', '.join(map(repr, DESIGN_MODELS))}, "
                                                  f"got {self.design_model!r}")
+        if self.paper_gains not in PAPER_GAINS:
+            raise ParameterError("paper_gains", f"must be one of {', '.join(map(repr, PAPER_GAINS))}, "
+                                                f"got {self.paper_gains!r}")
+        if self.paper_gains != "text" and (self.design != "paper" or self.design_model != "reference"):
+            raise ParameterError("paper_gains", f"{self.paper_gains!r} needs design = 'paper' and design_model = "
+                                                f"'reference': the reference's scripts designed on its own rows")
         if self.design == "cascaded" and self.design_model != "physical":
             raise ParameterError("design_model", f"{self.design_model!r} needs design = 'paper': the cascaded "
                                                  f"design is computed on the physical model only")
@@ -147,6 +160,8 @@ class LQRParameters(ControllerParameters):
 
 #: Values of the PID's ``plant`` parameter: whose gain table runs (the keys of ``seavis_core.pid.TABLE_FILES``).
 PID_PLANTS = ("physical", "reference")
+#: Values of the PID's ``gains`` parameter: this project's tuned table, or the reference's own controller.
+PID_GAINS = ("tuned", "reference_script")
 
 
 @dataclass
@@ -164,6 +179,10 @@ class PIDParameters(ControllerParameters):
     plant: str = param("physical", None, "whose gain table runs: 'physical' (tuned on the nonlinear model, "
                                          "pid_gains.json) or 'reference' (tuned on the reference's linear "
                                          "model, the reference's structure, pid_gains_reference.json)")
+    gains: str = param("tuned", None, "'tuned' (the table of plant, designed and tuned by this project) or "
+                                      "'reference_script' (the reference's own per-bin gains, allocation, "
+                                      "integral and derivative as its scripts ran them; plant 'reference' only; "
+                                      "seavis_core.reference_pid)")
     demand_limit: bool = param(True, None, "limit the altitude channel's demand to the table's +-v_max(U) "
                                            "(false: no limit)")
     altitude_scale: float = param(0.0, "1", "> 0: this altitude scale factor replaces the tuned one (the "
@@ -174,6 +193,11 @@ class PIDParameters(ControllerParameters):
         super().validate()
         if self.plant not in PID_PLANTS:
             raise ParameterError("plant", f"must be one of {', '.join(map(repr, PID_PLANTS))}, got {self.plant!r}")
+        if self.gains not in PID_GAINS:
+            raise ParameterError("gains", f"must be one of {', '.join(map(repr, PID_GAINS))}, got {self.gains!r}")
+        if self.gains == "reference_script" and self.plant != "reference":
+            raise ParameterError("gains", "'reference_script' needs plant = 'reference': the reference's gains "
+                                          "were tuned in its simulator, on the reference plant")
         return self
 
 

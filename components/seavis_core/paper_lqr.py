@@ -10,8 +10,11 @@ A(U), B(U)). Per step, from the ICD controller inputs (SI)::
     x_ref = [altitude_ref, 0, 0, 0, 0, 0]
     u     = sat(−K(U)(x − x_ref) · π/180, ±flap_limit)   [rad]
 
-K(U) interpolated linearly in U and clamped to the grid
-(:class:`seavis_core.lqr.GainSchedule`). The design has no integrator, hence
+With ``paper_gains = "text"`` (the paper's text: its printed Q and R at
+every speed) K(U) is interpolated linearly in U and clamped to the grid
+(:class:`seavis_core.lqr.GainSchedule`). With ``"final_script"`` or
+``"gain_scheduling_script"`` it is the reference's own: the K of the speed
+bin holding U, piecewise constant (:mod:`seavis_design.reference_script`). The design has no integrator, hence
 no anti-windup; it feeds back no flap angle (the Hall-sensor inputs are unused).
 Degrees appear here because the gains are the paper's, in its units; they are
 converted with :mod:`seavis_core.units` at the input and the output, nowhere else.
@@ -19,10 +22,11 @@ converted with :mod:`seavis_core.units` at the input and the output, nowhere els
 
 
 from .lqr import GainSchedule, LQRParameters, check_speed_range, read_table
+from .reference_pid import speed_bin
 from .units import DEG, RAD_TO_DEG
 
 #: Identifier of the table format written by :mod:`seavis_design.paper_lqr_design`.
-TABLE_FORMAT = "seavis-paper-lqr-gains/1"
+TABLE_FORMAT = "seavis-paper-lqr-gains/2"
 #: File name of the table inside the LQR FMU's resources.
 TABLE_FILE = "paper_lqr_gains.json"
 
@@ -56,6 +60,13 @@ class PaperLQRController:
         if self.schedule.rows != 3 or self.schedule.columns != 6:
             raise ValueError("paper LQR table: K must be 3x6")
         check_speed_range(self.params, self.schedule)
+        #: The reference script's K per speed bin and the bins' edges, or None (the paper's text, interpolated).
+        self.binned = None
+        if self.params.paper_gains != "text":
+            scripts = table["script_designs"]
+            self.binned = ([float(v) for v in scripts["bin_edges"]],
+                           [[list(map(float, row)) for row in K] for K in
+                            scripts["tables"][self.params.paper_gains]["K"]])
         self.command = [0.0, 0.0, 0.0]
         self.unsaturated = [0.0, 0.0, 0.0]
         self._x = [0.0] * 6
@@ -72,7 +83,11 @@ class PaperLQRController:
                 command[j] = self.unsaturated[j] = 0.0
             return command
         self.active = True
-        K = self.schedule.interpolate(U)
+        if self.binned is None:
+            K = self.schedule.interpolate(U)
+        else:
+            edges, gains = self.binned
+            K = gains[speed_bin(edges, U)]
         x = self._x
         x[0], x[1], x[2], x[3], x[4], x[5] = (altitude - altitude_ref, -z_dot, phi * RAD_TO_DEG,
                                               p * RAD_TO_DEG, theta * RAD_TO_DEG, q * RAD_TO_DEG)

@@ -42,6 +42,8 @@ from typing import Any, Mapping, Optional
 
 from .flap_angles import FlapAngleModel, control_step, flap_angle_model
 from .lqr import GainSchedule, PIDParameters, TablePath, check_speed_range, read_table
+from .reference_pid import TABLE_FILE as REFERENCE_TABLE_FILE
+from .reference_pid import ReferencePIDController, load_reference_pid_table
 
 #: Identifier of the table format written by :mod:`seavis_design.pid_design`.
 TABLE_FORMAT = "seavis-pid-gains/2"
@@ -53,9 +55,16 @@ TABLE_FILE = "pid_gains.json"
 TABLE_FILES = {"physical": TABLE_FILE, "reference": "pid_gains_reference.json"}
 
 
-def pid_controller(resources: TablePath, params: Optional[PIDParameters] = None) -> "PIDController":
-    """The PID core for ``params.plant``, its table read from the folder ``resources`` (a PID FMU's resources)."""
+def pid_controller(resources: TablePath, params: Optional[PIDParameters] = None) -> Any:
+    """The PID core for ``params.plant`` and ``params.gains``, its table read from the folder ``resources``.
+
+    ``gains = "tuned"``: :class:`PIDController` on the table of ``plant``; ``"reference_script"``:
+    :class:`seavis_core.reference_pid.ReferencePIDController`, the reference's own PID.
+    """
     params = (params or PIDParameters()).validate()
+    if params.gains == "reference_script":
+        return ReferencePIDController(load_reference_pid_table(os.path.join(resources, REFERENCE_TABLE_FILE)),
+                                      params)
     return PIDController(load_pid_table(os.path.join(resources, TABLE_FILES[params.plant])), params)
 
 

@@ -21,6 +21,17 @@ edge up raises ϑ (as it raises our θ), so ϑ is our θ, nose up positive, in
 degrees. Likewise φ is ours (a port flap trailing edge up rolls to port,
 φ < 0) and h = −z.
 
+How the angular rows are read (``angular_rows``)
+    ``"as written"``: the rows as printed, φ̈ = row 4 · [x; δ] and ϑ̈ = row 6 ·
+    [x; δ] in deg/s². ``"as simulated"``: as the reference's final script ran
+    them. It computed x' = A x + B δ in these degree units and handed the
+    roll and pitch accelerations to its simulator, which read the deg/s² as
+    rad/s² and reported the angles back in degrees; so the plant behind the
+    published figures has rows 4 and 6 multiplied by 180/π, while the heave
+    row is as written (shared/reference/README.md, "How the reference
+    simulated it"; docs/MODEL.md §6). The disturbance accelerations are
+    added after that reading, as the script added them.
+
 Everything outside this module is SI: inputs and outputs are converted here,
 once, at the boundary (:meth:`ReferencePlant.set_inputs`,
 :meth:`ReferencePlant.outputs`). The state integrates with classic RK4 over
@@ -28,7 +39,7 @@ each communication step, inputs and U held (the reference integrated at
 200 Hz too). Along track the vehicle moves at the tow speed, x' = U.
 """
 
-from .errors import require_positive
+from .errors import ParameterError, require_positive
 from .units import DEG, RAD_TO_DEG
 
 #: Names of the integrated states, in the order of :attr:`ReferencePlant.state`.
@@ -70,6 +81,34 @@ def reference_matrices(U):
     return A, B
 
 
+#: Values of ``angular_rows`` and the factor each puts on the roll and pitch acceleration rows (module docstring).
+ANGULAR_ROW_FACTORS = {"as written": 1.0, "as simulated": RAD_TO_DEG}
+
+
+def angular_row_factor(angular_rows):
+    """The factor on the roll and pitch acceleration rows for ``angular_rows`` (module docstring).
+
+    Raises
+    ------
+    ParameterError
+        ``angular_rows`` is not ``"as written"`` or ``"as simulated"``.
+    """
+    if angular_rows not in ANGULAR_ROW_FACTORS:
+        raise ParameterError("angular_rows", f"must be one of {', '.join(map(repr, ANGULAR_ROW_FACTORS))}, "
+                                             f"got {angular_rows!r}")
+    return ANGULAR_ROW_FACTORS[angular_rows]
+
+
+def read_rows(A, B, factor):
+    """``(A, B)`` with the roll and pitch acceleration rows (4 and 6) multiplied by ``factor``."""
+    A = [list(row) for row in A]
+    B = [list(row) for row in B]
+    for i in (3, 5):
+        A[i] = [factor * a for a in A[i]]
+        B[i] = [factor * b for b in B[i]]
+    return A, B
+
+
 def _rates(A, B, x, u, n):
     """x' = A x + B u + n, the state's time derivative (degree units)."""
     return [sum(a * s for a, s in zip(row_a, x)) + sum(b * v for b, v in zip(row_b, u)) + disturbance
@@ -86,6 +125,9 @@ class ReferencePlant:
     heave_inertia, roll_inertia, pitch_inertia : float
         [kg, kg·m², kg·m²]: a disturbance *force* or *moment* input is divided by these to give
         the acceleration the plant takes (the disturbance *acceleration* inputs are taken as they are).
+    angular_rows : str
+        ``"as written"`` (default) or ``"as simulated"``: how the roll and pitch rows are read
+        (module docstring).
 
     Attributes
     ----------
@@ -94,8 +136,9 @@ class ReferencePlant:
     """
 
     def __init__(self, x0=0.0, depth0=0.0, heave_inertia=HEAVE_INERTIA, roll_inertia=ROLL_INERTIA,
-                 pitch_inertia=PITCH_INERTIA):
+                 pitch_inertia=PITCH_INERTIA, angular_rows="as written"):
         self.state = [x0, -depth0, 0.0, 0.0, 0.0, 0.0, 0.0]
+        self.row_factor = angular_row_factor(angular_rows)
         self.inertia = (require_positive("heave_inertia", heave_inertia),
                         require_positive("roll_inertia", roll_inertia),
                         require_positive("pitch_inertia", pitch_inertia))
@@ -128,9 +171,14 @@ class ReferencePlant:
                             0.0, (alpha_roll + M_roll / roll_inertia) * RAD_TO_DEG,
                             0.0, (alpha_pitch + M_pitch / pitch_inertia) * RAD_TO_DEG]
 
+    def matrices(self):
+        """A(U), B(U) at the current speed with the angular rows read as :attr:`row_factor` says."""
+        A, B = reference_matrices(self.U)
+        return read_rows(A, B, self.row_factor) if self.row_factor != 1.0 else (A, B)
+
     def step(self, dt):
         """Advance the state by ``dt`` seconds (RK4, inputs held)."""
-        A, B = reference_matrices(self.U)
+        A, B = self.matrices()
         u, n = self.deflections_deg, self.disturbance
         x = self.state[1:]
         k1 = _rates(A, B, x, u, n)
@@ -151,7 +199,7 @@ class ReferencePlant:
             heave acceleration an IMU feels, here z̈ = −ḧ at the current state and inputs).
         """
         x, h, h_rate, roll, roll_rate, pitch, pitch_rate = self.state
-        A, B = reference_matrices(self.U)
+        A, B = self.matrices()
         h_acceleration = _rates(A, B, self.state[1:], self.deflections_deg, self.disturbance)[1]
         theta = pitch * DEG
         return {"x": x, "z": -h, "z_dot": -h_rate, "w": -h_rate + self.U * theta, "phi": roll * DEG,

@@ -72,8 +72,8 @@ class ReferenceVehicle:
     accelerations into the forces the plant divides by its inertias again.
     """
 
-    def __init__(self, x0=0.0, depth0=0.0):
-        self.plant = ReferencePlant(x0, depth0)
+    def __init__(self, x0=0.0, depth0=0.0, angular_rows="as written"):
+        self.plant = ReferencePlant(x0, depth0, angular_rows=angular_rows)
         self.inputs = [0.0] * 7
         self._read()
 
@@ -105,8 +105,9 @@ class ReferenceVehicle:
         return self._z_dot, self._a_z
 
 
-#: Plants :func:`simulate` can run: the nonlinear vehicle, or the reference's linear model.
-PLANTS = ("physical", "reference")
+#: Plants :func:`simulate` can run: the nonlinear vehicle, or the reference's linear model with its angular
+#: rows as written or as the reference simulated them (seavis_core.reference_plant, ``angular_rows``).
+PLANTS = ("physical", "reference", "reference_as_simulated")
 
 
 def flat_seabed(depth):
@@ -203,8 +204,9 @@ def simulate(controller, duration, speed=ramp_speed(5.0), seabed=flat_seabed(29.
     sensors : SensorSuite, optional
         Measures the vehicle and flaps every physics tick; default exact readings.
     plant : str
-        ``"physical"`` (:class:`~seavis_core.vehicle.VehicleModel` with ``params``) or ``"reference"``
-        (the reference's linear model, :class:`ReferenceVehicle`; ``params`` ignored).
+        ``"physical"`` (:class:`~seavis_core.vehicle.VehicleModel` with ``params``), ``"reference"``
+        (the reference's linear model, :class:`ReferenceVehicle`; ``params`` ignored) or
+        ``"reference_as_simulated"`` (the same, its angular rows read as the reference simulated them).
 
     Returns
     -------
@@ -218,6 +220,8 @@ def simulate(controller, duration, speed=ramp_speed(5.0), seabed=flat_seabed(29.
     depth0 = (seabed if environment is None else environment.seabed.depth)(x0) - altitude0
     if plant == "reference":
         vehicle = ReferenceVehicle(x0=x0, depth0=depth0)
+    elif plant == "reference_as_simulated":
+        vehicle = ReferenceVehicle(x0=x0, depth0=depth0, angular_rows="as simulated")
     else:
         vehicle = VehicleModel(params or VehicleParameters(), x0=x0, depth0=depth0)
     if environment is not None:

@@ -43,6 +43,7 @@ from seavis_core.units import RAD_TO_DEG
 
 from .linearise import linearise
 from .lqr_design import DEFAULT_SPEEDS, PAPER_Q_DEG, PAPER_R_DEG
+from .reference_script import script_lqr_tables
 
 #: The paper's flap clamp [deg].
 FLAP_LIMIT_DEG = 20.0
@@ -104,6 +105,9 @@ def paper_gain_table(speeds=DEFAULT_SPEEDS, params=None):
         "speeds": speeds,
         "flap_limit_deg": FLAP_LIMIT_DEG,
         "designs": designs,
+        # The reference's own per-bin tables (design_model "reference", paper_gains "final_script" and
+        # "gain_scheduling_script"): seavis_design.reference_script.
+        "script_designs": script_lqr_tables(),
     }
 
 

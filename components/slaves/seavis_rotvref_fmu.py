@@ -30,8 +30,8 @@ class ROTVReference(SeaVisSlave):
     """The reference's linear plant x' = A(U) x + B(U) delta (degree units inside), RK4, SI connectors."""
 
     description = ("SeaVis reference plant: the paper's reference implementation's hand-written linear model "
-                   "A(U), B(U) run as the plant, as written, in its degree units (not physics; docs/MODEL.md); "
-                   "fixed-step RK4")
+                   "A(U), B(U) run as the plant, in its degree units (not physics; docs/MODEL.md), its roll and pitch "
+                   "rows as written or as the reference simulated them (angular_rows); fixed-step RK4")
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -43,6 +43,10 @@ class ROTVReference(SeaVisSlave):
                                                     "acceleration (I_x + K_pdot)", ROLL_INERTIA)
         self.add_parameter("pitch_inertia", "kg.m2", "turns the disturbance moment M_pitch into an angular "
                                                      "acceleration (I_y + M_qdot)", PITCH_INERTIA)
+        self.add_string_parameter("angular_rows", "how the roll and pitch acceleration rows are read: 'as written' "
+                                                  "(deg/s2, the rows as printed) or 'as simulated' (x 180/pi: the "
+                                                  "reference's simulator read them as rad/s2; docs/MODEL.md)",
+                                  "as written")
         for name, unit, description in INPUTS:
             self.add_input(name, unit, description)
         for name, unit, description in OUTPUTS:
@@ -51,7 +55,8 @@ class ROTVReference(SeaVisSlave):
         self.plant = None
 
     def build_core(self):
-        self.plant = ReferencePlant(self.x0, self.z0, self.heave_inertia, self.roll_inertia, self.pitch_inertia)
+        self.plant = ReferencePlant(self.x0, self.z0, self.heave_inertia, self.roll_inertia, self.pitch_inertia,
+                                    self.angular_rows)
         self._take_inputs()
         self._publish()
 
