@@ -30,6 +30,14 @@ def master_info(step_loop, instances_by_process=None):
     return info
 
 
+def exchange_info(step_order):
+    """``run.json``'s ``exchange``: ``{"scheme": "jacobi"}``, or ``{"scheme": "sequential", "order": [...]}`` for a
+    system that declares its step order (docs/MASTER.md, "Order of exchange")."""
+    if not step_order:
+        return {"scheme": "jacobi"}
+    return {"scheme": "sequential", "order": list(step_order)}
+
+
 def now_utc():
     """The current time, ISO 8601 in UTC to the second (``2026-12-17T10:31:48+00:00``)."""
     return datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")

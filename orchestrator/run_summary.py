@@ -137,6 +137,7 @@ def what_ran_table(runs, extra_rows=()):
         ("run ended", [html.escape(ended_at(r) or MISSING) + (" (when run.json was written)" if ended_at(r) else "")
                        for r in runs]),
         ("master (version, commit, tick loop)", [html.escape(_master(r.info)) for r in runs]),
+        ("order of exchange", [html.escape(_exchange(r.info)) for r in runs]),
         ("FMUs (instance: model version)", [_fmus(r.info) for r in runs]),
         ("parameters set", [_parameters(r.info) for r in runs]),
         ("system file", [html.escape(value_text(r.info.get("origin"))) for r in runs]),
@@ -161,6 +162,19 @@ def _master(info):
         text += f", {len(split)} stepping processes (" + "; ".join(
             ", ".join(value_text(name) for name in names) for names in split if isinstance(names, list)) + ")"
     return text
+
+
+def _exchange(info):
+    """How the run exchanged values between its components (``run.json``'s ``exchange``)."""
+    exchange = info.get("exchange")
+    if not isinstance(exchange, dict):
+        return "not recorded in run.json"
+    if exchange.get("scheme") == "jacobi":
+        return "Jacobi: every input from the outputs as they were at the start of the base step"
+    if exchange.get("scheme") == "sequential" and isinstance(exchange.get("order"), list):
+        return ("sequential (Gauss-Seidel), each input from the outputs as they are when its component steps: "
+                + " → ".join(value_text(name) for name in exchange["order"]))
+    return value_text(exchange)
 
 
 def _href(target, report_dir):

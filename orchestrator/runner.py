@@ -35,7 +35,7 @@ from .errors import InputError, MasterError, Problem
 from .execution import Execution, RunOutcome
 from .experiment import MAX_BASE_STEPS, run_times
 from .observers import os_reason
-from .provenance import master_info
+from .provenance import exchange_info, master_info
 from .recording import Recording, format_problems, interval_steps, recording_observer, selected_columns
 from .result_formats import RESULT_FILES, results_observer
 from .results_folder import ResultsFolder
@@ -107,6 +107,7 @@ def run_info(execution, outcome, stop_time, application=GENERIC, recording=None)
         "base_steps": outcome.steps,
         "base_step": system.base_step,
         "step_sizes": {name: n * system.base_step for name, n in execution.decimations.items()},
+        "exchange": exchange_info(system.step_order),
         **recording.run_record(system.base_step),
         "wall_time_s": round(outcome.wall_time, 4),
         "init_wall_time_s": round(outcome.init_wall_time, 4),
