@@ -87,7 +87,8 @@ def test_check_and_run_give_the_counting_results(counting, tmp_path):
     assert len(text.splitlines()) == 602
     info = json.loads((tmp_path / "run" / "run.json").read_text())
     assert info["status"] == "completed" and [c["name"] for c in info["columns"]] == COLUMNS
-    assert (tmp_path / "run" / "report.html").stat().st_size > 0
+    report = (tmp_path / "run" / "report.html").read_text()
+    assert all(name in report for name in ("counter.count", "counter.odd", "gate.doubled", "gate.overflow"))
 
 
 def test_every_loop_and_two_processes_give_the_same_bytes(counting, tmp_path):
@@ -287,3 +288,38 @@ def test_a_campaign_refuses_values_that_do_not_fit_the_type(counting, tmp_path, 
     with pytest.raises(InputError) as raised:
         Campaign(label_systems([system]), grid=parse_grid([grid])).check()
     assert [str(problem) for problem in raised.value.problems] == [words]
+
+
+def live_counters():
+    """Counter instances alive in this process (the slave module pythonfmu runs here; cycles collected first)."""
+    import gc
+
+    gc.collect()
+    return sys.modules["seavis_test_counter"].Counter.live
+
+
+def test_every_instance_is_freed_whatever_stops_the_set_up_or_the_run(counting, tmp_path):
+    from orchestrator.errors import InputError
+    from orchestrator.system import Connection
+
+    system = read_system(counting[0], work_dir=tmp_path / "unpacked")
+    assert Execution(system).run().ok
+    before = live_counters()  # the run's instance is freed (later ones are counted against this)
+    # The counter's FMU refuses a value the rules refuse, after both instances exist.
+    system.component("counter").parameters["increment"] = 1.5
+    with pytest.raises(InputError, match="cannot set Integer to 1.5: it is not a whole number"):
+        Execution(system)
+    assert live_counters() == before
+    # A connection to a variable the gate does not have: found when the gate is made, the counter exists.
+    system.component("counter").parameters["increment"] = 1
+    system.connections.append(Connection("counter", "level", "gate", "no_such_input"))
+    with pytest.raises(InputError, match="the FMU has no variable 'no_such_input'"):
+        Execution(system)
+    assert live_counters() == before
+    system.connections.pop()
+    # A run that fails (Ctrl-C while stepping) frees them too.
+    execution = Execution(system)
+    assert live_counters() == before + 1
+    execution.stop_reason = "stopped by the test"
+    assert execution.run().status == "interrupted"
+    assert live_counters() == before

@@ -13,9 +13,13 @@ from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variab
 
 class Counter(Fmi2Slave):
     description = "count += increment each step (0 after a reset); odd = count is odd; level = count / 2"
+    #: Instances alive in this interpreter (pythonfmu runs the slave in the master's process): a test
+    #: reads it to see that a master freed every instance it made (fmi2FreeInstance drops the object).
+    live = 0
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
+        Counter.live += 1
         self.increment = 1
         self.reset = False
         self.count = 0
@@ -35,6 +39,9 @@ class Counter(Fmi2Slave):
                                     initial=Fmi2Initial.exact, description="count / 2"))
         self.register_variable(String("label", causality=Fmi2Causality.output, variability=Fmi2Variability.discrete,
                                       initial=Fmi2Initial.exact, description="a name"))
+
+    def __del__(self):
+        Counter.live -= 1
 
     def do_step(self, current_time, step_size):
         self.count = 0 if self.reset else self.count + self.increment
