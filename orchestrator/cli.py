@@ -9,11 +9,11 @@ import argparse
 import contextlib
 import shutil
 import sys
-import tempfile
 from pathlib import Path
 
 from .application import installed_applications
-from .command_line import Number, OneLineParser, guard_standard_output, read_numbers, report_output_failure
+from .command_line import (Number, OneLineParser, guard_standard_output, os_reason, path_problems, read_numbers,
+                           report_output_failure, shown_path)
 from .errors import InputError, MasterError, Problem
 from .exit_status import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_OK, EXIT_RUN_FAILED, EXIT_TERMINATED
 from .overrides import overrides_from
@@ -145,12 +145,13 @@ def loaded_system(path, fmu_dir="fmus"):
     For an unpacked folder or an ``.ssd``, FMUs missing at their ``source`` path
     are looked up by file name in ``fmu_dir``.
     """
+    from .probe import temporary_folder
     from .ssp import read_system
 
     if not Path(path).exists():
         raise InputError([Problem(path, "-", "no such file or folder; give an .ssp, an .ssd or an SSP folder "
                                              "(run `make fmus` to build ssp/*.ssp)")])
-    work_dir = tempfile.mkdtemp(prefix="orchestrator_ssp_")
+    work_dir = temporary_folder("orchestrator_ssp_")
     try:
         yield read_system(path, work_dir=work_dir, fmu_dir=fmu_dir if Path(fmu_dir).is_dir() else None)
     finally:
@@ -216,6 +217,12 @@ SWEEP_NUMBERS = {"--stop-time": Number("seconds", 0.0, above=True, example="0.5"
                  "--seeds": Number("whole", 1, MAX_SEEDS, example="50"),
                  "--base-seed": Number("whole", -2 ** 63, 2 ** 63 - 1, example="0"),
                  "--workers": Number("whole", 0, MAX_WORKERS, example="2")}
+
+
+#: Every option and argument of any command that names a path (its ``dest``), and how problems name it.
+PATH_OPTIONS = {"system": "SYSTEM", "systems": "SYSTEM", "fmu": "FMU", "folders": "FOLDER", "out": "--out",
+                "fmu_dir": "--fmu-dir", "fmus": "--fmus", "sources": "--sources", "ssp_dir": "--ssp-dir",
+                "reference_logs": "--reference-logs"}
 
 
 def cmd_compare(args):
@@ -436,10 +443,17 @@ def _command(argv):
         return EXIT_BAD_INPUT
     args = parser.parse_args(argv)
     try:
+        problems = path_problems(args, PATH_OPTIONS)  # what the OS would refuse, named by its option
+        if problems:
+            raise InputError(problems)
         return commands[args.command](args)
     except InputError as error:
         for line in error.lines():
             print(line, file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except OSError as error:  # a path the checks above and the command's own did not foresee: still one line
+        where = shown_path(error.filename) if error.filename is not None else "a file"
+        print(f"{program_name()} {args.command}: {where}: {os_reason(error)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except MasterError as error:
         print(str(error), file=sys.stderr)

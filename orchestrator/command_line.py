@@ -17,7 +17,9 @@
 """
 
 import argparse
+import errno
 import math
+import os
 import re
 import sys
 from dataclasses import dataclass
@@ -116,6 +118,76 @@ def read_numbers(args, rules):
     if problems:
         raise InputError(problems)
     return values
+
+
+#: The longest name of one path component and the longest path Linux takes [bytes] (NAME_MAX, PATH_MAX - 1).
+NAME_MAX, PATH_MAX = 255, 4095
+#: What the errors the OS gives for a path mean, in a few words.
+PATH_ERRORS = {errno.EACCES: "permission denied", errno.EPERM: "permission denied",
+               errno.ENOTDIR: "a part of the path is a file, not a folder",
+               errno.ELOOP: "it runs through a loop of symbolic links",
+               errno.ENAMETOOLONG: "the path or a name in it is too long for the file system",
+               errno.EROFS: "the file system is read-only", errno.ENOSPC: "the disk is full",
+               errno.EDQUOT: "the disk quota is exceeded", errno.EIO: "an input/output error",
+               errno.EISDIR: "it is a folder", errno.EEXIST: "it already exists", errno.EINVAL: "it is not valid",
+               errno.ENOENT: "it does not exist"}
+
+
+def shown_path(path, limit=80):
+    """``path`` for a one-line message: at most ``limit`` characters, a long one cut with its length in bytes."""
+    text = os.fsdecode(path) if isinstance(path, bytes) else str(path)
+    text = text.encode("utf-8", "backslashreplace").decode("utf-8")
+    if len(text) <= limit:
+        return text
+    return f"{text[:limit // 2]}…{text[-limit // 4:]} ({len(os.fsencode(str(path)))} bytes)"
+
+
+def os_reason(error):
+    """A few words for an :class:`OSError` of a path (permission denied, the path is too long ...)."""
+    return PATH_ERRORS.get(getattr(error, "errno", None)) or getattr(error, "strerror", None) or str(error)
+
+
+def path_problem(option, path):
+    """Why ``path``, given as ``option``, cannot be used (one :class:`Problem`), or None.
+
+    Checked without creating anything: a name longer than NAME_MAX bytes or a
+    path longer than PATH_MAX, a NUL byte, and what looking the path up (and
+    each existing folder above it) tells: permission denied, a file where a
+    folder is needed, a loop of links. A path that does not exist yet is no
+    problem here (the command says if it must exist).
+    """
+    text = str(path)
+    shown = shown_path(text)
+    if "\0" in text:
+        return Problem(option, shown, "holds a NUL byte, which no path may hold", "give the path without it")
+    raw = os.fsencode(text)
+    longest = max((len(part) for part in raw.split(b"/")), default=0)
+    if longest > NAME_MAX:
+        return Problem(option, shown, f"has a name of {longest} bytes; a file or folder name may have at most "
+                       f"{NAME_MAX}", "give a shorter name")
+    if len(raw) > PATH_MAX:
+        return Problem(option, shown, f"is {len(raw)} bytes long; a path may have at most {PATH_MAX}",
+                       "give a shorter path")
+    try:
+        os.stat(raw)
+    except (FileNotFoundError, NotADirectoryError):  # the command says what it needs (and names the file above)
+        pass
+    except OSError as error:
+        return Problem(option, shown, f"cannot be used: {os_reason(error)}", "give a path you can use")
+    return None
+
+
+def path_problems(args, options):
+    """The :func:`path_problem` of every path among ``args``' ``options`` (``{dest: how problems name it}``)."""
+    problems = []
+    for dest, option in options.items():
+        value = getattr(args, dest, None)
+        for path in value if isinstance(value, list) else [value]:
+            if isinstance(path, str):
+                problem = path_problem(option, path)
+                if problem is not None:
+                    problems.append(problem)
+    return problems
 
 
 class GuardedOutput:

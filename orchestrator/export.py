@@ -8,6 +8,7 @@ turns into one), or from a name an application registers (see
 
 import importlib.util
 import inspect
+import re
 import sys
 from pathlib import Path
 
@@ -30,6 +31,10 @@ def _load_user_function(spec, where):
     sys.modules[module_name] = module
     try:
         loader_spec.loader.exec_module(module)
+    except SystemExit as error:  # sys.exit() while being imported: the file is not a system description
+        sys.modules.pop(module_name, None)
+        raise InputError.single(str(path), "-", f"importing it called sys.exit({error.code!r})",
+                                "a system file must define its function, not end the program") from None
     except Exception as error:  # noqa: BLE001 - the user's file: report, don't crash
         sys.modules.pop(module_name, None)
         raise InputError.single(str(path), "-", f"importing it failed: {type(error).__name__}: {error}") from None
@@ -86,6 +91,9 @@ def load_system_description(name, fmu_dir="fmus", applications=None):
         result = _as_system(result, fmu_dir, applications)
     except InputError:
         raise
+    except SystemExit as error:
+        raise InputError.single(str(path), function.__name__, f"called sys.exit({error.code!r})",
+                                "return the system instead of ending the program") from None
     except Exception as error:  # noqa: BLE001 - the user's code
         raise InputError.single(str(path), function.__name__,
                                 f"raised {type(error).__name__}: {error}") from None
@@ -93,6 +101,36 @@ def load_system_description(name, fmu_dir="fmus", applications=None):
         raise InputError.single(str(path), function.__name__,
                                 f"returned {type(result).__name__}, not a System or a SystemBuilder")
     return result
+
+
+#: What XML 1.0 cannot hold: control characters but tab, newline and carriage return; lone surrogates;
+#: U+FFFE and U+FFFF.
+XML_ILLEGAL = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ud800-\udfff\ufffe\uffff]")
+
+
+def xml_text_problems(system):
+    """A :class:`Problem` per text of ``system`` the SSD or an .ssv would have to hold but XML cannot."""
+    def illegal(text):
+        found = XML_ILLEGAL.search(text)
+        return None if found is None else f"U+{ord(found.group()):04X}"
+
+    where = f"system '{system.name.encode('unicode_escape').decode('ascii')}'"
+    problems = []
+    for what, text in (("name", system.name), ("description", system.description or "")):
+        character = illegal(str(text))
+        if character:
+            problems.append(Problem(where, f"system {what}", f"holds {character}, which XML cannot hold",
+                                    "remove the character"))
+    for component in system.components:
+        for name, value in component.parameters.items():
+            shown = f"{component.name}.{name}".encode("unicode_escape").decode("ascii")
+            for text in (str(name), value if isinstance(value, str) else ""):
+                character = illegal(text)
+                if character:
+                    problems.append(Problem(where, f"parameter {shown}", f"holds {character}, which XML "
+                                            "cannot hold (no SSP file can carry it)", "remove the character"))
+                    break
+    return problems
 
 
 #: Forms of the archive other tools import: ``omsimulator`` = OpenModelica's OMSimulator and OMEdit.
@@ -134,6 +172,7 @@ def export_system(system, out, sources=None, dialect=None):
             problems.append(Problem(option, str(path), "lies under a file, not a folder", "choose another path"))
     if dialect is not None and dialect not in DIALECTS:
         problems.append(Problem("--dialect", str(dialect), "is not a known dialect", f"use one of: {', '.join(DIALECTS)}"))
+    problems += xml_text_problems(system)
     if problems:
         raise InputError(problems)
     descriptions = {}

@@ -107,17 +107,39 @@ def _remember(key):
         pass
 
 
+def temporary_folder(prefix):
+    """A new temporary folder (``tempfile.mkdtemp``); :class:`InputError` naming TMPDIR when none can be made."""
+    try:
+        return tempfile.mkdtemp(prefix=prefix)
+    except OSError as error:
+        where = os.environ.get("TMPDIR") or tempfile.gettempdir()
+        raise InputError([Problem("TMPDIR", where, f"cannot hold a temporary folder: {error.strerror or error}",
+                                  "set TMPDIR to a folder you can write to")]) from None
+
+
 def _child_problem(fmu, display, instance):
-    """Run the child for one FMU; a problem, or None when it was instantiated."""
+    """Run the child for one FMU; a problem, or None when it was instantiated.
+
+    The child extracts the FMU into a folder made and removed here: a
+    binary that kills the child leaves nothing behind in TMPDIR.
+    """
+    import shutil
+
     package_root = str(Path(__file__).resolve().parents[1])
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join([package_root] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
+    folder = temporary_folder("orchestrator_probe_")
     try:
-        done = subprocess.run([sys.executable, "-m", "orchestrator.probe", str(fmu)], capture_output=True,
+        done = subprocess.run([sys.executable, "-m", "orchestrator.probe", str(fmu), folder], capture_output=True,
                               text=True, timeout=PROBE_TIMEOUT_S, env=env, stdin=subprocess.DEVNULL)
     except subprocess.TimeoutExpired:
         return Problem(display, instance, f"loading and instantiating the FMU took longer than {PROBE_TIMEOUT_S} s",
                        "check the FMU's binary and resources")
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+    stopped = _stopped_by(done.returncode)
+    if stopped is not None:  # SIGTERM sent to the child (by a signal to the group): the command is being stopped
+        raise stopped
     answer = None
     for line in done.stdout.splitlines():
         if line.startswith("{"):
@@ -141,6 +163,17 @@ def _child_problem(fmu, display, instance):
     if not answer.get("ok"):
         return Problem(display, instance, f"cannot be instantiated: {answer.get('error', 'unknown error')}",
                        "fix or rebuild the FMU")
+    return None
+
+
+def _stopped_by(returncode):
+    """The interruption for a child ended by SIGTERM or SIGINT (not the FMU's fault), else None."""
+    import signal
+
+    from .termination import interruption
+
+    if returncode in (-signal.SIGTERM, -signal.SIGINT):
+        return interruption(-returncode)
     return None
 
 
@@ -188,34 +221,43 @@ def probe_fmus(fmus):
         raise InputError(problems)
 
 
-def _probe_here(fmu):
-    """In the child: extract, load, instantiate and free ``fmu``; the answer as a dict."""
+def _probe_here(fmu, folder):
+    """In the child: extract ``fmu`` into ``folder`` (the parent's, removed by it), load, instantiate and free it.
+
+    The answer as a dict.
+    """
     from fmpy.fmi2 import FMU2Slave
 
     from .slave import fmi_callbacks
     from .ssp import extract_archive, load_model_description
 
     description = load_model_description(fmu)
-    with tempfile.TemporaryDirectory(prefix="orchestrator_probe_") as folder:
-        extract_archive(fmu, folder)
-        messages = []
-        callbacks = fmi_callbacks(messages)
-        try:
-            slave = FMU2Slave(guid=description.guid, unzipDirectory=folder,
-                              modelIdentifier=description.coSimulation.modelIdentifier, instanceName="probe")
-            slave.instantiate(loggingOn=True, callbacks=callbacks)
-        except Exception as error:  # noqa: BLE001 - fmpy raises bare Exception; the FMU's words explain it
-            said = [m for m in messages if m and "PyObject_CallMethod" not in m]
-            detail = " | ".join(" ".join(m.split()) for m in said[-3:]).replace(folder + os.sep, "")
-            return {"ok": False, "error": f"{' '.join(str(error).split())}" + (f": {detail}" if detail else "")}
-        slave.fmi2FreeInstance(slave.component)  # not freeInstance(): see FmuSlave.close
+    extract_archive(fmu, folder)  # into the parent's folder: a crash here must not leave it behind
+    messages = []
+    callbacks = fmi_callbacks(messages)
+    try:
+        slave = FMU2Slave(guid=description.guid, unzipDirectory=folder,
+                          modelIdentifier=description.coSimulation.modelIdentifier, instanceName="probe")
+        slave.instantiate(loggingOn=True, callbacks=callbacks)
+    except Exception as error:  # noqa: BLE001 - fmpy raises bare Exception; the FMU's words explain it
+        said = [m for m in messages if m and "PyObject_CallMethod" not in m]
+        detail = " | ".join(" ".join(m.split()) for m in said[-3:]).replace(folder + os.sep, "")
+        return {"ok": False, "error": f"{' '.join(str(error).split())}" + (f": {detail}" if detail else "")}
+    slave.fmi2FreeInstance(slave.component)  # not freeInstance(): see FmuSlave.close
     return {"ok": True}
 
 
 def main(argv):
-    """``python -m orchestrator.probe FMU``: print one JSON line; exit 0 (instantiated) or 3 (not)."""
+    """``python -m orchestrator.probe FMU FOLDER``: print one JSON line; exit 0 (instantiated) or 3 (not).
+
+    Ctrl-C at a terminal reaches the child too; the parent, which decides what an interruption means, handles
+    it, so the child ignores SIGINT (a probe takes a moment).
+    """
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
-        answer = _probe_here(argv[0])
+        answer = _probe_here(argv[0], argv[1])
     except InputError as error:
         answer = {"ok": False, "error": " ".join(error.lines())}
     except Exception as error:  # noqa: BLE001 - whatever the FMU did, the parent gets one line
