@@ -8,11 +8,15 @@ the master initialises them::
 
 Every controller says which design runs: the LQR binds ``design`` and
 ``design_model`` ("cascaded" on "physical": the servo-aware design for the
-nonlinear ROTV; "paper" on "reference": the paper's LQR as written, on the
-reference's linear model), the PID binds ``plant`` (whose tuning it carries),
-so each run's ``run.json`` records it. The ``paper_*`` systems are the
-paper's study as published: the reference's linear model
-(``ROTVReference.fmu``) with the paper's LQR and the PID tuned on that plant.
+nonlinear ROTV; "paper" on "reference": the paper's LQR, on the reference's
+linear model, with ``paper_gains``), the PID binds ``plant`` (whose tuning it
+carries) and ``gains``, so each run's ``run.json`` records it. The
+``paper_*`` systems are the paper's study as the reference simulated it: the
+reference's linear model (``ROTVReference.fmu``) with its roll and pitch rows
+read as its simulator read them, exact sensors, the reference's own LQR and
+PID as its scripts ran them, the final script's disturbances, and the
+script's sequential loop as the exchange order (:data:`REFERENCE_SETUP`,
+:data:`REFERENCE_STEP_ORDER`).
 
 joined by all the ICD connections (:data:`ICD_CONNECTIONS`). Each component's
 connectors are read from its FMU's ``modelDescription.xml`` (all inputs and
@@ -77,6 +81,19 @@ START_X = 5.0              #: the reference vehicle started at x = 5 m ...
 START_ALTITUDE = 1.0       #: ... 1 m above the seabed
 SURVEY_SPEED = 5.0         #: m/s
 RAMP_TIME = 1.0            #: s
+
+#: How the reference's final script ran every step of its loop (shared/reference/README.md, "How the reference
+#: simulated it"): its simulator read the roll and pitch rows as rad/s^2, and its controllers were fed the
+#: simulator's exact states (no noise, no ADC). Bound in every system on the reference plant.
+REFERENCE_SETUP = {
+    "vehicle": {"angular_rows": "as simulated"},
+    "sensors": {"sonar_sigma": 0.0, "depth_sigma": 0.0, "z_dot_sigma": 0.0, "imu_angle_sigma": 0.0,
+                "imu_rate_sigma": 0.0, "imu_accel_sigma": 0.0, "flap_sigma": 0.0, "adc_bits": 0.0},
+}
+#: The reference's loop within one 200 Hz tick: read the state, control, advance the servos, then integrate the
+#: plant with the servos' new angles. The systems on the reference plant declare it as their (sequential)
+#: exchange order; a master that ignores the declaration runs them Jacobi (docs/PAPER.md).
+REFERENCE_STEP_ORDER = ("environment", "sensors", "controller", "servos", "vehicle")
 
 #: ``source -> targets`` for every connection of the ICD.
 ICD_CONNECTIONS = (
@@ -170,6 +187,9 @@ class Scenario:
     base : mapping
         Keyword arguments of :func:`nominal_parameters` (``x0``, ``altitude``,
         ``speed``, ``profile``).
+    step_order : sequence of str
+        Empty: the master's Jacobi exchange. Else the instances in the order a sequential
+        exchange steps them each base tick (:data:`REFERENCE_STEP_ORDER`).
     """
 
     name: str
@@ -179,11 +199,15 @@ class Scenario:
     stop_time: float = COURSE_STOP_TIME
     parameters: Mapping[str, Mapping[str, object]] = field(default_factory=dict)
     base: Mapping[str, object] = field(default_factory=dict)
+    step_order: Sequence[str] = ()
 
     def parameter_values(self):
         """``{instance: {parameter: value}}``: nominal values, the controller's design, this scenario's, ``z0``."""
         values = nominal_parameters(**self.base)
         values["controller"].update(controller_parameters(self.controller, self.vehicle))
+        if self.vehicle == REFERENCE_VEHICLE:
+            for instance, settings in REFERENCE_SETUP.items():
+                values[instance].update(settings)
         for instance, overrides in self.parameters.items():
             values.setdefault(instance, {}).update(overrides)
         environment, vehicle = values["environment"], values["vehicle"]
@@ -199,7 +223,7 @@ def icd_system(scenario: Scenario, fmu_dir="fmus") -> System:
     fmu_dir = Path(fmu_dir)
     values = scenario.parameter_values()
     builder = SystemBuilder(scenario.name, description=scenario.description, stop_time=scenario.stop_time,
-                            base_step=BASE_STEP)
+                            base_step=BASE_STEP, step_order=tuple(scenario.step_order))
     builder.add("environment", fmu_dir / "Environment.fmu", parameters=values["environment"])
     builder.add("vehicle", fmu_dir / f"{scenario.vehicle}.fmu", parameters=values["vehicle"])
     builder.add("sensors", fmu_dir / "Sensors.fmu", parameters=values["sensors"])
@@ -216,20 +240,22 @@ def icd_system(scenario: Scenario, fmu_dir="fmus") -> System:
     return builder.build()
 
 
-def controller_parameters(controller, vehicle):
+def controller_parameters(controller, vehicle, lqr_gains="final_script"):
     """The design parameters ``controller`` (``"LQR"``, ``"PID"``) binds on ``vehicle``'s plant.
 
     On the nonlinear ROTV the LQR is the servo-aware cascaded design and the PID carries the gains
-    tuned on that plant; on the reference's linear model the LQR is the paper's as written, its
-    K(U) computed on the reference's A(U), B(U), and the PID carries the gains tuned by the paper's
-    rule on that plant (docs/CONTROLLERS.md).
+    tuned on that plant. On the reference's linear model both are the reference's own, as its
+    scripts ran them: the paper's LQR with the script's per-bin K (``paper_gains``:
+    ``lqr_gains``), and the reference's PID with its per-bin gains (``gains = "reference_script"``)
+    (docs/CONTROLLERS.md).
     """
     reference = vehicle == REFERENCE_VEHICLE
     if controller == "LQR":
-        return {"design": "paper" if reference else "cascaded", "design_model": "reference" if reference
-                else "physical"}
+        if reference:
+            return {"design": "paper", "design_model": "reference", "paper_gains": lqr_gains}
+        return {"design": "cascaded", "design_model": "physical"}
     if controller == "PID":
-        return {"plant": "reference" if reference else "physical"}
+        return {"plant": "reference", "gains": "reference_script"} if reference else {"plant": "physical"}
     return {}
 
 
@@ -276,6 +302,19 @@ DISTURBANCE_PARAMETERS = {
     "disturbance_x_end": 148.0,
     "seed": 1.0,
 }
+#: The disturbances as the reference's final script applied them (``disturbance_reading`` "final_script":
+#: 0.5 N m/s^2 in heave, 10 N and 5 N deg/s^2 in roll and pitch, N ~ N(0, 0.4), a new draw every second). Its
+#: logged disturbed runs first differ from the nominal ones at t = 3.0 s (x = 17.5 m), so the draws start there;
+#: that start is read off the logs (shared/reference/logs), not written in the script.
+SCRIPT_DISTURBANCE_PARAMETERS = {
+    "disturbance_sigma": 0.4,
+    "disturbance_reading": "final_script",
+    "disturbance_hold": 1.0,
+    "disturbance_hold_jitter": 0.0,
+    "disturbance_x_start": 17.5,
+    "disturbance_x_end": 148.0,
+    "seed": 1.0,
+}
 #: x = 7.5 + 5 (30 - 1) = 152.5 m: the whole disturbed stretch (to 148 m, reached at t = 29.1 s) is covered.
 DISTURBED_STOP_TIME = 30.0
 
@@ -297,31 +336,48 @@ def gain_schedule_steps(times=GAIN_SCHEDULE_STEP_TIMES, start=GAIN_SCHEDULE_ALTI
     return ";".join(f"{t!r}:{start + (k + 1) * step!r}" for k, t in enumerate(times))
 
 
+#: The tuning experiment on flat terrain (the paper matched the PID to the LQR's depth settling time there):
+#: 5 m/s, altitude reference 1 m, +0.5 m at t = 5 s, 30 s (seavis_design.pid_design's experiment).
+FLAT_STEP_TIME, FLAT_STEP_SIZE, FLAT_STEP_STOP_TIME = 5.0, 0.5, 30.0
+
+
 def controller_label(controller, vehicle):
     """How a description names the controller on ``vehicle``'s plant."""
     if vehicle == REFERENCE_VEHICLE:
-        return "Paper LQR as written" if controller == "LQR" else "PID tuned on the reference plant"
+        return "The reference's LQR (paper's weights)" if controller == "LQR" else "The reference's own PID"
     return "Gain-scheduled LQR" if controller == "LQR" else "PID baseline"
 
 
 def add_paper_scenarios(vehicle, prefix):
-    """The paper's Sec. V experiments on ``vehicle`` (systems ``prefix + name``), LQR and PID each."""
-    plant = ", reference implementation's linear plant" if vehicle == REFERENCE_VEHICLE else ""
-    reading = ("added to the accelerations" if DISTURBANCE_PARAMETERS.get("disturbance_reading") == "acceleration"
-               else "as forces")
+    """The paper's Sec. V experiments on ``vehicle`` (systems ``prefix + name``), LQR and PID each.
+
+    On the reference plant every system also takes :data:`REFERENCE_SETUP`, the reference's sequential
+    exchange (:data:`REFERENCE_STEP_ORDER`) and the final script's disturbances; on the physical plant
+    the paper's reading of the disturbances (:data:`DISTURBANCE_PARAMETERS`).
+    """
+    reference = vehicle == REFERENCE_VEHICLE
+    plant = (", the reference's linear plant as its script simulated it (exact sensors, sequential loop)"
+             if reference else "")
+    order = REFERENCE_STEP_ORDER if reference else ()
+    if reference:
+        disturbance, disturbed = (SCRIPT_DISTURBANCE_PARAMETERS, "as the reference's final script applied them "
+                                  "(0.5N m/s2, 10N, 5N deg/s2, a new draw every second) from x = 17.5 m")
+    else:
+        disturbance, disturbed = (DISTURBANCE_PARAMETERS, "added to the accelerations from x = 52 m to 148 m "
+                                  "(sigma 0.4, held 2 s +/- 1 s, seed 1)")
+    controllers = (("LQR", ""), ("PID", "_pid"))
     if prefix:
-        for controller, suffix in (("LQR", ""), ("PID", "_pid")):
+        for controller, suffix in controllers:
             add_scenario(Scenario(
                 f"{prefix}ledges{suffix}", f"{controller_label(controller, vehicle)} on the ledges course at 5 m/s, "
-                f"nominal (no disturbances){plant}", controller=controller, vehicle=vehicle))
-    for controller, suffix in (("LQR", ""), ("PID", "_pid")):
+                f"nominal (no disturbances){plant}", controller=controller, vehicle=vehicle, step_order=order))
+    for controller, suffix in controllers:
         add_scenario(Scenario(
             f"{prefix}ledges_disturbed{suffix}",
             f"{controller_label(controller, vehicle)} on the ledges course at 5 m/s, paper Sec. V-C disturbances "
-            f"{reading} from x = 52 m to 148 m (sigma 0.4, held 2 s +/- 1 s, seed 1){plant}",
-            controller=controller, vehicle=vehicle, stop_time=DISTURBED_STOP_TIME,
-            parameters={"environment": dict(DISTURBANCE_PARAMETERS)}))
-    for controller, suffix in (("LQR", ""), ("PID", "_pid")):
+            f"{disturbed}{plant}", controller=controller, vehicle=vehicle, stop_time=DISTURBED_STOP_TIME,
+            parameters={"environment": dict(disturbance)}, step_order=order))
+    for controller, suffix in controllers:
         add_scenario(Scenario(
             f"{prefix}gain_schedule{suffix}",
             f"{controller_label(controller, vehicle)}, paper Sec. V-D: flat seabed, accelerating 0 -> 5 m/s, five "
@@ -329,7 +385,19 @@ def add_paper_scenarios(vehicle, prefix):
             controller=controller, vehicle=vehicle, stop_time=GAIN_SCHEDULE_STOP_TIME,
             base={"profile": "flat", "altitude": GAIN_SCHEDULE_ALTITUDE_START},
             parameters={"environment": {"speed_mode": "accelerate", "acceleration": GAIN_SCHEDULE_ACCELERATION,
-                                        "altitude_steps": gain_schedule_steps()}}))
+                                        "altitude_steps": gain_schedule_steps()},
+                        **({"controller": {"paper_gains": "gain_scheduling_script"}}
+                           if reference and controller == "LQR" else {})},
+            step_order=order))
+    for controller, suffix in controllers:
+        add_scenario(Scenario(
+            f"{prefix}flat_step{suffix}",
+            f"{controller_label(controller, vehicle)}, the tuning experiment: flat seabed, 5 m/s, a "
+            f"{FLAT_STEP_SIZE} m altitude-reference step at t = {FLAT_STEP_TIME} s{plant}",
+            controller=controller, vehicle=vehicle, stop_time=FLAT_STEP_STOP_TIME,
+            base={"profile": "flat"},
+            parameters={"environment": {"altitude_steps": f"{FLAT_STEP_TIME!r}:{START_ALTITUDE + FLAT_STEP_SIZE!r}"}},
+            step_order=order))
 
 
 add_paper_scenarios(PHYSICAL_VEHICLE, "")
