@@ -364,16 +364,44 @@ def test_libcosim_ignores_the_annotation_and_runs_it_jacobi(archives, runs, tmp_
     assert theirs["c.u_seen"].tolist() != sequential["c.u_seen"].tolist()
 
 
+#: Ecos in a child process (pythonfmu runs one copy of a slave script per process): ``path steps out names``
+#: -> ``out.npz`` with ``time`` and ``values`` (row 0 after ``init()``, then one row per base step).
+ECOS = r"""
+import json, os, sys
+import numpy as np
+from ecospy import EcosSimulation, SimulationListener
+path, steps, out, names = sys.argv[1], int(sys.argv[2]), sys.argv[3], json.loads(sys.argv[4])
+simulation = EcosSimulation(ssp_path=path, step_size=0.005)
+times, rows = [], []
+def sample():
+    times.append(simulation.get_time())
+    rows.append([simulation.get_real(name.replace(".", "::", 1)) for name in names])
+class Recorder(SimulationListener):
+    def post(self, info):
+        sample()
+simulation.add_listener("recorder", Recorder())
+simulation.init()
+sample()
+simulation.step(steps)
+simulation.terminate()
+np.savez(out, time=np.array(times), values=np.array(rows))
+sys.stdout.flush(); os._exit(0)   # no interpreter finalisation: pythonfmu 0.7 may abort there (docs/INTEROP.md, 0)
+"""
+
+
 def test_ecos_ignores_the_annotation_and_runs_it_jacobi(archives, runs, tmp_path):
     try:
-        import ecospy  # noqa: F401
+        import ecospy  # noqa: F401 - loads libecosc.so, which needs Debian's libtbb12
     except (ImportError, OSError) as error:
         pytest.skip(f"Ecos not available ({type(error).__name__}: {error})")
-    from test_interop_ecos import run_ecos
-
     jacobi = series(runs, "jacobi")
-    columns = [name for name in jacobi if name != "time"]
-    theirs = run_ecos(archives["sequential"], columns, {}, tmp_path / "ecos.npz", steps=ROWS - 1)
-    assert np.abs(theirs["time"] - jacobi["time"]).max() < 1e-12  # Ecos accumulates its time
-    for name in ("b.u_seen", "c.u_seen", "a.u_seen"):  # Jacobi's delays: one base step per link
-        assert np.abs(theirs[name] - jacobi[name]).max() < 1e-12, name
+    names = ["a.u_seen", "b.u_seen", "c.u_seen"]
+    done = subprocess.run([sys.executable, "-c", ECOS, str(archives["sequential"]), str(ROWS - 1),
+                           str(tmp_path / "ecos.npz"), json.dumps(names)], capture_output=True, text=True,
+                          timeout=300, cwd=tmp_path)
+    assert done.returncode == 0, done.stderr[-2000:]
+    theirs = np.load(tmp_path / "ecos.npz")
+    assert np.abs(theirs["time"] - jacobi["time"]).max() < 1e-12  # Ecos accumulates its time (t += h)
+    for index, name in enumerate(names):  # Jacobi's delays: one base step per link, to Ecos's round-off
+        assert np.abs(theirs["values"][:, index] - jacobi[name]).max() < 1e-12, name
+    assert np.abs(theirs["values"][:, 2] - series(runs, "sequential")["c.u_seen"]).max() > H / 2
