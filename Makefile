@@ -11,7 +11,7 @@ CORE_SOURCES := $(wildcard components/seavis_core/*.py components/seavis_core/*.
 # Packages only the build needs (requirements-build.lock), never an FMU at run time.
 BUILD_ONLY := scipy|control|mypy|mypy_extensions|librt|ast_serialize|pathspec|Cython
 
-.PHONY: setup fmus ssp report paper test benchmark lock clean check-pages
+.PHONY: setup fmus ssp report paper test benchmark lock clean check-pages sanitize
 
 # The exact versions CI used: requirements.lock (run time and tests), requirements-build.lock
 # (the build extra: scipy and python-control, for designing the gain tables, and mypy and Cython, which
@@ -63,6 +63,28 @@ test: fmus
 
 benchmark: fmus
 	$(PY) benchmarks/run_benchmarks.py
+
+# The C extension (orchestrator/tickloop.c) built with AddressSanitizer and UndefinedBehaviorSanitizer into a
+# copy of the tree (build/sanitize/, so the work tree's extension is left alone), where the native-loop and
+# process-split tests run with the sanitizer runtimes preloaded: the test process, the stepping processes it
+# forks and the masters its tests start (their working folder is the copy) all load the sanitized extension.
+# Any report ends the run with a non-zero status. Leaks are not checked (CPython's own allocations).
+SANITIZE_DIR := build/sanitize
+SANITIZE_RUNTIMES = $(shell gcc -print-file-name=libasan.so) $(shell gcc -print-file-name=libubsan.so)
+sanitize: fmus
+	rm -rf $(SANITIZE_DIR) && mkdir -p $(SANITIZE_DIR)
+	cp -r orchestrator tests components pyproject.toml $(SANITIZE_DIR)/
+	ln -s $(CURDIR)/fmus $(CURDIR)/ssp $(SANITIZE_DIR)/
+	rm -f $(SANITIZE_DIR)/orchestrator/tickloop*.so
+	gcc -O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined -std=c99 \
+	  -Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers -Wno-cast-function-type -fPIC -shared \
+	  -I$$($(PY) -c 'import sysconfig; print(sysconfig.get_paths()["include"])') orchestrator/tickloop.c \
+	  -o $(SANITIZE_DIR)/orchestrator/tickloop$$($(PY) -c 'import sysconfig; print(sysconfig.get_config_var("EXT_SUFFIX"))')
+	cd $(SANITIZE_DIR) && export LD_PRELOAD="$(SANITIZE_RUNTIMES)" ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 \
+	  UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 && \
+	  $(CURDIR)/$(PY) -c 'import orchestrator.tickloop as t, sys; sys.exit(0 if "/$(SANITIZE_DIR)/" in t.__file__ else \
+	    "the sanitized extension is not the one imported: " + t.__file__)' && \
+	  $(CURDIR)/$(PY) -m pytest tests/test_native_loop.py tests/test_process_split.py -q -p no:cacheprovider
 
 # Every page the project writes (run, compare, generic, campaign and paper reports, from real runs into
 # build/pages/) rendered in headless Chromium at 1400 px and 390 px and checked: no sideways scrolling, readable
