@@ -405,3 +405,47 @@ def test_ecos_ignores_the_annotation_and_runs_it_jacobi(archives, runs, tmp_path
     for index, name in enumerate(names):  # Jacobi's delays: one base step per link, to Ecos's round-off
         assert np.abs(theirs["values"][:, index] - jacobi[name]).max() < 1e-12, name
     assert np.abs(theirs["values"][:, 2] - series(runs, "sequential")["c.u_seen"]).max() > H / 2
+
+
+# -- campaigns --------------------------------------------------------------------------------------------------------
+
+def test_a_campaign_runs_the_declared_order_on_reused_instances(stamp, test_fmus, monkeypatch, tmp_path):
+    """The order reaches the workers in the bundle, and a reused execution (fmi2Reset) keeps stepping in it."""
+    import gzip
+
+    from orchestrator.campaign import Campaign, label_systems, make_bundle, parse_grid, run_case, worker
+    from orchestrator.runner import run_system
+
+    process = worker.WorkerProcess()
+    monkeypatch.setattr(worker, "PROCESS", process)
+
+    def ramp_into_lags(order):
+        return (SystemBuilder("lags", stop_time=0.2, base_step=H, step_order=order)
+                .add("ramp", stamp).add("fast", test_fmus["Lag"], parameters={"tau": 0.05})
+                .add("slow", test_fmus["Lag"], step_size=SLOW, parameters={"tau": 0.05})
+                .connect("ramp.y", "fast.u").connect("fast.y", "slow.u").build())
+
+    system = ramp_into_lags(("ramp", "fast", "slow"))
+    campaign = Campaign(label_systems([system]), grid=parse_grid(["fast.tau=0.05,0.1,0.2"]))
+    campaign.check()
+    bundle = make_bundle(campaign)
+    assert bundle.systems[0].step_order == ("ramp", "fast", "slow")
+    results = [(case, run_case(bundle, case.payload(campaign.stop_time_of(case.system)), keep_results=True))
+               for case in campaign.cases()]
+    assert process.executions.built == 1 and process.executions.reused == 2
+    tables = set()
+    for case, result in results:
+        assert result["status"] == "completed", result["error"]
+        assert json.loads(result["run_info"])["exchange"] == {"scheme": "sequential",
+                                                               "order": ["ramp", "fast", "slow"]}
+        alone, _ = run_system(system, tmp_path / case.case_id, case.overrides, progress=False, report=False)
+        assert alone.ok
+        csv = (tmp_path / case.case_id / "results.csv").read_bytes()
+        assert gzip.decompress(result["csv_gz"]) == csv, case.case_id
+        jacobi, _ = run_system(ramp_into_lags(()), tmp_path / f"{case.case_id}_jacobi", case.overrides,
+                               progress=False, report=False)
+        assert (tmp_path / f"{case.case_id}_jacobi" / "results.csv").read_bytes() != csv
+        tables.add(csv)
+    assert len(tables) == 3
+    assert campaign.digest() != Campaign(label_systems([ramp_into_lags(())]),
+                                         grid=parse_grid(["fast.tau=0.05,0.1,0.2"])).digest()
