@@ -29,7 +29,9 @@ value between the ctypes buffers, calls ``fmi2SetReal``/``fmi2DoStep``/
 call per slave, all value references at once), and checks each status and the
 outputs for NaN/infinity. No loops, dictionary look-ups, method calls or
 allocations remain per tick besides the FMI calls themselves (see
-docs/PERFORMANCE.md). Times are ``(N0 + k·D) / 10^p`` in integers when ``t0``
+docs/PERFORMANCE.md). A slave that exchanges Integer or Boolean values is
+set and read through its own ``set_inputs``/``get_outputs`` instead (one
+``fmi2Set*``/``fmi2Get*`` per FMI type, converting between doubles and C ints). Times are ``(N0 + k·D) / 10^p`` in integers when ``t0``
 and ``h`` have at most 12 decimals (the exact decimal ``t0 + k·h``,
 correctly rounded: the same values as ``round(t0 + k·h, 12)`` below 4096 s,
 and still exact beyond, where ``round`` can no longer round to 1e-12 s);

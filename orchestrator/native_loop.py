@@ -7,7 +7,11 @@ tick, the C loop makes exactly the calls of the Python step function, in the
 same order and with the same arguments: connected inputs copied from the
 packed output buffers, ``fmi2SetReal`` and ``fmi2DoStep(t_k, t_{k+n} − t_k)``
 for every due slave, then ``fmi2GetReal`` and a NaN/infinity check of every
-due slave's outputs. The time points come from
+due slave's outputs (and ``fmi2Set/GetInteger``, ``fmi2Set/GetBoolean`` for
+a slave's Integer and Boolean values, one call per :class:`~orchestrator.slave.ValueGroup`
+of :attr:`FmuSlave.calls <orchestrator.slave.FmuSlave.calls>`). The numbers the loop and
+Python share (``MAX_PROCESSES``, the ``KIND_*`` of a group, the ``CALL_*`` of
+a failed call and their FMI names, ``CALL_NAMES``) come from the C module. The time points come from
 :meth:`~orchestrator.algorithm.FixedStepAlgorithm.time_at`, computed in Python
 as before, so every value passed to an FMU is the same double:
 ``tests/test_native_loop.py`` checks results bit for bit against the Python

@@ -2,6 +2,7 @@
 
 from .errors import InputError
 from .execution import parse_override
+from .fmi_values import read_text
 
 
 def parse_value(text):
@@ -15,10 +16,7 @@ def parse_value(text):
     -------
     float or str
     """
-    try:
-        return float(text)
-    except ValueError:
-        return text
+    return read_text(text)  # the one rule (orchestrator/fmi_values.py)
 
 
 def overrides_from(params):

@@ -126,8 +126,13 @@ class FmuSlave:
     Attributes
     ----------
     model_description : fmpy.model_description.ModelDescription
+    input_names, output_names : list of str
+        The exchanged variables in buffer order: Real, then Integer (and Enumeration), then Boolean.
     input_values, output_values : ctypes arrays of double
-        The buffers exchanged every step.
+        The buffers exchanged every step (an Integer as its value, a Boolean as 0.0 or 1.0).
+    n_inputs, n_outputs : int
+    calls : FmiCalls
+        What a step loop calls: the instance, ``fmi2DoStep`` and one :class:`ValueGroup` per FMI type.
     messages : list of str
         Everything the FMU logged (its status messages explain failures).
     """

@@ -3,8 +3,11 @@
  * StepLoop makes, tick by tick, the FMI calls of FixedStepAlgorithm's compiled Python function:
  * at base tick k every slave due (k % decimation == 0) gets its connected inputs copied from the
  * output buffers, fmi2SetReal, then fmi2DoStep(t_k, t_{k+n} - t_k); then every due slave's outputs
- * are read with fmi2GetReal and checked for NaN/infinity. One difference: fmi2SetReal is left out
- * when every input of the slave is bit for bit what it was last given (an input holds its value
+ * are read with fmi2GetReal and checked for NaN/infinity. A slave's values are doubles in one buffer
+ * per direction, in groups by FMI type (Real, Integer, Boolean; slave.py's ValueGroup): an Integer or
+ * Boolean group is converted to C ints and passed with fmi2SetInteger/fmi2SetBoolean, read back with
+ * fmi2GetInteger/fmi2GetBoolean. One difference: a group's fmi2Set* is left out
+ * when every value of the group is bit for bit what it was last given (an input holds its value
  * until it is set again, FMI 2.0 section 4.2.1), e.g. a 200 Hz slave fed by a 50 Hz controller. It calls the FMUs' fmi2 functions
  * through the pointers the shared libraries export (the FMI C interface, nothing bypassed) and holds
  * the GIL throughout, as ctypes.PyDLL calls do: pythonfmu FMUs run Python code inside every call.
