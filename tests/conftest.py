@@ -110,7 +110,8 @@ def pytest_unconfigure(config):
     import atexit
     import os
 
-    if "status" not in _EXIT_STATUS or hasattr(config, "workerinput"):
+    # Not inside mutmut's own process (`make mutants`, MUTANT_UNDER_TEST set): it goes on after each session.
+    if "status" not in _EXIT_STATUS or hasattr(config, "workerinput") or "MUTANT_UNDER_TEST" in os.environ:
         return
     sys.stdout.flush()
     sys.stderr.flush()
