@@ -323,3 +323,53 @@ def test_every_instance_is_freed_whatever_stops_the_set_up_or_the_run(counting, 
     execution.stop_reason = "stopped by the test"
     assert execution.run().status == "interrupted"
     assert live_counters() == before
+
+
+@pytest.mark.parametrize("owners", [None, [0, 1], [1, 0]], ids=["one process", "counter here", "counter there"])
+def test_a_failed_fmi2GetInteger_ends_every_loop_alike_with_the_rows_kept(counting, tmp_path, monkeypatch, owners):
+    from orchestrator import process_split
+    from orchestrator.observers import MemoryObserver
+
+    system = read_system(counting[0], work_dir=tmp_path / "unpacked")
+    system.component("counter").parameters["fail_reading_at"] = 2  # count 1, 2, 3 with increment 1
+    system.component("gate").parameters["limit"] = 10 ** 6  # no reset: the count is the step number
+    runs = {}
+    loops = {"native": {"step_loop": native_loop.NATIVE}, "python": {"step_loop": native_loop.PYTHON},
+             "reference": {"algorithm": ReferenceAlgorithm}}
+    if owners is not None:  # the first block is timed in one process: fail after the split
+        system.component("counter").parameters["fail_reading_at"] = 250
+        monkeypatch.setattr(process_split, "balance", lambda costs, n: owners)
+        loops = {"native": {"step_loop": native_loop.NATIVE}, "split": {"processes": 2}}
+    for name, options in loops.items():
+        execution = Execution(system, **options)
+        memory = MemoryObserver()
+        execution.add_observer(memory)
+        runs[name] = execution.run(), memory.series()
+        if name == "split":
+            names = ["counter", "gate"]
+            assert execution.algorithm.instances_by_process() == [[names[i] for i in (0, 1) if owners[i] == p]
+                                                                  for p in (0, 1)]
+    failing_step = 1 if owners is None else 249
+    for name, (outcome, series) in runs.items():
+        assert outcome.status == "failed", name
+        assert outcome.instance == "counter" and outcome.steps == failing_step, (name, outcome)
+        # pythonfmu answers an exception in a getter with fmi2Fatal (the instance is then left alone, not freed)
+        assert outcome.error == "counter: fmi2GetInteger returned fatal", (name, outcome.error)
+        assert len(series["time"]) == failing_step + 1
+        assert series["counter.count"].tolist() == list(range(failing_step + 1))
+
+
+def test_selected_integer_and_boolean_columns_keep_their_types(counting, tmp_path):
+    import pyarrow.parquet as pq
+
+    for results_format in ("csv", "parquet"):
+        done = cli("run", counting[0], "--stop-time", 0.02, "--format", results_format, "--output-interval", 0.01,
+                   "--out", tmp_path / results_format, "--no-report", "--quiet",
+                   "--output-variables", "gate.overflow", "counter.count")
+        assert done.returncode == 0, done.stderr
+    assert (tmp_path / "csv" / "results.csv").read_text() == ("time,counter.count,gate.overflow\n"
+                                                              "0.0,0,0\n0.01,2,0\n0.02,4,1\n")
+    table = pq.read_table(tmp_path / "parquet" / "results.parquet")
+    assert [str(field.type) for field in table.schema] == ["double", "int32", "bool"]
+    assert table.to_pydict() == {"time": [0.0, 0.01, 0.02], "counter.count": [0, 2, 4],
+                                 "gate.overflow": [False, False, True]}
