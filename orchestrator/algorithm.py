@@ -31,7 +31,8 @@ outputs for NaN/infinity. No loops, dictionary look-ups, method calls or
 allocations remain per tick besides the FMI calls themselves (see
 docs/PERFORMANCE.md). A slave that exchanges Integer or Boolean values is
 set and read through its own ``set_inputs``/``get_outputs`` instead (one
-``fmi2Set*``/``fmi2Get*`` per FMI type, converting between doubles and C ints). Times are ``(N0 + k·D) / 10^p`` in integers when ``t0``
+``fmi2Set*``/``fmi2Get*`` per FMI type, converting between doubles and C ints).
+Times are ``(N0 + k·D) / 10^p`` in integers when ``t0``
 and ``h`` have at most 12 decimals (the exact decimal ``t0 + k·h``,
 correctly rounded: the same values as ``round(t0 + k·h, 12)`` below 4096 s,
 and still exact beyond, where ``round`` can no longer round to 1e-12 s);

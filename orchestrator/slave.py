@@ -253,7 +253,7 @@ class FmuSlave:
             self.fail("fmi2DoStep", status, time)
 
     def get_outputs(self):
-        """Read the outputs into :attr:`output_values` (one ``fmi2Get*`` call per FMI type); raise on NaN or infinity."""
+        """Read the outputs into :attr:`output_values` (one ``fmi2Get*`` per FMI type); raise on NaN or infinity."""
         calls = self.calls
         values = self.output_values
         for group in calls.outputs:
@@ -424,7 +424,7 @@ def _refs(values):
 
 
 def _set_value(fmu, variable, value):
-    """Give ``value`` (coerced by :func:`orchestrator.fmi_values.coerce`) to ``variable``; ValueError if it does not fit."""
+    """Give ``value``, coerced by :func:`orchestrator.fmi_values.coerce`, to ``variable`` (ValueError: it does not fit)."""
     vr = [variable.valueReference]
     value = coerce(variable.type, value)
     if variable.type == "Real":
