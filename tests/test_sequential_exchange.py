@@ -264,14 +264,15 @@ GOOD = ('<orx:SequentialExchange>\n          <orx:Step component="a"/>\n        
 LISTING = "list each of a, b, c once, in the order to step them"
 
 
-def with_annotation(archive, path, old, new):
-    """A copy of ``archive`` with ``old`` replaced by ``new`` in its SSD (our writer writes only good ones)."""
+def with_annotation(archive, path, old, new, count=-1):
+    """A copy of ``archive`` with ``old`` replaced by ``new`` (the first ``count`` times) in its SSD (our writer
+    writes only good ones)."""
     with zipfile.ZipFile(archive) as source, zipfile.ZipFile(path, "w") as target:
         for item in source.infolist():
             data = source.read(item)
             if item.filename == "SystemStructure.ssd":
                 assert old.encode() in data
-                data = data.replace(old.encode(), new.encode())
+                data = data.replace(old.encode(), new.encode(), count)
             target.writestr(item, data)
     return path
 
@@ -449,3 +450,19 @@ def test_a_campaign_runs_the_declared_order_on_reused_instances(stamp, test_fmus
     assert len(tables) == 3
     assert campaign.digest() != Campaign(label_systems([ramp_into_lags(())]),
                                          grid=parse_grid(["fast.tau=0.05,0.1,0.2"])).digest()
+
+
+def test_the_annotation_elsewhere_than_the_experiment_is_refused_not_ignored(archives, tmp_path):
+    moved = ANNOTATION + GOOD + "</ssc:Annotation>"
+    ssd = zipfile.ZipFile(archives["sequential"]).read("SystemStructure.ssd").decode()
+    first_end = ssd.index("</ssd:Component>")
+    archive = with_annotation(archives["sequential"], tmp_path / "moved.ssp", ssd[first_end - 200:first_end + 16],
+                              ssd[first_end - 200:first_end] + "<ssd:Annotations>" + moved + "</ssd:Annotations>"
+                              "</ssd:Component>", count=1)
+    text = zipfile.ZipFile(archive).read("SystemStructure.ssd").decode()
+    line = line_of(text, ANNOTATION)
+    with pytest.raises(InputError) as raised:
+        read_system(archive, work_dir=tmp_path / "unpacked")
+    assert str(raised.value) == (f"{archive} (SystemStructure.ssd): ssc:Annotation "
+                                 f"type=\"org.fmi-ssp-orchestrator.exchange\" of ssd:Component 'a' (line {line}): "
+                                 "has no effect here; put the order of exchange in ssd:DefaultExperiment")

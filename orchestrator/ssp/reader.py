@@ -237,6 +237,9 @@ class _Reader:
         """Check the OSP annotations of an element; the allowed OSP elements found, by Clark name."""
         found = {}
         for annotation in element_children(annotations, q("ssc", "Annotation")):
+            if annotation.get("type") == EXCHANGE_ANNOTATION:  # ours: not to be ignored where it has no effect
+                self.problem(self.at(annotation, f'ssc:Annotation type="{EXCHANGE_ANNOTATION}" of {owner}'),
+                             "has no effect here", "put the order of exchange in ssd:DefaultExperiment")
             if annotation.get("type") != OSP_ANNOTATION:
                 continue
             for child in element_children(annotation):
