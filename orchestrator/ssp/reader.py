@@ -37,8 +37,9 @@ parameter set, connection transformations (``ssc:LinearTransformation`` and
 the mapping transformations), ``Enumeration``/``Binary`` connectors and
 parameters, connectors without a type, ``calculatedParameter``/``inout``
 connectors, ``ssd:Enumerations``, components that are not FMUs or require
-Model Exchange, URIs with a scheme, an absolute path or ``..``, and unknown
-elements inside an annotation of type ``com.opensimulationplatform``.
+Model Exchange, URIs with a scheme, an absolute path or ``..``, unknown
+elements inside an annotation of type ``com.opensimulationplatform``, and this
+master's exchange annotation anywhere but in ``ssd:DefaultExperiment``.
 Annotations of other tools and purely graphical elements (geometry, notes) are
 ignored, as SSP intends.
 
