@@ -124,6 +124,8 @@ class Execution:
     algorithm : type, optional
         The algorithm class: :class:`~orchestrator.algorithm.FixedStepAlgorithm` (compiled, the
         default) or :class:`~orchestrator.reference_algorithm.ReferenceAlgorithm` (plain; same results).
+        For a system that declares a step order either becomes
+        :class:`~orchestrator.sequential_algorithm.SequentialAlgorithm` (:func:`exchange_algorithm`).
     step_loop : {"native", "python"}, optional
         For :class:`~orchestrator.algorithm.FixedStepAlgorithm`: the C tick loop (the default where it
         is built, see :mod:`orchestrator.native_loop`) or the compiled Python step; same results.
