@@ -84,6 +84,13 @@ def lqr_gain_table(workdir):
     return write_gain_table(Path(workdir) / "lqr_gains.json")
 
 
+def lqr_matched_gain_table(workdir):
+    """The LQR at the control weight matched to the PID; write ``lqr_gains_matched.json``; return its path."""
+    from seavis_design.lqr_matching import write_matched_table
+
+    return write_matched_table(Path(workdir) / "lqr_gains_matched.json")
+
+
 def pid_gain_table(workdir):
     """Design the scheduled PID and write ``pid_gains.json`` into ``workdir``; return its path."""
     from seavis_design.pid_design import write_pid_table
@@ -139,7 +146,7 @@ FMUS = {
     "ROTVReference": FmuSpec("seavis_rotvref_fmu.py"),
     "Sensors": FmuSpec("seavis_sensors_fmu.py"),
     "Servos": FmuSpec("seavis_servos_fmu.py"),
-    "LQR": FmuSpec("seavis_lqr_fmu.py", artefacts=(lqr_gain_table, paper_lqr_gain_table)),
+    "LQR": FmuSpec("seavis_lqr_fmu.py", artefacts=(lqr_gain_table, lqr_matched_gain_table, paper_lqr_gain_table)),
     "PID": FmuSpec("seavis_pid_fmu.py", artefacts=(pid_gain_table, reference_pid_gain_table,
                                                          reference_script_pid_table)),
 }

@@ -70,6 +70,8 @@ from .units import DEG
 TABLE_FORMAT = "seavis-lqr-gains/2"
 #: File name of the gain table inside an FMU's resources.
 TABLE_FILE = "lqr_gains.json"
+#: The same design at the control weight r·R matched to the PID's settling time (:mod:`seavis_design.lqr_matching`).
+MATCHED_TABLE_FILE = "lqr_gains_matched.json"
 
 #: A path accepted by the table readers.
 TablePath = Union[str, "os.PathLike[str]"]
@@ -112,6 +114,8 @@ LQR_DESIGNS = ("cascaded", "paper")
 DESIGN_MODELS = ("physical", "reference")
 #: Values of ``paper_gains``: the paper's text, or the per-bin tables of one of the reference's scripts.
 PAPER_GAINS = ("text", "final_script", "gain_scheduling_script")
+#: Values of ``control_weight``: the cascaded design's table at the paper's R, or at r·R matched to the PID.
+CONTROL_WEIGHTS = ("paper", "matched_to_pid")
 
 
 @dataclass
@@ -132,6 +136,10 @@ class LQRParameters(ControllerParameters):
                                            "'gain_scheduling_script' (the reference's per-bin Q and R, every K "
                                            "on the rows as written at 5 or 2 m/s, piecewise constant over its "
                                            "speed bins; design_model 'reference')")
+    control_weight: str = param("paper", None, "design 'cascaded' only: 'paper' (the paper's R, lqr_gains.json) or "
+                                               "'matched_to_pid' (R scaled by one factor until the flat-terrain "
+                                               "settling time matches the physical PID's; this project's "
+                                               "addition, lqr_gains_matched.json)")
     seabed_feedforward: bool = param(True, None, "cascaded design: the outer loop adds the estimated seabed "
                                                  "rate to the depth-rate command (false: that term is 0)")
     flap_angle_feedback: bool = param(True, None, "cascaded design: the inner LQR feeds back the flap angles "
@@ -152,6 +160,12 @@ class LQRParameters(ControllerParameters):
         if self.paper_gains != "text" and (self.design != "paper" or self.design_model != "reference"):
             raise ParameterError("paper_gains", f"{self.paper_gains!r} needs design = 'paper' and design_model = "
                                                 f"'reference': the reference's scripts designed on its own rows")
+        if self.control_weight not in CONTROL_WEIGHTS:
+            raise ParameterError("control_weight", f"must be one of {', '.join(map(repr, CONTROL_WEIGHTS))}, "
+                                                   f"got {self.control_weight!r}")
+        if self.control_weight != "paper" and self.design != "cascaded":
+            raise ParameterError("control_weight", f"{self.control_weight!r} needs design = 'cascaded': the paper "
+                                                   f"design keeps the paper's R")
         if self.design == "cascaded" and self.design_model != "physical":
             raise ParameterError("design_model", f"{self.design_model!r} needs design = 'paper': the cascaded "
                                                  f"design is computed on the physical model only")
