@@ -211,7 +211,28 @@ def canned_runs():
         experiment = next(e for e in EXPERIMENTS if e.name == name)
         runs[name] = Run(experiment, _gain_series(tau, 3.0), {"status": "completed", "end_time": 190.0,
                                                               "parameters": {"environment": {"profile": "flat"}}})
+    for name, tau in (("flat_step", FLAT_STEP_TAU["LQR"]), ("flat_step_pid", FLAT_STEP_TAU["PID"])):
+        experiment = next(e for e in EXPERIMENTS if e.name == name)
+        runs[name] = Run(experiment, _step_series(tau), {"status": "completed", "end_time": 30.0,
+                                                         "parameters": {"environment": {"profile": "flat"}}})
     return runs
+
+
+#: Time constants [s] of the canned flat-step runs: the 0.5 m error decays into the 5 cm band after tau·ln(10).
+FLAT_STEP_TAU = {"LQR": 1.0, "PID": 0.6}
+
+
+def _step_series(tau):
+    """Flat seabed, 5 m/s, altitude reference 1 m, +0.5 m at t = 5 s, the error decaying as exp(-(t - 5)/tau)."""
+    t = np.arange(0.0, 30.0 + 1e-9, 0.005)
+    ref = np.where(t >= 5.0, 1.5, 1.0)
+    e = np.where(t >= 5.0, 0.5 * np.exp(-(t - 5.0) / tau), 0.0)
+    s = {"time": t, "environment.U": np.minimum(5.0 * t, 5.0), "environment.altitude_ref": ref,
+         "environment.seabed_depth": 29.84 + 0 * t, "vehicle.z": 29.84 - ref + e, "vehicle.phi": 0 * t,
+         "vehicle.theta": 0 * t, "vehicle.x": 5.0 + 5.0 * t}
+    for flap in paper.FLAPS:
+        s[f"servos.delta_{flap}"] = s[f"controller.u_{flap}"] = 0.01 * e
+    return s
 
 
 def test_every_claim_computes_on_canned_results(canned_runs):
@@ -407,7 +428,7 @@ def test_measurement_helpers():
 
 def test_every_experiment_is_drawn_in_one_known_group_of_its_study():
     assert sorted(e.name for st in STUDIES for g in GROUPS for e in members(g, st)) == sorted(NAMES)
-    assert {g.kind for g in GROUPS} <= {"course", "gain_schedule"}
+    assert {g.kind for g in GROUPS} <= {"course", "gain_schedule", "step"}
     assert all(len(members(g, st)) == 2 for g in GROUPS for st in STUDIES)
     # Both studies run the same roles; the published one on the paper_* systems.
     assert [e.role_name for e in PUBLISHED.experiments] == [e.role_name for e in PHYSICAL.experiments]
@@ -476,18 +497,26 @@ def test_page_from_canned_results(canned_runs, tmp_path):
     text = report.path.read_text(encoding="utf-8")
     assert report.count(HOLDS) + report.count(FAILS) + report.count(NOT_COMPARABLE) == 2 * len(paper.CLAIMS)
     assert "-1.5+2j" in text and "0.10%" in text and "gives 663 N" in text
-    assert text.count("<svg") == 9   # per study: nominal, disturbed, gain schedule, settling; the linearisation
-    for heading in ("PID tuning records", "Claims of Sec. V, measured on both plants", "Ablations", "Actuation",
+    # per study: nominal, disturbed, gain schedule, settling, the tuning step; the linearisation
+    assert text.count("<svg") == 11
+    for heading in ("The paper's question", "The reference's logged runs against ours", "Every comparison of PID and LQR",
+                    "Tuning records", "Claims of Sec. V, measured on both plants", "Ablations", "Actuation",
                     "Disturbances met"):
         assert f"<h2>{heading}" in text, heading
-    # The same results, matched on one plant only: the comparisons are verdicts there, "not comparable" on the other.
+    assert text.index("<h2>The paper's question") < text.index("<h2>The reference's logged runs") < text.index(
+        "<h2>Claims of Sec. V")
+    assert "No reference logs were read" in text
+    # The published pair is judged as it ran, its measured settling times beside each comparison (the canned flat
+    # steps decay with 1.0 s and 0.6 s: 2.30 s and 1.38 s into the 5 cm band); the physical pair is not matched.
     published, physical = ({r.id: r for r in report.studies[n].claims + report.studies[n].qualitative}
                            for n in ("published", "physical"))
     assert published["B-P1"].verdict == HOLDS and physical["B-P1"].verdict == NOT_COMPARABLE
+    assert "the pair as it ran, not matched: PID settles in 1.38 s, LQR in 2.30 s" in published["B-P1"].reason
     assert physical["B-P1"].reason.startswith(NOT_MATCHED)
+    assert "LQR 2.30 s, PID 1.38 s: not matched (rule: within 10%)" in text
     # The ablations not run are listed with why; the tuning table shows each record as it is.
     assert "not run: no uncapped tuning" in text
-    assert "not matched: PID settles in 1.84 s, LQR in 1.11 s" in text and "matched: PID settles in 1.20 s" in text
+    assert "not matched: PID settles in 1.84 s, LQR in 1.11 s" in text
     # The runs table reads as text: the canned runs' environment, no JSON braces or quotes.
     assert '<td class="def">profile: ledges</td>' in text and "{&quot;" not in text
     data = json.loads((tmp_path / "claims.json").read_text(encoding="utf-8"))
@@ -497,7 +526,7 @@ def test_page_from_canned_results(canned_runs, tmp_path):
     (tmp_path / LINEARISATION_FILE).unlink()
     text = write_index(tmp_path, runs, linear_failure="exit 1: ModuleNotFoundError").path.read_text("utf-8")
     assert "The linearisation check gave no results: exit 1: ModuleNotFoundError" in text
-    assert "<h2>Differences from the paper" in text and text.count("<svg") == 8
+    assert "<h2>Differences from the paper" in text and text.count("<svg") == 10
 
 
 def test_the_runs_table_shows_design_and_environment_as_text():
@@ -527,7 +556,9 @@ def test_page_explains_its_abbreviations_and_reads_on_a_desktop_and_a_phone(cann
     text = report.path.read_text(encoding="utf-8")
     for term in ("LQR", "PID", "TV", "RMS", "e", "U", "σ"):
         assert f"<dt>{term}</dt>" in text, term
-    assert text.index("Abbreviations and symbols") < text.index("<h2>Claims of Sec. V")
+    # The page leads with the answer and links its glossary from the first paragraph; the glossary closes it.
+    assert text.index('href="#glossary"') < text.index("<h2>The paper's question") < text.index("<h2>Claims of Sec. V")
+    assert text.index("<h2>Claims of Sec. V") < text.index("Abbreviations and symbols")
     assert static_problems(report.path) == []
     chromium = chromium_binary()
     if chromium is None:
@@ -553,7 +584,7 @@ def test_paper_command_runs_both_studies_end_to_end(paper_ssp_dir, tmp_path):
     assert parameters["paper_ledges"]["design"] == "paper" and parameters["ledges"]["design"] == "cascaded"
     assert parameters["paper_ledges_pid"]["plant"] == "reference" and parameters["ledges_pid"]["plant"] == "physical"
     text = (out / "index.html").read_text(encoding="utf-8")
-    for heading in ("PID tuning records", "Runs", "Claims of Sec. V", "Qualitative results", "Ablations", "Actuation",
+    for heading in ("Tuning records", "Runs", "Claims of Sec. V", "Qualitative results", "Ablations", "Actuation",
                     "Disturbances met", "As published: Nominal comparison", "Physical: Robustness to disturbances",
                     "Physical: Gain scheduling (Sec. V-D)", "As published: settling time and flap deflection",
                     "Physical: reference steps", "Linearisation", "Differences from the paper"):
@@ -570,9 +601,12 @@ def test_paper_command_runs_both_studies_end_to_end(paper_ssp_dir, tmp_path):
         by_id = {c["id"]: c for c in results}
         assert by_id["B-L3"]["verdict"] == NOT_COMPARABLE and by_id["D-1"]["verdict"] == NOT_COMPARABLE
         tuning = claims["studies"][study]["tuning"]
-        assert tuning["error"] == "" and isinstance(tuning["matched"], bool)
-        if not tuning["matched"]:  # never "refuted" without the match
-            assert all(by_id[cid]["verdict"] == NOT_COMPARABLE for cid in NEEDS_MATCH)
+        if study == "physical":  # read from the PID FMU; never "refuted" without the match
+            assert tuning["error"] == "" and isinstance(tuning["matched"], bool)
+            if not tuning["matched"]:
+                assert all(by_id[cid]["verdict"] == NOT_COMPARABLE for cid in NEEDS_MATCH)
+        else:  # measured on its flat-step runs, which a tenth of 30 s ends before the step at 5 s
+            assert "0 altitude-reference steps" in tuning["error"]
     assert {a["status"] for a in claims["ablations"]} == {"completed"}
     # The disturbed runs read n as accelerations: sigma of the heave acceleration 2 * 0.4 m/s^2.
     assert "acceleration</td><td>0.8</td>" in text

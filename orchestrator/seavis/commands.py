@@ -1,9 +1,12 @@
 """The SeaVis application's subcommands: ``build-ssp`` and ``paper``."""
 
+import os
 import signal
 import sys
+from pathlib import Path
 
-from ..command_line import Number, read_numbers
+from ..command_line import Number, path_problem, read_numbers, shown_path
+from ..errors import InputError, Problem
 from ..exit_status import EXIT_OK, EXIT_RUN_FAILED
 from ..progress import add_progress_option, progress_wanted
 from ..termination import SignalStop, forward_to_children
@@ -33,6 +36,11 @@ def _add_paper_parser(sub):
                        help="multiply every run's stop time by S (quick checks; most claims then become "
                             "'not comparable')")
     paper.add_argument("--jobs", metavar="N", help="runs at a time, 1 to 64 (default: 2, or 1 on one CPU)")
+    paper.add_argument("--reference-logs", metavar="DIR",
+                       help="folder with the reference's logged 5 m/s runs, under the file names of "
+                            "shared/reference/logs/README.md (lqr_ledges_5ms.csv, ...), compared with the published "
+                            "study; default: ../shared/reference/logs where it exists (the page says when none are "
+                            "found)")
     paper.add_argument("--no-run", action="store_true", help="rebuild index.html from the results already in OUT")
     paper.add_argument("--quiet", action="store_true", help="no summary and, unless --progress is given, no progress")
     add_progress_option(paper, "the number of runs, then one line per run as it ends (exit status, wall time)",
@@ -44,15 +52,31 @@ PAPER_NUMBERS = {"--stop-time-scale": Number("factor", 0.0, 1000.0, above=True, 
                  "--jobs": Number("whole", 1, 64, example="2")}
 
 
+def reference_logs_folder(option):
+    """The folder ``--reference-logs`` names (it must be a folder), or the default folder (which may not exist)."""
+    from .paper.reference_logs import DEFAULT_LOG_FOLDER
+
+    if option is None:
+        return DEFAULT_LOG_FOLDER
+    problem = path_problem("--reference-logs", option)
+    if problem is None and not os.path.isdir(option):
+        problem = Problem("--reference-logs", shown_path(option), "is not a folder",
+                          "give the folder that holds lqr_ledges_5ms.csv and the other logs")
+    if problem is not None:
+        raise InputError([problem])
+    return Path(option)
+
+
 def cmd_paper(args):
     from .paper import reproduce
 
     numbers = read_numbers(args, PAPER_NUMBERS)
+    logs = reference_logs_folder(args.reference_logs)
     # The runs are child processes: a signal is passed on to them as SIGTERM (each stops after its base step
     # and records it; a Ctrl-C that reached them too is not doubled), and the wait for them ends at once.
     with SignalStop(on_signal=lambda signum: forward_to_children(signal.SIGTERM)) as stop, stop.raising():
         result = reproduce(args.out, args.ssp_dir, numbers["--stop-time-scale"], numbers["--jobs"],
-                           not progress_wanted(args), run=not args.no_run)
+                           not progress_wanted(args), run=not args.no_run, reference_logs=logs)
     if not args.quiet:
         print(f"paper: {result.summary_line()}; report {result.path}")
     failed = [name for name, run in result.runs.items() if run.status != "completed"]

@@ -80,7 +80,7 @@ class Claim:
     needs_match: bool = False
     uses_tuning: bool = False
 
-    def evaluate(self, runs, tuning=None) -> ClaimResult:
+    def evaluate(self, runs, tuning=None, require_match=True) -> ClaimResult:
         """Measure on ``runs`` (``{role: Run}``); a measurement that raises gives "not comparable" with why.
 
         Parameters
@@ -90,6 +90,9 @@ class Claim:
         tuning : Tuning, optional
             The study's PID tuning record; a :attr:`needs_match` claim is "not comparable" unless it
             shows the match (no record: not shown).
+        require_match : bool
+            False for a study whose controllers are compared as they ran (the published pair, never
+            tuned here): the verdict stands, and the reason says both settling times and whether they match.
         """
         result = ClaimResult(self.id, self.section, self.statement, self.paper, self.definition)
         try:
@@ -102,7 +105,10 @@ class Claim:
         except Exception as error:  # noqa: BLE001 - a bug in one measurement must not cost the whole report
             result.measured, result.verdict = "–", NOT_COMPARABLE
             result.reason = f"{MEASUREMENT_ERROR}: {type(error).__name__}: {error}"
-        if self.needs_match and result.verdict != NOT_COMPARABLE and not (tuning is not None and tuning.matched):
+        if self.needs_match and not require_match:
+            record = tuning.describe() if tuning is not None else "no tuning record"
+            result.reason = "; ".join(part for part in (result.reason, f"the pair as it ran, {record}") if part)
+        elif self.needs_match and result.verdict != NOT_COMPARABLE and not (tuning is not None and tuning.matched):
             record = tuning.evidence() if tuning is not None else "no tuning record"
             alone = result.verdict + (f", {result.reason}" if result.reason else "")
             result.verdict, result.reason = NOT_COMPARABLE, f"{NOT_MATCHED}: {record} (the measurement alone: {alone})"

@@ -1,8 +1,9 @@
 """The σ of the heave-acceleration disturbance a run met: from its parameters and from its draws.
 
-The Environment FMU reads the paper's n = [0, 0, 2N, 15N, 5N, 0] in one of two ways
-(``disturbance_reading``): "acceleration" (the reference's: the draws are added to the
-accelerations, ``a_heave = disturbance_accel_gain_heave · N``) or "force" (the draws are a heave
+The Environment FMU reads the paper's n = [0, 0, 2N, 15N, 5N, 0] in one of three ways
+(``disturbance_reading``): "acceleration" (the draws are added to the accelerations,
+``a_heave = disturbance_accel_gain_heave · N``), "final_script" (the same with the reference's
+final script's gains, ``a_heave = 0.5 N``) or "force" (the draws are a heave
 force ``F_heave = disturbance_gain_heave · N`` on the vehicle's heave inertia, mass plus added
 mass). Stated σ: gain × ``disturbance_sigma`` (divided by the inertia in the force reading).
 Measured σ: the standard deviation of the recorded disturbance over the disturbed stretch, one
@@ -15,6 +16,9 @@ import numpy as np
 
 from ..icd import DISTURBANCE_ACCEL_HEAVE, DISTURBANCE_HEAVE, ENVIRONMENT, VEHICLE, X
 
+#: The heave acceleration per unit draw of the "final_script" reading [m/s^2] (the Environment FMU's
+#: FINAL_SCRIPT_ACCEL_GAINS: the reference's final script's 0.5 N m/s^2).
+FINAL_SCRIPT_HEAVE_GAIN = 0.5
 #: Environment FMUs without the parameter read n as forces.
 DEFAULT_READING = "force"
 #: ROTV.fmu's defaults [kg] of the mass and the heave added mass (shared/reference/README.md), for a run that
@@ -47,6 +51,9 @@ def heave_sigma(run):
     reading = run.parameter(ENVIRONMENT, "disturbance_reading", DEFAULT_READING)
     if reading == "acceleration":
         stated = float(run.parameter(ENVIRONMENT, "disturbance_accel_gain_heave", 2.0)) * sigma
+        column, scale = DISTURBANCE_ACCEL_HEAVE, 1.0
+    elif reading == "final_script":
+        stated = FINAL_SCRIPT_HEAVE_GAIN * sigma
         column, scale = DISTURBANCE_ACCEL_HEAVE, 1.0
     else:
         inertia = heave_inertia(run)

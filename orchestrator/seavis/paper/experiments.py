@@ -80,8 +80,8 @@ class Group:
     caption : str
         What the figure compares (appended to the title).
     kind : str
-        The figure: ``"course"`` (along the ledges track) or ``"gain_schedule"`` (over time, with the
-        reference-step table).
+        The figure: ``"course"`` (along the ledges track), ``"gain_schedule"`` (over time, with the
+        reference-step table) or ``"step"`` (one reference step over time).
     disturbed : bool
         Whether the runs meet disturbances (the figure then shades the disturbed window and plots them).
     """
@@ -98,6 +98,8 @@ GROUPS = (
     Group("disturbed", "Robustness to disturbances (Sec. V-C)", "LQR and PID, same draws", "course", disturbed=True),
     Group("gain_schedule", "Gain scheduling (Sec. V-D)", "LQR and PID while accelerating 0 → 5 m/s",
           "gain_schedule"),
+    Group("tuning", "The tuning experiment (Sec. V)", "a 0.5 m altitude-reference step on flat terrain at 5 m/s",
+          "step"),
 )
 GROUP_TITLES = {group.name: group.title for group in GROUPS}
 

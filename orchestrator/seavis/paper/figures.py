@@ -150,6 +150,26 @@ def figure_gain_schedule(runs, title="Gain scheduling: LQR and PID while acceler
     return title, svg_of(fig)
 
 
+def figure_step(runs, band, title="The tuning experiment: a 0.5 m altitude-reference step on flat terrain"):
+    """Altitude error, pitch and the tail flap over time after one reference step; ``band`` [m] shaded."""
+    fig, axes = plt.subplots(3, 1, figsize=(10, 6), sharex=True)
+    present = [r for r in runs if r.series is not None]
+    abscissa = {r.label: r.series[TIME] for r in present}
+    panel(axes[0], abscissa, {r.label: altitude_error(r.series) * 100 for r in present}, "alt. error [cm]")
+    axes[0].axhspan(-band * 100, band * 100, color="tab:green", alpha=0.1, lw=0)
+    panel(axes[1], abscissa, {r.label: to_display_angle(r.series[PITCH]) for r in present},
+          f"pitch θ [{DISPLAY_ANGLE_UNIT}]")
+    panel(axes[2], abscissa, {r.label: to_display_angle(r.series[deflection(FLAPS[2])]) for r in present},
+          f"{FLAP_LABELS[2]} [{DISPLAY_ANGLE_UNIT}]")
+    if present:
+        axes[0].legend(fontsize=7, loc="lower right")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel(f"time [s] (green: the ±{band * 100:g} cm settling band)")
+    fig.tight_layout()
+    return title, svg_of(fig)
+
+
 def figure_settling(step_tables, title="Settling time and flap deflection per reference step against speed"):
     """Settling times and the largest flap change per reference step against U; ``{label: step_responses}``."""
     fig, (ax_s, ax_d) = plt.subplots(1, 2, figsize=(10, 3.6))

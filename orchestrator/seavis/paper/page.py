@@ -17,17 +17,21 @@ from importlib import resources
 from pathlib import Path
 from typing import Dict, List, Optional
 
-from ...html import figure_section, glossary, page
+from ...html import GLOSSARY_ID, figure_section, glossary, page
 from .ablations import cause, flips
+from .answer import answer_section, comparison_table
+from .matched import MATCHED_TITLE, evaluate_matched, matched_experiments
 from .claims import FAILS, HOLDS, NOT_COMPARABLE, ClaimResult
 from .experiments import GROUPS
-from .figures import LINEARISATION_TITLE, figure_course, figure_gain_schedule, figure_linearisation, figure_settling
+from .figures import (LINEARISATION_TITLE, figure_course, figure_gain_schedule, figure_linearisation, figure_settling,
+                      figure_step)
 from .linearisation import LINEARISATION_FILE, load_linearisation
 from .measures import deg, step_responses
 from .processes import ROOT
+from .reference_logs import disturbed_table, figure_overlays, logs_data, logs_table
 from .registry import CLAIMS, QUALITATIVE, evaluate
-from .studies import PHYSICAL, STUDIES, members, study_runs
-from .tuning import Tuning
+from .studies import PHYSICAL, PUBLISHED, STUDIES, members, study_runs
+from .tuning import MEASURED_BAND, Tuning, measured_tuning
 from .tables import (ablation_table, actuation_table, claims_table, disturbance_table, esc, linearisation_table,
                      runs_table, steps_table, summary, tuning_table)
 
@@ -153,6 +157,8 @@ def group_sections(group, study, runs):
     if group.kind == "course":
         window = pair[0].disturbance_range() if group.disturbed and pair else None
         return [figure_section(*figure_course(pair, title, disturbed=window))]
+    if group.kind == "step":
+        return [figure_section(*figure_step(pair, MEASURED_BAND, title))]
     tables = {r.label: (step_responses(r.series) if r.series is not None else []) for r in pair}
     return [figure_section(*figure_gain_schedule(pair, title)),
             figure_section(*figure_settling(tables, f"{study.title}: settling time and flap deflection per reference "
@@ -160,13 +166,45 @@ def group_sections(group, study, runs):
             f"<h2>{esc(study.title)}: reference steps of the gain-scheduling runs</h2>" + steps_table(tables)]
 
 
+def study_tuning(study, roles, tunings):
+    """The tuning record ``study``'s claims use: its FMU's (``tunings``), or measured on its flat-step runs."""
+    if study.tuned:
+        return tunings.get(study.name)
+    return measured_tuning(roles, study.title, study.step_systems,
+                           note="the reference's own gains, as its script ran them: nothing was tuned here")
+
+
+def reference_logs_section(published, logs):
+    """The reference's logged runs against the published study's (``{role: Run}``): tables and overlays."""
+    head = "<h2>The reference's logged runs against ours (as published)</h2>"
+    if logs is None:
+        return head + "<p>No reference logs were read (<code>paper --reference-logs DIR</code>).</p>"
+    figures = "".join(figure_section(title, svg) for title, svg in figure_overlays(published, logs))
+    return (head + "<p>The reference's own 5 m/s runs (shared/reference/logs, read at run time; its script rounds "
+            "every value to 3 decimals), beside the runs of the published study: the same controllers on the same "
+            "plant as its script simulated it. Nothing was tuned to them.</p>"
+            + logs_table(published, logs)
+            + "<h3>Disturbed runs: statistics of one realisation each</h3>" + disturbed_table(published, logs)
+            + figures)
+
+
+def reference_logs_data(published, logs):
+    """The numbers of :func:`reference_logs_section` for ``claims.json`` (None without logs)."""
+    return None if logs is None else logs_data(published, logs)
+
+
 def evaluate_studies(runs, tunings):
-    """``{study name: StudyResult}`` of every study on ``runs`` (``{name: Run}``), with ``tunings`` per study."""
+    """``{study name: StudyResult}`` of every study on ``runs`` (``{name: Run}``), with ``tunings`` per study.
+
+    A study that was not tuned here (:attr:`~.studies.Study.tuned`) gets its record measured on its own
+    flat-step runs, and its PID-against-LQR claims verdicts on the pair as it ran.
+    """
     results = {}
     for study in STUDIES:
         roles = study_runs(runs, study)
-        tuning = tunings.get(study.name)
-        results[study.name] = StudyResult(evaluate(roles, CLAIMS, tuning), evaluate(roles, QUALITATIVE, tuning), tuning)
+        tuning = study_tuning(study, roles, tunings)
+        results[study.name] = StudyResult(evaluate(roles, CLAIMS, tuning, study.tuned),
+                                          evaluate(roles, QUALITATIVE, tuning, study.tuned), tuning)
     return results
 
 
@@ -192,7 +230,8 @@ def run_entries(runs, ablation_runs=()):
                       if a.folder in runs]
 
 
-def write_index(out, runs, tunings=None, records=None, ablations=(), skipped=None, linear=True, linear_failure=""):
+def write_index(out, runs, tunings=None, records=None, ablations=(), skipped=None, linear=True, linear_failure="",
+                reference_logs=None):
     """Write ``out/index.html`` and ``out/claims.json`` from the loaded ``runs``.
 
     Parameters
@@ -212,6 +251,9 @@ def write_index(out, runs, tunings=None, records=None, ablations=(), skipped=Non
         Include the linearisation check from ``out/linearisation.json``.
     linear_failure : str
         Why the check did not write that file (shown if it cannot be read).
+    reference_logs : ReferenceLogs, optional
+        The reference's logged runs (:func:`~.reference_logs.load_reference_logs`); None: the page says none
+        were read.
 
     Returns
     -------
@@ -223,32 +265,37 @@ def write_index(out, runs, tunings=None, records=None, ablations=(), skipped=Non
     physical = studies[PHYSICAL.name]
     ablation_results = flips(runs, physical.claims + physical.qualitative, tunings.get(PHYSICAL.name), ablations,
                              skipped, records) if ablations else []
-    entries = run_entries(runs, ablations)
+    entries = run_entries(runs, ablations) + [(MATCHED_TITLE, runs[e.name]) for e in matched_experiments()
+                                              if e.name in runs]
+    matched = evaluate_matched(runs) if any(e.name in runs for e in matched_experiments()) else None
     study_text = "".join(f"<li><b>{esc(s.title)}</b> (systems <code>{esc(s.system('ledges'))}</code>, …): "
                          f"{esc(s.description)}.</li>" for s in STUDIES)
     counts = "; ".join(f"{esc(s.title)}: {summary(studies[s.name].claims)}" for s in STUDIES)
     qualitative_counts = "; ".join(f"{esc(s.title)}: {summary(studies[s.name].qualitative)}" for s in STUDIES)
     parts = [
-        f"<p>The experiments of the paper's Sec. V, twice: {len(entries)} runs of <code>python -m orchestrator run"
-        f"</code> (systems from <code>orchestrator/seavis/scenarios.py</code>), measured by "
+        f"<p>The experiments of the paper's Sec. V on two plants: {len(entries)} runs of <code>python -m orchestrator "
+        f"run</code> (systems from <code>orchestrator/seavis/scenarios.py</code>), measured by "
         f"<code>orchestrator/seavis/paper/</code>. Code revision {esc(git_revision())}; generated "
-        f"{esc(time.strftime('%Y-%m-%d %H:%M:%S'))}. How to read it: <code>docs/PAPER.md</code>.</p>"
-        f"<ul>{study_text}</ul>",
-        glossary([(name, esc(meaning)) for name, meaning in GLOSSARY]),
-        "<h2>PID tuning records (the paper's rule: match the LQR's depth settling time on flat terrain)</h2>"
-        + tuning_table(STUDIES, {s.name: tunings.get(s.name) or Tuning(s.plant, "–", error="not read")
-                                 for s in STUDIES})
-        + "<p>A claim comparing PID and LQR is \"not comparable: PID not matched\" on a study whose record does not "
-          "show the match; its measurement is still shown.</p>",
-        "<h2>Runs</h2>", runs_table(entries, records),
+        f"{esc(time.strftime('%Y-%m-%d %H:%M:%S'))}. How to read it: <code>docs/PAPER.md</code>; abbreviations: "
+        f"<a href=\"#{GLOSSARY_ID}\">glossary</a>.</p><ul>{study_text}</ul>",
+        answer_section(studies, matched),
+        reference_logs_section(study_runs(runs, PUBLISHED), reference_logs),
+        "<h2>Every comparison of PID and LQR, pair by pair</h2><p>The claims that compare the two controllers "
+        "(the paper's precondition: the same settling time). On a pair whose settling times do not match, a study "
+        "tuned here says \"not comparable: PID not matched\"; the published pair, never tuned here, is judged as "
+        "it ran, its settling times beside it.</p>" + comparison_table(studies, matched),
         f"<h2>Claims of Sec. V, measured on both plants</h2><p class=\"summary\">{len(CLAIMS)} claims. {counts}.</p>",
         claims_table(table_rows(studies, "claims", ablation_results), STUDIES),
         f"<h2>Qualitative results</h2><p class=\"summary\">{qualitative_counts}.</p>",
         claims_table(table_rows(studies, "qualitative", ablation_results), STUDIES),
+        "<h2>Tuning records (the paper's rule: the PID matches the LQR's depth settling time on flat terrain)</h2>"
+        + tuning_table(STUDIES, {s.name: studies[s.name].tuning or Tuning(s.plant, "–", error="not read")
+                                 for s in STUDIES}),
         "<h2>Ablations: which verdict of the physical study each design choice decides</h2>"
         "<p>Each ablation reruns one physical-study run (the nominal course) with one feature switched off, "
         "and the physical study's claims are evaluated again with it in that run's place.</p>"
         + ablation_table(ablation_results),
+        "<h2>Runs</h2>", runs_table(entries, records),
         "<h2>Actuation of every run (after the controller start)</h2>" + actuation_table(entries),
         "<h2>Disturbances met</h2>" + disturbance_table(entries),
     ]
@@ -265,11 +312,16 @@ def write_index(out, runs, tunings=None, records=None, ablations=(), skipped=Non
             parts.append(f"<h2>{esc(LINEARISATION_TITLE)}</h2><p class=\"bad\">The linearisation check gave no "
                          f"results: {esc(why)}</p>")
     parts.append("<h2>Differences from the paper, and why</h2>" + differences_html(out, sensitivity))
+    parts.append(glossary([(name, esc(meaning)) for name, meaning in GLOSSARY]))
     document = page("SeaVis: the paper's experiments (Sec. V) reproduced, as published and on the physical model",
                     parts, style=EXTRA_STYLE)
     path = out / "index.html"
     path.write_text(document, encoding="utf-8")
-    data = {"studies": {name: {"claims": [r.__dict__ for r in result.claims],
+    data = {"matched": None if matched is None else {"claims": [r.__dict__ for r in matched[0]],
+                                                     "qualitative": [r.__dict__ for r in matched[1]],
+                                                     "tuning": matched[2].as_dict()},
+            "reference_logs": reference_logs_data(study_runs(runs, PUBLISHED), reference_logs),
+            "studies": {name: {"claims": [r.__dict__ for r in result.claims],
                                "qualitative": [r.__dict__ for r in result.qualitative],
                                "tuning": result.tuning.as_dict() if result.tuning is not None else None}
                         for name, result in studies.items()},

@@ -14,7 +14,7 @@ CLAIMS = NOMINAL + DISTURBED + GAIN_SCHEDULE
 QUALITATIVE = list(QUALITATIVE_RESULTS)
 
 
-def evaluate(runs, registry=None, tuning=None):
+def evaluate(runs, registry=None, tuning=None, require_match=True):
     """Evaluate ``registry`` (default :data:`CLAIMS`) on one study's ``runs`` (``{role: Run}``).
 
     Parameters
@@ -24,10 +24,12 @@ def evaluate(runs, registry=None, tuning=None):
     registry : list of Claim, optional
     tuning : Tuning, optional
         The study's PID tuning record; without one, a claim that needs the match is "not comparable".
+    require_match : bool
+        See :meth:`~.claims.Claim.evaluate`.
 
     Returns
     -------
     list of ClaimResult
         One per claim, in ``registry`` order.
     """
-    return [c.evaluate(runs, tuning) for c in (CLAIMS if registry is None else registry)]
+    return [c.evaluate(runs, tuning, require_match) for c in (CLAIMS if registry is None else registry)]

@@ -7,20 +7,23 @@ from ...results_folder import ResultsFolder
 from .ablations import ABLATIONS, ablation_experiments
 from .experiments import run_experiments
 from .linearisation import LINEARISATION_FILE, run_linearisation
+from .matched import matched_experiments
 from .page import PaperReport, write_index
 from .processes import COMPONENTS
+from .reference_logs import DEFAULT_LOG_FOLDER, load_reference_logs
 from .runs import load_runs
 from .studies import EXPERIMENTS, PHYSICAL, PID_ROLE, STUDIES
 from .tuning import read_tuning
 
 
 def study_tunings(ssp_dir):
-    """``{study name: Tuning}``: each study's PID tuning record, read from the PID FMU in its PID system."""
-    return {s.name: read_tuning(Path(ssp_dir) / f"{s.system(PID_ROLE)}.ssp", s.plant) for s in STUDIES}
+    """``{study name: Tuning}``: the PID tuning record of each study tuned here, read from the PID FMU in its PID
+    system (a study not tuned here has its record measured on its runs: :func:`~.page.study_tuning`)."""
+    return {s.name: read_tuning(Path(ssp_dir) / f"{s.system(PID_ROLE)}.ssp", s.plant) for s in STUDIES if s.tuned}
 
 
 def reproduce(out="reports/paper", ssp_dir="ssp", stop_time_scale=1.0, jobs=None, quiet=False, run=True,
-              components=COMPONENTS, ablations=ABLATIONS) -> PaperReport:
+              components=COMPONENTS, ablations=ABLATIONS, reference_logs=DEFAULT_LOG_FOLDER) -> PaperReport:
     """Run both studies and the ablations into ``out`` and write ``out/index.html``.
 
     Parameters
@@ -39,6 +42,9 @@ def reproduce(out="reports/paper", ssp_dir="ssp", stop_time_scale=1.0, jobs=None
         Where the linearisation check's ``seavis_design`` and ``seavis_core`` are.
     ablations : sequence of Ablation
         The ablations to run (default: all).
+    reference_logs : path-like
+        Folder of the reference's logged runs (read at run time, compared with the published study);
+        a folder without them gives a page that says so.
 
     Returns
     -------
@@ -52,10 +58,11 @@ def reproduce(out="reports/paper", ssp_dir="ssp", stop_time_scale=1.0, jobs=None
     out = Path(out)
     tunings = study_tunings(ssp_dir)
     extra, skipped = ablation_experiments(tunings[PHYSICAL.name], ablations)
-    experiments = list(EXPERIMENTS) + extra
+    matched = matched_experiments()
+    experiments = list(EXPERIMENTS) + matched + extra
     # The paper's folder like a run's: refused on a pseudo file system, under a file or with foreign files,
     # and locked while written; each run replaces its own subfolder (clean=False).
-    members = ([e.name for e in EXPERIMENTS] + [a.folder for a in ABLATIONS]
+    members = ([e.name for e in EXPERIMENTS] + [e.name for e in matched] + [a.folder for a in ABLATIONS]
                + ["index.html", "claims.json", LINEARISATION_FILE])
     with ResultsFolder(out, members, "--out", overwrite=True, clean=False):
         records = run_experiments(out, experiments, ssp_dir, stop_time_scale, jobs, quiet) if run else None
@@ -68,4 +75,5 @@ def reproduce(out="reports/paper", ssp_dir="ssp", stop_time_scale=1.0, jobs=None
             check = run_linearisation(out, components, quiet)
             if check.returncode:
                 failure = f"exit {check.returncode}: {check.last_line()}"
-        return write_index(out, runs, tunings, records, ablations, skipped, linear_failure=failure)
+        return write_index(out, runs, tunings, records, ablations, skipped, linear_failure=failure,
+                           reference_logs=load_reference_logs(reference_logs))

@@ -1,24 +1,29 @@
 """The two studies the paper command runs: the paper's simulation as published, and the physical one.
 
 "as published"
-    The reference implementation's own linear model (``ROTVReference.fmu``: its hand-written
-    A(U), B(U) in degree units, docs/MODEL.md) with the paper's LQR as written (``design =
-    "paper"`` on the reference's A(U), B(U)) and the PID tuned by the paper's rule on that plant
-    (``plant = "reference"``). The systems are ``paper_<role>``.
+    The reference implementation's study as its final script simulated it: its own linear model
+    (``ROTVReference.fmu``: the hand-written A(U), B(U), the roll and pitch rows read as its
+    simulator read them, docs/MODEL.md §6), exact sensors, the reference's own LQR (the paper's
+    weights, its scripts' per-bin K) and its own PID (its per-bin gains and allocation), and its
+    sequential loop. Nothing is tuned: the PID's record is measured on the study's flat-step runs
+    (:func:`~.tuning.measured_tuning`), and the PID-against-LQR claims get verdicts on this pair
+    as it ran, with both settling times beside them. The systems are ``paper_<role>``.
 "physical"
     The nonlinear ROTV (``ROTV.fmu``) with the servo-aware cascaded LQR and the PID tuned on it.
     The systems are the project's ``ledges``, ``ledges_pid``, ... .
 
-Both run the same six roles (nominal, disturbed and gain-scheduling course, LQR and PID); a
-claim names a role ("ledges_pid") and is measured once per study on that study's run.
+Both run the same eight roles (nominal, disturbed and gain-scheduling course, and the flat-step
+tuning experiment, LQR and PID); a claim names a role ("ledges_pid") and is measured once per
+study on that study's run.
 """
 
 from dataclasses import dataclass
 
-from ..scenarios import DISTURBED_STOP_TIME, GAIN_SCHEDULE_STOP_TIME, PAPER_COURSE_STOP_TIME, PAPER_PREFIX
+from ..scenarios import (DISTURBED_STOP_TIME, FLAT_STEP_STOP_TIME, GAIN_SCHEDULE_STOP_TIME, PAPER_COURSE_STOP_TIME,
+                         PAPER_PREFIX)
 from .experiments import Experiment
 
-#: ``(role, group, controller, stop time [s], the paper's figure)`` of the six runs of a study.
+#: ``(role, group, controller, stop time [s], the paper's figure)`` of the eight runs of a study.
 ROLES = (
     ("ledges", "nominal", "LQR", PAPER_COURSE_STOP_TIME, "Fig. Benchmark (Sec. V-B)"),
     ("ledges_pid", "nominal", "PID", PAPER_COURSE_STOP_TIME, "Fig. Benchmark (Sec. V-B)"),
@@ -26,6 +31,8 @@ ROLES = (
     ("ledges_disturbed_pid", "disturbed", "PID", DISTURBED_STOP_TIME, "Fig. test with noise (Sec. V-C)"),
     ("gain_schedule", "gain_schedule", "LQR", GAIN_SCHEDULE_STOP_TIME, "Fig. gain scheduling (Sec. V-D)"),
     ("gain_schedule_pid", "gain_schedule", "PID", GAIN_SCHEDULE_STOP_TIME, "Fig. gain scheduling (Sec. V-D)"),
+    ("flat_step", "tuning", "LQR", FLAT_STEP_STOP_TIME, "the tuning rule (Sec. V): depth settling on flat terrain"),
+    ("flat_step_pid", "tuning", "PID", FLAT_STEP_STOP_TIME, "the tuning rule (Sec. V): depth settling on flat terrain"),
 )
 #: The role whose system carries the study's PID (its tuning record is read from that system's PID FMU).
 PID_ROLE = "ledges_pid"
@@ -47,6 +54,10 @@ class Study:
         One sentence: plant and controllers.
     prefix : str
         The study's system names are ``prefix + role``.
+    tuned : bool
+        Whether its PID was tuned by this project (its record is then read from the PID FMU);
+        False: the record is measured on the study's flat-step runs, and the PID-against-LQR
+        claims get verdicts on the pair as it is, with the settling times beside them.
     """
 
     name: str
@@ -54,6 +65,7 @@ class Study:
     plant: str
     description: str
     prefix: str = ""
+    tuned: bool = True
 
     @property
     def experiments(self):
@@ -68,11 +80,18 @@ class Study:
         """The system name of ``role`` in this study."""
         return self.prefix + role
 
+    @property
+    def step_systems(self):
+        """``{role: system name}`` of the study's flat-step tuning experiment."""
+        return {role: self.system(role) for role in ("flat_step", "flat_step_pid")}
+
 
 PUBLISHED = Study(
     "published", "As published", "reference",
-    "the reference implementation's linear model A(U), B(U) as written (ROTVReference.fmu), the paper's LQR as "
-    "written, the PID tuned by the paper's rule on that plant", prefix=PAPER_PREFIX)
+    "the reference implementation's study as its final script simulated it: its linear model A(U), B(U) with the "
+    "roll and pitch rows read as its simulator read them (ROTVReference.fmu, angular_rows 'as simulated'), exact "
+    "sensors, its own LQR (the paper's weights, the script's per-bin K) and its own PID (per-bin gains, its "
+    "allocation), its sequential loop; nothing tuned", prefix=PAPER_PREFIX, tuned=False)
 PHYSICAL = Study(
     "physical", "Physical", "physical",
     "the nonlinear ROTV (ROTV.fmu), the servo-aware cascaded LQR, the PID tuned by the paper's rule on that plant")

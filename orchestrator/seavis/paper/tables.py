@@ -29,9 +29,16 @@ def esc(text):
     return html.escape(str(text))
 
 
-def verdict_cell(result):
-    """The verdict of one :class:`ClaimResult` as a coloured cell."""
-    return f"<td class=\"verdict {VERDICT_CLASS[result.verdict]}\">{esc(result.verdict)}</td>"
+def verdict_span(result):
+    """The verdict of one :class:`ClaimResult` as a coloured inline element."""
+    return f"<span class=\"verdict {VERDICT_CLASS[result.verdict]}\">{esc(result.verdict)}</span>"
+
+
+def folded(text, limit=90):
+    """``text`` escaped; folded away behind "why" when longer than ``limit`` characters."""
+    if len(text) <= limit:
+        return esc(text)
+    return f"<details><summary>why</summary>{esc(text)}</details>"
 
 
 def claims_table(rows, studies):
@@ -43,17 +50,17 @@ def claims_table(rows, studies):
         ``(first study's ClaimResult, {study name: (ClaimResult, cause text)})`` per claim.
     studies : sequence of Study
     """
-    head = "".join(f"<th class=\"text\">{esc(s.title)}: measured</th><th>verdict</th><th class=\"text\">why / "
-                   f"cause</th>" for s in studies)
+    head = "".join(f"<th class=\"text\">{esc(s.title)}</th>" for s in studies)
     body = []
     for first, per_study in rows:
-        cells = "".join(f"<td class=\"text\">{esc(result.measured)}</td>{verdict_cell(result)}"
-                        f"<td class=\"text\">{esc(why)}</td>" for result, why in (per_study[s.name] for s in studies))
-        body.append(f"<tr><th>{esc(first.id)}</th><td class=\"text\">{esc(first.section)}</td><td class=\"text\">"
-                    f"{esc(first.statement)}</td><td>{esc(first.paper)}</td>{cells}"
-                    f"<td class=\"def\">{esc(first.definition)}</td></tr>")
-    return ("<table><tr><th>id</th><th class=\"text\">section</th><th class=\"text\">paper says</th><th>paper</th>"
-            f"{head}<th class=\"text\">measurement</th></tr>{''.join(body)}</table>")
+        cells = "".join(f"<td class=\"text\">{esc(result.measured)}<br>{verdict_span(result)}"
+                        f"{'<br>' + folded(why) if why else ''}</td>"
+                        for result, why in (per_study[s.name] for s in studies))
+        body.append(f"<tr><th>{esc(first.id)}</th><td class=\"text\">{esc(first.statement)} <i>({esc(first.paper)}, "
+                    f"Sec. {esc(first.section)})</i><details><summary>measurement</summary>{esc(first.definition)}"
+                    f"</details></td>{cells}</tr>")
+    return (f"<table class=\"claims\"><tr><th>id</th><th class=\"text\">paper says</th>{head}</tr>"
+            f"{''.join(body)}</table>")
 
 
 def summary(results):

@@ -1,4 +1,4 @@
-"""The PID's tuning record, read from the PID FMU that ran: was the paper's tuning rule met?
+"""The PID's tuning record: read from the PID FMU that ran, or measured on the study's flat-step runs.
 
 The paper tuned its PID "to match the LQR's depth settling time on flat terrain"; that match is
 its precondition for comparing the two controllers' actuation and robustness. The PID FMU
@@ -8,6 +8,12 @@ written at build time by ``seavis_design.pid_design``). We read it from the FMU 
 study's PID system (``<ssp_dir>/<system>.ssp``, member ``resources/PID.fmu``), i.e. from exactly
 what ran, and a claim that needs the match is "not comparable: PID not matched" unless the
 record says ``"matched": true``.
+
+The study as published runs the reference's own PID, which was never tuned by that rule here.
+Its record is *measured* (:func:`measured_tuning`): the same experiment as the physical
+tuning (a 0.5 m altitude-reference step at t = 5 s, 5 m/s, flat seabed, 5 cm band), run by
+the study's own systems ``flat_step`` and ``flat_step_pid`` through our master, and
+"matched" says whether the two settling times agree within 10 %.
 """
 
 import io
@@ -17,7 +23,11 @@ import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .measures import deg
+import numpy as np
+
+from ..icd import ALTITUDE_REF, TIME
+from ..metrics import altitude_error
+from .measures import deg, settling_time
 
 #: The PID FMU inside a packed system.
 PID_MEMBER = "resources/PID.fmu"
@@ -74,8 +84,13 @@ class Tuning:
         if self.error:
             return f"no tuning record ({self.error})"
         pid, lqr, tol = self.pid_settling_time, self.lqr_settling_time, self.value("tolerance")
-        text = (f"PID settles in {pid:.2f} s, LQR in {lqr:.2f} s" if pid is not None and lqr is not None
-                else "settling times not recorded")
+        if pid is not None and lqr is not None:
+            text = f"PID settles in {pid:.2f} s, LQR in {lqr:.2f} s"
+        elif self.record.get("measured"):  # a controller that never settled is a result
+            text = ", ".join(f"{who} settles in {value:.2f} s" if value is not None else
+                             f"{who} does not settle within the run" for who, value in (("PID", pid), ("LQR", lqr)))
+        else:
+            text = "settling times not recorded"
         if tol is not None:
             text += f" (rule: within {tol:.0%})"
         step, band = self.value("step_m"), self.value("band_m")
@@ -141,3 +156,68 @@ def read_tuning(ssp_path, plant):
     except (OSError, KeyError, ValueError, zipfile.BadZipFile) as error:
         return Tuning(plant, source, error=f"{type(error).__name__}: {error}")
     return Tuning(plant, source, record)
+
+
+#: The tuning experiment the measured record uses (the physical tuning's: seavis_design.pid_design).
+MEASURED_BAND = 0.05
+MEASURED_TOLERANCE = 0.10
+#: The roles of a study's tuning experiment.
+STEP_ROLES = {"LQR": "flat_step", "PID": "flat_step_pid"}
+
+
+def step_settling(run):
+    """``(step time [s], step [m], settling time [s] or None)`` of the one altitude-reference step of ``run``.
+
+    Raises
+    ------
+    ValueError
+        The run has no results, did not complete, or its reference does not change exactly once.
+    """
+    if run is None or run.series is None:
+        raise ValueError("not run")
+    if run.status != "completed":
+        raise ValueError(f"the run {run.status}")
+    s = run.series
+    changes = np.flatnonzero(np.diff(s[ALTITUDE_REF]) != 0.0) + 1
+    if len(changes) != 1:
+        raise ValueError(f"{len(changes)} altitude-reference steps, 1 expected")
+    row = int(changes[0])
+    rows = np.arange(row, len(s[TIME]))
+    step = float(s[ALTITUDE_REF][row] - s[ALTITUDE_REF][row - 1])
+    return float(s[TIME][row]), step, settling_time(s[TIME], altitude_error(s), rows, MEASURED_BAND)
+
+
+def measured_tuning(runs, study_title, systems, note=""):
+    """The :class:`Tuning` of a study whose PID was not tuned here, measured on its flat-step runs.
+
+    Parameters
+    ----------
+    runs : dict
+        ``{role: Run}`` of the study (roles :data:`STEP_ROLES`).
+    study_title : str
+        For the record's source.
+    systems : dict
+        ``{role: system name}`` of the two runs, for the source.
+    note : str
+        Why the pair is what it is (said with a mismatch).
+
+    Returns
+    -------
+    Tuning
+        ``plant`` "measured"; ``error`` set when either run cannot be measured.
+    """
+    source = (f"measured on {systems['flat_step']} and {systems['flat_step_pid']} ({study_title}, this command's "
+              f"runs)")
+    try:
+        times = {}
+        for controller, role in STEP_ROLES.items():
+            _, step, times[controller] = step_settling(runs.get(role))
+    except ValueError as error:
+        return Tuning("measured", source, error=f"{role}: {error}")
+    lqr, pid = times["LQR"], times["PID"]
+    matched = lqr is not None and pid is not None and abs(pid - lqr) <= MEASURED_TOLERANCE * lqr
+    record = {"rule": "PID settling time within tolerance (relative) of the LQR's, same plant, same experiment",
+              "measured": True, "lqr_settling_time_s": lqr, "pid_settling_time_s": pid, "matched": matched,
+              "tolerance": MEASURED_TOLERANCE, "step_m": step, "band_m": MEASURED_BAND,
+              "reason": "" if matched else note}
+    return Tuning("measured", source, record)
