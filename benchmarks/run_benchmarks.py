@@ -1,4 +1,4 @@
-"""SeaVis master benchmarks: ours against the FMI floor, fmpy, libcosim and our own cores without FMI.
+"""SeaVis master benchmarks: ours against the FMI floor, fmpy, libcosim, Ecos and our own cores without FMI.
 
 Usage (``make benchmark`` runs the first line)::
 
@@ -12,7 +12,8 @@ Measures, side by side, each the best of ``--repeat`` runs after a warm-up
 1. the ledges scenario (``ssp/ledges.ssp``, LQR, 5 m/s, ``--stop-time 21``)
    through our master with CSV recording, in-memory recording and none, and
    with CSV recording stepped by two processes (``run --processes 2``,
-   checked bit-identical to one): wall time, real-time factor;
+   checked bit-identical to one): wall time, real-time factor; and Ecos (:mod:`ecos_peer`, the
+   unchanged ``.ssp``, nothing recorded, each run a process of its own, after the others);
 2. the same model cores stepped directly in one loop without FMI
    (:mod:`direct_loop`, bit-identical results): from the pure-Python sources,
    and in a process of its own with the cores compiled as in the FMUs
@@ -31,7 +32,8 @@ Measures, side by side, each the best of ``--repeat`` runs after a warm-up
 7. the whole ``python -m orchestrator run ssp/ledges.ssp`` command as a
    process (set-up, stepping, CSV, metrics, report), with and without the
    report, run with Python's default bytecode caching (``PYTHONDONTWRITEBYTECODE``
-   removed from its environment, as in a user's shell);
+   removed from its environment, as in a user's shell), in turns with a whole Ecos process running the
+   same course (:mod:`ecos_peer`: start-up, loading, initialisation, stepping, nothing recorded);
 8. campaign throughput (:mod:`campaign_throughput`): seeded disturbed ledges
    cases per minute on 1 and 2 Dask workers.
 
@@ -57,6 +59,7 @@ ROOT = HERE.parent
 sys.path[:0] = [str(ROOT), str(HERE)]
 
 import chain  # noqa: E402
+import ecos_peer  # noqa: E402
 import omsimulator_peer  # noqa: E402
 
 LEDGES_SSP = ROOT / "ssp" / "ledges.ssp"
@@ -101,6 +104,7 @@ def machine_info():
         "fmpy": version("fmpy"),
         "pythonfmu": version("pythonfmu"),
         "libcosimpy": version("libcosimpy"),
+        "ecospy": version("ecospy"),
         "numpy": version("numpy"),
         "date": datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
         "commit": commit,
@@ -371,8 +375,11 @@ def bench_omsimulator(lag_fmu, chain_ssp, work_dir, repeat):
     return results
 
 
-def bench_whole_run(work_dir, repeat):
-    """``python -m orchestrator run ssp/ledges.ssp`` as a whole process: wall seconds, with and without the report."""
+def bench_whole_run(work_dir, repeat, ecos=False):
+    """``python -m orchestrator run ssp/ledges.ssp`` as a whole process: wall seconds, with and without the report
+    (and, with ``ecos``, a whole Ecos process on the same course)."""
+    from orchestrator.ssp import read_system
+
     out = Path(work_dir) / "whole_run"
 
     environment = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
@@ -389,7 +396,20 @@ def bench_whole_run(work_dir, repeat):
             return seconds
         return run
 
-    return take_turns([("with_report", command()), ("no_report", command("--no-report"))], repeat)
+    variants = [("with_report", command()), ("no_report", command("--no-report"))]
+    if ecos:  # the same course as a whole Ecos process (ecos_peer), nothing recorded
+        stop = read_system(LEDGES_SSP).stop_time
+        variants.append(("ecos_no_recording", lambda: ecos_peer.measure(LEDGES_SSP, stop)[0]))
+    return take_turns(variants, repeat)
+
+
+def bench_ecos_ledges(repeat, steps):
+    """Ecos on the ledges course, ``repeat`` child runs after a warm-up: the ledges table's entry (stepping s)."""
+    runs = [ecos_peer.measure(LEDGES_SSP, LEDGES_STOP) for _ in range(repeat + 1)][1:]
+    times = [stepping for _, stepping, _ in runs]
+    best = min(times)
+    return {"times": times, "best": best, "median": statistics.median(times), "value": None,
+            "real_time_factor": LEDGES_STOP / best, "us_per_step": best / steps * 1e6, "vehicle_z": runs[-1][2]}
 
 
 def bench_campaign(work_dir, cases, repeat):
@@ -495,7 +515,7 @@ def _mb(value):
 def report(results):
     m = results["machine"]
     lines = [f"SeaVis master benchmarks: {m['cpu']}, {m['cores']} cores, Python {m['python']}, fmpy {m['fmpy']}, "
-             f"pythonfmu {m['pythonfmu']}, libcosimpy {m['libcosimpy']}",
+             f"pythonfmu {m['pythonfmu']}, libcosimpy {m['libcosimpy']}, ecospy {m.get('ecospy')}",
              f"{m['date']}, commit {m['commit']}; best of {results['repeat']} after a warm-up; load average "
              f"{m['load_average_start']} at start, {results.get('load_average_end')} at end", ""]
     led = results.get("ledges")
@@ -509,12 +529,14 @@ def report(results):
                            ("master_none", "our master, no recording"),
                            ("master_python_loop_csv", "our master, Python tick loop, CSV recording"),
                            ("master_csv_2_processes", "our master, CSV recording, 2 stepping processes"),
+                           ("ecos_none", "Ecos (ecospy), no recording (own processes, after the others)"),
                            ("fmi_floor", "FMI floor: the same FMI calls and copies only"),
                            ("direct_loop", "direct loop: pure-Python seavis_core sources, no FMI"),
                            ("direct_loop_compiled", "direct loop: seavis_core cores compiled as in the FMUs, no FMI")):
             e = led.get(key)
             if e is None:
-                lines.append(f"  {label:<64s}failed: {led.get(key + '_error')}")
+                lines.append(f"  {label:<64s}{'skipped' if key == 'ecos_none' else 'failed'}: "
+                             f"{led.get(key + '_error')}")
                 continue
             lines.append(f"  {label:<64s}{e['best']:8.3f}{e['real_time_factor']:11.1f}{e['us_per_step']:11.1f}"
                          f"{e['best'] / direct:12.2f}{LEDGES_STOP / e['median']:14.1f}")
@@ -578,7 +600,8 @@ def report(results):
         lines.append("")
     whole = results.get("whole_run")
     if whole:
-        lines += ["Whole `python -m orchestrator run ssp/ledges.ssp` process, wall s (median / best)",
+        lines += ["Whole `python -m orchestrator run ssp/ledges.ssp` process (and a whole Ecos process on the "
+                  "same course), wall s (median / best)",
                   *(f"  {key:<20s}{entry['median']:8.2f}{entry['best']:8.2f}" for key, entry in whole.items()), ""]
     camp = results.get("campaign")
     if camp:
@@ -623,6 +646,7 @@ def main(argv=None):
     parser.add_argument("--no-memory", action="store_true")
     parser.add_argument("--no-omsimulator", action="store_true", help="skip OMSimulator even where it is installed")
     parser.add_argument("--no-whole-run", action="store_true", help="skip timing the whole `run` command")
+    parser.add_argument("--no-ecos", action="store_true", help="skip Ecos (ecospy) in the ledges and whole-run tables")
     parser.add_argument("--no-campaign", action="store_true", help="skip the campaign throughput")
     parser.add_argument("--campaign-cases", type=int, default=24, help="cases per campaign measurement")
     parser.add_argument("--out", default=str(HERE / "results.json"))
@@ -647,6 +671,13 @@ def main(argv=None):
         else:
             print("ledges: our master, direct loop, FMI floor ...", file=sys.stderr, flush=True)
             results["ledges"] = bench_ledges(tmp / "ledges", repeat)
+        ecos_missing = "--no-ecos" if args.no_ecos else ecos_peer.why_unavailable()
+        if "ledges" in results:
+            if ecos_missing:
+                results["ledges"]["ecos_none_error"] = ecos_missing
+            else:
+                print("ledges: Ecos ...", file=sys.stderr, flush=True)
+                results["ledges"]["ecos_none"] = bench_ecos_ledges(repeat, results["ledges"]["steps"])
         if args.no_omsimulator:
             results["omsimulator"] = {"skipped": "--no-omsimulator"}
         else:
@@ -654,7 +685,7 @@ def main(argv=None):
             results["omsimulator"] = bench_omsimulator(lag, ssp, tmp, repeat)
         if not args.no_whole_run and LEDGES_SSP.exists():
             print("the whole `run ssp/ledges.ssp` command ...", file=sys.stderr, flush=True)
-            results["whole_run"] = bench_whole_run(tmp, repeat)
+            results["whole_run"] = bench_whole_run(tmp, repeat, ecos=not ecos_missing)
         if not args.no_campaign and LEDGES_SSP.exists():
             print("campaign throughput on 1 and 2 Dask workers ...", file=sys.stderr, flush=True)
             results["campaign"] = bench_campaign(tmp / "campaign", args.campaign_cases, 2 if args.quick else 3)
