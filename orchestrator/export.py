@@ -187,7 +187,10 @@ def export_system(system, out, sources=None, dialect=None):
             return write_omsimulator_ssp(written, out, units=units)
         return write_ssp(system, out, units=units)
     except OSError as error:
-        raise InputError([Problem("--sources" if sources is not None and str(sources) in str(error.filename or "")
-                                  else "--out", str(error.filename or out),
-                                  f"cannot be written: {error.strerror or error}",
+        from .command_line import os_reason
+
+        # Named by the path the user gave: the archive's temporary file beside it is no name of theirs.
+        option = "--sources" if sources is not None and str(sources) in str(error.filename or "") else "--out"
+        raise InputError([Problem(option, str(sources if option == "--sources" else out),
+                                  f"cannot be written: {os_reason(error)}",
                                   "choose a path you can write to")]) from None
