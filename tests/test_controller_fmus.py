@@ -38,7 +38,7 @@ ORDER = ("altitude_meas", "z_dot_meas", "phi_meas", "theta_meas", "p_meas", "q_m
 
 #: String parameters and their defaults, Boolean parameters (default true), of the two FMUs.
 STRING_PARAMETERS = {"flap_angle_source": "model", "design": "cascaded", "design_model": "physical",
-                     "plant": "physical", "paper_gains": "text", "gains": "tuned"}
+                     "plant": "physical", "paper_gains": "text", "gains": "tuned", "control_weight": "paper"}
 BOOLEAN_PARAMETERS = {"seabed_feedforward", "flap_angle_feedback", "demand_limit"}
 
 

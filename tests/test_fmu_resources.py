@@ -36,7 +36,7 @@ EXTRA_FILES = {
     "ROTVReference": set(),
     "Sensors": set(),
     "Servos": set(),
-    "LQR": {"lqr_gains.json", "paper_lqr_gains.json"},
+    "LQR": {"lqr_gains.json", "lqr_gains_matched.json", "paper_lqr_gains.json"},
     "PID": {"pid_gains.json", "pid_gains_reference.json", "pid_gains_reference_script.json"},
 }
 SCRIPTS = {
