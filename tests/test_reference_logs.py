@@ -56,15 +56,15 @@ def test_measure_nominal_takes_each_peak_in_its_own_window_only():
     x = np.array([5.0, 10.0, 11.7, 30.0, 43.0, 43.1, 60.0, 69.2, 69.3, 72.0, 100.0, 102.0, 103.0])
     t = np.array([0.5, 1.0, 1.3, 5.0, 7.6, 7.62, 11.0, 12.8, 12.82, 13.4, 19.0, 19.4, 19.6])
     # |e| 9 before the controller start (t < 1 s) and 8 beyond x_end = 102: neither counts anywhere.
-    error = np.array([9.0, 0.1, 0.2, -0.38, 0.3, -0.16, 0.1, 0.15, 0.05, -0.83, 0.01, 0.02, 8.0])
+    error = np.array([9.0, 0.1, 0.2, -0.38, 0.3, -0.5, 0.1, 0.15, 0.9, -0.83, 0.01, 0.02, 8.0])
     pitch = np.array([1.0, 0.0, 0.0, 0.002, 0.0, 0.0, 0.0, 0.0, 0.0, -0.009, 0.0, 0.0, 1.0])
     roll = np.array([1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0007, 0.0, 0.0, 0.0, 0.0, -0.0008, 1.0])
     tail = np.array([5.0, 0.0, 0.01, 0.03, 0.02, 0.0, 0.0, 0.0, 0.0, -0.05, 0.0, 0.0, 5.0])
     port = np.array([5.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.04, 0.0, 0.0, 5.0])
     m = measure_nominal(hand_made(x, t, error, pitch, roll, {"port": port, "stbd": -port, "tail": tail}), 102.0)
-    assert m["slope_peak_error_m"] == 0.38       # x = 11.7 ... 43.0; x = 43.1 (|e| 0.16) is the plateau's
-    assert m["plateau_max_error_m"] == 0.16      # x = 43.1 ... 69.2; x = 69.3 is the ledge's
-    assert m["ledge_peak_error_m"] == 0.83       # x = 69.3 ... 102 (included)
+    assert m["slope_peak_error_m"] == 0.38       # x = 11.7 ... 43.0; x = 43.1 (|e| 0.5) is the plateau's
+    assert m["plateau_max_error_m"] == 0.5       # x = 43.1 ... 69.2; x = 69.3 (|e| 0.9) is the ledge's
+    assert m["ledge_peak_error_m"] == 0.9        # x = 69.3 ... 102 (included)
     assert m["peak_pitch_rad"] == 0.009
     assert m["peak_roll_rad"] == 0.0008          # at x = x_end itself
     assert m["max_abs_delta_tail_rad"] == 0.05
@@ -257,6 +257,10 @@ def test_our_run_missing_or_failed_is_named(tmp_path):
     failed = Run(EXPERIMENT["ledges_pid"], canned_run("ledges_pid").series, {"status": "failed"})
     assert run_trace(failed) == "paper_ledges_pid: the run failed"
     assert run_trace(Run(EXPERIMENT["ledges"], None, {})) == "paper_ledges: no results"
+    series = dict(canned_run("ledges").series)
+    del series["servos.delta_tail"], series["vehicle.theta"]
+    assert run_trace(Run(EXPERIMENT["ledges"], series, {"status": "completed"})) == (
+        "paper_ledges: results.csv has no column vehicle.theta, servos.delta_tail")
     comparison = compare("ledges", {}, logs)
     assert comparison.problems == ["ledges: no run of ours"] and comparison.ours is None
     assert comparison.reference is not None

@@ -205,9 +205,9 @@ def log_heave_disturbance(columns):
 
     The simulator reports at tick k + 1 the acceleration the script handed it at tick k (on the nominal logs this
     pairing leaves 0.011 m/s² RMS, the same row 0.012), so row k + 1's ``acc_z`` is paired with row k's states
-    and flaps. The residual is then averaged over each second of the log (rows 200 j … 200 j + 199): the
-    reference holds each draw for whole seconds from a tick that is a multiple of 200, so a 1 s mean is the draw
-    plus the model's small mismatch, and every row of that second carries it.
+    and flaps. The residual is then averaged over each second of the log (rows 200 j … 200 j + 199), and every
+    row of that second carries its mean: the logged disturbed runs change their draws only at ticks that are
+    multiples of 600 (3 s holds from t = 3 s), so a 1 s mean is one draw plus the model's small mismatch.
     """
     states = np.stack([columns[c] for c in STATE_COLUMNS], axis=1)
     flaps = np.stack([columns[c] for c in FLAP_COLUMNS], axis=1)
@@ -235,6 +235,9 @@ def run_trace(run):
     if run.status != "completed":
         return f"{run.experiment.name}: the run {run.status}"
     s = run.series
+    lacking = [c for c in (TIME, X, PITCH, ROLL, *map(deflection, FLAPS)) if c not in s]
+    if lacking:
+        return f"{run.experiment.name}: results.csv has no column {', '.join(lacking)}"
     return Trace(s[TIME], s[X], altitude_error(s), s[PITCH], s[ROLL], {flap: s[deflection(flap)] for flap in FLAPS},
                  s.get(DISTURBANCE_ACCEL_HEAVE))
 
