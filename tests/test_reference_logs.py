@@ -258,9 +258,9 @@ def test_our_run_missing_or_failed_is_named(tmp_path):
     assert run_trace(failed) == "paper_ledges_pid: the run failed"
     assert run_trace(Run(EXPERIMENT["ledges"], None, {})) == "paper_ledges: no results"
     series = dict(canned_run("ledges").series)
-    del series["servos.delta_tail"], series["vehicle.theta"]
+    del series["servos.delta_tail"], series["vehicle.theta"], series["environment.seabed_depth"]
     assert run_trace(Run(EXPERIMENT["ledges"], series, {"status": "completed"})) == (
-        "paper_ledges: results.csv has no column vehicle.theta, servos.delta_tail")
+        "paper_ledges: results.csv has no column environment.seabed_depth, vehicle.theta, servos.delta_tail")
     comparison = compare("ledges", {}, logs)
     assert comparison.problems == ["ledges: no run of ours"] and comparison.ours is None
     assert comparison.reference is not None

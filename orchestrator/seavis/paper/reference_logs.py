@@ -31,7 +31,8 @@ import numpy as np
 from ...display import DISPLAY_ANGLE_UNIT, to_display_angle, to_display_small_length
 from ...html import format_number
 from ...mplsvg import plt, svg_of
-from ..icd import DISTURBANCE_ACCEL_HEAVE, FLAPS, PITCH, ROLL, TIME, X, deflection
+from ..icd import (ALTITUDE_REF, DEPTH, DISTURBANCE_ACCEL_HEAVE, FLAPS, PITCH, ROLL, SEABED_DEPTH, TIME, X,
+                   deflection)
 from ..metrics import altitude_error
 from .course import CONTROL_START, course_segments
 from .figures import COLORS, shade_course
@@ -235,7 +236,8 @@ def run_trace(run):
     if run.status != "completed":
         return f"{run.experiment.name}: the run {run.status}"
     s = run.series
-    lacking = [c for c in (TIME, X, PITCH, ROLL, *map(deflection, FLAPS)) if c not in s]
+    lacking = [c for c in (TIME, X, DEPTH, SEABED_DEPTH, ALTITUDE_REF, PITCH, ROLL, *map(deflection, FLAPS))
+               if c not in s]
     if lacking:
         return f"{run.experiment.name}: results.csv has no column {', '.join(lacking)}"
     return Trace(s[TIME], s[X], altitude_error(s), s[PITCH], s[ROLL], {flap: s[deflection(flap)] for flap in FLAPS},
