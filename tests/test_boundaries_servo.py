@@ -10,6 +10,7 @@ import math
 
 import pytest
 
+from seavis_core.errors import ParameterError
 from seavis_core.servo import TIME_TOLERANCE, ServoBank, ServoParameters
 from seavis_core.units import DEG
 
@@ -152,3 +153,75 @@ def test_an_update_instant_within_the_time_tolerance_of_a_step_end_belongs_to_th
     bank = ServoBank()
     bank.step(P.duty_update_period + fraction * tolerance, 0.0)
     assert bank.updates == updates
+
+
+# -- parameter limits and what a fresh bank holds (the survivors of the first mutation run, docs/TESTING.md) ------
+
+def _refused(**values):
+    with pytest.raises(ParameterError) as caught:
+        ServoParameters(**values).validate()
+    return caught.value.name, str(caught.value)
+
+
+def test_a_duty_limit_of_100_percent_is_accepted_one_just_above_is_refused():
+    assert ServoParameters(duty_limit=100.0).validate().duty_limit == 100.0
+    assert _refused(duty_limit=above(100.0)) == (
+        "duty_limit", f"parameter 'duty_limit': a duty cycle cannot exceed 100 %, got {above(100.0)!r}")
+    assert _refused(duty_limit=100.5)[0] == "duty_limit"
+
+
+@pytest.mark.parametrize("name", ["remap_duty_min", "dead_zone_duty"])
+def test_the_remap_ends_must_be_below_the_duty_limit(name):
+    ServoParameters(**{name: below(80.0)}, duty_limit=80.0).validate()
+    assert _refused(**{name: 80.0}, duty_limit=80.0) == (
+        name, f"parameter '{name}': must be < duty_limit (80.0 %), got 80.0")
+
+
+def test_a_rate_law_that_never_moves_the_flap_is_refused_one_that_just_does_is_accepted():
+    """rate_per_duty·duty_limit − rate_offset must be > 0: 0.01·100 − 1 = 0 is refused."""
+    ServoParameters(rate_per_duty=0.01, rate_offset=below(1.0)).validate()
+    assert _refused(rate_per_duty=0.01, rate_offset=1.0) == (
+        "rate_per_duty", "parameter 'rate_per_duty': rate_per_duty*duty_limit - rate_offset must be > 0, "
+                         "otherwise the flap can never move")
+
+
+def test_a_fresh_bank_holds_its_flaps_with_zero_duty_and_zero_commands():
+    bank = ServoBank()
+    assert bank.commands == [0.0] * 3 and bank.duties == [0.0] * 3 and bank.angles == [0.0] * 3
+    bank.step(0.005, 0.0)  # no command set: the flaps hold
+    assert bank.angles == [0.0] * 3 and bank.duties == [0.0] * 3 and bank.updates == 1
+
+
+def test_below_1_percent_the_remap_and_the_rate_use_the_duty_s_magnitude():
+    """With the remap starting at 0.5 % and the dead zone at 0.5 %, a duty of 0.8 % is on the lines."""
+    bank = ServoBank(ServoParameters(remap_duty_min=0.5, dead_zone_duty=0.5, rate_offset=0.0))
+    slope = (100.0 - 0.5) / (100.0 - 0.5)
+    assert bank.remap(0.8) == pytest.approx(0.5 + 0.3 * slope)
+    assert bank.remap(-0.8) == pytest.approx(-(0.5 + 0.3 * slope))
+    assert bank.rate(0.8) == pytest.approx(P.rate_per_duty * 0.8)
+    assert bank.rate(-0.8) == pytest.approx(-P.rate_per_duty * 0.8)
+
+
+def test_a_rate_of_exactly_1_rad_per_s_moves_the_flap():
+    bank = ServoBank(ServoParameters(rate_per_duty=0.01, rate_offset=0.0, travel_limit=1.0))
+    bank.commands[:] = [20.0 * DEG] * 3  # 5 deg or more of error: 100 % duty, 0.01 * 100 = 1.0 rad/s
+    bank.step(0.005, 0.0)
+    assert bank._rates == [1.0] * 3 and bank.angles == [0.005] * 3
+
+
+def test_an_update_instant_exactly_the_tolerance_before_a_step_end_belongs_to_the_next_step():
+    tolerance = TIME_TOLERANCE * P.duty_update_period
+    period = P.duty_update_period
+    # the step length whose end less the tolerance is the second update instant (0.02 s) exactly
+    dt = next(candidate for candidate in _floats_around(period + tolerance, 8) if candidate - tolerance == period)
+    bank = ServoBank()
+    bank.step(dt, 0.0)
+    assert bank.updates == 1  # the instant 0.02 s is not before end - tolerance: the next step's
+
+
+def _floats_around(x, count):
+    lower, upper, found = x, x, [x]
+    for _ in range(count):
+        lower, upper = below(lower), above(upper)
+        found += [lower, upper]
+    return found
