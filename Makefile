@@ -97,3 +97,15 @@ check-pages: fmus
 
 clean:
 	rm -rf fmus ssp/*.ssp reports build
+
+# Mutation testing (issue 25; not in CI, too slow: CI runs the fixed sample of tests/test_mutant_sample.py):
+# mutmut 3 (the version of pyproject's mutation extra) on a copy of HEAD in build/mutation/, never on this work
+# tree; results in build/mutation/report.md and results.json, recorded in docs/TESTING.md.
+# MUTANTS="servo sensors" picks modules (default: all, see `python tests/mutation_run.py --list`);
+# MUTANT_JOBS mutants at once (default 1).
+.PHONY: mutants
+MUTANTS ?=
+MUTANT_JOBS ?= 1
+mutants: fmus
+	$(BIN)/pip install --quiet 'mutmut==3.10.0'
+	$(PY) tests/mutation_run.py --max-children $(MUTANT_JOBS) $(MUTANTS)

@@ -1,0 +1,188 @@
+"""`make mutants`: mutation testing with mutmut 3 on a copy of the last commit, never on the work tree (issue 25).
+
+For each module asked for (default: all of :data:`MODULES`), the files of ``git archive HEAD`` are unpacked into
+``build/mutation/<module>/`` (``build/`` is not tracked), with the built FMUs, SSP archives and the compiled
+``orchestrator`` extension copied beside them, and ``mutmut run`` is started there, one mutant at a time
+(``--max-children``, default 1: the machine is shared). mutmut copies that tree once more into its own
+``mutants/`` folder and runs only the tests listed for the module. The results go to
+``build/mutation/report.md`` and ``build/mutation/results.json``: per module the mutants killed, survived,
+timed out and without tests, the kill rate, and each survivor with its diff. docs/TESTING.md records a run and
+explains every survivor; this script does not edit it.
+
+mutmut names a mutant after its module path relative to the project, stripping only ``src.``; the model cores
+are imported as ``seavis_core.…`` (pyproject's ``pythonpath = ["components", "."]``), so the copy moves
+``components/*`` to ``src/`` and sets ``pythonpath = ["src", "."]``.
+
+Usage::
+
+    python tests/mutation_run.py [--max-children N] [MODULE ...]     # MODULE: a key of MODULES
+    python tests/mutation_run.py --list
+"""
+
+import argparse
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+OUT = ROOT / "build" / "mutation"
+MUTMUT_VERSION = "3.10.0"
+
+#: module -> (file in the copy, tests run against its mutants). Paths of the copy: components/X -> src/X.
+MODULES = {
+    "servo": ("src/seavis_core/servo.py", ["tests/test_servo.py", "tests/test_boundaries_servo.py"]),
+    "sensors": ("src/seavis_core/sensors.py", ["tests/test_sensors.py", "tests/test_boundaries_sensors.py"]),
+    "lqr": ("src/seavis_core/lqr.py", ["tests/test_lqr.py", "tests/test_boundaries_controllers.py"]),
+    "pid": ("src/seavis_core/pid.py", ["tests/test_pid.py", "tests/test_boundaries_controllers.py"]),
+    "environment": ("src/seavis_core/environment.py", ["tests/test_environment.py"]),
+    "vehicle": ("src/seavis_core/vehicle.py", ["tests/test_vehicle.py", "tests/test_fast_paths.py"]),
+    "reference_plant": ("src/seavis_core/reference_plant.py", ["tests/test_reference_plant.py"]),
+    "metrics": ("orchestrator/seavis/metrics.py", ["tests/test_segments.py"]),
+    "archive": ("orchestrator/ssp/archive.py", ["tests/test_archive_refusals.py", "tests/test_ssp_hostile.py"]),
+    "experiment": ("orchestrator/experiment.py", ["tests/test_ssp_overflow.py", "tests/test_hardening_inputs.py"]),
+    "algorithm": ("orchestrator/algorithm.py", ["tests/test_master_algorithm.py"]),
+    "results_folder": ("orchestrator/results_folder.py", ["tests/test_hardening_results.py"]),
+    "result_formats": ("orchestrator/result_formats.py", ["tests/test_result_formats.py"]),
+    "campaign_seeds": ("orchestrator/campaign/seeds.py", ["tests/test_campaign.py", "tests/test_campaign_reuse.py"]),
+}
+
+STATUS = {"killed", "survived", "timeout", "no tests", "suspicious", "skipped", "segfault"}
+
+
+def unpack_head(dest):
+    """The files of HEAD in ``dest``, ``components/*`` moved to ``src/``, with the built artefacts; the commit."""
+    commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, check=True, capture_output=True,
+                            text=True).stdout.strip()
+    if dest.exists():
+        shutil.rmtree(dest)
+    dest.mkdir(parents=True)
+    archive = subprocess.run(["git", "archive", "--format=tar", commit], cwd=ROOT, check=True,
+                             capture_output=True).stdout
+    subprocess.run(["tar", "-x", "-C", str(dest)], input=archive, check=True)
+    (dest / "src").mkdir()
+    for package in (dest / "components").iterdir():
+        package.rename(dest / "src" / package.name)
+    for built in list((ROOT / "orchestrator").glob("*.so")):  # the compiled tick loop (not tracked)
+        shutil.copy2(built, dest / "orchestrator" / built.name)
+    if (ROOT / "fmus").is_dir():
+        shutil.copytree(ROOT / "fmus", dest / "fmus")
+    for ssp in (ROOT / "ssp").glob("*.ssp"):
+        shutil.copy2(ssp, dest / "ssp" / ssp.name)
+    return commit
+
+
+def configure(dest, module_file, tests):
+    """Point pytest at ``src/`` and append mutmut's settings to the copy's pyproject.toml."""
+    pyproject = dest / "pyproject.toml"
+    text = pyproject.read_text()
+    text, count = re.subn(r'^pythonpath = \["components", "\."\]$', 'pythonpath = ["src", "."]', text, flags=re.M)
+    if count != 1:
+        raise SystemExit("tests/mutation_run.py: pyproject.toml: no line 'pythonpath = [\"components\", \".\"]'; "
+                         "update configure() to the new pytest settings")
+    source = module_file.split("/")[0]
+    also = [path for path in ("fmus", "ssp", "src", "orchestrator", "setup.py") if path != source]
+    text += ("\n[tool.mutmut]\n"
+             f"source_paths = [{json.dumps(source)}]\n"
+             f"only_mutate = [{json.dumps(module_file)}]\n"
+             f"also_copy = {json.dumps(also)}\n"
+             f"pytest_add_cli_args_test_selection = {json.dumps(tests)}\n"
+             'pytest_add_cli_args = ["-p", "no:cacheprovider", "-q", "-x"]\n'
+             "use_git_change_detection = false\n")
+    pyproject.write_text(text)
+
+
+def parse_results(text):
+    """``{mutant name: status}`` from ``mutmut results --all true``."""
+    found = {}
+    for line in text.splitlines():
+        name, _, status = line.strip().rpartition(": ")
+        if status in STATUS and name:
+            found[name] = status
+    return found
+
+
+def run_module(name, max_children, env):
+    module_file, tests = MODULES[name]
+    dest = OUT / name
+    commit = unpack_head(dest)
+    configure(dest, module_file, tests)
+    started = time.time()
+    done = subprocess.run([sys.executable, "-m", "mutmut", "run", "--max-children", str(max_children)], cwd=dest,
+                          env=env, capture_output=True, text=True)
+    (dest / "mutmut-run.log").write_text(done.stdout + done.stderr)
+    listed = subprocess.run([sys.executable, "-m", "mutmut", "results", "--all", "true"], cwd=dest, env=env,
+                            capture_output=True, text=True)
+    statuses = parse_results(listed.stdout)
+    survivors = {}
+    for mutant, status in statuses.items():
+        if status != "killed":
+            shown = subprocess.run([sys.executable, "-m", "mutmut", "show", mutant], cwd=dest, env=env,
+                                   capture_output=True, text=True)
+            survivors[mutant] = {"status": status, "diff": shown.stdout}
+    counts = {status: sum(1 for s in statuses.values() if s == status) for status in sorted(STATUS)}
+    tested = len(statuses) - counts["skipped"]
+    killed = counts["killed"] + counts["timeout"]
+    return {"module": name, "file": module_file.replace("src/", "components/", 1), "tests": tests,
+            "commit": commit, "exit_status": done.returncode, "seconds": round(time.time() - started, 1),
+            "mutants": len(statuses), "counts": counts,
+            "kill_rate": round(100.0 * killed / tested, 1) if tested else None, "survivors": survivors}
+
+
+def report(results):
+    lines = ["# Mutation run", "", "| module | mutants | killed | timeout | survived | no tests | kill rate | s |",
+             "|---|---|---|---|---|---|---|---|"]
+    for r in results:
+        c = r["counts"]
+        lines.append(f"| {r['module']} | {r['mutants']} | {c['killed']} | {c['timeout']} | {c['survived']} | "
+                     f"{c['no tests']} | {r['kill_rate']} % | {r['seconds']} |")
+    for r in results:
+        for mutant, found in r["survivors"].items():
+            lines += ["", f"## {mutant} ({found['status']})", "", "```diff", found["diff"].rstrip(), "```"]
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("modules", nargs="*", metavar="MODULE", help=f"of: {', '.join(MODULES)} (default: all)")
+    parser.add_argument("--max-children", type=int, default=1, help="mutants tested at once (default 1)")
+    parser.add_argument("--list", action="store_true", help="list the modules and their tests")
+    args = parser.parse_args(argv)
+    if args.list:
+        for name, (path, tests) in MODULES.items():
+            print(f"{name}: {path} <- {' '.join(tests)}")
+        return 0
+    unknown = [m for m in args.modules if m not in MODULES]
+    if unknown:
+        parser.error(f"unknown module {unknown[0]!r}; use one of {', '.join(MODULES)}")
+    try:
+        import mutmut  # noqa: F401
+    except ImportError:
+        print(f"tests/mutation_run.py: mutmut is not installed; pip install mutmut=={MUTMUT_VERSION} "
+              f"(make mutants does)", file=sys.stderr)
+        return 2
+    env = {**os.environ, "CI": "true", "HYPOTHESIS_PROFILE": "ci"}  # the same examples for every mutant
+    env.pop("PYTHONPATH", None)
+    results = []
+    OUT.mkdir(parents=True, exist_ok=True)
+    previous = OUT / "results.json"
+    kept = {r["module"]: r for r in json.loads(previous.read_text())} if previous.exists() else {}
+    for name in args.modules or list(MODULES):
+        print(f"mutants: {name} ...", flush=True)
+        result = run_module(name, args.max_children, env)
+        kept[name] = result
+        results.append(result)
+        print(f"mutants: {name}: {result['mutants']} mutants, kill rate {result['kill_rate']} % "
+              f"({result['seconds']} s)", flush=True)
+        previous.write_text(json.dumps(list(kept.values()), indent=1))
+        (OUT / "report.md").write_text(report(list(kept.values())))
+    print(f"mutants: {OUT / 'report.md'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
