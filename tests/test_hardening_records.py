@@ -147,3 +147,20 @@ def test_after_a_full_disk_run_json_ends_where_the_results_file_ends(long_lags, 
     assert info["base_steps"] == (len(times) - 1) * every
     np.testing.assert_allclose(np.diff(times), info["output_interval"], rtol=1e-6)
     assert f"it holds every row up to t = {float(times[-1])!r} s" in info["error"]
+
+
+def test_a_campaign_that_fills_the_disk_stops_in_one_line_and_resumes(long_lags, tmpfs, tmp_path):
+    # Kept results of 300 000 rows (13 MB a case) on a 1 MB disk: the first case's files cannot be written.
+    out = tmpfs / "out"
+    done = cli("sweep", long_lags, *GRID, "--workers", "0", "--keep-results", "--out", out, "--quiet", cwd=tmp_path)
+    assert done.returncode == 1, done.stderr
+    assert "Traceback" not in done.stderr and len(done.stderr.strip().splitlines()) == 1, done.stderr
+    assert done.stderr.startswith(f"campaign: cannot record a case in {out}/ (")
+    assert "the disk is full); 0 case(s) of this start are in cases.jsonl; make room and continue with --resume" \
+        in done.stderr
+    assert json.loads((out / "campaign.json").read_text())["status"] == "running"  # the last whole record
+    assert not any(path.name.endswith(".partial") for path in out.rglob("*"))
+    again = cli("sweep", long_lags, *GRID, "--workers", "0", "--out", out, "--resume", "--quiet", cwd=tmp_path)
+    assert again.returncode == 0, again.stderr  # without --keep-results it fits: the two cases run
+    info = json.loads((out / "campaign.json").read_text())
+    assert info["status"] == "done" and info["cases_completed"] == 2

@@ -22,7 +22,7 @@ from pathlib import Path
 
 from ..errors import InputError, MasterError, Problem
 from ..progress import CaseMeter, NoProgress, reporter, say
-from ..results_folder import write_file_atomically
+from ..results_folder import is_partial_name, write_file_atomically
 from ..termination import SignalStop
 from .table import (CAMPAIGN_FILE, CASES_FILE, COMPLETED, DONE_STATUSES, FAILED, INTERRUPTED, LOST, RUNS_DIR, CaseLog,
                     build_frame, case_row, write_case_files, write_tables)
@@ -504,18 +504,24 @@ def _run_campaign(campaign, out_dir, workers, scheduler, client, keep_results, r
     info = {"digest": campaign.digest(), "definition": campaign.definition(), "status": "running",
             "cases": len(cases), "started": now(), "versions": versions(), "host": platform.node(),
             "cpu_count": os.cpu_count(), **info_for_report(campaign)}
+    unrecorded = None
     try:
+        remove_partial_records(out_dir)  # a kill's leftovers: this process holds the folder's lock
         write_info(out_dir / CAMPAIGN_FILE, info)
         if todo:
             run_cases(campaign, todo, client, keep_results, record, began, stop)
     except KeyboardInterrupt:  # a second Ctrl-C, in the middle of a case: that case is not recorded
         stop.note(signal.SIGINT)
+    except OSError as error:  # a row or a case's files cannot be written (the disk is full): stop here
+        unrecorded = error
     finally:
         with stop.holding():  # from here on every signal is only noted: the records below are written whole
             record.end(stop.signum is not None)
             log.close()
             if close is not None:
                 close()
+    if unrecorded is not None:
+        raise unrecorded_error(out_dir, unrecorded, len(log.rows))
     with stop.holding():
         wall = wallclock.perf_counter() - began
         rows = [row for cid, row in {**done_rows, **log.rows}.items() if cid in by_id]
@@ -546,6 +552,26 @@ def _run_campaign(campaign, out_dir, workers, scheduler, client, keep_results, r
             finish()
     return CampaignResult(out_dir, frame.to_dict("records"), record.ran, len(cases) - len(todo), info,
                           stop.signum is not None, stop.reason)
+
+
+def remove_partial_records(out_dir):
+    """Remove the temporary files of records a killed campaign was replacing (``.NAME.PID.partial``)."""
+    for path in Path(out_dir).iterdir():
+        if is_partial_name(path.name):
+            path.unlink(missing_ok=True)
+
+
+def unrecorded_error(out_dir, error, recorded):
+    """The one-line :class:`MasterError` of a campaign whose next row could not be written (``error``).
+
+    Nothing more is written then: the tables and ``campaign.json`` would not fit either, and the previous
+    ones are whole (they are replaced, never rewritten in place).
+    """
+    from ..observers import os_reason
+
+    where = error.filename or out_dir
+    return MasterError(f"campaign: cannot record a case in {out_dir}/ ({where}: {os_reason(error)}); "
+                       f"{recorded} case(s) of this start are in {CASES_FILE}; make room and continue with --resume")
 
 
 def finish_info(info, previous, frame, interrupted, complete, cluster, ran, skipped, timing, keep_results,
