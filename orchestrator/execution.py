@@ -28,7 +28,7 @@ from typing import Optional
 
 from .algorithm import FixedStepAlgorithm, decimation_factor
 from .errors import InputError, Problem, RunError
-from .fmi_values import EXPECTED, did_you_mean, exchange_kind, value_problem
+from .fmi_values import EXPECTED, did_you_mean, exchange_kind, value_problem, with_article
 from .probe import probe_fmus
 from .provenance import now_utc
 from .reference_algorithm import ReferenceAlgorithm
@@ -98,7 +98,7 @@ class ExchangePlan:
 
 def plan_exchange(system, model_descriptions):
     """Build the exchange plan: every Real, Integer (and Enumeration) and Boolean output of every FMU is
-    recorded; String outputs are not (the master exchanges no String, :func:`string_connection_problems`)."""
+    recorded; String outputs are not (the master exchanges no String, :func:`connection_type_problems`)."""
     plan = ExchangePlan()
     for component in system.components:
         description = model_descriptions[component.name]
@@ -178,7 +178,7 @@ class Execution:
             check_fmu_archive(fmu)  # zip-slip, symlinks, zip bombs: before fmpy extracts anything
         descriptions = {c.name: read_model_description(str(c.fmu)) for c in system.components}
         self._check_parameters(descriptions)
-        problems = string_connection_problems(system, descriptions)
+        problems = connection_type_problems(system, descriptions)
         if problems:
             raise InputError(problems)
         # A binary that crashes when loaded would take the master with it: load each FMU in a child first.
@@ -450,16 +450,25 @@ def exchange_algorithm(system, algorithm=FixedStepAlgorithm):
     return functools.partial(SequentialAlgorithm, order=[index[name] for name in system.step_order])
 
 
-def string_connection_problems(system, model_descriptions):
-    """One problem per connection between String variables, which the master does not exchange."""
+def connection_type_problems(system, model_descriptions):
+    """One problem per connection this master cannot exchange: between String variables, or between two types
+    (a Real output into an Integer input; ``check`` says so for an SSD, this also for a system built in Python)."""
     problems = []
     for connection in system.connections:
-        variables = {v.name: v for v in model_descriptions[connection.start_element].modelVariables}
-        variable = variables.get(connection.start_connector)
-        if variable is not None and exchange_kind(variable.type) is None:
-            problems.append(Problem(_system_file(system), f"connection {connection.source} -> {connection.target}",
-                                    f"connects {variable.type} variables, which this master does not exchange",
-                                    "remove the connection or set the value as a parameter"))
+        ends = [{v.name: v for v in model_descriptions[element].modelVariables}.get(connector)
+                for element, connector in ((connection.start_element, connection.start_connector),
+                                           (connection.end_element, connection.end_connector))]
+        if None in ends:  # a name the FMU does not have: FmuSlave says which
+            continue
+        where = f"connection {connection.source} -> {connection.target}"
+        kinds = [exchange_kind(end.type) for end in ends]
+        if None in kinds:
+            what = ends[kinds.index(None)].type
+            problems.append(Problem(_system_file(system), where, f"connects {what} variables, which this master "
+                                    "does not exchange", "remove the connection or set the value as a parameter"))
+        elif kinds[0] != kinds[1]:
+            problems.append(Problem(_system_file(system), where, f"connects {with_article(ends[0].type)} to {with_article(ends[1].type)}",
+                                    "connect variables of the same type"))
     return problems
 
 

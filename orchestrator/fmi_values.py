@@ -83,7 +83,7 @@ def coerce(fmi_type, value):
             return _BOOLEAN_WORDS[word]
         value = read_text(value)
         if isinstance(value, str):
-            raise ValueError("is not true or false" if fmi_type == "Boolean" else f"is not {_a(fmi_type)} value")
+            raise ValueError("is not true or false" if fmi_type == "Boolean" else f"is not {with_article(fmi_type)} value")
     if fmi_type == "Boolean":
         if isinstance(value, bool):
             return value
@@ -91,7 +91,7 @@ def coerce(fmi_type, value):
             return bool(value)
         raise ValueError("is not true or false")
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ValueError(f"is not {_a(fmi_type)} value")
+        raise ValueError(f"is not {with_article(fmi_type)} value")
     if fmi_type == "Real":
         try:
             number = float(value)
@@ -111,7 +111,8 @@ def coerce(fmi_type, value):
     raise ValueError(f"cannot be given: the FMI type {fmi_type!r} is not supported")
 
 
-def _a(fmi_type):
+def with_article(fmi_type):
+    """``"a Real"``, ``"an Integer"``: a type's name as a message reads it."""
     return f"{'an' if fmi_type[:1] in 'AEIOU' else 'a'} {fmi_type}"
 
 

@@ -373,3 +373,17 @@ def test_selected_integer_and_boolean_columns_keep_their_types(counting, tmp_pat
     assert [str(field.type) for field in table.schema] == ["double", "int32", "bool"]
     assert table.to_pydict() == {"time": [0.0, 0.01, 0.02], "counter.count": [0, 2, 4],
                                  "gate.overflow": [False, False, True]}
+
+
+def test_a_real_into_an_integer_is_refused_before_any_instance_exists(counting):
+    from orchestrator.errors import InputError
+    from orchestrator.system import Connection
+
+    system = read_system(counting[0])
+    system.connections = [c for c in system.connections if c.end_connector != "count_in"]
+    system.connections.append(Connection("counter", "level", "gate", "count_in"))
+    with pytest.raises(InputError) as raised:
+        Execution(system)
+    assert [str(p) for p in raised.value.problems] == [
+        f"{counting[0]}: connection counter.level -> gate.count_in: connects a Real to an Integer; "
+        "connect variables of the same type"]
