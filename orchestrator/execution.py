@@ -467,7 +467,8 @@ def connection_type_problems(system, model_descriptions):
             problems.append(Problem(_system_file(system), where, f"connects {what} variables, which this master "
                                     "does not exchange", "remove the connection or set the value as a parameter"))
         elif kinds[0] != kinds[1]:
-            problems.append(Problem(_system_file(system), where, f"connects {with_article(ends[0].type)} to {with_article(ends[1].type)}",
+            problems.append(Problem(_system_file(system), where,
+                                    f"connects {with_article(ends[0].type)} to {with_article(ends[1].type)}",
                                     "connect variables of the same type"))
     return problems
 

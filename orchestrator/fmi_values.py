@@ -83,7 +83,8 @@ def coerce(fmi_type, value):
             return _BOOLEAN_WORDS[word]
         value = read_text(value)
         if isinstance(value, str):
-            raise ValueError("is not true or false" if fmi_type == "Boolean" else f"is not {with_article(fmi_type)} value")
+            raise ValueError("is not true or false" if fmi_type == "Boolean"
+                             else f"is not {with_article(fmi_type)} value")
     if fmi_type == "Boolean":
         if isinstance(value, bool):
             return value
