@@ -20,6 +20,12 @@ Tow speed (``speed_mode``)
     ``"ramp"``: ``U = survey_speed·t/ramp_time`` until ``ramp_time``, then
     ``survey_speed`` (the reference's 200-tick, 1 s ramp). ``"accelerate"``:
     ``U = min(survey_speed, acceleration·t)`` (the gain-scheduling test).
+    ``"profile"``: piecewise linear through the breakpoints of
+    ``speed_profile``, a string ``"t0:U0;t1:U1;..."`` (times in s, >= 0 and
+    strictly increasing; speeds in m/s, >= 0), held at U0 before t0 and at
+    the last speed after the last time (the reference's gain-scheduling
+    script's ramps and holds). ``speed_profile`` must be empty in the other
+    modes.
 Altitude reference (``altitude_ref_start``, ``altitude_steps``)
     ``altitude_ref_start`` (1 m; not called ``altitude_ref``, which is the
     output's name) until the first step of ``altitude_steps``, a string
@@ -51,8 +57,9 @@ Disturbance reading (``disturbance_reading``)
     acceleration outputs with the gains of the reference's final simulation
     script, 0.5 m/s², 10·π/180 and 5·π/180 rad/s² per unit draw (its text
     writes π as 3.14, 0.05 % less; shared/reference/README.md, "Disturbance
-    test"); the ``disturbance_accel_gain_*`` are then not used. The systems
-    that bind it also bind that script's timing (a new draw every second).
+    test"); the ``disturbance_accel_gain_*`` are then not used. The hold
+    and the start of the draws are the usual parameters: the systems that
+    bind this reading take them from the reference's logs (3 s from t = 3 s).
 """
 
 import bisect
@@ -77,7 +84,7 @@ LEDGES_CSV = Path(__file__).resolve().parent / "data" / "seabed_ledges.csv"
 #: Named profiles accepted by the ``profile`` parameter (anything else is a CSV path).
 PROFILE_NAMES = ("ledges", "flat")
 #: Values of the ``speed_mode`` parameter.
-SPEED_MODES = ("ramp", "accelerate")
+SPEED_MODES = ("ramp", "accelerate", "profile")
 #: Accepted values of ``disturbance_reading`` (module docstring).
 DISTURBANCE_READINGS = ("acceleration", "final_script", "force")
 #: The reference's final script's accelerations per unit draw: heave [m/s²], roll and pitch [rad/s²].
@@ -269,6 +276,54 @@ def parse_altitude_steps(text: str, name: str = "altitude_steps") -> tuple[list[
     return times, values
 
 
+# -- tow speed profile ------------------------------------------------------------
+def parse_speed_profile(text: str, name: str = "speed_profile") -> tuple[list[float], list[float]]:
+    """Parse ``"t0:U0;t1:U1;..."`` into two lists (times [s], speeds [m/s]); at least one breakpoint.
+
+    Whitespace and empty entries (a trailing ``;``) are ignored; times must be finite, >= 0 and
+    strictly increasing, speeds finite and >= 0.
+    """
+    times: list[float] = []
+    speeds: list[float] = []
+    for entry in text.split(";"):
+        entry = entry.strip()
+        if not entry:
+            continue
+        parts = entry.split(":")
+        try:
+            if len(parts) != 2:
+                raise ValueError
+            t, speed = float(parts[0]), float(parts[1])
+        except ValueError:
+            raise ParameterError(name, f"entry {entry!r} is not 'time:speed' "
+                                       f"(format 't0:U0;t1:U1;...', s and m/s)") from None
+        if not (abs(t) < math.inf and abs(speed) < math.inf):
+            raise ParameterError(name, f"entry {entry!r}: time and speed must be finite")
+        if not t >= 0.0:
+            raise ParameterError(name, f"entry {entry!r}: times must be >= 0 s (time since the start of the run)")
+        if not speed >= 0.0:
+            raise ParameterError(name, f"entry {entry!r}: the speed must be >= 0 m/s")
+        if times and not t > times[-1]:
+            raise ParameterError(name, f"entry {entry!r}: times must be strictly increasing")
+        times.append(t)
+        speeds.append(speed)
+    if not times:
+        raise ParameterError(name, "is empty: speed_mode 'profile' needs breakpoints 't0:U0;t1:U1;...' "
+                                   "(s, m/s)")
+    return times, speeds
+
+
+def profile_speed(times: list[float], speeds: list[float], t: float) -> float:
+    """U [m/s] at ``t`` [s]: linear between the breakpoints, held before the first and after the last."""
+    if t <= times[0]:
+        return speeds[0]
+    if t >= times[-1]:
+        return speeds[-1]
+    i = bisect.bisect_right(times, t)
+    t0, t1, u0, u1 = times[i - 1], times[i], speeds[i - 1], speeds[i]
+    return u0 + (u1 - u0) * (t - t0) / (t1 - t0)
+
+
 # -- parameters -----------------------------------------------------------------
 
 
@@ -279,8 +334,11 @@ class EnvironmentParameters:
     profile: str = param("ledges", None, "seabed: 'ledges' (shipped test course), 'flat' (flat_depth) or the "
                                             "path of a CSV file with header and columns x_m, seabed_depth_m")
     flat_depth: float = param(29.84, "m", "seabed depth of the 'flat' profile (first depth of 'ledges')")
-    speed_mode: str = param("ramp", None, "tow speed: 'ramp' (0 to survey_speed over ramp_time) or "
-                                             "'accelerate' (min(survey_speed, acceleration*t))")
+    speed_mode: str = param("ramp", None, "tow speed: 'ramp' (0 to survey_speed over ramp_time), "
+                                             "'accelerate' (min(survey_speed, acceleration*t)) or 'profile' "
+                                             "(piecewise linear through speed_profile)")
+    speed_profile: str = param("", None, "tow speed breakpoints 't0:U0;t1:U1;...' (s, m/s; linear between, held "
+                                            "after the last) of speed_mode 'profile'; empty in the other modes")
     survey_speed: float = param(5.0, "m/s", "tow speed after the ramp / final speed when accelerating")
     ramp_time: float = param(1.0, "s", "duration of the linear speed ramp in 'ramp' mode")
     acceleration: float = param(0.1, "m/s2", "constant acceleration in 'accelerate' mode")
@@ -328,6 +386,11 @@ class EnvironmentParameters:
         if self.speed_mode.strip() not in SPEED_MODES:
             raise ParameterError("speed_mode", f"must be one of {', '.join(map(repr, SPEED_MODES))}, "
                                                f"got {self.speed_mode!r}")
+        if self.speed_mode.strip() == "profile":
+            parse_speed_profile(self.speed_profile)
+        elif self.speed_profile.strip():
+            raise ParameterError("speed_profile", f"is set but speed_mode is {self.speed_mode!r}: set speed_mode "
+                                                  f"to 'profile' or leave speed_profile empty")
         require_non_negative("survey_speed", self.survey_speed)
         require_non_negative("ramp_time", self.ramp_time)
         require_positive("acceleration", self.acceleration)
@@ -429,6 +492,8 @@ class EnvironmentModel:
         P = self.params
         self.seabed = make_seabed(P.profile, P.flat_depth, ledges_csv)
         self._accelerate = P.speed_mode.strip() == "accelerate"
+        #: ``(times, speeds)`` of speed_mode 'profile', else None.
+        self._speed_profile = parse_speed_profile(P.speed_profile) if P.speed_mode.strip() == "profile" else None
         self._speed = P.survey_speed
         self._ramp_time = P.ramp_time
         self._acceleration = P.acceleration
@@ -450,6 +515,8 @@ class EnvironmentModel:
 
     def speed(self, t: float) -> float:
         """Tow speed U [m/s] at time ``t`` [s]."""
+        if self._speed_profile is not None:
+            return profile_speed(*self._speed_profile, t)
         if t <= 0.0:
             return 0.0
         if self._accelerate:

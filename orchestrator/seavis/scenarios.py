@@ -303,13 +303,15 @@ DISTURBANCE_PARAMETERS = {
     "seed": 1.0,
 }
 #: The disturbances as the reference's final script applied them (``disturbance_reading`` "final_script":
-#: 0.5 N m/s^2 in heave, 10 N and 5 N deg/s^2 in roll and pitch, N ~ N(0, 0.4), a new draw every second). Its
-#: logged disturbed runs first differ from the nominal ones at t = 3.0 s (x = 17.5 m), so the draws start there;
-#: that start is read off the logs (shared/reference/logs), not written in the script.
+#: 0.5 N m/s^2 in heave, 10 N and 5 N deg/s^2 in roll and pitch, N ~ N(0, 0.4)), timed as its logged disturbed
+#: runs show: their heave acceleration jumps every 600 ticks (3 s) from tick 600 (t = 3.0 s, x = 17.5 m) on and
+#: is zero before, i.e. the script drew at ticks that are multiples of 600 (a noise frequency of 1/3 Hz, the value
+#: its gain-scheduling script has) starting from zero draws, not once a second as its committed text says. The
+#: hold and the start are read off shared/reference/logs (docs/PAPER.md), not tuned.
 SCRIPT_DISTURBANCE_PARAMETERS = {
     "disturbance_sigma": 0.4,
     "disturbance_reading": "final_script",
-    "disturbance_hold": 1.0,
+    "disturbance_hold": 3.0,
     "disturbance_hold_jitter": 0.0,
     "disturbance_x_start": 17.5,
     "disturbance_x_end": 148.0,
@@ -318,7 +320,7 @@ SCRIPT_DISTURBANCE_PARAMETERS = {
 #: x = 7.5 + 5 (30 - 1) = 152.5 m: the whole disturbed stretch (to 148 m, reached at t = 29.1 s) is covered.
 DISTURBED_STOP_TIME = 30.0
 
-#: Paper Sec. V-D: flat seabed, 0 -> 5 m/s, five "depth reference changes of -0.5 m". Depth is positive down,
+#: Paper Sec. V-D on the physical plant (gain_schedule, gain_schedule_pid): flat seabed, 0 -> 5 m/s, five "depth reference changes of -0.5 m". Depth is positive down,
 #: so -0.5 m of depth is 0.5 m shallower: the *altitude* reference rises by 0.5 m at each step. The steps come
 #: when U = 1, 2, 3, 4, 5 m/s (every 32 s at 5/160 m/s^2, 5 m/s reached with the last step), each followed by
 #: 32 s (30 s after the last) to settle; from 1.5 m to 4.0 m altitude the vehicle stays between 25.8 m and
@@ -334,6 +336,35 @@ def gain_schedule_steps(times=GAIN_SCHEDULE_STEP_TIMES, start=GAIN_SCHEDULE_ALTI
                         step=GAIN_SCHEDULE_ALTITUDE_STEP):
     """The environment's ``altitude_steps`` string: altitude ``start + k*step`` from ``times[k-1]`` on."""
     return ";".join(f"{t!r}:{start + (k + 1) * step!r}" for k, t in enumerate(times))
+
+
+#: Paper Sec. V-D as the reference ran it (its Gain_Scheduling.py; shared/reference/README.md, "Gain-scheduling
+#: test"), the set-up of the reference plant's gain-schedule systems: the vehicle held at x = 57 m over the ledges
+#: profile's plateau (flat at 28.353 m from x = 44 m to 69 m), 3.996 m above it; U 0 for 1 s, then five 7 s ramps
+#: of 1/7 m/s^2 each followed by a 3 s hold (5 m/s from 48 s); the altitude reference 3.5, 3.0, 2.5, 2.0, 1.5 m
+#: from t = 1, 11, 21, 31, 41 s (steps of -0.5 m at U = 0, 1, 2, 3, 4 m/s); the run ends at 51 s. The controllers
+#: act from t = 1 s at any U (enable_speed 0: the reference's bins start at U = 0).
+REFERENCE_GAIN_SCHEDULE_X0 = 57.0
+REFERENCE_GAIN_SCHEDULE_ALTITUDE_START = 3.996
+REFERENCE_GAIN_SCHEDULE_SPEED_BREAKPOINTS = ((0.0, 0.0), (1.0, 0.0), *(
+    (t, float(k + 1)) for k, start in enumerate((1.0, 11.0, 21.0, 31.0, 41.0)) for t in (start + 7.0, start + 10.0)))
+REFERENCE_GAIN_SCHEDULE_STEP_TIMES = (1.0, 11.0, 21.0, 31.0, 41.0)
+REFERENCE_GAIN_SCHEDULE_STOP_TIME = 51.0
+
+
+def speed_profile_text(breakpoints):
+    """The environment's ``speed_profile`` string ``"t0:U0;t1:U1;..."`` of ``(time, speed)`` pairs."""
+    return ";".join(f"{t!r}:{u!r}" for t, u in breakpoints)
+
+
+def reference_gain_schedule_parameters(controller):
+    """``{instance: {parameter: value}}`` of the reference plant's gain-schedule run with ``controller``."""
+    return {"environment": {"speed_mode": "profile",
+                            "speed_profile": speed_profile_text(REFERENCE_GAIN_SCHEDULE_SPEED_BREAKPOINTS),
+                            "altitude_steps": gain_schedule_steps(REFERENCE_GAIN_SCHEDULE_STEP_TIMES, 4.0, -0.5)},
+            "vehicle": {"stationary": True},
+            "controller": {"enable_speed": 0.0,
+                           **({"paper_gains": "gain_scheduling_script"} if controller == "LQR" else {})}}
 
 
 #: The tuning experiment on flat terrain (the paper matched the PID to the LQR's depth settling time there):
@@ -361,7 +392,7 @@ def add_paper_scenarios(vehicle, prefix):
     order = REFERENCE_STEP_ORDER if reference else ()
     if reference:
         disturbance, disturbed = (SCRIPT_DISTURBANCE_PARAMETERS, "as the reference's final script applied them "
-                                  "(0.5N m/s2, 10N, 5N deg/s2, a new draw every second) from x = 17.5 m")
+                                  "(0.5N m/s2, 10N, 5N deg/s2, each draw held 3 s as in its logs) from x = 17.5 m")
     else:
         disturbance, disturbed = (DISTURBANCE_PARAMETERS, "added to the accelerations from x = 52 m to 148 m "
                                   "(sigma 0.4, held 2 s +/- 1 s, seed 1)")
@@ -378,17 +409,22 @@ def add_paper_scenarios(vehicle, prefix):
             f"{disturbed}{plant}", controller=controller, vehicle=vehicle, stop_time=DISTURBED_STOP_TIME,
             parameters={"environment": dict(disturbance)}, step_order=order))
     for controller, suffix in controllers:
-        add_scenario(Scenario(
-            f"{prefix}gain_schedule{suffix}",
-            f"{controller_label(controller, vehicle)}, paper Sec. V-D: flat seabed, accelerating 0 -> 5 m/s, five "
-            f"+0.5 m altitude-reference steps (depth -0.5 m) at 1, 2, 3, 4, 5 m/s{plant}",
-            controller=controller, vehicle=vehicle, stop_time=GAIN_SCHEDULE_STOP_TIME,
-            base={"profile": "flat", "altitude": GAIN_SCHEDULE_ALTITUDE_START},
-            parameters={"environment": {"speed_mode": "accelerate", "acceleration": GAIN_SCHEDULE_ACCELERATION,
-                                        "altitude_steps": gain_schedule_steps()},
-                        **({"controller": {"paper_gains": "gain_scheduling_script"}}
-                           if reference and controller == "LQR" else {})},
-            step_order=order))
+        name, label = f"{prefix}gain_schedule{suffix}", controller_label(controller, vehicle)
+        if reference:  # as the reference's script ran it (REFERENCE_GAIN_SCHEDULE_*)
+            add_scenario(Scenario(
+                name, f"{label}, paper Sec. V-D as the reference ran it: held at x = 57 m over the plateau, U 0 -> "
+                f"5 m/s in 1 m/s ramps and holds, five -0.5 m altitude-reference steps at 0, 1, 2, 3, 4 m/s{plant}",
+                controller=controller, vehicle=vehicle, stop_time=REFERENCE_GAIN_SCHEDULE_STOP_TIME,
+                base={"x0": REFERENCE_GAIN_SCHEDULE_X0, "altitude": REFERENCE_GAIN_SCHEDULE_ALTITUDE_START},
+                parameters=reference_gain_schedule_parameters(controller), step_order=order))
+        else:
+            add_scenario(Scenario(
+                name, f"{label}, paper Sec. V-D: flat seabed, accelerating 0 -> 5 m/s, five +0.5 m "
+                f"altitude-reference steps (depth -0.5 m) at 1, 2, 3, 4, 5 m/s",
+                controller=controller, vehicle=vehicle, stop_time=GAIN_SCHEDULE_STOP_TIME,
+                base={"profile": "flat", "altitude": GAIN_SCHEDULE_ALTITUDE_START},
+                parameters={"environment": {"speed_mode": "accelerate", "acceleration": GAIN_SCHEDULE_ACCELERATION,
+                                            "altitude_steps": gain_schedule_steps()}}))
     for controller, suffix in controllers:
         add_scenario(Scenario(
             f"{prefix}flat_step{suffix}",

@@ -55,19 +55,22 @@ def settling_text(tuning):
 
 
 def answer_line(title, tuning, results, note):
-    """One pair's answer as an HTML list item."""
+    """One pair's answer as an HTML list item: its settling times, then what Q-1 says on it."""
     headline = results.get(HEADLINE)
-    if tuning is not None and tuning.matched and headline is not None and headline.verdict in (HOLDS, FAILS):
-        verdict = ("the LQR moves its flaps less" if headline.verdict == HOLDS
-                   else "the LQR does not move its flaps less")
-        answer = f"<b>{esc(verdict)}</b> (Q-1 {esc(headline.verdict)}: {esc(headline.measured)})"
-    elif headline is not None and headline.verdict in (HOLDS, FAILS) and not (tuning is not None and tuning.matched):
-        answer = (f"at different settling times, Q-1 {esc(headline.verdict)} ({esc(headline.measured)}); the paper's "
-                  "question, at the same settling time, is not answered by this pair")
+    matched = tuning is not None and tuning.matched
+    judged = headline is not None and headline.verdict in (HOLDS, FAILS)
+    moves = ("the LQR moves its flaps less" if headline is not None and headline.verdict == HOLDS
+             else "the LQR does not move its flaps less")
+    if matched and judged:
+        answer = f"At the same settling time, <b>{esc(moves)}</b> (Q-1 {esc(headline.verdict)}: {esc(headline.measured)})."
+    elif judged:
+        answer = (f"At these different settling times {esc(moves)} (Q-1 {esc(headline.verdict)}: "
+                  f"{esc(headline.measured)}); at the same settling time the question stays open on this pair.")
     else:
-        answer = "no answer from this pair" + (f": {esc(headline.reason)}" if headline is not None else "")
+        why = headline.reason if headline is not None else "Q-1 was not evaluated"
+        answer = f"No answer from this pair.<details><summary>why</summary>{esc(why)}</details>"
     return (f"<li><b>{esc(title)}</b> ({esc(note)}). Depth settling on flat terrain: {esc(settling_text(tuning))}. "
-            f"{answer}.</li>")
+            f"{answer}</li>")
 
 
 def answer_section(studies, matched=None):
