@@ -68,6 +68,11 @@ def _parser():
     return parser, commands
 
 
+def build_parser():
+    """The command line's parser and ``{command: handler}``, with every installed application's commands."""
+    return _parser()
+
+
 def _add_run_parser(sub):
     run = sub.add_parser("run", help="run a system (.ssp archive, .ssd file or unpacked folder)",
                          description="Run a system with the fixed-step multi-rate master and write its results "
