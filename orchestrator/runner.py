@@ -34,6 +34,7 @@ from .application import GENERIC, application_for, application_named
 from .errors import InputError, MasterError, Problem
 from .execution import Execution, RunOutcome
 from .experiment import MAX_BASE_STEPS, run_times
+from .fmi_values import variable_unit
 from .observers import os_reason
 from .provenance import exchange_info, master_info
 from .recording import Recording, format_problems, interval_steps, recording_observer, selected_columns
@@ -54,11 +55,6 @@ def _fmu_info(execution):
             "generation_tool": md.generationTool,
         }
     return info
-
-
-def variable_unit(variable):
-    """An FMU variable's unit: its own, else its declared type's, else ``""``."""
-    return variable.unit or (variable.declaredType.unit if variable.declaredType else None) or ""
 
 
 def column_info(execution):

@@ -44,7 +44,7 @@ from lxml import etree
 
 from ..errors import InputError, Problem
 from ..experiment import time_problems
-from ..fmi_values import value_problem
+from ..fmi_values import value_problem, variable_unit
 from .archive import DEFAULT_LIMITS, check_fmu_archive, file_identity, parse_xml, read_file_bounded, read_member
 from .exchange_order import EXCHANGE_NS, EXCHANGE_PREFIX, SEQUENTIAL_NAME, step_order_problems
 from .loops import algebraic_loops
@@ -248,14 +248,6 @@ def _read_model_description(fmu, display, limits):
     if problems:
         raise InputError(problems)
     return description
-
-
-def variable_unit(variable):
-    """A model variable's unit (its own, or its declared type's)."""
-    if getattr(variable, "unit", None):
-        return variable.unit
-    declared = getattr(variable, "declaredType", None)
-    return getattr(declared, "unit", None) if declared is not None else None
 
 
 # -- the checks -----------------------------------------------------------------
