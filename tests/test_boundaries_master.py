@@ -57,3 +57,11 @@ def test_without_decimal_ticks_the_time_is_rounded_to_the_tick_resolution():
     h = 1e-13 * 3
     assert tick_time(None, 0.0, h, 7) == round(7 * h, TIME_DECIMALS) == 2e-12
     assert tick_time(None, 0.1, 0.2, 1) == 0.3  # 0.1 + 0.2 = 0.30000000000000004 in floating point
+
+
+def test_a_step_far_below_the_base_step_is_refused_not_taken_as_zero_steps():
+    """1e-12 s over 0.005 s is 2e-10 base steps: within the tolerance of 0, which is not a step count."""
+    with pytest.raises(InputError) as caught:
+        decimation_factor(1e-12, 0.005, "f.ssd", "ctrl")
+    assert caught.value.lines() == ["f.ssd: ctrl: step size 1e-12 s is not a whole multiple of the base step "
+                                    "0.005 s; use a multiple such as 0.005"]
