@@ -66,7 +66,7 @@ benchmark: fmus
 
 # The C extension (orchestrator/tickloop.c) built with AddressSanitizer and UndefinedBehaviorSanitizer into a
 # copy of the tree (build/sanitize/, so the work tree's extension is left alone), where the native-loop and
-# process-split tests run with the sanitizer runtimes preloaded: the test process, the stepping processes it
+# process-split tests, and the Integer/Boolean exchange tests, run with the sanitizer runtimes preloaded: the test process, the stepping processes it
 # forks and the masters its tests start (their working folder is the copy) all load the sanitized extension.
 # Any report ends the run with a non-zero status. Leaks are not checked (CPython's own allocations).
 SANITIZE_DIR := build/sanitize
@@ -84,7 +84,8 @@ sanitize: fmus
 	  UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 && \
 	  $(CURDIR)/$(PY) -c 'import orchestrator.tickloop as t, sys; sys.exit(0 if "/$(SANITIZE_DIR)/" in t.__file__ else \
 	    "the sanitized extension is not the one imported: " + t.__file__)' && \
-	  $(CURDIR)/$(PY) -m pytest tests/test_native_loop.py tests/test_process_split.py -q -p no:cacheprovider
+	  $(CURDIR)/$(PY) -m pytest tests/test_native_loop.py tests/test_process_split.py tests/test_integer_boolean.py \
+	    tests/test_slave_surface.py -q -p no:cacheprovider
 
 # Every page the project writes (run, compare, generic, campaign and paper reports, from real runs into
 # build/pages/) rendered in headless Chromium at 1400 px and 390 px and checked: no sideways scrolling, readable
