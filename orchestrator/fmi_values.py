@@ -113,8 +113,8 @@ def coerce(fmi_type, value):
 
 
 def with_article(fmi_type):
-    """``"a Real"``, ``"an Integer"``: a type's name as a message reads it."""
-    return f"{'an' if fmi_type[:1] in 'AEIOU' else 'a'} {fmi_type}"
+    """``"a Real"``, ``"an Integer"``, ``"an output"``: a name as a message reads it."""
+    return f"{'an' if fmi_type[:1].upper() in 'AEIOU' else 'a'} {fmi_type}"
 
 
 def value_problem(fmi_type, value):

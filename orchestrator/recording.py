@@ -17,7 +17,7 @@ import numpy as np
 
 from .errors import InputError, Problem
 from .experiment import WHOLE_STEPS_TOLERANCE
-from .fmi_values import did_you_mean
+from .fmi_values import did_you_mean, with_article
 from .result_formats import FORMATS, RESULT_FILES
 
 
@@ -111,7 +111,7 @@ def variable_problem(name, slaves, system_name):
     outputs = list(slave.output_names)
     declared = slave.variables.get(variable)
     if declared is not None:
-        what = f"a {declared.causality} {declared.type} variable"
+        what = f"{with_article(declared.causality)} {declared.type} variable"
         return Problem("--output-variables", name, f"'{variable}' is {what} of {instance}, not a recorded output "
                        f"(Real, Integer and Boolean outputs are recorded){did_you_mean(variable, outputs)}",
                        _outputs_hint(instance, outputs))

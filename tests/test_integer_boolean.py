@@ -387,3 +387,12 @@ def test_a_real_into_an_integer_is_refused_before_any_instance_exists(counting):
     assert [str(p) for p in raised.value.problems] == [
         f"{counting[0]}: connection counter.level -> gate.count_in: connects a Real to an Integer; "
         "connect variables of the same type"]
+
+
+def test_a_string_output_is_not_a_recorded_column(counting, tmp_path):
+    done = cli("run", counting[0], "--out", tmp_path / "out", "--output-variables", "counter.label")
+    assert done.returncode == 2
+    assert done.stderr.strip().splitlines() == [
+        "--output-variables: counter.label: 'label' is an output String variable of counter, not a recorded output "
+        "(Real, Integer and Boolean outputs are recorded) (did you mean 'level'?); outputs of counter: level, count, "
+        "odd"]
