@@ -26,3 +26,29 @@ def test_one_reference_plant_step_is_the_exact_solution_to_rk4_accuracy():
     plant.step(0.02)
     assert np.max(np.abs(np.array(plant.state[1:]) - exact)) < 1e-7
     assert plant.state[0] == pytest.approx(3.0 * 0.02)
+
+
+# -- sensors (docs/TESTING.md, sensors survivors) ------------------------------------------------------------------
+
+def test_the_noise_of_sample_k_channel_i_is_element_k_i_of_the_seeded_stream():
+    """The module's promise, checked on the draws themselves, sign included: reading = truth + bias + σ·n[k, i]."""
+    from seavis_core.sensors import CHANNELS, NOISE_BLOCK, SensorParameters, SensorSuite
+
+    sigma = 0.25
+    suite = SensorSuite(SensorParameters(seed=7, sonar_sigma=sigma, depth_sigma=sigma, z_dot_sigma=sigma,
+                                         imu_angle_sigma=sigma, imu_rate_sigma=sigma, imu_accel_sigma=sigma,
+                                         flap_sigma=sigma, adc_bits=0.0, sonar_bias=0.5))
+    stream = np.random.Generator(np.random.PCG64(7)).standard_normal((2 * NOISE_BLOCK, len(CHANNELS)))
+    for k in range(NOISE_BLOCK + 3):  # into the second block
+        readings = suite.measure(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 10.0, 0.0, 0.0, 0.0)
+        expected = [10.0 + (0.5 + sigma * stream[k, 0])] + [0.0 + (0.0 + sigma * stream[k, i])
+                                                             for i in range(1, len(CHANNELS))]
+        assert readings == expected, k
+        assert suite.samples == k + 1
+
+
+def test_a_fresh_suite_has_taken_no_sample_and_reads_zero():
+    from seavis_core.sensors import CHANNELS, SensorSuite
+
+    suite = SensorSuite()
+    assert suite.samples == 0 and suite.readings == [0.0] * len(CHANNELS)
