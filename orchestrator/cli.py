@@ -215,7 +215,8 @@ def signal_status(reason):
 
 #: The numeric options of ``run`` and ``sweep``: each read and checked before anything runs (command_line.Number).
 RUN_NUMBERS = {"--start-time": Number("seconds", example="0"), "--stop-time": Number("seconds", example="0.5"),
-               "--output-interval": Number("seconds", 0.0, above=True, example="0.02")}
+               # read here; recording.interval_steps says what else it must be (positive, on the time grid)
+               "--output-interval": Number("seconds", example="0.02", finite=False)}
 #: Local Dask workers one campaign may start, and cases one campaign may hold.
 MAX_WORKERS, MAX_SEEDS = 256, 1_000_000
 SWEEP_NUMBERS = {"--stop-time": Number("seconds", 0.0, above=True, example="0.5"),

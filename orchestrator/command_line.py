@@ -59,6 +59,8 @@ class Number:
         ``low`` itself is not allowed (the value must be greater).
     example : str
         A value to suggest.
+    finite : bool
+        Refuse infinity and NaN here (False: the command's own check says what the value must be).
     """
 
     kind: str
@@ -66,6 +68,7 @@ class Number:
     high: Optional[float] = None
     above: bool = False
     example: str = "1"
+    finite: bool = True
 
     def problem(self, option, text):
         """The :class:`Problem` of ``text`` as this option's value, or None; and the value read."""
@@ -75,8 +78,11 @@ class Number:
             value = int(text) if self.kind == "whole" else float(text)
         except (ValueError, OverflowError):  # int("1e3"), int of 5000 digits, float("x")
             return Problem(option, shown, f"is not {what}", f"give e.g. {self.example}"), None
-        if self.kind != "whole" and not math.isfinite(value):
+        infinite = self.kind != "whole" and not math.isfinite(value)  # an int is finite (and may exceed any float)
+        if infinite and self.finite:
             return Problem(option, shown, f"is not a finite {what[2:]}", f"give e.g. {self.example}"), None
+        if infinite:
+            return None, value
         if self.low is not None and (value < self.low or (self.above and value == self.low)) or \
                 self.high is not None and value > self.high:
             return Problem(option, text if len(text) <= 40 else text[:40] + "…", f"must be {self.range_text()}",

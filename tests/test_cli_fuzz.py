@@ -32,7 +32,7 @@ EXAMPLES = int(os.environ.get("CLI_FUZZ_EXAMPLES") or (30 if os.environ.get("CI"
 CHILD_TIMEOUT = 120
 
 NUMBERS = ["inf", "-inf", "nan", "NaN", "1e308", "-1e308", "1e-320", "-1", "0", "-0", str(2 ** 63), str(-2 ** 63 - 1),
-           str(2 ** 64), "9" * 5000, "1e3", "0x10", "1_0", "", " ", "\u0663", "0.05", "1", "2", "0.01"]
+           str(2 ** 64), "9" * 400, "9" * 5000, "1e3", "0x10", "1_0", "", " ", "\u0663", "0.05", "1", "2", "0.01"]
 ODD_TEXT = ["", " ", "-", "--", "\x01\x02", "\x1b[31mred", "tab\there", "line\nbreak", "\x7f", "é", "\u202e",
             "\udcff\udcfe",  # bytes that are not UTF-8, as Python hands them over (surrogateescape)
             "x" * 300, "a.b", "a.b=", "=1", "first.tau=1e308", "first.tau=nan", "first.tau=0.1,0.2",

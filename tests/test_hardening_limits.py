@@ -102,8 +102,8 @@ def test_a_read_only_file_system_is_one_line_naming_the_option(lags, results, re
     (["run", "{lags}", "--output-interval", "1e308"],
      "--output-interval: 1e+308: is more than the 1e+08 base steps of 0.01 s one run may take; give at most the "
      "length of the run"),
-    (["run", "{lags}", "--output-interval", "nan"], "--output-interval: 'nan': is not a finite number of seconds"),
-    (["run", "{lags}", "--output-interval", "-1"], "--output-interval: -1: must be greater than 0"),
+    (["run", "{lags}", "--output-interval", "nan"], "--output-interval: nan: is not a positive number of seconds"),
+    (["run", "{lags}", "--output-interval", "-1"], "--output-interval: -1.0: is not a positive number of seconds"),
     (["run", "{lags}", "--stop-time", "inf"], "--stop-time: 'inf': is not a finite number of seconds"),
     (["run", "{lags}", "--start-time", "-1e308"], "--start-time: baseStepSize of"),  # a value, not an option
     (["run", "{lags}", "--processes", str(2 ** 63)], f"--processes: {2 ** 63}: must be 1 to 16"),
@@ -111,6 +111,8 @@ def test_a_read_only_file_system_is_one_line_naming_the_option(lags, results, re
     (["sweep", "{lags}", "--seeds", "0"], "--seeds: 0: must be 1 to 1000000"),
     (["sweep", "{lags}", "--seeds", str(2 ** 63)], f"--seeds: {2 ** 63}: must be 1 to 1000000"),
     (["sweep", "{lags}", "--seeds", "1e3"], "--seeds: '1e3': is not a whole number"),
+    (["sweep", "{lags}", "--seeds", "9" * 400], f"--seeds: {'9' * 40}…: must be 1 to 1000000"),  # beyond any float
+    (["sweep", "{lags}", "--seeds", "9" * 5000], f"--seeds: '{'9' * 40}'…: is not a whole number"),
     (["sweep", "{lags}", "--workers", "-1"], "--workers: -1: must be 0 to 256"),
     (["sweep", "{lags}", "--workers", str(2 ** 63)], f"--workers: {2 ** 63}: must be 0 to 256"),
     (["sweep", "{lags}", "--base-seed", str(2 ** 64)], f"--base-seed: {2 ** 64}: must be {-2 ** 63} to {2 ** 63 - 1}"),

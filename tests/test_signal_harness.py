@@ -10,10 +10,12 @@ during the paper's runs. Real processes, FMUs and signals; no timing is asserted
 
 import json
 import time
+from pathlib import Path
 
 import pytest
 
 from hardening_support import ROOT, cli, lag_ssp
+from orchestrator.termination import child_pids
 from signal_support import EXPECTED, assert_one_run, finish, record, send, start, status_of, wait_until
 
 #: 300 000 base steps of two Lag FMUs: a second or two of stepping, and a report that takes about as long.
@@ -129,6 +131,29 @@ def test_a_signal_during_a_dask_case_records_the_running_cases_as_interrupted(lo
     for row in rows:
         if row["status"] == "completed":
             assert assert_one_run(out / "runs" / row["case_id"])["base_steps"] == 300_000
+
+
+@pytest.mark.parametrize("how", ["SIGINT", "SIGTERM"])
+def test_a_signal_while_dask_starts_ends_the_sweep_and_its_worker_processes(long_lags, tmp_path, how):
+    out = tmp_path / "out"
+    child = start("sweep", long_lags, *GRID, "--workers", "2", "--out", out, "--quiet", cwd=tmp_path)
+    wait_until(child, lambda: child_pids(child.pid), "a process started by the sweep (Dask's)")
+    started = set(child_pids(child.pid))
+    send(child, how)
+    status, _, stderr = finish(child)
+    assert status == EXPECTED[how][0], stderr
+    assert stderr.strip() == {"SIGINT": "interrupted", "SIGTERM": "terminated (SIGTERM)"}[how]
+    assert not (out / "campaign.json").exists()  # nothing of the campaign was written yet
+    time.sleep(0.5)  # the exit of a process and its removal from the process table are not one event
+    alive = [pid for pid in started if Path(f"/proc/{pid}").exists() and "zombie" not in process_state(pid)]
+    assert alive == [], alive
+
+
+def process_state(pid):
+    try:
+        return Path(f"/proc/{pid}/status").read_text().split("State:")[1].splitlines()[0].lower()
+    except (OSError, IndexError):
+        return "zombie"
 
 
 def test_sigterm_between_the_last_case_and_the_tables_writes_them_and_says_interrupted(test_fmus, tmp_path):

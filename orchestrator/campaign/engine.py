@@ -22,10 +22,11 @@ from pathlib import Path
 
 from ..errors import InputError, MasterError, Problem
 from ..progress import CaseMeter, NoProgress, reporter, say
-from ..results_folder import is_partial_name, write_file_atomically
+from ..results_folder import write_file_atomically
 from ..termination import SignalStop
 from .table import (CAMPAIGN_FILE, CASES_FILE, COMPLETED, DONE_STATUSES, FAILED, INTERRUPTED, LOST, RUNS_DIR, CaseLog,
-                    build_frame, case_row, write_case_files, write_tables)
+                    build_frame, case_row, read_campaign_record, remove_partial_records, write_case_files,
+                    write_tables)
 from .worker import make_bundle, one_line, probe_worker, release_executions, run_case
 
 #: Default number of local worker processes.
@@ -119,16 +120,20 @@ def local_cluster(workers, note):
         client.close()
         cluster.close()
 
-    note(dashboard_line(client, local=True))
-    cluster.scale(workers)
-    for joined in range(1, workers + 1):
-        try:
-            client.wait_for_workers(joined, timeout=WORKER_TIMEOUT)
-        except (TimeoutError, OSError):
-            close()
-            raise MasterError(f"--workers {workers}: only {joined - 1} local Dask worker(s) started within "
-                              f"{WORKER_TIMEOUT:g} s; try fewer --workers, or --workers 0 to run in this process")
-        note(f"Dask: worker {joined} of {workers} up ({wallclock.perf_counter() - began:.1f} s)")
+    try:
+        note(dashboard_line(client, local=True))
+        cluster.scale(workers)
+        for joined in range(1, workers + 1):
+            try:
+                client.wait_for_workers(joined, timeout=WORKER_TIMEOUT)
+            except (TimeoutError, OSError):
+                raise MasterError(f"--workers {workers}: only {joined - 1} local Dask worker(s) started within "
+                                  f"{WORKER_TIMEOUT:g} s; try fewer --workers, or --workers 0 to run in this "
+                                  "process") from None
+            note(f"Dask: worker {joined} of {workers} up ({wallclock.perf_counter() - began:.1f} s)")
+    except BaseException:  # Ctrl-C while the workers start, too: no worker process is left behind
+        close()
+        raise
     return client, {"kind": "local", "address": cluster.scheduler_address, "workers": workers,
                     "threads_per_worker": 1, "dashboard": client.dashboard_link,
                     "worker_config": LOCAL_WORKER_CONFIG}, close
@@ -288,41 +293,6 @@ def previous_campaign(campaign, out_dir, resume):
                                   f"holds a different campaign (changed: {', '.join(changed) or 'FMUs'}); give "
                                   f"the same systems and options, or another --out, or drop --resume")])
     return previous
-
-
-def read_campaign_record(path):
-    """``campaign.json`` read as untrusted input: the record, or :class:`InputError` in one line.
-
-    Empty, torn, not UTF-8, not JSON, JSON that is no object or an object
-    without a campaign's digest and definition: each is one problem naming the
-    file and what to do.
-    """
-    def refused(what):
-        return InputError([Problem("--resume", str(path), f"{what}, not the record of a campaign",
-                                   "give the --out of an earlier sweep, another --out, or drop --resume")])
-
-    try:
-        data = Path(path).read_bytes()
-    except OSError as error:
-        raise InputError([Problem("--resume", str(path), f"cannot be read: {error.strerror or error}",
-                                  "give a folder you can read, or drop --resume")]) from None
-    if not data.strip():
-        raise refused("is empty")
-    try:
-        record = json.loads(data.decode("utf-8"))
-    except UnicodeDecodeError:
-        raise refused("is not UTF-8 text") from None
-    except ValueError as error:
-        raise refused(f"is not JSON ({one_line(error, 80)})") from None
-    except RecursionError:
-        raise refused("is JSON nested too deeply") from None
-    if not isinstance(record, dict):
-        raise refused(f"holds a JSON {type(record).__name__}")
-    if not isinstance(record.get("digest"), str) or not isinstance(record.get("definition", {}), dict):
-        raise refused("holds no campaign digest")
-    if not isinstance(record.get("invocations", []), list):
-        raise refused("holds invocations that are no list")
-    return record
 
 
 def cluster_for(todo, client, workers, scheduler, note=None):
@@ -552,13 +522,6 @@ def _run_campaign(campaign, out_dir, workers, scheduler, client, keep_results, r
             finish()
     return CampaignResult(out_dir, frame.to_dict("records"), record.ran, len(cases) - len(todo), info,
                           stop.signum is not None, stop.reason)
-
-
-def remove_partial_records(out_dir):
-    """Remove the temporary files of records a killed campaign was replacing (``.NAME.PID.partial``)."""
-    for path in Path(out_dir).iterdir():
-        if is_partial_name(path.name):
-            path.unlink(missing_ok=True)
 
 
 def unrecorded_error(out_dir, error, recorded):

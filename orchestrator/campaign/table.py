@@ -14,8 +14,9 @@ import math
 import os
 from pathlib import Path
 
+from ..errors import InputError, Problem
 from ..line_table import cut_torn_tail
-from ..results_folder import write_file_atomically
+from ..results_folder import is_partial_name, write_file_atomically
 
 CASES_FILE = "cases.jsonl"
 CAMPAIGN_FILE = "campaign.json"
@@ -119,6 +120,48 @@ class CaseLog:
 
     def close(self):
         self._file.close()
+
+
+def read_campaign_record(path):
+    """``campaign.json`` read as untrusted input: the record, or :class:`InputError` in one line.
+
+    Empty, torn, not UTF-8, not JSON, JSON that is no object or an object
+    without a campaign's digest and definition: each is one problem naming the
+    file and what to do.
+    """
+    def refused(what):
+        return InputError([Problem("--resume", str(path), f"{what}, not the record of a campaign",
+                                   "give the --out of an earlier sweep, another --out, or drop --resume")])
+
+    try:
+        data = Path(path).read_bytes()
+    except OSError as error:
+        raise InputError([Problem("--resume", str(path), f"cannot be read: {error.strerror or error}",
+                                  "give a folder you can read, or drop --resume")]) from None
+    if not data.strip():
+        raise refused("is empty")
+    try:
+        record = json.loads(data.decode("utf-8"))
+    except UnicodeDecodeError:
+        raise refused("is not UTF-8 text") from None
+    except ValueError as error:
+        raise refused(f"is not JSON ({' '.join(str(error).split())[:80]})") from None
+    except RecursionError:
+        raise refused("is JSON nested too deeply") from None
+    if not isinstance(record, dict):
+        raise refused(f"holds a JSON {type(record).__name__}")
+    if not isinstance(record.get("digest"), str) or not isinstance(record.get("definition", {}), dict):
+        raise refused("holds no campaign digest")
+    if not isinstance(record.get("invocations", []), list):
+        raise refused("holds invocations that are no list")
+    return record
+
+
+def remove_partial_records(out_dir):
+    """Remove the temporary files of records a killed campaign was replacing (``.NAME.PID.partial``)."""
+    for path in Path(out_dir).iterdir():
+        if is_partial_name(path.name):
+            path.unlink(missing_ok=True)
 
 
 def seed_columns(campaign):
