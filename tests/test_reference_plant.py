@@ -163,8 +163,9 @@ def test_fmu_validates_and_has_the_rotv_connectors(fmu):
     assert {n for n, v in by_name.items() if v.get("causality") == "input"} == ROTV_INPUTS
     assert {n for n, v in by_name.items() if v.get("causality") == "output"} == ROTV_OUTPUTS
     assert {n for n, v in by_name.items() if v.get("causality") == "parameter"} == {
-        "x0", "z0", "heave_inertia", "roll_inertia", "pitch_inertia", "angular_rows"}
+        "x0", "z0", "heave_inertia", "roll_inertia", "pitch_inertia", "angular_rows", "stationary"}
     assert by_name["angular_rows"].find("String").get("start") == "as written"
+    assert by_name["stationary"].find("Boolean").get("start") == "false"
     assert by_name["theta"].find("Real").get("unit") == "rad"
     assert by_name["alpha_pitch"].find("Real").get("unit") == "rad/s2"
 

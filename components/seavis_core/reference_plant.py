@@ -36,7 +36,9 @@ Everything outside this module is SI: inputs and outputs are converted here,
 once, at the boundary (:meth:`ReferencePlant.set_inputs`,
 :meth:`ReferencePlant.outputs`). The state integrates with classic RK4 over
 each communication step, inputs and U held (the reference integrated at
-200 Hz too). Along track the vehicle moves at the tow speed, x' = U.
+200 Hz too). Along track the vehicle moves at the tow speed, x' = U, unless
+it is ``stationary`` (x' = 0: the reference's gain-scheduling script held the
+vehicle at one x while U varied, so U enters only A(U) and B(U) there).
 """
 
 from .errors import ParameterError, require_positive
@@ -128,6 +130,8 @@ class ReferencePlant:
     angular_rows : str
         ``"as written"`` (default) or ``"as simulated"``: how the roll and pitch rows are read
         (module docstring).
+    stationary : bool
+        True: the vehicle does not move along track (x' = 0); U still sets A(U), B(U).
 
     Attributes
     ----------
@@ -136,8 +140,11 @@ class ReferencePlant:
     """
 
     def __init__(self, x0=0.0, depth0=0.0, heave_inertia=HEAVE_INERTIA, roll_inertia=ROLL_INERTIA,
-                 pitch_inertia=PITCH_INERTIA, angular_rows="as written"):
+                 pitch_inertia=PITCH_INERTIA, angular_rows="as written", stationary=False):
         self.state = [x0, -depth0, 0.0, 0.0, 0.0, 0.0, 0.0]
+        if not isinstance(stationary, bool):
+            raise ParameterError("stationary", f"must be a Boolean, got {stationary!r}")
+        self.stationary = stationary
         self.row_factor = angular_row_factor(angular_rows)
         self.inertia = (require_positive("heave_inertia", heave_inertia),
                         require_positive("roll_inertia", roll_inertia),
@@ -186,7 +193,7 @@ class ReferencePlant:
         k3 = _rates(A, B, [s + 0.5 * dt * k for s, k in zip(x, k2)], u, n)
         k4 = _rates(A, B, [s + dt * k for s, k in zip(x, k3)], u, n)
         x = [s + dt / 6.0 * (a + 2.0 * b + 2.0 * c + d) for s, a, b, c, d in zip(x, k1, k2, k3, k4)]
-        self.state = [self.state[0] + self.U * dt] + x
+        self.state = [self.state[0] if self.stationary else self.state[0] + self.U * dt] + x
 
     def outputs(self):
         """The ICD's vehicle outputs, SI.

@@ -47,6 +47,9 @@ class ROTVReference(SeaVisSlave):
                                                   "(deg/s2, the rows as printed) or 'as simulated' (x 180/pi: the "
                                                   "reference's simulator read them as rad/s2; docs/MODEL.md)",
                                   "as written")
+        self.add_boolean_parameter("stationary", "true: the vehicle does not move along track (x stays x0); U "
+                                                 "then enters only A(U), B(U) (the reference's gain-scheduling "
+                                                 "test)", False)
         for name, unit, description in INPUTS:
             self.add_input(name, unit, description)
         for name, unit, description in OUTPUTS:
@@ -56,7 +59,7 @@ class ROTVReference(SeaVisSlave):
 
     def build_core(self):
         self.plant = ReferencePlant(self.x0, self.z0, self.heave_inertia, self.roll_inertia, self.pitch_inertia,
-                                    self.angular_rows)
+                                    self.angular_rows, bool(self.stationary))
         self._take_inputs()
         self._publish()
 
