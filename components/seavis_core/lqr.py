@@ -83,7 +83,8 @@ class ControllerParameters:
 
     start_time: float = param(1.0, "s", "controller switched on at this time (after the speed ramp); outputs 0 before")
     enable_speed: float = param(0.5, "m/s", "below this flow speed the outputs are 0 and the integrators frozen; "
-                                            "must be covered by the gain table")
+                                            "> 0 and covered by the gain table where gains are interpolated in U; "
+                                            "0 (act at any U) allowed with the reference's per-bin gains")
     max_speed: float = param(5.0, "m/s", "highest flow speed of the operating range; the gain table must cover it")
     flap_limit: float = param(20.0 * DEG, "rad", "saturation of every commanded flap deflection (symmetric)")
     flap_angle_source: str = param("model", None, "flap angles fed back: 'model' (the controller's own copy of "
@@ -99,7 +100,7 @@ class ControllerParameters:
             elif f.type is not str and f.type != "str":
                 require_finite(f.name, getattr(self, f.name))
         require_non_negative("start_time", self.start_time)
-        require_positive("enable_speed", self.enable_speed)
+        require_non_negative("enable_speed", self.enable_speed)  # > 0 where interpolated: check_speed_range
         require_positive("flap_limit", self.flap_limit)
         check_flap_angle_source(self.flap_angle_source)
         if self.max_speed < self.enable_speed:
@@ -304,7 +305,12 @@ def read_table(path: TablePath, table_format: str) -> dict[str, Any]:
 
 
 def check_speed_range(params: ControllerParameters, schedule: GainSchedule) -> None:
-    """Raise :class:`ParameterError` if the grid does not cover ``enable_speed``..``max_speed``."""
+    """Raise :class:`ParameterError` if the grid does not cover ``enable_speed``..``max_speed``.
+
+    Only for gains interpolated in U: the reference's per-bin gains cover every U >= 0, so their
+    cores do not call it and may run with ``enable_speed`` = 0 (acting at U = 0, as its scripts did).
+    """
+    require_positive("enable_speed", params.enable_speed)
     if params.enable_speed < schedule.lowest:
         raise ParameterError("enable_speed", f"{params.enable_speed!r} m/s is below the gain table's "
                                              f"lowest speed {schedule.lowest!r} m/s")

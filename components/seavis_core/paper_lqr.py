@@ -59,10 +59,11 @@ class PaperLQRController:
         self.schedule = GainSchedule(table["speeds"], table["designs"][self.params.design_model]["K"])
         if self.schedule.rows != 3 or self.schedule.columns != 6:
             raise ValueError("paper LQR table: K must be 3x6")
-        check_speed_range(self.params, self.schedule)
         #: The reference script's K per speed bin and the bins' edges, or None (the paper's text, interpolated).
         self.binned = None
-        if self.params.paper_gains != "text":
+        if self.params.paper_gains == "text":
+            check_speed_range(self.params, self.schedule)
+        else:  # the bins cover every U >= 0: no grid to check against (check_speed_range)
             scripts = table["script_designs"]
             self.binned = ([float(v) for v in scripts["bin_edges"]],
                            [[list(map(float, row)) for row in K] for K in
