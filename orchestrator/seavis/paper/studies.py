@@ -20,10 +20,11 @@ study on that study's run.
 from dataclasses import dataclass
 
 from ..scenarios import (DISTURBED_STOP_TIME, FLAT_STEP_STOP_TIME, GAIN_SCHEDULE_STOP_TIME, PAPER_COURSE_STOP_TIME,
-                         PAPER_PREFIX)
+                         PAPER_PREFIX, REFERENCE_GAIN_SCHEDULE_STOP_TIME)
 from .experiments import Experiment
 
-#: ``(role, group, controller, stop time [s], the paper's figure)`` of the eight runs of a study.
+#: ``(role, group, controller, stop time [s], the paper's figure)`` of the eight runs of a study (a study may
+#: override a role's stop time: :attr:`Study.stop_times`).
 ROLES = (
     ("ledges", "nominal", "LQR", PAPER_COURSE_STOP_TIME, "Fig. Benchmark (Sec. V-B)"),
     ("ledges_pid", "nominal", "PID", PAPER_COURSE_STOP_TIME, "Fig. Benchmark (Sec. V-B)"),
@@ -58,6 +59,8 @@ class Study:
         Whether its PID was tuned by this project (its record is then read from the PID FMU);
         False: the record is measured on the study's flat-step runs, and the PID-against-LQR
         claims get verdicts on the pair as it is, with the settling times beside them.
+    stop_times : tuple of (str, float)
+        ``(role, stop time [s])`` where this study's run differs from :data:`ROLES` (its systems' own course).
     """
 
     name: str
@@ -66,6 +69,7 @@ class Study:
     description: str
     prefix: str = ""
     tuned: bool = True
+    stop_times: tuple = ()
 
     @property
     def experiments(self):
@@ -73,7 +77,9 @@ class Study:
         # No per-run report.html: drawing it costs more than the run itself (about 5 s of a 7.5 s child on
         # this 2-core machine); the paper page draws its own figures, and `python -m orchestrator compare
         # <out>/<name>` draws a run's report from its results folder.
-        return tuple(Experiment(self.prefix + role, group, controller, stop, figure, role=role, report=False)
+        stop_times = dict(self.stop_times)
+        return tuple(Experiment(self.prefix + role, group, controller, stop_times.get(role, stop), figure, role=role,
+                                report=False)
                      for role, group, controller, stop, figure in ROLES)
 
     def system(self, role):
@@ -91,7 +97,10 @@ PUBLISHED = Study(
     "the reference implementation's study as its final script simulated it: its linear model A(U), B(U) with the "
     "roll and pitch rows read as its simulator read them (ROTVReference.fmu, angular_rows 'as simulated'), exact "
     "sensors, its own LQR (the paper's weights, the script's per-bin K) and its own PID (per-bin gains, its "
-    "allocation), its sequential loop; nothing tuned", prefix=PAPER_PREFIX, tuned=False)
+    "allocation), its sequential loop; nothing tuned", prefix=PAPER_PREFIX, tuned=False,
+    # Its gain-scheduling test as the reference ran it: 51 s (scenarios.REFERENCE_GAIN_SCHEDULE_*).
+    stop_times=(("gain_schedule", REFERENCE_GAIN_SCHEDULE_STOP_TIME),
+                ("gain_schedule_pid", REFERENCE_GAIN_SCHEDULE_STOP_TIME)))
 PHYSICAL = Study(
     "physical", "Physical", "physical",
     "the nonlinear ROTV (ROTV.fmu), the servo-aware cascaded LQR, the PID tuned by the paper's rule on that plant")
