@@ -45,7 +45,7 @@ MODULES = {
     "reference_plant": ("src/seavis_core/reference_plant.py", ["tests/test_reference_plant.py",
                                                                 "tests/test_mutation_survivors.py"]),
     "metrics": ("orchestrator/seavis/metrics.py", ["tests/test_segments.py", "tests/test_metrics_exact.py"]),
-    "archive": ("orchestrator/ssp/archive.py", ["tests/test_archive_refusals.py", "tests/test_ssp_hostile.py"]),
+    "archive": ("orchestrator/ssp/archive.py", ["tests/test_archive_refusals.py"]),
     "experiment": ("orchestrator/experiment.py", ["tests/test_ssp_overflow.py", "tests/test_hardening_inputs.py"]),
     "algorithm": ("orchestrator/algorithm.py", ["tests/test_boundaries_master.py", "tests/test_master_algorithm.py"]),
     "results_folder": ("orchestrator/results_folder.py", ["tests/test_hardening_results.py"]),
