@@ -18,6 +18,7 @@ from .errors import InputError, MasterError, Problem
 from .exit_status import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_OK, EXIT_RUN_FAILED, EXIT_TERMINATED
 from .overrides import overrides_from
 from .progress import add_progress_option, progress_wanted
+from .termination import SignalStop
 
 
 def program_name(argv0=None):
@@ -452,7 +453,10 @@ def _command(argv):
         problems = path_problems(args, PATH_OPTIONS)  # what the OS would refuse, named by its option
         if problems:
             raise InputError(problems)
-        return commands[args.command](args)
+        # SIGTERM like Ctrl-C wherever a command has not taken the signals itself (termination.SignalStop):
+        # nothing is being written there, and the status is then 143, not a process killed without a word.
+        with SignalStop() as signals, signals.raising():
+            return commands[args.command](args)
     except InputError as error:
         for line in error.lines():
             print(line, file=sys.stderr)

@@ -201,22 +201,23 @@ def run_system(system, out_dir, overrides=None, stop_time=None, progress=None, r
         raise InputError(problems)
     folder = ResultsFolder(out_dir, RUN_FILES, option, overwrite)
     folder.check()
-    execution = Execution(system, overrides, algorithm or FixedStepAlgorithm, processes=processes)
-    try:
-        recording = Recording(results_format, every, output_interval, selected_columns(output_variables, execution))
-    except BaseException:
-        execution.close()
-        raise
-    execution.prepare(stop)  # an FMU refusing its parameters is bad input: before anything is written
-    try:
-        folder.open()
-    except BaseException:
-        execution.close()
-        raise
-    try:
-        return _run_into(folder, execution, stop, progress, report, recording), out_dir
-    finally:
-        folder.close()
+    # From here a signal is noted (termination.SignalStop): the FMUs' own code is running. One that comes
+    # before the folder is written stops the command with nothing written; after, the run stops after its step.
+    with SignalStop() as signals:
+        execution = Execution(system, overrides, algorithm or FixedStepAlgorithm, processes=processes)
+        try:
+            recording = Recording(results_format, every, output_interval,
+                                  selected_columns(output_variables, execution))
+            execution.prepare(stop)  # an FMU refusing its parameters is bad input: before anything is written
+            signals.check()
+            folder.open()
+        except BaseException:
+            execution.close()
+            raise
+        try:
+            return _run_into(folder, execution, stop, progress, report, recording, signals), out_dir
+        finally:
+            folder.close()
 
 
 def _too_many_steps(interval, base_step):
@@ -255,7 +256,7 @@ def _results_observer(system, out_dir, recording, columns):
     return recording_observer(observer, recording)
 
 
-def _run_into(folder, execution, stop, progress, report, recording):
+def _run_into(folder, execution, stop, progress, report, recording, signals):
     system = execution.system
     out_dir = folder.path
     application = application_for(system)
@@ -265,30 +266,29 @@ def _run_into(folder, execution, stop, progress, report, recording):
     memory = _memory_observer(execution, stop, recording) if report else None
     shown = _progress_bar(system, stop, progress)
     outcome = None
-    # Ctrl-C and SIGTERM stop the run after its current base step (not inside an FMU's code), and are only
-    # noted while a record is written: run.json is whole and says what happened (termination.SignalStop).
-    with SignalStop() as signals:
-        try:
-            with signals.stopping(execution):
-                outcome = execution.run(stop, progress=None if progress is False else shown.update)
-        finally:
-            # A final line for a completed run; cmd_run says in one line where and why another one stopped.
-            with signals.holding():
-                shown.close(outcome.end_time if outcome is not None and outcome.ok else None)
+    # Ctrl-C and SIGTERM (``signals``) stop the run after its current base step (not inside an FMU's code),
+    # and are only noted while a record is written: run.json is whole and says what happened.
+    try:
+        with signals.stopping(execution):
+            outcome = execution.run(stop, progress=None if progress is False else shown.update)
+    finally:
+        # A final line for a completed run; cmd_run says in one line where and why another one stopped.
         with signals.holding():
-            if getattr(results, "failed", False):
-                kept_to_the_file(outcome, execution, results, recording)
-            info = run_info(execution, outcome, stop, application, recording)
-            try:
-                folder.write_record(info)
-            except OSError as error:
-                raise MasterError(f"{out_dir / 'run.json'}: cannot record how the run ended ({outcome.status} at "
-                                  f"t = {outcome.end_time:g} s): {os_reason(error)}; {recording.file_name} is "
-                                  f"kept") from None
-        if report and outcome.steps > 1:
-            # The rows just recorded, unless the results file could not keep them all (then it is the record).
-            series = memory.series() if memory is not None and not getattr(results, "failed", False) else None
-            _report_into(folder, info, series, outcome, signals)
+            shown.close(outcome.end_time if outcome is not None and outcome.ok else None)
+    with signals.holding():
+        if getattr(results, "failed", False):
+            kept_to_the_file(outcome, execution, results, recording)
+        info = run_info(execution, outcome, stop, application, recording)
+        try:
+            folder.write_record(info)
+        except OSError as error:
+            raise MasterError(f"{out_dir / 'run.json'}: cannot record how the run ended ({outcome.status} at "
+                              f"t = {outcome.end_time:g} s): {os_reason(error)}; {recording.file_name} is "
+                              f"kept") from None
+    if report and outcome.steps > 1:
+        # The rows just recorded, unless the results file could not keep them all (then it is the record).
+        series = memory.series() if memory is not None and not getattr(results, "failed", False) else None
+        _report_into(folder, info, series, outcome, signals)
     return outcome
 
 
