@@ -38,8 +38,9 @@ MODULES = {
     "servo": ("src/seavis_core/servo.py", ["tests/test_servo.py", "tests/test_boundaries_servo.py"]),
     "sensors": ("src/seavis_core/sensors.py", ["tests/test_sensors.py", "tests/test_boundaries_sensors.py",
                                                 "tests/test_mutation_survivors.py"]),
-    "lqr": ("src/seavis_core/lqr.py", ["tests/test_lqr.py", "tests/test_boundaries_controllers.py"]),
-    "pid": ("src/seavis_core/pid.py", ["tests/test_pid.py", "tests/test_boundaries_controllers.py"]),
+    # test_lqr.py and test_pid.py design their gain tables in a module fixture (13 s a mutant): not run here
+    "lqr": ("src/seavis_core/lqr.py", ["tests/test_boundaries_controllers.py"]),
+    "pid": ("src/seavis_core/pid.py", ["tests/test_boundaries_controllers.py"]),
     "environment": ("src/seavis_core/environment.py", ["tests/test_environment.py"]),
     "vehicle": ("src/seavis_core/vehicle.py", ["tests/test_vehicle.py", "tests/test_fast_paths.py"]),
     "reference_plant": ("src/seavis_core/reference_plant.py", ["tests/test_reference_plant.py",
