@@ -43,8 +43,9 @@ MODULES = {
     "pid": ("src/seavis_core/pid.py", ["tests/test_boundaries_controllers.py"]),
     "environment": ("src/seavis_core/environment.py", ["tests/test_environment.py"]),
     "vehicle": ("src/seavis_core/vehicle.py", ["tests/test_vehicle.py", "tests/test_fast_paths.py"]),
+    # its FMU tests build an FMU in a module fixture: left out ("-k", applied to the module's tests)
     "reference_plant": ("src/seavis_core/reference_plant.py", ["tests/test_reference_plant.py",
-                                                                "tests/test_mutation_survivors.py"]),
+                                                                "tests/test_mutation_survivors.py", "-k", "not fmu"]),
     "metrics": ("orchestrator/seavis/metrics.py", ["tests/test_segments.py", "tests/test_metrics_exact.py"]),
     "archive": ("orchestrator/ssp/archive.py", ["tests/test_archive_refusals.py"]),
     "experiment": ("orchestrator/experiment.py", ["tests/test_ssp_overflow.py", "tests/test_hardening_inputs.py"]),
