@@ -16,11 +16,9 @@ import numpy as np
 import pytest
 
 from orchestrator.results import load_series
-from orchestrator.runner import run_system
 from orchestrator.seavis.paper.measures import step_responses
 from orchestrator.seavis.paper.studies import PHYSICAL, PUBLISHED
 from orchestrator.seavis.scenarios import SCENARIOS, seabed_depth_at
-from orchestrator.ssp import read_system
 from seavis_core.environment import EnvironmentModel, EnvironmentParameters, parse_speed_profile
 from seavis_core.errors import ParameterError
 from seavis_core.lqr import GainSchedule, LQRParameters, PIDParameters, check_speed_range
@@ -201,13 +199,18 @@ def test_the_reference_systems_bind_the_references_set_up_and_the_physical_ones_
 
 @pytest.fixture(scope="module")
 def reference_runs(ssp_dir, tmp_path_factory):
-    """``{name: series}`` of paper_gain_schedule and paper_gain_schedule_pid run for their 51 s through our master."""
+    """``{name: series}`` of paper_gain_schedule and paper_gain_schedule_pid run for their 51 s through our master.
+
+    Each in its own process, as the paper command runs them (an FMU's seavis_core loaded into this process would
+    be what a later test's ``import seavis_core...`` finds).
+    """
     tmp_path = tmp_path_factory.mktemp("reference_gain_schedule")
     runs = {}
     for name in ("paper_gain_schedule", "paper_gain_schedule_pid"):
-        system = read_system(Path(ssp_dir) / f"{name}.ssp", work_dir=tmp_path / "work")
-        outcome, _ = run_system(system, tmp_path / name, {}, progress=False, report=False)
-        assert outcome.ok, outcome.error
+        done = subprocess.run([sys.executable, "-m", "orchestrator", "run", str(Path(ssp_dir) / f"{name}.ssp"),
+                               "--out", str(tmp_path / name), "--no-report", "--quiet"], capture_output=True,
+                              text=True)
+        assert done.returncode == 0, done.stderr
         runs[name] = load_series(tmp_path / name / "results.csv")
     return runs
 

@@ -10,6 +10,7 @@ import control
 import numpy as np
 import pytest
 
+from seavis_core.environment import EnvironmentModel, EnvironmentParameters
 from seavis_core.errors import ParameterError
 from seavis_core.lqr import LQRParameters, PIDParameters
 from seavis_core.paper_lqr import PaperLQRController
@@ -163,8 +164,6 @@ def test_angles_in_the_tables_are_the_scripts_degrees():
 
 # -- the final script's disturbance scaling ----------------------------------------------------
 def test_final_script_reading_scales_the_same_draws_by_the_scripts_gains():
-    from seavis_core.environment import EnvironmentModel, EnvironmentParameters
-
     common = dict(disturbance_sigma=0.4, disturbance_hold=1.0, disturbance_x_start=0.0, seed=3.0)
     script = EnvironmentModel(EnvironmentParameters(disturbance_reading="final_script", **common))
     paper = EnvironmentModel(EnvironmentParameters(disturbance_reading="acceleration", **common))
