@@ -35,7 +35,8 @@ MUTMUT_VERSION = "3.10.0"
 
 #: module -> (file in the copy, tests run against its mutants). Paths of the copy: components/X -> src/X.
 MODULES = {
-    "servo": ("src/seavis_core/servo.py", ["tests/test_servo.py", "tests/test_boundaries_servo.py"]),
+    "servo": ("src/seavis_core/servo.py", ["tests/test_servo.py", "tests/test_boundaries_servo.py",
+                                          "tests/test_mutation_survivors.py"]),
     "sensors": ("src/seavis_core/sensors.py", ["tests/test_sensors.py", "tests/test_boundaries_sensors.py",
                                                 "tests/test_mutation_survivors.py"]),
     # test_lqr.py and test_pid.py design their gain tables in a module fixture (13 s a mutant): not run here

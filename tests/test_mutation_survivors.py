@@ -52,3 +52,18 @@ def test_a_fresh_suite_has_taken_no_sample_and_reads_zero():
 
     suite = SensorSuite()
     assert suite.samples == 0 and suite.readings == [0.0] * len(CHANNELS)
+
+
+# -- servo ---------------------------------------------------------------------------------------------------------
+
+def test_a_first_servo_step_shorter_than_the_time_tolerance_moves_nothing():
+    """A step of 1e-9 s ends before the first update instant less the tolerance (2e-8 s): no update, no motion,
+    whatever the commands (the rates before the first update are zero)."""
+    from seavis_core.servo import ServoBank
+
+    bank = ServoBank()
+    bank.commands[:] = [0.3, -0.3, 0.3]
+    bank.step(1e-9, 0.0)
+    assert bank.updates == 0 and bank.angles == [0.0] * 3 and bank.duties == [0.0] * 3
+    bank.step(0.005, 1e-9)  # the next step makes the first update, at t = 0
+    assert bank.updates == 1 and all(angle != 0.0 for angle in bank.angles)
