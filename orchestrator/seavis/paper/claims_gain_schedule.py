@@ -29,8 +29,9 @@ def settling_claim(runs, quantity):
     if quantity != "depth" and not all(s[f"{quantity}_excited"] for s in steps):
         quiet = [str(s["step"]) for s in steps if not s[f"{quantity}_excited"]]
         return text, NOT_COMPARABLE, (f"the symmetric depth step hardly excites {quantity} in our model: at step(s) "
-                                      f"{', '.join(quiet)} its peak is under {EXCITATION_RATIO:g}× the sensor-noise "
-                                      f"level before the step")
+                                      f"{', '.join(quiet)} its peak is under {EXCITATION_RATIO:g}× the RMS of the "
+                                      f"2 s before the step (sensor noise, or with exact sensors what is left of "
+                                      f"the previous step)")
     if is_decreasing(values, SETTLING_TOLERANCE):
         return text, HOLDS, ""
     return text, FAILS, "not non-increasing from step to step"

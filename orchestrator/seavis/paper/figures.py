@@ -145,7 +145,7 @@ def figure_gain_schedule(runs, title="Gain scheduling: LQR and PID while acceler
     axes[1].legend(fontsize=7, loc="lower left")
     for ax in axes:
         ax.grid(alpha=0.3)
-    axes[-1].set_xlabel("time [s] (dotted: altitude-reference steps of +0.5 m, i.e. depth −0.5 m)")
+    axes[-1].set_xlabel("time [s] (dotted: the altitude-reference steps)")
     fixed_layout(fig)
     return title, svg_of(fig)
 

@@ -10,7 +10,8 @@ reference steps
     (or the end). Depth settling: time after the step until |e| stays within
     :data:`SETTLING_FRACTION` of the step. Roll and pitch settling: until |phi| (|theta|) stays
     within that fraction of the window's peak; "not excited" when the peak is under
-    :data:`EXCITATION_RATIO` times the RMS of the 2 s before the step (sensor-noise level).
+    :data:`EXCITATION_RATIO` times the RMS of the 2 s before the step (the sensor noise; with exact
+    sensors, what is left of the previous step).
     Deflection: the largest |delta - delta(before the step)| of the three flaps.
 """
 

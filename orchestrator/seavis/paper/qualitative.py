@@ -109,9 +109,10 @@ def _q_5(runs):
 
 
 @claim(CLAIMS, "Q-6", "V-A", "The PID was tuned to the LQR's depth settling time on flat terrain", "equal",
-       "the tuning record in the study's PID FMU (the rule's own experiment: a flat-terrain altitude-reference step "
-       "on the same plant, settling band and tolerance as recorded; holds if it says matched); beside it, the "
-       f"depth settling (within {SETTLING_FRACTION:.0%} of the step) after the gain_schedule runs' step at 5 m/s",
+       "the study's tuning record (read from its PID FMU, or measured on its flat-step runs: a flat-terrain "
+       "altitude-reference step on the same plant, settling band and tolerance as recorded; holds if it says "
+       f"matched); beside it, the depth settling (within {SETTLING_FRACTION:.0%} of the step) after the "
+       "gain_schedule runs' last step",
        uses_tuning=True)
 def _q_6(runs, tuning):
     if tuning is None:
