@@ -1,8 +1,9 @@
 """The paper's Sec. V experiments, its claims and one report (``python -m orchestrator paper``).
 
 Two studies (:data:`STUDIES`): the paper's simulation *as published* (the reference
-implementation's linear model with the paper's LQR as written) and the *physical* one (the
-nonlinear ROTV with the servo-aware designs), six runs each, plus the ablations
+implementation's linear model as its script simulated it, with the reference's own LQR and
+PID) and the *physical* one (the nonlinear ROTV with the servo-aware designs), eight runs each,
+plus the physical LQR matched to the PID (:mod:`.matched`) and the ablations
 (:data:`ABLATIONS`) of the physical study. Every run goes through the normal run path
 (``python -m orchestrator run <ssp_dir>/<system>.ssp``, its own process) into
 ``<out>/<name>/``; the linearisation check runs as ``python -m seavis_design.linearisation_check``;
@@ -23,7 +24,13 @@ studies
 ablations
     The physical study's ablations and the verdicts they flip.
 tuning
-    The PID's tuning record, read from the PID FMU that ran.
+    The PID's tuning record, read from the PID FMU that ran, or measured on a study's flat-step runs.
+matched
+    The physical LQR matched to the PID's settling time (this project's addition): its runs and claims.
+reference_logs
+    The reference's logged runs read at run time and measured beside ours.
+answer
+    The paper's question answered pair by pair, and every PID-against-LQR claim per pair.
 disturbance
     The σ of the heave-acceleration disturbance a run met.
 processes
