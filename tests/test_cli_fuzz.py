@@ -12,7 +12,8 @@ is the real CLI in a child process, in a folder of its own. It asserts:
 * nothing is written outside the command's output (``--out``, or its default under ``reports/``; ``--sources``
   and ``--ssp-dir`` for ``export`` and ``build-ssp``), and TMPDIR is left empty.
 
-Examples: ``CLI_FUZZ_EXAMPLES`` if set; else 30 in CI (``CI=true``: about a minute) and 200 locally.
+Examples: ``CLI_FUZZ_EXAMPLES`` if set; else 60 in CI (``CI=true``: under a minute, the same examples every
+time) and 200 locally (about five minutes, new ones every time).
 """
 
 import argparse
@@ -27,7 +28,7 @@ from hypothesis import strategies as st
 from hardening_support import ROOT, cli_command, cli_env, lag_ssp
 from orchestrator.cli import build_parser
 
-EXAMPLES = int(os.environ.get("CLI_FUZZ_EXAMPLES") or (30 if os.environ.get("CI") == "true" else 200))
+EXAMPLES = int(os.environ.get("CLI_FUZZ_EXAMPLES") or (60 if os.environ.get("CI") == "true" else 200))
 #: A child that is still running after this long is a failure (a drawn value that makes a command hang).
 CHILD_TIMEOUT = 120
 
