@@ -39,7 +39,8 @@ def pairs(studies, matched=None):
     if matched is not None:
         claims, qualitative, tuning = matched
         rows.append((f"{MATCHED_TITLE} (this project's addition)", tuning, {r.id: r for r in claims + qualitative},
-                     "the LQR's control weight R scaled by one factor to the PID's settling time"))
+                     "the LQR's control weight R scaled by the one factor that comes closest to the PID's "
+                     "settling time; the record says whether it meets it"))
     return rows
 
 

@@ -20,7 +20,7 @@ MATCHED_OVERRIDE = ("controller", "control_weight", "matched_to_pid")
 #: The physical study's LQR roles rerun with the matched LQR.
 MATCHED_ROLES = ("ledges", "ledges_disturbed", "flat_step")
 #: How the page names the pair.
-MATCHED_TITLE = "Physical, LQR matched to the PID"
+MATCHED_TITLE = "Physical, the LQR's R scaled to the PID's settling time"
 
 
 def matched_experiments():
