@@ -162,3 +162,69 @@ def test_compute_metrics_overall_from_the_settle_time_on():
     (segment,) = metrics["segments"]  # the kept rows' 6 m of flat seabed: one flat, from their first x
     assert (segment["name"], segment["x_start"], segment["x_end"], segment["samples"]) == ("flat", 2.0, 8.0, 4)
     assert segment["max_abs_altitude_error_m"] == 1.0
+
+
+# -- survivors of the second mutation run (docs/TESTING.md) ----------------------------------------------------
+
+@pytest.mark.parametrize("x", [[0.0, 5.0, 10.0], [0.0, 0.0, 0.0, 10.0], [0.0, 10.0, 10.0]])
+def test_three_rows_that_move_forward_are_split_on_the_grid(x):
+    """From 3 rows on, and when the last x is ahead of the first (whatever the rows between), the track is
+    resampled: one flat segment named "flat", not the "whole run"."""
+    (segment,) = find_segments(np.array(x), np.full(len(x), 50.0))
+    assert segment == {"kind": "flat", "x_start": 0.0, "x_end": 10.0, "steepest_deg": 0.0, "name": "flat"}
+
+
+def test_the_grid_reaches_the_last_row():
+    """A slope between the last two rows, 10 m apart, is on the grid: the track ends in a ledge."""
+    x = np.concatenate([np.arange(0.0, 10.0, 0.05), [10.0, 20.0]])
+    depth = np.where(x <= 10.0, 50.0, 60.0)
+    assert [s["kind"] for s in find_segments(x, depth)] == ["flat", "ledge down"]
+
+
+def test_a_grid_of_three_points_has_slopes():
+    """0.25 m of a 45-degree seabed: grid 0, 0.1, 0.2 m, central and one-sided differences, a ledge."""
+    x = np.arange(6) * 0.05
+    (segment,) = find_segments(x, 50.0 + x)
+    assert segment["kind"] == "ledge down" and segment["steepest_deg"] == 45.0
+
+
+def test_a_three_point_grid_whose_first_point_is_flat_is_one_feature():
+    """Flat to 0.1 m, then 45 degrees: labels flat, slope, slope; the flat point (0 m long) joins the feature."""
+    x = np.arange(6) * 0.05
+    depth = 50.0 + np.clip(x - 0.1, 0.0, None)
+    (segment,) = find_segments(x, depth)
+    assert segment["kind"] == "ledge down" and segment["x_start"] == 0.0
+
+
+def test_a_flat_s_steepest_angle_is_its_own():
+    """The steepest angle of a segment is over its own grid points, not the next segment's first."""
+    x, depth = profile((20, 0.0), (10, 0.05), (10, 0.0))
+    flat, slope, flat_after = find_segments(x, depth)
+    assert flat["steepest_deg"] < math.degrees(math.atan(FLAT_SLOPE))
+    assert flat_after["steepest_deg"] < math.degrees(math.atan(FLAT_SLOPE))
+    assert slope["steepest_deg"] == 2.86
+
+
+def test_a_short_first_stretch_of_two_joins_the_other():
+    x, depth = profile((0.5, 0.0), (10, 0.05))
+    assert [s["kind"] for s in find_segments(x, depth)] == ["slope down"]
+
+
+def test_a_short_feature_between_two_others_of_different_kinds_joins_the_one_before():
+    x, depth = profile((10, 0.0), (0.5, -0.05), (5, 0.5), (10, 0.0))  # a short rise, then a ledge down
+    flat, ledge, flat_after = find_segments(x, depth)
+    assert (flat["kind"], ledge["kind"], flat_after["kind"]) == ("flat", "ledge down", "flat")
+    assert flat["x_end"] == pytest.approx(10.4, abs=0.1)  # the flat takes the short slope (10 to 10.5 m)
+
+
+def test_every_short_feature_is_merged_not_only_the_first():
+    x, depth = profile((10, 0.0), (0.5, 0.05), (10, 0.0), (0.5, -0.05), (10, 0.0))
+    (segment,) = find_segments(x, depth)
+    assert segment["kind"] == "flat" and segment["x_end"] == x[-1]
+
+
+def test_the_total_variation_of_two_rows_is_their_difference():
+    s = series()
+    result = actuation(s, np.array([True, False, True, False, False]))
+    assert result["total_variation_delta_port_rad"] == pytest.approx(0.2)
+    assert result["total_variation_u_port_rad"] == pytest.approx(0.2)
