@@ -4,8 +4,8 @@ of ``run``, ``sweep`` (in this process and on local Dask workers) and ``paper`` 
 At every point: the exit status is 130 or 143; the record (``run.json``, ``campaign.json``) is whole and says
 how the command ended; every results file holds exactly one run's rows, ending where its ``run.json`` says.
 The points are chosen, not many: during stepping (one and two stepping processes), while the report is written,
-during an in-process case (then ``--resume``), during a Dask case, between the last case and the tables, and
-during the paper's runs. Real processes, FMUs and signals; no timing is asserted.
+during an in-process case (then ``--resume``), while local Dask workers start, during a case on local workers
+and on a remote scheduler, between the last case and the tables, and during the paper's runs. Real processes, FMUs and signals; no timing is asserted.
 """
 
 import json
@@ -154,6 +154,33 @@ def process_state(pid):
         return Path(f"/proc/{pid}/status").read_text().split("State:")[1].splitlines()[0].lower()
     except (OSError, IndexError):
         return "zombie"
+
+
+def test_sigterm_during_a_case_on_a_remote_scheduler_records_it_as_interrupted(long_lags, tmp_path):
+    """``--scheduler``: a cluster of another process (here this test's); its worker finishes the case it is in."""
+    import logging
+
+    from distributed import Client, LocalCluster
+
+    cluster = LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=":0",
+                           silence_logs=logging.ERROR)
+    try:
+        out = tmp_path / "out"
+        child = start("sweep", long_lags, *GRID, "--scheduler", cluster.scheduler_address, "--out", out, "--quiet",
+                      cwd=tmp_path)
+        wait_until(child, lambda: status_of(out / "campaign.json") == "running", "campaign.json saying running")
+        time.sleep(1.0)  # the bundle sent, the first case running on the remote worker
+        send(child, "SIGTERM")
+        status, _, stderr = finish(child)
+        assert status == 143, stderr
+        assert "Traceback" not in stderr and len(stderr.strip().splitlines()) == 1, stderr
+        info, rows = campaign_state(out)
+        assert info["status"] == "interrupted" and info["stopped_by"] == "terminated (SIGTERM)"
+        assert "interrupted" in [row["status"] for row in rows], rows
+        with Client(cluster) as client:  # the cluster outlives the campaign, and takes the next one
+            assert len(client.scheduler_info()["workers"]) == 1
+    finally:
+        cluster.close()
 
 
 def test_sigterm_between_the_last_case_and_the_tables_writes_them_and_says_interrupted(test_fmus, tmp_path):
