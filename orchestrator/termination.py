@@ -139,9 +139,13 @@ class SignalStop:
 
 
 def child_pids(pid=None):
-    """The process ids of ``pid``'s (default: this process's) children, from ``/proc`` (Linux); [] elsewhere."""
+    """The process ids of ``pid``'s (default: this process's) children, from ``/proc`` (Linux); [] elsewhere.
+
+    Read from each thread's ``children`` list where the kernel keeps one, else by the parent id of every
+    process in ``/proc``.
+    """
     pid = os.getpid() if pid is None else pid
-    children = []
+    children, listed = [], False
     try:
         tasks = os.listdir(f"/proc/{pid}/task")
     except OSError:
@@ -150,9 +154,26 @@ def child_pids(pid=None):
         try:
             with open(f"/proc/{pid}/task/{task}/children", encoding="ascii") as handle:
                 children += [int(word) for word in handle.read().split()]
+            listed = True
         except (OSError, ValueError):
             continue
-    return children
+    return children if listed else children_by_parent(pid)
+
+
+def children_by_parent(pid):
+    """The ids of the processes whose parent is ``pid``, found by reading every ``/proc/N/stat``."""
+    found = []
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            with open(f"/proc/{entry}/stat", encoding="ascii", errors="replace") as handle:
+                fields = handle.read().rsplit(")", 1)[1].split()
+        except (OSError, IndexError):
+            continue
+        if len(fields) > 1 and fields[1] == str(pid):  # state, then the parent's id
+            found.append(int(entry))
+    return found
 
 
 def forward_to_children(signum):

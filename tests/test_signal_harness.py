@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 from hardening_support import ROOT, cli, lag_ssp
-from orchestrator.termination import child_pids
+from orchestrator.termination import child_pids, children_by_parent
 from signal_support import EXPECTED, assert_one_run, finish, record, send, start, status_of, wait_until
 
 #: 300 000 base steps of two Lag FMUs: a second or two of stepping, and a report that takes about as long.
@@ -233,3 +233,16 @@ def test_a_signal_during_the_papers_runs_stops_them_all_with_their_records(ssp_d
             assert info["error"] in reasons, (name, info["error"])
         assert_one_run(out / name, start_time=info["start_time"])
     assert "interrupted" in [info["status"] for info in records.values()]
+
+
+def test_the_children_a_signal_is_passed_on_to_are_found_both_ways():
+    import os
+    import subprocess
+
+    child = subprocess.Popen(["sleep", "60"])
+    try:
+        assert child.pid in child_pids() and child.pid in children_by_parent(os.getpid())
+        assert os.getpid() not in child_pids() and child_pids(child.pid) == []
+    finally:
+        child.kill()
+        child.wait()
