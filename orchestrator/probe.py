@@ -7,9 +7,12 @@ SIGSEGV. So before the master loads an FMU, :func:`probe_fmus`
 1. checks statically that the archive has a binary for this platform, named
    after its ``modelIdentifier`` (:func:`binary_problems`);
 2. loads and instantiates it in a child process (``python -m
-   orchestrator.probe FMU``), which reports back one line of JSON; a child
+   orchestrator.probe FMU FOLDER``, the folder made and removed by the parent, so
+   that a crash leaves nothing behind), which reports back one line of JSON; a child
    that dies by a signal, exits without an answer or takes longer than
-   :data:`PROBE_TIMEOUT_S` is a problem naming the FMU.
+   :data:`PROBE_TIMEOUT_S` is a problem naming the FMU; one ended by SIGTERM
+   or SIGINT is the command being stopped (the child ignores SIGINT: a
+   terminal's Ctrl-C is the parent's to handle).
 
 A successful probe is remembered by the FMU's content (sha256), the
 interpreter and the platform in ``$XDG_CACHE_HOME/orchestrator/probed/``
