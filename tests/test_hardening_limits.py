@@ -86,7 +86,8 @@ def read_only(tmpfs):
     subprocess.run(["mount", "-o", "remount,rw", str(tmpfs)], check=True)
 
 
-@pytest.mark.parametrize("command", [["run", "{lags}", "--out", "{ro}/out"], ["compare", "{results}", "--out", "{ro}/c"],
+@pytest.mark.parametrize("command", [["run", "{lags}", "--out", "{ro}/out"],
+                                     ["compare", "{results}", "--out", "{ro}/c"],
                                      ["sweep", "{lags}", "--workers", "0", "--out", "{ro}/s"],
                                      ["export", "ledges", "--out", "{ro}/x.ssp", "--fmus", "{fmus}"]])
 def test_a_read_only_file_system_is_one_line_naming_the_option(lags, results, read_only, fmu_dir, tmp_path, command):
@@ -184,8 +185,9 @@ def test_a_run_whose_summary_has_a_path_an_ascii_stdout_cannot_encode_exits_0(la
 
 
 def test_a_run_with_stdout_closed_exits_0(lags, tmp_path):
-    done = subprocess.run(" ".join(f"'{part}'" for part in cli_command("run", lags, "--out", tmp_path / "out")) + " >&-",
-                          shell=True, cwd=tmp_path, stderr=subprocess.PIPE, text=True, env=cli_env(), timeout=300)
+    command = " ".join(f"'{part}'" for part in cli_command("run", lags, "--out", tmp_path / "out"))
+    done = subprocess.run(command + " >&-", shell=True, cwd=tmp_path, stderr=subprocess.PIPE, text=True,
+                          env=cli_env(), timeout=300)
     assert done.returncode == 0 and "Traceback" not in done.stderr, done.stderr
 
 

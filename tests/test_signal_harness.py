@@ -5,7 +5,8 @@ At every point: the exit status is 130 or 143; the record (``run.json``, ``campa
 how the command ended; every results file holds exactly one run's rows, ending where its ``run.json`` says.
 The points are chosen, not many: during stepping (one and two stepping processes), while the report is written,
 during an in-process case (then ``--resume``), while local Dask workers start, during a case on local workers
-and on a remote scheduler, between the last case and the tables, and during the paper's runs. Real processes, FMUs and signals; no timing is asserted.
+and on a remote scheduler, between the last case and the tables, and during the paper's runs. Real processes,
+FMUs and signals; no timing is asserted.
 """
 
 import json

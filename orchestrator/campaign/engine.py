@@ -450,7 +450,7 @@ def run_campaign(campaign, out_dir, workers=DEFAULT_WORKERS, scheduler=None, cli
 
 
 def _run_campaign(campaign, out_dir, workers, scheduler, client, keep_results, resume, progress, report, stop):
-    """:func:`run_campaign` with SIGINT and SIGTERM handled by ``stop`` (a :class:`~orchestrator.termination.SignalStop`).
+    """:func:`run_campaign`, SIGINT and SIGTERM handled by ``stop`` (:class:`~orchestrator.termination.SignalStop`).
 
     Signals are noted, not raised, wherever a record is being written; what
     only waits (Dask, the report) is stopped at once. However the cases end,

@@ -102,7 +102,7 @@ class CaseLog:
                 row = json.loads(line)
             except ValueError:  # the line an interruption cut short
                 continue
-            if not (isinstance(row, dict) and isinstance(row.get("case_id"), str) and isinstance(row.get("status"), str)):
+            if not isinstance(row, dict) or not all(isinstance(row.get(key), str) for key in ("case_id", "status")):
                 continue
             if cases is not None:
                 case = cases.get(row["case_id"])
