@@ -99,6 +99,15 @@ def test_a_read_only_file_system_is_one_line_naming_the_option(lags, results, re
 
 # -- 5. every numeric option checked up front -----------------------------------------------------------------------
 
+def test_a_campaign_of_more_cases_than_one_may_hold_is_one_line(lags, tmp_path):
+    grid = "first.tau=" + ",".join(f"{0.1 + k * 1e-4:.4f}" for k in range(1001))
+    done = cli("sweep", lags, "--grid", grid, "--seeds", "1000", "--seed-param", "second.tau", "--workers", "0",
+               "--out", tmp_path / "out", cwd=tmp_path)
+    assert "--grid, --seeds: 1001000 cases: more than the 1000000 one campaign may hold; split it into several " \
+           "campaigns" in refused(done)
+    assert not (tmp_path / "out").exists()
+
+
 @pytest.mark.parametrize("argv, line", [
     (["run", "{lags}", "--output-interval", "1e308"],
      "--output-interval: 1e+308: is more than the 1e+08 base steps of 0.01 s one run may take; give at most the "

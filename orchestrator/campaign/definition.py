@@ -42,6 +42,10 @@ class GridAxis:
         return f"{self.instance}.{self.name}"
 
 
+#: The most cases one campaign may hold (its table, cases.jsonl and the list of cases stay in memory).
+MAX_CASES = 1_000_000
+
+
 @dataclass
 class CampaignSystem:
     """One system of the campaign: a label (the ``system`` column), where it came from, the system."""
@@ -174,6 +178,10 @@ class Campaign:
         if self.seed_params is not None and self.seeds is None:
             problems.append(Problem("--seed-param", ", ".join(f"{i}.{n}" for i, n in self.seed_params),
                                     "only used with --seeds N; add --seeds"))
+        count = self.case_count()
+        if count > MAX_CASES:
+            problems.append(Problem("--grid, --seeds", f"{count} cases", f"more than the {MAX_CASES} one campaign "
+                                    "may hold", "split it into several campaigns"))
         labels = [axis.label for axis in self.grid]
         for label in sorted({x for x in labels if labels.count(x) > 1}):
             problems.append(Problem("--grid", label, "given twice; give each parameter one value list"))
@@ -211,6 +219,13 @@ class Campaign:
         return problems
 
     # -- cases --------------------------------------------------------------------
+    def case_count(self):
+        """How many cases the campaign has (systems × grid points × seeds), without making them."""
+        count = len(self.systems) * (1 if self.seeds is None else max(self.seeds, 0))
+        for axis in self.grid:
+            count *= len(axis.values)
+        return count
+
     def cases(self):
         """Every case, in case-index order (systems × grid × seeds)."""
         combos = list(itertools.product(*[axis.values for axis in self.grid]))
