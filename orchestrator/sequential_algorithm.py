@@ -17,10 +17,10 @@ order are short runs that reproduce such a script, so the C tick loop is not
 needed for them (docs/MASTER.md, "Order of exchange").
 """
 
-from .algorithm import decimal_ticks, tick_time
+from .reference_algorithm import ReferenceAlgorithm
 
 
-class SequentialAlgorithm:
+class SequentialAlgorithm(ReferenceAlgorithm):
     """Steps ``slaves`` one after another in ``order`` at their own rates (the interface of ReferenceAlgorithm).
 
     Parameters
@@ -47,26 +47,8 @@ class SequentialAlgorithm:
             raise ValueError(f"the step order {list(order)} does not name each of the {len(slaves)} slaves once")
         if step_loop not in (None, self.step_loop):
             raise ValueError(f"the sequential exchange runs in the Python loop only, not the {step_loop} loop")
-        self.slaves, self.decimations, self.exchange = slaves, decimations, exchange
+        super().__init__(slaves, decimations, exchange, base_step, start_time)
         self.order = tuple(order)
-        self.base_step, self.start_time = base_step, start_time
-        self.ticks = decimal_ticks(start_time, base_step)
-        self.tick = 0
-
-    def time_at(self, tick):
-        """``t0 + tick·h`` [s], as the other algorithms compute it."""
-        return tick_time(self.ticks, self.start_time, self.base_step, tick)
-
-    def initialize_outputs(self):
-        for slave in self.slaves:
-            slave.get_outputs()
-
-    def feed_inputs(self, index):
-        """Copy the current outputs into slave ``index``'s inputs and pass them to the FMU."""
-        slave = self.slaves[index]
-        for source, output, input_index in self.exchange[index]:
-            slave.input_values[input_index] = self.slaves[source].output_values[output]
-        slave.set_inputs()
 
     def step(self):
         """Advance one base step; return the new time."""

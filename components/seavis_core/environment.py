@@ -244,15 +244,15 @@ def make_seabed(profile: str, flat_depth: float, ledges_csv: StrPath = LEDGES_CS
     return read_profile_csv(path)
 
 
-# -- altitude reference -------------------------------------------------------------
-def parse_altitude_steps(text: str, name: str = "altitude_steps") -> tuple[list[float], list[float]]:
-    """Parse ``"t1:value1;t2:value2"`` into two lists (times [s], altitudes [m]).
+# -- timed values: altitude reference steps, tow speed profile ----------------------
+def parse_timed_values(text: str, name: str, quantity: str, form: str) -> list[tuple[str, float, float]]:
+    """``"t1:v1;t2:v2;..."`` as ``(entry, time [s], value)`` triples, times finite and strictly increasing.
 
-    Whitespace is ignored, as are empty entries (a trailing ``;``); times must
-    be finite and strictly increasing, altitudes finite and > 0.
+    Whitespace and empty entries (a trailing ``;``) are ignored. ``quantity`` and ``form`` name the
+    value and the format in the messages ("altitude", "'t1:value1;t2:value2', s and m"); the caller
+    checks the values' own range.
     """
-    times: list[float] = []
-    values: list[float] = []
+    entries: list[tuple[str, float, float]] = []
     for entry in text.split(";"):
         entry = entry.strip()
         if not entry:
@@ -263,54 +263,44 @@ def parse_altitude_steps(text: str, name: str = "altitude_steps") -> tuple[list[
                 raise ValueError
             t, value = float(parts[0]), float(parts[1])
         except ValueError:
-            raise ParameterError(name, f"entry {entry!r} is not 'time:altitude' "
-                                       f"(format 't1:value1;t2:value2', s and m)") from None
+            raise ParameterError(name, f"entry {entry!r} is not 'time:{quantity}' (format {form})") from None
         if not (abs(t) < math.inf and abs(value) < math.inf):
-            raise ParameterError(name, f"entry {entry!r}: time and altitude must be finite")
+            raise ParameterError(name, f"entry {entry!r}: time and {quantity} must be finite")
+        if entries and not t > entries[-1][1]:
+            raise ParameterError(name, f"entry {entry!r}: times must be strictly increasing")
+        entries.append((entry, t, value))
+    return entries
+
+
+def parse_altitude_steps(text: str, name: str = "altitude_steps") -> tuple[list[float], list[float]]:
+    """Parse ``"t1:value1;t2:value2"`` into two lists (times [s], altitudes [m]).
+
+    Whitespace is ignored, as are empty entries (a trailing ``;``); times must
+    be finite and strictly increasing, altitudes finite and > 0.
+    """
+    entries = parse_timed_values(text, name, "altitude", "'t1:value1;t2:value2', s and m")
+    for entry, _, value in entries:
         if not value > 0.0:
             raise ParameterError(name, f"entry {entry!r}: the altitude reference must be > 0 m")
-        if times and not t > times[-1]:
-            raise ParameterError(name, f"entry {entry!r}: times must be strictly increasing")
-        times.append(t)
-        values.append(value)
-    return times, values
+    return [t for _, t, _ in entries], [v for _, _, v in entries]
 
 
-# -- tow speed profile ------------------------------------------------------------
 def parse_speed_profile(text: str, name: str = "speed_profile") -> tuple[list[float], list[float]]:
     """Parse ``"t0:U0;t1:U1;..."`` into two lists (times [s], speeds [m/s]); at least one breakpoint.
 
     Whitespace and empty entries (a trailing ``;``) are ignored; times must be finite, >= 0 and
     strictly increasing, speeds finite and >= 0.
     """
-    times: list[float] = []
-    speeds: list[float] = []
-    for entry in text.split(";"):
-        entry = entry.strip()
-        if not entry:
-            continue
-        parts = entry.split(":")
-        try:
-            if len(parts) != 2:
-                raise ValueError
-            t, speed = float(parts[0]), float(parts[1])
-        except ValueError:
-            raise ParameterError(name, f"entry {entry!r} is not 'time:speed' "
-                                       f"(format 't0:U0;t1:U1;...', s and m/s)") from None
-        if not (abs(t) < math.inf and abs(speed) < math.inf):
-            raise ParameterError(name, f"entry {entry!r}: time and speed must be finite")
+    entries = parse_timed_values(text, name, "speed", "'t0:U0;t1:U1;...', s and m/s")
+    for entry, t, speed in entries:
         if not t >= 0.0:
             raise ParameterError(name, f"entry {entry!r}: times must be >= 0 s (time since the start of the run)")
         if not speed >= 0.0:
             raise ParameterError(name, f"entry {entry!r}: the speed must be >= 0 m/s")
-        if times and not t > times[-1]:
-            raise ParameterError(name, f"entry {entry!r}: times must be strictly increasing")
-        times.append(t)
-        speeds.append(speed)
-    if not times:
+    if not entries:
         raise ParameterError(name, "is empty: speed_mode 'profile' needs breakpoints 't0:U0;t1:U1;...' "
                                    "(s, m/s)")
-    return times, speeds
+    return [t for _, t, _ in entries], [v for _, _, v in entries]
 
 
 def profile_speed(times: list[float], speeds: list[float], t: float) -> float:

@@ -22,7 +22,7 @@ converted with :mod:`seavis_core.units` at the input and the output, nowhere els
 
 
 from .lqr import GainSchedule, LQRParameters, check_speed_range, read_table
-from .reference_pid import speed_bin
+from .reference_pid import saturate_into, speed_bin, switched_on
 from .units import DEG, RAD_TO_DEG
 
 #: Identifier of the table format written by :mod:`seavis_design.paper_lqr_design`.
@@ -92,11 +92,8 @@ class PaperLQRController:
         x = self._x
         x[0], x[1], x[2], x[3], x[4], x[5] = (altitude - altitude_ref, -z_dot, phi * RAD_TO_DEG,
                                               p * RAD_TO_DEG, theta * RAD_TO_DEG, q * RAD_TO_DEG)
-        limit = P.flap_limit
         for j in range(3):
             row = K[j]
-            v = -(row[0] * x[0] + row[1] * x[1] + row[2] * x[2] + row[3] * x[3] + row[4] * x[4]
-                  + row[5] * x[5]) * DEG
-            self.unsaturated[j] = v
-            command[j] = limit if v > limit else (-limit if v < -limit else v)
-        return command
+            saturate_into(self, j, -(row[0] * x[0] + row[1] * x[1] + row[2] * x[2] + row[3] * x[3] + row[4] * x[4]
+                                     + row[5] * x[5]) * DEG)
+        return self.command

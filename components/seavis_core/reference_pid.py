@@ -45,6 +45,26 @@ def speed_bin(edges, U):
     return bisect_right(edges, U)
 
 
+def switched_on(core, time, U):
+    """Whether ``core`` controls the step at ``time`` (from ``start_time``, at or above ``enable_speed``).
+
+    Sets ``core.active``; a core that is off commands 0 (``command`` and ``unsaturated`` zeroed).
+    """
+    P = core.params
+    core.active = not (time < P.start_time - 1e-9 or U < P.enable_speed)
+    if not core.active:
+        for j in range(3):
+            core.command[j] = core.unsaturated[j] = 0.0
+    return core.active
+
+
+def saturate_into(core, j, u):
+    """Flap ``j``'s command ``u`` [rad] into ``core.unsaturated`` and, clamped at ±``flap_limit``, ``core.command``."""
+    limit = core.params.flap_limit
+    core.unsaturated[j] = u
+    core.command[j] = limit if u > limit else (-limit if u < -limit else u)
+
+
 class ReferencePIDController:
     """The reference's PID (module docstring), with the run-time interface of the other controller cores.
 
@@ -84,14 +104,8 @@ class ReferencePIDController:
     def update(self, time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref,
                delta_port=0.0, delta_stbd=0.0, delta_tail=0.0):
         """Commanded deflections [rad] for the step ``[time, time + dt)`` (arguments as the other cores')."""
-        P = self.params
-        command = self.command
-        if time < P.start_time - 1e-9 or U < P.enable_speed:
-            self.active = False
-            for j in range(3):
-                command[j] = self.unsaturated[j] = 0.0
-            return command
-        self.active = True
+        if not switched_on(self, time, U):
+            return self.command
         gains = self.gains[speed_bin(self.edges, U)]
         errors = (altitude_ref - altitude, -phi * RAD_TO_DEG, -theta * RAD_TO_DEG)
         previous = self.previous if self.previous is not None else (0.0, 0.0, 0.0)
@@ -107,10 +121,7 @@ class ReferencePIDController:
             derivative = 0.0 if first else (e - previous[i]) / T_c
             forces[i] = k_p * e + k_i * sums[i] * T_c + k_d * derivative
         self.previous = errors
-        limit = P.flap_limit
         for j in range(3):
             row = self.allocation[j]
-            u = (row[0] * forces[0] + row[1] * forces[1] + row[2] * forces[2]) * DEG
-            self.unsaturated[j] = u
-            command[j] = limit if u > limit else (-limit if u < -limit else u)
-        return command
+            saturate_into(self, j, (row[0] * forces[0] + row[1] * forces[1] + row[2] * forces[2]) * DEG)
+        return self.command
