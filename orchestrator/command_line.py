@@ -40,6 +40,14 @@ class OneLineParser(argparse.ArgumentParser):
         # argparse's own pattern takes -1e308 for an option; the values of our number options may be negative.
         self._negative_number_matcher = NEGATIVE_NUMBER
 
+    def parse_args(self, args=None, namespace=None):
+        # argparse reads ``--out=--`` as the value [] (it drops a "--"), which no command expects.
+        for word in sys.argv[1:] if args is None else args:
+            option, equals, value = str(word).partition("=")
+            if equals and option.startswith("--") and value == "--":
+                self.error(f"argument {option}: '--' is not a value")
+        return super().parse_args(args, namespace)
+
     def error(self, message):
         text = " ".join(message.split())
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: {text}; see {self.prog} --help\n")

@@ -237,6 +237,10 @@ def test_a_tmpdir_that_cannot_hold_a_folder_is_passed_over(lags, tmp_path, read_
               "python -m orchestrator run --help"),
     (["run", "x.ssp", "--no-such-option"], "python -m orchestrator: unrecognized arguments: --no-such-option; see "
                                            "python -m orchestrator --help"),
+    (["sweep", "x.ssp", "--grid=--"], "python -m orchestrator: argument --grid: '--' is not a value; see "
+                                      "python -m orchestrator --help"),  # argparse made it the value []
+    (["run", "x.ssp", "--out=--"], "python -m orchestrator: argument --out: '--' is not a value; see "
+                                   "python -m orchestrator --help"),
 ])
 def test_argparses_own_refusals_are_one_line(tmp_path, argv, line):
     assert refused(cli(*argv, cwd=tmp_path)) == line
