@@ -272,3 +272,87 @@ def test_xml_with_a_doctype_or_an_entity_is_refused(data):
     assert caught.value.lines() == [
         "f.xml: SSD: has a DOCTYPE or entity declaration; SSP and FMI files never need a DOCTYPE; remove it "
         "(entity declarations are refused for safety)"]
+
+
+# -- extraction, plain files (survivors of the mutation run, docs/TESTING.md) --------------------------------------
+
+def test_extraction_writes_nested_folders_folder_entries_and_dot_parts(tmp_path):
+    ssp = make_zip(tmp_path / "tree.ssp", [("d/", b""), ("a/b/c.txt", b"abc"), ("./e.txt", b"e"), ("a/f.txt", b"f"),
+                                           ("g/h/", b"")])
+    work = extract_archive(ssp, tmp_path / "new" / "work")  # parents created too
+    assert work == tmp_path / "new" / "work"
+    found = {str(p.relative_to(work)): (p.read_bytes() if p.is_file() else None) for p in work.rglob("*")}
+    assert found == {"d": None, "a": None, "a/b": None, "a/b/c.txt": b"abc", "e.txt": b"e", "a/f.txt": b"f",
+                     "g": None, "g/h": None}
+
+
+def test_extraction_into_an_existing_empty_folder(tmp_path):
+    ssp = make_zip(tmp_path / "x.ssp", [("a/b.txt", b"1")])
+    work = tmp_path / "work"
+    work.mkdir()
+    assert extract_archive(ssp, work) == work and (work / "a" / "b.txt").read_bytes() == b"1"
+
+
+@pytest.mark.parametrize("existing", [False, True])
+def test_extraction_refuses_what_the_header_check_refuses_and_writes_nothing(tmp_path, existing):
+    ssp = make_zip(tmp_path / "x.ssp", [("a.txt", b"1"), ("../up.txt", b"2")])
+    work = tmp_path / "work"
+    if existing:
+        work.mkdir()
+    assert lines(extract_archive, ssp, dest=work, display="shown.ssp") == [
+        f"shown.ssp: zip entry '../up.txt': has '..' in its path (it would be written outside the extraction "
+        f"folder); {REFUSED}"]
+    assert work.exists() == existing and (not existing or list(work.iterdir()) == [])
+    assert not (tmp_path / "up.txt").exists()
+
+
+@pytest.mark.parametrize("existing", [False, True])
+def test_a_failure_while_extracting_removes_what_was_written(tmp_path, existing):
+    ssp = make_zip(tmp_path / "liar.ssp", [("a/first.txt", b"kept?"), ("b/zeros.bin", bytes(300_000))])
+    _lie(ssp, "b/zeros.bin", 1000)
+    work = tmp_path / "work"
+    if existing:
+        work.mkdir()
+    (problem,) = lines(extract_archive, ssp, dest=work, display="shown.ssp")
+    assert problem.startswith("shown.ssp: zip entry 'b/zeros.bin': ")
+    assert work.exists() == existing and (not existing or list(work.iterdir()) == [])
+
+
+def test_read_member_names_the_display_and_reads_through_the_budget(tmp_path):
+    fmu = make_zip(tmp_path / "M.fmu", [("modelDescription.xml", MODEL), ("big.xml", bytes(300_000))])
+    assert read_member(fmu, "modelDescription.xml") == MODEL
+    _lie(fmu, "big.xml", 100)
+    (problem,) = lines(read_member, fmu, name="big.xml", display="M.fmu (shown)")
+    assert problem.startswith("M.fmu (shown): zip entry 'big.xml': cannot be decompressed (")
+
+
+def test_read_file_bounded_on_and_either_side_of_the_limit(tmp_path):
+    from orchestrator.ssp.archive import read_file_bounded
+
+    path = tmp_path / "a.xml"
+    path.write_bytes(b"x" * 100)
+    assert read_file_bounded(path, limits=Limits(max_xml_size=100)) == b"x" * 100
+    assert lines(read_file_bounded, path, display="shown.xml", limits=Limits(max_xml_size=99)) == [
+        "shown.xml: file: is 100 bytes, more than the limit of 99; this is not a file of this project"]
+    assert lines(read_file_bounded, tmp_path / "missing.xml") == [
+        f"{tmp_path / 'missing.xml'}: file: does not exist; check the path"]
+    assert lines(read_file_bounded, tmp_path) == [f"{tmp_path}: file: is not a file; check the path"]
+
+
+def test_parse_xml_file_reads_parses_and_names_the_line(tmp_path):
+    from orchestrator.ssp.archive import parse_xml_file
+
+    good = tmp_path / "good.xml"
+    good.write_bytes(b'<?xml version="1.0"?>\n<a x="1"><b/></a>\n')
+    root = parse_xml_file(good)
+    assert root.tag == "a" and root.get("x") == "1" and [c.tag for c in root] == ["b"]
+    bad = tmp_path / "bad.xml"
+    bad.write_bytes(b"<a>\n<b>\n</a>\n")
+    (problem,) = lines(parse_xml_file, bad, display="shown.xml", what="SSD")
+    assert problem.startswith("shown.xml: SSD (line 3): is not well-formed XML: ")
+    assert problem.endswith("; fix the XML syntax")
+    big = tmp_path / "big.xml"
+    big.write_bytes(b"<a>" + b"x" * 200 + b"</a>")
+    assert lines(parse_xml_file, big, limits=Limits(max_xml_size=100)) == [
+        f"{big}: file: is 207 bytes, more than the limit of 100; this is not a file of this project"]
+
