@@ -5,7 +5,11 @@ import numpy as np
 import pytest
 import scipy.linalg
 
+# At module level, not in the tests: a test that ran an FMU in this process can leave an FMU's partial
+# seavis_core in sys.modules, and a lazy import then fails (ModuleNotFoundError).
 from seavis_core.reference_plant import ReferencePlant, reference_matrices
+from seavis_core.sensors import CHANNELS, NOISE_BLOCK, SensorParameters, SensorSuite
+from seavis_core.servo import ServoBank
 from seavis_core.units import DEG
 
 
@@ -32,7 +36,6 @@ def test_one_reference_plant_step_is_the_exact_solution_to_rk4_accuracy():
 
 def test_the_noise_of_sample_k_channel_i_is_element_k_i_of_the_seeded_stream():
     """The module's promise, checked on the draws themselves, sign included: reading = truth + bias + σ·n[k, i]."""
-    from seavis_core.sensors import CHANNELS, NOISE_BLOCK, SensorParameters, SensorSuite
 
     sigma = 0.25
     suite = SensorSuite(SensorParameters(seed=7, sonar_sigma=sigma, depth_sigma=sigma, z_dot_sigma=sigma,
@@ -48,7 +51,6 @@ def test_the_noise_of_sample_k_channel_i_is_element_k_i_of_the_seeded_stream():
 
 
 def test_a_fresh_suite_has_taken_no_sample_and_reads_zero():
-    from seavis_core.sensors import CHANNELS, SensorSuite
 
     suite = SensorSuite()
     assert suite.samples == 0 and suite.readings == [0.0] * len(CHANNELS)
@@ -59,7 +61,6 @@ def test_a_fresh_suite_has_taken_no_sample_and_reads_zero():
 def test_a_first_servo_step_shorter_than_the_time_tolerance_moves_nothing():
     """A step of 1e-9 s ends before the first update instant less the tolerance (2e-8 s): no update, no motion,
     whatever the commands (the rates before the first update are zero)."""
-    from seavis_core.servo import ServoBank
 
     bank = ServoBank()
     bank.commands[:] = [0.3, -0.3, 0.3]

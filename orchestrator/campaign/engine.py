@@ -132,6 +132,10 @@ def local_cluster(workers, note):
                                   "process") from None
             note(f"Dask: worker {joined} of {workers} up ({wallclock.perf_counter() - began:.1f} s)")
     except BaseException:  # Ctrl-C while the workers start, too: no worker process is left behind
+        # A worker whose start this stops makes tornado log the failed start with a traceback: the command
+        # is ending and says why in one line, so nothing more of Dask's is printed.
+        for name in ("tornado.application", "distributed"):
+            logging.getLogger(name).setLevel(logging.CRITICAL + 1)
         close()
         raise
     return client, {"kind": "local", "address": cluster.scheduler_address, "workers": workers,
