@@ -134,11 +134,26 @@ def test_a_signal_during_a_dask_case_records_the_running_cases_as_interrupted(lo
             assert assert_one_run(out / "runs" / row["case_id"])["base_steps"] == 300_000
 
 
+def python_children(pid):
+    """The descendants of ``pid`` that run Python (Dask's processes), not tools such as ldconfig."""
+    found = []
+    for child in child_pids(pid):
+        try:
+            command = Path(f"/proc/{child}/cmdline").read_bytes().split(b"\0")[0].decode(errors="replace")
+        except OSError:
+            continue
+        if "python" in Path(command).name:
+            found.append(child)
+    return found
+
+
 @pytest.mark.parametrize("how", ["SIGINT", "SIGTERM"])
 def test_a_signal_while_dask_starts_ends_the_sweep_and_its_worker_processes(long_lags, tmp_path, how):
     out = tmp_path / "out"
     child = start("sweep", long_lags, *GRID, "--workers", "2", "--out", out, "--quiet", cwd=tmp_path)
-    wait_until(child, lambda: child_pids(child.pid), "a process started by the sweep (Dask's)")
+    # A Python child: Dask's worker processes. Not any child: while the sweep still imports, fmpy runs
+    # ldconfig, and a signal then comes before the command has its handlers (the default way out, a traceback).
+    wait_until(child, lambda: python_children(child.pid), "a Python process started by the sweep (Dask's)")
     started = set(child_pids(child.pid))
     send(child, how)
     status, _, stderr = finish(child)

@@ -98,6 +98,18 @@ def connect(workers=DEFAULT_WORKERS, scheduler=None, note=None):
     return client, description, client.close
 
 
+class FailedStartFilter:
+    """A logging filter that drops the log of a Dask worker process that failed to start (see :func:`local_cluster`)."""
+
+    def filter(self, record):
+        error = record.exc_info[1] if record.exc_info else None
+        while error is not None:
+            if "failed to start" in str(error):
+                return False
+            error = error.__cause__ or error.__context__
+        return "failed to start" not in record.getMessage()
+
+
 def local_cluster(workers, note):
     """A LocalCluster of ``workers`` single-threaded processes: ``(client, description, close)`` (see :func:`connect`).
 
@@ -112,6 +124,13 @@ def local_cluster(workers, note):
     note(f"starting {workers} local Dask worker process{'es' if workers != 1 else ''}…")
     # Ctrl-C at a terminal reaches every process of the group: a worker would die of it mid-case, with
     # tracebacks on our stderr. The campaign stops its workers itself, so they ignore SIGINT (worker.dask_setup).
+    # A worker process that fails to start (a Ctrl-C to the process group reaches it before it ignores SIGINT)
+    # makes Dask's event loop log the failure with a traceback, from its own thread; the command says in one
+    # line why it stops (interrupted, or "only N local Dask worker(s) started"), so that log is dropped.
+    quiet = FailedStartFilter()
+    loggers = [logging.getLogger(name) for name in ("tornado.application", "distributed.deploy.spec")]
+    for logger in loggers:
+        logger.addFilter(quiet)
     cluster = LocalCluster(n_workers=0, threads_per_worker=1, processes=True, dashboard_address=":0",
                            silence_logs=logging.ERROR, config=LOCAL_WORKER_CONFIG, preload=[WORKER_PRELOAD])
     client = Client(cluster)
@@ -119,6 +138,8 @@ def local_cluster(workers, note):
     def close():
         client.close()
         cluster.close()
+        for logger in loggers:
+            logger.removeFilter(quiet)
 
     try:
         note(dashboard_line(client, local=True))
@@ -132,10 +153,6 @@ def local_cluster(workers, note):
                                   "process") from None
             note(f"Dask: worker {joined} of {workers} up ({wallclock.perf_counter() - began:.1f} s)")
     except BaseException:  # Ctrl-C while the workers start, too: no worker process is left behind
-        # A worker whose start this stops makes tornado log the failed start with a traceback: the command
-        # is ending and says why in one line, so nothing more of Dask's is printed.
-        for name in ("tornado.application", "distributed"):
-            logging.getLogger(name).setLevel(logging.CRITICAL + 1)
         close()
         raise
     return client, {"kind": "local", "address": cluster.scheduler_address, "workers": workers,
