@@ -25,14 +25,8 @@ class SequentialAlgorithm(ReferenceAlgorithm):
 
     Parameters
     ----------
-    slaves : list of FmuSlave
-        In the SSD's order.
-    decimations : list of int
-        Each slave's step in base steps (``n``): it steps at ticks ``k`` with ``k % n == 0``.
-    exchange : list of list of tuple
-        For slave ``i``, the ``(source slave, source output index, input index)`` that feed its inputs.
-    base_step, start_time : float
-        Seconds.
+    slaves, decimations, exchange, base_step, start_time
+        As for :class:`~orchestrator.reference_algorithm.ReferenceAlgorithm`.
     order : sequence of int
         The slaves' indices in the order they step each base tick, every slave once.
     step_loop : {None, "python"}
