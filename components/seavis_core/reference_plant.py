@@ -146,6 +146,8 @@ class ReferencePlant:
             raise ParameterError("stationary", f"must be a Boolean, got {stationary!r}")
         self.stationary = stationary
         self.row_factor = angular_row_factor(angular_rows)
+        self._matrices_speed = None  # the U that _matrices are of (matrices())
+        self._matrices = None
         self.inertia = (require_positive("heave_inertia", heave_inertia),
                         require_positive("roll_inertia", roll_inertia),
                         require_positive("pitch_inertia", pitch_inertia))
@@ -179,9 +181,16 @@ class ReferencePlant:
                             0.0, (alpha_pitch + M_pitch / pitch_inertia) * RAD_TO_DEG]
 
     def matrices(self):
-        """A(U), B(U) at the current speed with the angular rows read as :attr:`row_factor` says."""
-        A, B = reference_matrices(self.U)
-        return read_rows(A, B, self.row_factor) if self.row_factor != 1.0 else (A, B)
+        """A(U), B(U) at the current speed with the angular rows read as :attr:`row_factor` says.
+
+        Computed again only when U changes (``step`` and ``outputs`` both need them every tick, and U is
+        constant after the speed ramp); not to be modified by the caller.
+        """
+        if self._matrices_speed != self.U:
+            A, B = reference_matrices(self.U)
+            self._matrices = read_rows(A, B, self.row_factor) if self.row_factor != 1.0 else (A, B)
+            self._matrices_speed = self.U
+        return self._matrices
 
     def step(self, dt):
         """Advance the state by ``dt`` seconds (RK4, inputs held)."""

@@ -27,7 +27,7 @@ import numpy as np
 
 from ..icd import ALTITUDE_REF, TIME
 from ..metrics import altitude_error
-from .measures import deg, settling_time
+from .measures import deg, reference_steps, settling_time
 
 #: The PID FMU inside a packed system.
 PID_MEMBER = "resources/PID.fmu"
@@ -178,10 +178,10 @@ def step_settling(run):
     if run.status != "completed":
         raise ValueError(f"the run {run.status}")
     s = run.series
-    changes = np.flatnonzero(np.diff(s[ALTITUDE_REF]) != 0.0) + 1
+    changes = reference_steps(s)
     if len(changes) != 1:
         raise ValueError(f"{len(changes)} altitude-reference steps, 1 expected")
-    row = int(changes[0])
+    row = changes[0]
     rows = np.arange(row, len(s[TIME]))
     step = float(s[ALTITUDE_REF][row] - s[ALTITUDE_REF][row - 1])
     return float(s[TIME][row]), step, settling_time(s[TIME], altitude_error(s), rows, MEASURED_BAND)
