@@ -13,7 +13,7 @@ Measures, side by side, each the best of ``--repeat`` runs after a warm-up
    through our master with CSV recording, in-memory recording and none, and
    with CSV recording stepped by two processes (``run --processes 2``,
    checked bit-identical to one): wall time, real-time factor; and Ecos (:mod:`ecos_peer`, the
-   unchanged ``.ssp``, nothing recorded, each run a process of its own, after the others);
+   unchanged ``.ssp``, nothing recorded, each run a process of its own, in turns with the others);
 2. the same model cores stepped directly in one loop without FMI
    (:mod:`direct_loop`, bit-identical results): from the pure-Python sources,
    and in a process of its own with the cores compiled as in the FMUs
@@ -253,7 +253,9 @@ def stale_sources(system):
     return sorted(stale)
 
 
-def bench_ledges(work_dir, repeat):
+def bench_ledges(work_dir, repeat, ecos_missing=None):
+    """The ledges scenario's variants in turns; Ecos's stepping (child processes) among them unless
+    ``ecos_missing`` says why not."""
     from direct_loop import DirectLedges, check_against_master
     from fmi_floor import ledges_floor
     from orchestrator.runner import run_system
@@ -277,7 +279,13 @@ def bench_ledges(work_dir, repeat):
         direct_error = None
     except Exception as error:  # noqa: BLE001 - e.g. a controller core whose interface is changing
         mismatches, direct_error = ["(no direct loop)"], f"{type(error).__name__}: {error}"
+    if not ecos_missing:  # (stepping s, final vehicle.z) of one child process
+        variants.append(("ecos_none", lambda: ecos_peer.measure(LEDGES_SSP, LEDGES_STOP)[1:]))
     results = take_turns(variants, repeat)
+    if ecos_missing:
+        results["ecos_none_error"] = ecos_missing
+    else:
+        results["ecos_vehicle_z"] = results["ecos_none"]["value"]
     results["two_processes_bit_identical"] = ((Path(work_dir) / "results_2_processes.csv").read_bytes()
                                               == (Path(work_dir) / "results.csv").read_bytes())
     results["direct_loop_error"] = direct_error
@@ -403,15 +411,6 @@ def bench_whole_run(work_dir, repeat, ecos=False):
     return take_turns(variants, repeat)
 
 
-def bench_ecos_ledges(repeat, steps):
-    """Ecos on the ledges course, ``repeat`` child runs after a warm-up: the ledges table's entry (stepping s)."""
-    runs = [ecos_peer.measure(LEDGES_SSP, LEDGES_STOP) for _ in range(repeat + 1)][1:]
-    times = [stepping for _, stepping, _ in runs]
-    best = min(times)
-    return {"times": times, "best": best, "median": statistics.median(times), "value": None,
-            "real_time_factor": LEDGES_STOP / best, "us_per_step": best / steps * 1e6, "vehicle_z": runs[-1][2]}
-
-
 def bench_campaign(work_dir, cases, repeat):
     """Seeded disturbed ledges cases per minute on 1 and 2 Dask workers (:mod:`campaign_throughput`), interleaved."""
     import campaign_throughput
@@ -529,7 +528,7 @@ def report(results):
                            ("master_none", "our master, no recording"),
                            ("master_python_loop_csv", "our master, Python tick loop, CSV recording"),
                            ("master_csv_2_processes", "our master, CSV recording, 2 stepping processes"),
-                           ("ecos_none", "Ecos (ecospy), no recording (own processes, after the others)"),
+                           ("ecos_none", "Ecos (ecospy), no recording (a process per run)"),
                            ("fmi_floor", "FMI floor: the same FMI calls and copies only"),
                            ("direct_loop", "direct loop: pure-Python seavis_core sources, no FMI"),
                            ("direct_loop_compiled", "direct loop: seavis_core cores compiled as in the FMUs, no FMI")):
@@ -654,6 +653,7 @@ def main(argv=None):
     repeat = 3 if args.quick else max(3, args.repeat)
     hours = 0.1 if args.quick else args.hours
     results = {"machine": machine_info(), "repeat": repeat}
+    ecos_missing = "--no-ecos" if args.no_ecos else ecos_peer.why_unavailable()
     began = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="seavis_bench_") as tmp:
         tmp = Path(tmp)
@@ -669,15 +669,8 @@ def main(argv=None):
         elif not LEDGES_SSP.exists():
             results["ledges_skipped"] = f"{LEDGES_SSP.relative_to(ROOT)} missing: run `make fmus`"
         else:
-            print("ledges: our master, direct loop, FMI floor ...", file=sys.stderr, flush=True)
-            results["ledges"] = bench_ledges(tmp / "ledges", repeat)
-        ecos_missing = "--no-ecos" if args.no_ecos else ecos_peer.why_unavailable()
-        if "ledges" in results:
-            if ecos_missing:
-                results["ledges"]["ecos_none_error"] = ecos_missing
-            else:
-                print("ledges: Ecos ...", file=sys.stderr, flush=True)
-                results["ledges"]["ecos_none"] = bench_ecos_ledges(repeat, results["ledges"]["steps"])
+            print("ledges: our master, direct loop, FMI floor, Ecos ...", file=sys.stderr, flush=True)
+            results["ledges"] = bench_ledges(tmp / "ledges", repeat, ecos_missing)
         if args.no_omsimulator:
             results["omsimulator"] = {"skipped": "--no-omsimulator"}
         else:
