@@ -42,7 +42,11 @@ MODULES = {
     # test_lqr.py and test_pid.py design their gain tables in a module fixture (13 s a mutant): not run here
     "lqr": ("src/seavis_core/lqr.py", ["tests/test_boundaries_controllers.py"]),
     "pid": ("src/seavis_core/pid.py", ["tests/test_boundaries_controllers.py"]),
-    "environment": ("src/seavis_core/environment.py", ["tests/test_environment.py"]),
+    # with the speed profiles' tests; its runs of FMUs (6 s of set-up each) are left out
+    "environment": ("src/seavis_core/environment.py", ["tests/test_environment.py",
+                                                        "tests/test_boundaries_environment.py",
+                                                        "tests/test_reference_gain_schedule.py",
+                                                        "-k", "not the_run_holds and not refused_binding"]),
     "vehicle": ("src/seavis_core/vehicle.py", ["tests/test_vehicle.py", "tests/test_fast_paths.py"]),
     # its FMU tests build an FMU in a module fixture: left out ("-k", applied to the module's tests)
     "reference_plant": ("src/seavis_core/reference_plant.py", ["tests/test_reference_plant.py",
