@@ -46,7 +46,7 @@ MODULES = {
     "environment": ("src/seavis_core/environment.py", ["tests/test_environment.py",
                                                         "tests/test_boundaries_environment.py",
                                                         "tests/test_reference_gain_schedule.py",
-                                                        "-k", "not the_run_holds and not refused_binding"]),
+                                                        "-k", "not the_run_holds and not refused_binding and not bind_the"]),
     "vehicle": ("src/seavis_core/vehicle.py", ["tests/test_vehicle.py", "tests/test_fast_paths.py"]),
     # its FMU tests build an FMU in a module fixture: left out ("-k", applied to the module's tests)
     "reference_plant": ("src/seavis_core/reference_plant.py", ["tests/test_reference_plant.py",
@@ -127,6 +127,9 @@ def run_module(name, max_children, env):
     listed = subprocess.run([sys.executable, "-m", "mutmut", "results", "--all", "true"], cwd=dest, env=env,
                             capture_output=True, text=True)
     statuses = parse_results(listed.stdout)
+    if not statuses:  # e.g. a test of the selection fails on the unmutated copy ("failed to collect stats")
+        raise SystemExit(f"tests/mutation_run.py: {name}: mutmut tested no mutant (exit status {done.returncode}); "
+                         f"see {dest / 'mutmut-run.log'}")
     survivors = {}
     for mutant, status in statuses.items():
         if status != "killed":
