@@ -41,22 +41,23 @@ MODULES = {
                                                 "tests/test_mutation_survivors.py"]),
     # test_lqr.py and test_pid.py design their gain tables in a module fixture (13 s a mutant): not run here
     "lqr": ("src/seavis_core/lqr.py", ["tests/test_boundaries_controllers.py"]),
-    "pid": ("src/seavis_core/pid.py", ["tests/test_boundaries_controllers.py"]),
+    "pid": ("src/seavis_core/pid.py", ["tests/test_boundaries_controllers.py", "tests/test_pid_exact.py"]),
     # with the speed profiles' tests; its runs of FMUs (6 s of set-up each) are left out
     "environment": ("src/seavis_core/environment.py", ["tests/test_environment.py",
                                                         "tests/test_boundaries_environment.py",
                                                         "tests/test_reference_gain_schedule.py",
-                                                        "-k", "not the_run_holds and not refused_binding and not bind_the"]),
+                                                        "-k", "not the_run_holds and not refused_binding "
+                                                              "and not bind_the"]),
     "vehicle": ("src/seavis_core/vehicle.py", ["tests/test_vehicle.py", "tests/test_fast_paths.py"]),
     # its FMU tests build an FMU in a module fixture: left out ("-k", applied to the module's tests)
     "reference_plant": ("src/seavis_core/reference_plant.py", ["tests/test_reference_plant.py",
                                                                 "tests/test_mutation_survivors.py", "-k", "not fmu"]),
     "metrics": ("orchestrator/seavis/metrics.py", ["tests/test_segments.py", "tests/test_metrics_exact.py"]),
-    "archive": ("orchestrator/ssp/archive.py", ["tests/test_archive_refusals.py"]),
-    "experiment": ("orchestrator/experiment.py", ["tests/test_ssp_overflow.py", "tests/test_hardening_inputs.py"]),
-    "algorithm": ("orchestrator/algorithm.py", ["tests/test_boundaries_master.py", "tests/test_master_algorithm.py"]),
-    "results_folder": ("orchestrator/results_folder.py", ["tests/test_hardening_results.py"]),
-    "result_formats": ("orchestrator/result_formats.py", ["tests/test_result_formats.py"]),
+    "archive": ("orchestrator/archive.py", ["tests/test_archive_refusals.py"]),
+    "experiment": ("orchestrator/model/experiment.py", ["tests/test_ssp_overflow.py", "tests/test_hardening_inputs.py"]),
+    "algorithm": ("orchestrator/algorithm/fixed_step.py", ["tests/test_boundaries_master.py", "tests/test_master_algorithm.py"]),
+    "results_folder": ("orchestrator/results/folder.py", ["tests/test_hardening_results.py"]),
+    "result_formats": ("orchestrator/observer/result_formats.py", ["tests/test_result_formats.py"]),
     "campaign_seeds": ("orchestrator/campaign/seeds.py", ["tests/test_campaign.py", "tests/test_campaign_reuse.py"]),
 }
 
