@@ -28,14 +28,65 @@ samples its inputs and changes its outputs only at its own instants
 ``t0 + k·T`` (``T`` the parameter ``sample_period``, ``t0`` the start of the
 first step) and holds them in between, however small the communication step a
 master gives it (:class:`SampleClock`).
+
+One kit, two FMI versions. The kit builds FMI 2.0 slaves on pythonfmu's ``Fmi2Slave``, or FMI 3.0
+slaves on pythonfmu3's ``Fmi3Slave`` where the FMU's build wrote :data:`FMI_VERSION_FILE` (``3.0``)
+beside this file (``components/build_fmus.py --fmi 3``). The slave scripts and the cores are the
+same for both; :data:`FMI_VERSION` says which one this copy of the kit serves. An FMI 3.0 slave
+declares ``Float64`` variables with the same units, causality, variability and initial as the
+FMI 2.0 ``Real`` ones, ``Boolean`` and ``String`` as they are, and the independent variable
+``time`` [s] that FMI 3.0 requires (value reference 0, so the others are one higher than in the
+FMI 2.0 build). pythonfmu3 passes no start time to the slave (its ``fmi3EnterInitializationMode``
+drops it), so an FMI 3.0 slave's ``setup_experiment`` is called at its first step, with that step's
+start: the start time, since FMI 3.0 starts the first step there.
 """
 
+import os
 from decimal import Decimal
 
 from operator import attrgetter
 from xml.etree.ElementTree import Element, SubElement
 
-from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Real, String
+#: The file, beside this module in an FMU's resources, that names the FMI version of the FMU's build.
+FMI_VERSION_FILE = "seavis_fmi_version.txt"
+
+
+def _fmi_version():
+    """``"3.0"`` or ``"2.0"``: the content of :data:`FMI_VERSION_FILE` beside this module, ``"2.0"`` without it."""
+    marker = os.path.join(os.path.dirname(os.path.abspath(__file__)), FMI_VERSION_FILE)
+    try:
+        with open(marker, encoding="utf-8") as file:
+            version = file.read().strip()
+    except FileNotFoundError:
+        return "2.0"
+    if version not in ("2.0", "3.0"):
+        raise ImportError(f"{marker}: FMI version {version!r}; write 2.0 or 3.0 (components/build_fmus.py --fmi)")
+    return version
+
+
+#: The FMI version of the slaves this copy of the kit builds.
+FMI_VERSION = _fmi_version()
+
+if FMI_VERSION == "3.0":
+    from pythonfmu3 import Boolean, Fmi3Slave as FmiSlave, Float64 as Real, String
+    from pythonfmu3 import Fmi3Causality as Causality, Fmi3Initial as Initial, Fmi3Variability as Variability
+    from pythonfmu3 import Fmi3Status, Fmi3StepResult
+
+    #: What a failed ``do_step`` returns: pythonfmu3 reports False as fmi3Discard, a result's status as it is.
+    STEP_FAILED = Fmi3StepResult(status=Fmi3Status.error)
+    #: The outputs' elements in the model description, relative to its root.
+    _OUTPUTS_PATH = "ModelStructure/Output"
+else:
+    from pythonfmu import Boolean, Fmi2Slave as FmiSlave, Real, String
+    from pythonfmu import Fmi2Causality as Causality, Fmi2Initial as Initial, Fmi2Variability as Variability
+
+    STEP_FAILED = False  # pythonfmu 0.7: fmi2Error
+    _OUTPUTS_PATH = "ModelStructure/Outputs/Unknown"
+
+#: The model's attributes in the model description, from the slave's class (as pythonfmu writes them).
+_MODEL_ATTRIBUTES = ("description", "author", "license", "version", "copyright")
+#: The names under which the pythonfmu flavour calls the kit's fast Real access.
+_GET_REAL, _SET_REAL = ("get_float64", "set_float64") if FMI_VERSION == "3.0" else ("get_real", "set_real")
 
 from seavis_core.errors import ParameterError
 from seavis_core.parameters import parameter_specs
@@ -109,13 +160,17 @@ def _exact_decimals(start, period):
     return int(values[0].scaleb(places)), int(values[1].scaleb(places)), 10 ** places
 
 
+#: The qualified name of the getter/setter closures pythonfmu's (or pythonfmu3's) ``register_variable`` makes.
+_DEFAULT_ACCESSOR = f"{FmiSlave.register_variable.__qualname__}.<locals>.<lambda>"
+
+
 def _is_default_accessor(function):
     """Whether ``function`` is the getter/setter closure pythonfmu's ``register_variable`` makes."""
-    return getattr(function, "__qualname__", "") in ("Fmi2Slave.register_variable.<locals>.<lambda>",)
+    return getattr(function, "__qualname__", "") == _DEFAULT_ACCESSOR
 
 
-class SeaVisSlave(Fmi2Slave):
-    """pythonfmu slave with unit declarations and named parameter errors."""
+class SeaVisSlave(FmiSlave):
+    """pythonfmu (FMI 2.0) or pythonfmu3 (FMI 3.0) slave with unit declarations and named parameter errors."""
 
     author = "SeaVis co-simulation team"
     license = "MIT"
@@ -127,8 +182,13 @@ class SeaVisSlave(Fmi2Slave):
         self._real_getters = {}  # tuple of value references -> (attrgetter or None, single value?)
         self._real_setters = {}  # tuple of value references -> attribute name(s), or None (pythonfmu's path)
         self._get_key = self._get_plan = self._set_key = self._set_names = None  # the last list and its plan
+        if FMI_VERSION == "3.0":
+            self.time = 0.0
+            self.register_variable(Real("time", causality=Causality.independent, variability=Variability.continuous,
+                                        description="simulation time"))
+            self._unit_of["time"] = "s"
         # pythonfmu turns an exception escaping do_step into fmi2Fatal without its message;
-        # report it through the FMU logger and return fmi2Error instead (shadowing the method).
+        # report it through the FMU logger and return an error instead (shadowing the method).
         step = self.do_step
 
         def guarded_do_step(current_time, step_size):
@@ -137,9 +197,23 @@ class SeaVisSlave(Fmi2Slave):
             except Exception as error:  # noqa: BLE001 - every failure must reach the master's log
                 self.log(f"{self.__class__.__name__} '{self.instance_name}': do_step at t={current_time:g} s "
                          f"failed: {type(error).__name__}: {error}", status=3, category="logStatusError")
-                return False
+                return STEP_FAILED
 
-        self.do_step = guarded_do_step
+        if FMI_VERSION == "3.0":
+            def timed_do_step(current_time, step_size):
+                done = guarded_do_step(current_time, step_size)
+                if done is not STEP_FAILED:
+                    self.time = current_time + step_size  # FMI 3.0: the independent variable at the step's end
+                return done
+
+            def first_do_step(current_time, step_size):
+                self.setup_experiment(current_time)  # the start time (see the module docstring)
+                self.do_step = timed_do_step
+                return timed_do_step(current_time, step_size)
+
+            self.do_step = first_do_step
+        else:
+            self.do_step = guarded_do_step
 
     # -- fast value access (see the module docstring) ------------------------
     def get_real(self, vrs):
@@ -155,7 +229,7 @@ class SeaVisSlave(Fmi2Slave):
         if single:
             return [float(read(self))]
         if read is None:
-            return Fmi2Slave.get_real(self, vrs)
+            return getattr(FmiSlave, _GET_REAL)(self, vrs)
         return list(map(float, read(self)))
 
     def set_real(self, vrs, values):
@@ -169,12 +243,15 @@ class SeaVisSlave(Fmi2Slave):
             if vrs.__class__ is list:
                 self._set_key, self._set_names = vrs[:], names
         if names is None:
-            return Fmi2Slave.set_real(self, vrs, values)
+            return getattr(FmiSlave, _SET_REAL)(self, vrs, values)
         if names.__class__ is str:
             if values:
                 self.__dict__[names] = values[0]
         else:
             self.__dict__.update(zip(names, values))
+
+    if FMI_VERSION == "3.0":  # pythonfmu3 calls them by these names
+        get_float64, set_float64 = get_real, set_real
 
     def _plain_real_names(self, vrs):
         """Attribute names of ``vrs`` if each is a Real on a plain attribute with default accessors, else None."""
@@ -227,31 +304,31 @@ class SeaVisSlave(Fmi2Slave):
 
     def add_input(self, name, unit, description, start=0.0):
         """Declare a continuous ``Real`` input (SI ``unit``)."""
-        self._real(name, unit, description, start, Fmi2Causality.input, Fmi2Variability.continuous, None)
+        self._real(name, unit, description, start, Causality.input, Variability.continuous, None)
 
     def add_output(self, name, unit, description, start=0.0, discrete=False):
         """Declare a ``Real`` output with ``initial="exact"``."""
-        variability = Fmi2Variability.discrete if discrete else Fmi2Variability.continuous
-        self._real(name, unit, description, start, Fmi2Causality.output, variability, Fmi2Initial.exact)
+        variability = Variability.discrete if discrete else Variability.continuous
+        self._real(name, unit, description, start, Causality.output, variability, Initial.exact)
 
     def add_parameter(self, name, unit, description, start):
         """Declare a fixed ``Real`` parameter (set before initialisation)."""
-        self._real(name, unit, description, start, Fmi2Causality.parameter, Fmi2Variability.fixed, Fmi2Initial.exact)
+        self._real(name, unit, description, start, Causality.parameter, Variability.fixed, Initial.exact)
 
     def add_boolean_parameter(self, name, description, start):
         """Declare a fixed ``Boolean`` parameter."""
         setattr(self, name, bool(start))
         self.register_variable(
-            Boolean(name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
-                    initial=Fmi2Initial.exact, description=description)
+            Boolean(name, causality=Causality.parameter, variability=Variability.fixed,
+                    initial=Initial.exact, description=description)
         )
 
     def add_string_parameter(self, name, description, start):
         """Declare a fixed ``String`` parameter."""
         setattr(self, name, str(start))
         self.register_variable(
-            String(name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
-                   initial=Fmi2Initial.exact, description=description)
+            String(name, causality=Causality.parameter, variability=Variability.fixed,
+                   initial=Initial.exact, description=description)
         )
 
     def add_parameters(self, parameters_class):
@@ -321,7 +398,11 @@ class SeaVisSlave(Fmi2Slave):
         ``tests/test_output_dependencies.py`` checks this against a numerical probe.
         """
         root = super().to_xml(model_options)
-        for unknown in root.findall("ModelStructure/Outputs/Unknown"):
+        for attribute in _MODEL_ATTRIBUTES:  # pythonfmu3 writes only its instance's, which its __init__ sets to None
+            value = getattr(self.__class__, attribute, getattr(self, attribute, None))
+            if value is not None:
+                root.set(attribute, value)
+        for unknown in root.findall(_OUTPUTS_PATH):
             unknown.set("dependencies", "")
         used_units = sorted(set(self._unit_of.values()))
         if used_units:
@@ -340,7 +421,7 @@ class SeaVisSlave(Fmi2Slave):
             root.insert(position, definitions)
         for variable in root.find("ModelVariables"):
             unit = self._unit_of.get(variable.get("name"))
-            real = variable.find("Real")
+            real = variable if variable.tag == "Float64" else variable.find("Real")  # FMI 3.0, FMI 2.0
             if unit is None or real is None:
                 continue
             real.set("unit", unit)
