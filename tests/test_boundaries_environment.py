@@ -52,9 +52,12 @@ def test_the_uniform_lookup_gives_the_bisections_depth_to_the_bit_on_and_beside_
     # A grid not starting at 0 whose index arithmetic rounds both ways, and depths whose interpolation from
     # the cell before a grid point is not that point's depth: a lookup one cell off is a different number.
     xs = [float(f"{-3.3 + 0.3 * k:.4f}") for k in range(301)]
-    depths = [20.0 + 2.0 * math.sin(1.3 * k) for k in range(301)]
+    depths = [(k % 7) * 0.3 + 1.0 / (k + 1) for k in range(301)]
     seabed = SeabedProfile(xs, depths)
     assert seabed.uniform
+    from_the_cell_before = [depths[i - 1] + (xs[i] - xs[i - 1]) * ((depths[i] - depths[i - 1]) / (xs[i] - xs[i - 1]))
+                            for i in range(1, 301)]
+    assert sum(a != b for a, b in zip(from_the_cell_before, depths[1:])) > 10
     for x in probes(xs):
         assert seabed.depth(x) == by_bisection(xs, depths, x), x
 
