@@ -66,7 +66,7 @@ CORE = HERE / "seavis_core"
 #: Where compiled core modules are kept between builds (see :func:`compiled_core`).
 COMPILED_CACHE = HERE.parent / "build" / "compiled"
 #: ``seavis_core`` modules shipped compiled too (see the module docstring).
-COMPILED_CORES = ("vehicle", "environment", "sensors", "lqr", "flap_angles", "pid", "servo")
+COMPILED_CORES = ("vehicle", "environment", "sensors", "lqr", "gain_schedule", "flap_angles", "pid", "servo")
 #: Those of :data:`COMPILED_CORES` that Cython compiles with the types of ``<module>.pxd``; mypyc compiles the others.
 PXD_TYPED_CORES = ("servo",)
 #: C flags added to the interpreter's own for every compiled core: no fused multiply-add, so the doubles are

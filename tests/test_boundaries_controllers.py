@@ -13,8 +13,9 @@ import math
 
 import pytest
 
-from seavis_core.lqr import LQRController, LQRParameters
-from seavis_core.pid import PIDController, PIDParameters
+from seavis_core.controller_parameters import LQRParameters, PIDParameters
+from seavis_core.lqr import LQRController
+from seavis_core.pid import PIDController
 from seavis_core.units import DEG
 
 DT = 0.02

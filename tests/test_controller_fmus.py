@@ -18,9 +18,10 @@ import pytest
 from fmpy.validation import validate_fmu
 
 # At module level, before any FMU runs in this process (a later import could find an FMU's partial seavis_core).
-from seavis_core.lqr import LQRController, LQRParameters
+from seavis_core.controller_parameters import LQRParameters, PIDParameters
+from seavis_core.lqr import LQRController
 from seavis_core.paper_lqr import PaperLQRController
-from seavis_core.pid import PIDController, PIDParameters
+from seavis_core.pid import PIDController
 from seavis_design import pid_reference_design as prd
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -184,11 +184,12 @@ def test_imported_cores_reads_every_import_form(tmp_path):
 
 
 def test_core_modules_follow_the_cores_own_imports():
-    # the PID script imports seavis_core.lqr and .pid; lqr needs flap_angles, which needs servo; pid needs
-    # reference_pid (the reference's own PID)
+    # the PID script imports the controller connectors, parameters and .pid; the parameters need flap_angles,
+    # which needs servo; pid needs the gain schedule, the table reader and reference_pid (the reference's own
+    # PID); not the LQR
     assert build_fmus.core_modules("seavis_pid_fmu.py") == [
-        "__init__.py", "errors.py", "flap_angles.py", "lqr.py", "parameters.py", "pid.py", "reference_pid.py",
-        "servo.py", "units.py"]
+        "__init__.py", "controller_connectors.py", "controller_parameters.py", "errors.py", "flap_angles.py",
+        "gain_schedule.py", "gain_tables.py", "parameters.py", "pid.py", "reference_pid.py", "servo.py", "units.py"]
     assert build_fmus.core_modules("seavis_rotv_fmu.py") == [
         "__init__.py", "errors.py", "parameters.py", "units.py", "vehicle.py", "vehicle_connectors.py"]
 

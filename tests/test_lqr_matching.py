@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 
 # At module level, before any FMU runs in this process (a later import could find an FMU's partial seavis_core).
-from seavis_core.lqr import LQRController, LQRParameters
+from seavis_core.controller_parameters import LQRParameters
+from seavis_core.lqr import LQRController
 from seavis_design import lqr_design, lqr_matching, pid_design
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from seavis_core.errors import ParameterError
-from seavis_core.lqr import LQRParameters
+from seavis_core.controller_parameters import LQRParameters
 from seavis_core.lqr_designs import lqr_controller
 from seavis_core.paper_lqr import PaperLQRController
 from seavis_core.reference_plant import reference_matrices

@@ -3,8 +3,9 @@
 import numpy as np
 import pytest
 
+from seavis_core.controller_parameters import PIDParameters
 from seavis_core.lqr import LQRController
-from seavis_core.pid import PIDController, PIDParameters
+from seavis_core.pid import PIDController
 from seavis_core.units import DEG
 from seavis_design import closed_loop as cl
 from seavis_design import lqr_design as ld

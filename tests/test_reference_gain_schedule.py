@@ -19,9 +19,10 @@ from orchestrator.results import load_series
 from orchestrator.seavis.paper.measures import step_responses
 from orchestrator.seavis.paper.studies import PHYSICAL, PUBLISHED
 from orchestrator.seavis.scenarios import SCENARIOS, seabed_depth_at
+from seavis_core.controller_parameters import LQRParameters, PIDParameters
 from seavis_core.environment import EnvironmentModel, EnvironmentParameters, parse_speed_profile
 from seavis_core.errors import ParameterError
-from seavis_core.lqr import GainSchedule, LQRParameters, PIDParameters, check_speed_range
+from seavis_core.gain_schedule import GainSchedule, check_speed_range
 from seavis_core.paper_lqr import PaperLQRController
 from seavis_core.reference_pid import ReferencePIDController
 from seavis_core.reference_plant import ReferencePlant

@@ -12,7 +12,7 @@ import pytest
 
 from seavis_core.environment import EnvironmentModel, EnvironmentParameters
 from seavis_core.errors import ParameterError
-from seavis_core.lqr import LQRParameters, PIDParameters
+from seavis_core.controller_parameters import LQRParameters, PIDParameters
 from seavis_core.paper_lqr import PaperLQRController
 from seavis_core.reference_pid import ReferencePIDController, speed_bin
 from seavis_core.reference_plant import reference_matrices

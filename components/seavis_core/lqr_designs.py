@@ -11,7 +11,8 @@ docs/CONTROLLERS.md describes them.
 
 import os
 
-from .lqr import MATCHED_TABLE_FILE, TABLE_FILE, LQRController, LQRParameters, load_gain_table
+from .controller_parameters import LQRParameters
+from .lqr import MATCHED_TABLE_FILE, TABLE_FILE, LQRController, load_gain_table
 from .paper_lqr import TABLE_FILE as PAPER_TABLE_FILE
 from .paper_lqr import PaperLQRController, load_paper_table
 

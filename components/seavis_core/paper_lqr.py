@@ -12,7 +12,7 @@ A(U), B(U)). Per step, from the ICD controller inputs (SI)::
 
 With ``paper_gains = "text"`` (the paper's text: its printed Q and R at
 every speed) K(U) is interpolated linearly in U and clamped to the grid
-(:class:`seavis_core.lqr.GainSchedule`). With ``"final_script"`` or
+(:class:`seavis_core.gain_schedule.GainSchedule`). With ``"final_script"`` or
 ``"gain_scheduling_script"`` it is the reference's own: the K of the speed
 bin holding U, piecewise constant (:mod:`seavis_design.reference_script`). The design has no integrator, hence
 no anti-windup; it feeds back no flap angle (the Hall-sensor inputs are unused).
@@ -21,7 +21,9 @@ converted with :mod:`seavis_core.units` at the input and the output, nowhere els
 """
 
 
-from .lqr import GainSchedule, LQRParameters, check_speed_range, read_table
+from .controller_parameters import LQRParameters
+from .gain_schedule import GainSchedule, check_speed_range
+from .gain_tables import read_table
 from .reference_pid import saturate_into, speed_bin, switched_on
 from .units import DEG, RAD_TO_DEG
 

@@ -26,7 +26,7 @@ Hall-sensor inputs ``delta_*_meas`` (``flap_angle_source``,
 :mod:`seavis_core.flap_angles`).
 
 Gains, T and v_max are tabulated on a speed grid and interpolated linearly in
-U, exactly like the LQR (:class:`seavis_core.lqr.GainSchedule`).
+U, exactly like the LQR (:class:`seavis_core.gain_schedule.GainSchedule`).
 
 Two tables, chosen by ``plant``: ``"physical"`` (the above, designed and tuned on the
 nonlinear model) and ``"reference"`` (the reference's own structure on its linear model:
@@ -40,8 +40,10 @@ table's ``altitude_scale``).
 import os
 from typing import Any, Mapping, Optional
 
+from .controller_parameters import PIDParameters
 from .flap_angles import FlapAngleModel, control_step, flap_angle_model
-from .lqr import GainSchedule, PIDParameters, TablePath, check_speed_range, read_table
+from .gain_schedule import GainSchedule, check_speed_range
+from .gain_tables import TablePath, read_table
 from .reference_pid import TABLE_FILE as REFERENCE_TABLE_FILE
 from .reference_pid import ReferencePIDController, load_reference_pid_table
 
@@ -51,7 +53,8 @@ TABLE_FORMAT = "seavis-pid-gains/2"
 TABLE_FILE = "pid_gains.json"
 
 
-#: The table for each value of the ``plant`` parameter (``lqr.PID_PLANTS``; both in the PID FMU's resources).
+#: The table for each value of the ``plant`` parameter (``controller_parameters.PID_PLANTS``), both in the PID
+#: FMU's resources.
 TABLE_FILES = {"physical": TABLE_FILE, "reference": "pid_gains_reference.json"}
 
 

@@ -26,7 +26,7 @@ unused), and there is no other anti-windup.
 
 from bisect import bisect_right
 
-from .lqr import read_table
+from .gain_tables import read_table
 from .units import DEG, RAD_TO_DEG
 
 #: Identifier of the table format written by :mod:`seavis_design.reference_script`.

@@ -36,7 +36,8 @@ import json
 import math
 from pathlib import Path
 
-from seavis_core.lqr import LQRController, LQRParameters
+from seavis_core.controller_parameters import LQRParameters
+from seavis_core.lqr import LQRController
 
 from . import pid_design
 from .lqr_design import DEFAULT_SPEEDS, PAPER_R_DEG, gain_table

@@ -36,7 +36,7 @@ from pathlib import Path
 import control
 import numpy as np
 
-from seavis_core.lqr import DESIGN_MODELS
+from seavis_core.controller_parameters import DESIGN_MODELS
 from seavis_core.paper_lqr import TABLE_FORMAT
 from seavis_core.reference_plant import reference_matrices
 from seavis_core.units import RAD_TO_DEG

@@ -43,7 +43,7 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import minimize
 
-from seavis_core.lqr import LQRParameters
+from seavis_core.controller_parameters import LQRParameters
 from seavis_core.paper_lqr import PaperLQRController
 from seavis_core.pid import PIDController, TABLE_FORMAT
 from seavis_core.reference_plant import reference_matrices

@@ -6,7 +6,8 @@ use_own_copy(__file__)  # this FMU's seavis_core and kit, not another FMU's (sea
 
 from seavis_slavekit import ControllerSlave
 
-from seavis_core.lqr import CONTROLLER_INPUTS, CONTROLLER_OUTPUTS, LQRParameters
+from seavis_core.controller_connectors import INPUTS, OUTPUTS
+from seavis_core.controller_parameters import LQRParameters
 from seavis_core.lqr_designs import lqr_controller
 
 
@@ -22,7 +23,7 @@ class LQR(ControllerSlave):
                    "the continuous LQR on design_model's A(U), B(U), clamped at flap_limit, no integrator")
     parameters_class = LQRParameters
     make_controller = staticmethod(lqr_controller)
-    inputs, outputs = CONTROLLER_INPUTS, CONTROLLER_OUTPUTS
+    inputs, outputs = INPUTS, OUTPUTS
     icd_period = 0.02  # s: the ICD's 50 Hz, the default of sample_period (the controller keeps its own rate)
 
     # Defined in this script, not only in the base: pythonfmu 0.7 releases one reference to this script's

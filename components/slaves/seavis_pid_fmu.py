@@ -6,8 +6,9 @@ use_own_copy(__file__)  # this FMU's seavis_core and kit, not another FMU's (sea
 
 from seavis_slavekit import ControllerSlave
 
-from seavis_core.lqr import CONTROLLER_INPUTS, CONTROLLER_OUTPUTS
-from seavis_core.pid import PIDParameters, pid_controller
+from seavis_core.controller_connectors import INPUTS, OUTPUTS
+from seavis_core.controller_parameters import PIDParameters
+from seavis_core.pid import pid_controller
 
 
 class PID(ControllerSlave):
@@ -22,7 +23,7 @@ class PID(ControllerSlave):
                    "(pid_gains_reference.json); demand_limit, altitude_scale: ablations")
     parameters_class = PIDParameters
     make_controller = staticmethod(pid_controller)
-    inputs, outputs = CONTROLLER_INPUTS, CONTROLLER_OUTPUTS
+    inputs, outputs = INPUTS, OUTPUTS
     icd_period = 0.02  # s: the ICD's 50 Hz, the default of sample_period (the controller keeps its own rate)
 
     # Defined in this script, not only in the base: pythonfmu 0.7 releases one reference to this script's
