@@ -440,7 +440,7 @@ class ControllerSlave(SeaVisSlave):
     """
 
     parameters_class = make_controller = None
-    #: ``seavis_core.lqr.CONTROLLER_INPUTS`` / ``CONTROLLER_OUTPUTS``, set by the subclass's script. Not imported
+    #: ``seavis_core.controller_connectors.INPUTS`` / ``OUTPUTS``, set by the subclass's script. Not imported
     #: here: an import at instantiation could resolve ``seavis_core`` to another FMU's (deleted) copy.
     inputs = outputs = ()
     #: The ICD rate's period [s], the default of the parameter ``sample_period`` (set by the subclass's script).
