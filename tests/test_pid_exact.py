@@ -74,12 +74,12 @@ def test_the_reference_script_gains_run_the_references_own_pid(tmp_path):
 # -- the table as the core reads it ------------------------------------------------------------------------
 @pytest.mark.parametrize("scale", [0.5, 1.0])
 def test_an_altitude_scale_scales_the_altitude_row_by_its_ratio_to_the_tables(scale):
-    core = PIDController(table(P=(1.0, 1.0, 1.0), I=(2.0, 2.0, 2.0), D=(4.0, 4.0, 4.0), altitude_scale=2.0),
+    core = PIDController(table(P=(2.0, 2.0, 2.0), I=(4.0, 4.0, 4.0), D=(8.0, 8.0, 8.0), altitude_scale=2.0),
                          sensors(altitude_scale=scale))
     gains = core.schedule.interpolate(U)
     ratio = scale / 2.0
-    assert gains[0][3:] == [ratio * 1.0, ratio * 2.0, ratio * 4.0]
-    assert gains[1][3:] == gains[2][3:] == [1.0, 2.0, 4.0]
+    assert gains[0][3:] == [ratio * 2.0, ratio * 4.0, ratio * 8.0]
+    assert gains[1][3:] == gains[2][3:] == [2.0, 4.0, 8.0]
 
 
 def test_an_altitude_scale_of_0_keeps_the_tabled_gains():
