@@ -18,11 +18,13 @@ BUILD_ONLY := scipy|control|mypy|mypy_extensions|librt|ast_serialize|pathspec|Cy
 # compile the hot core modules into the FMUs). `make lock` rewrites both.
 setup: $(VENV)/.installed
 
-# setup.py and the C sources: `pip install -e .` compiles orchestrator/tickloop.c with shortest_double.h (gcc and the Python headers).
-$(VENV)/.installed: pyproject.toml requirements.lock setup.py orchestrator/tickloop.c orchestrator/shortest_double.h
+# setup.py and the C sources: `pip install -e .` compiles orchestrator/algorithm/tickloop.c with shortest_double.h
+# (gcc and the Python headers).
+$(VENV)/.installed: pyproject.toml requirements.lock setup.py orchestrator/algorithm/tickloop.c \
+                    orchestrator/algorithm/shortest_double.h
 	@$(PYTHON) -c "import os, sysconfig; raise SystemExit(not os.path.exists(os.path.join(sysconfig.get_paths()['include'], 'Python.h')))" \
 	  && { command -v cc || command -v gcc; } >/dev/null 2>&1 \
-	  || { echo "installing a C compiler and the Python headers for orchestrator/tickloop.c (apt-get)"; \
+	  || { echo "installing a C compiler and the Python headers for orchestrator/algorithm/tickloop.c (apt-get)"; \
 	       apt-get update -qq && apt-get install -y -qq gcc libc6-dev python3-dev >/dev/null; }
 	@# Ecos (ecospy, a test peer: tests/test_interop_ecos.py) loads Debian's libtbb12.
 	@ldconfig -p 2>/dev/null | grep -q 'libtbb\.so\.12' \
@@ -64,7 +66,7 @@ test: fmus
 benchmark: fmus
 	$(PY) benchmarks/run_benchmarks.py
 
-# The C extension (orchestrator/tickloop.c) built with AddressSanitizer and UndefinedBehaviorSanitizer into a
+# The C extension (orchestrator/algorithm/tickloop.c) built with AddressSanitizer and UndefinedBehaviorSanitizer into a
 # copy of the tree (build/sanitize/, so the work tree's extension is left alone), where the native-loop and
 # process-split tests, and the Integer/Boolean exchange tests, run with the sanitizer runtimes preloaded: the test process, the stepping processes it
 # forks and the masters its tests start (their working folder is the copy) all load the sanitized extension.
@@ -75,14 +77,14 @@ sanitize: fmus
 	rm -rf $(SANITIZE_DIR) && mkdir -p $(SANITIZE_DIR)
 	cp -r orchestrator tests components pyproject.toml $(SANITIZE_DIR)/
 	ln -s $(CURDIR)/fmus $(CURDIR)/ssp $(SANITIZE_DIR)/
-	rm -f $(SANITIZE_DIR)/orchestrator/tickloop*.so
+	rm -f $(SANITIZE_DIR)/orchestrator/algorithm/tickloop*.so
 	gcc -O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined -std=c99 \
 	  -Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers -Wno-cast-function-type -fPIC -shared \
-	  -I$$($(PY) -c 'import sysconfig; print(sysconfig.get_paths()["include"])') orchestrator/tickloop.c \
-	  -o $(SANITIZE_DIR)/orchestrator/tickloop$$($(PY) -c 'import sysconfig; print(sysconfig.get_config_var("EXT_SUFFIX"))')
+	  -I$$($(PY) -c 'import sysconfig; print(sysconfig.get_paths()["include"])') orchestrator/algorithm/tickloop.c \
+	  -o $(SANITIZE_DIR)/orchestrator/algorithm/tickloop$$($(PY) -c 'import sysconfig; print(sysconfig.get_config_var("EXT_SUFFIX"))')
 	cd $(SANITIZE_DIR) && export LD_PRELOAD="$(SANITIZE_RUNTIMES)" ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 \
 	  UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 && \
-	  $(CURDIR)/$(PY) -c 'import orchestrator.tickloop as t, sys; sys.exit(0 if "/$(SANITIZE_DIR)/" in t.__file__ else \
+	  $(CURDIR)/$(PY) -c 'import orchestrator.algorithm.tickloop as t, sys; sys.exit(0 if "/$(SANITIZE_DIR)/" in t.__file__ else \
 	    "the sanitized extension is not the one imported: " + t.__file__)' && \
 	  $(CURDIR)/$(PY) -m pytest tests/test_native_loop.py tests/test_process_split.py tests/test_integer_boolean.py \
 	    tests/test_slave_surface.py -q -p no:cacheprovider

@@ -40,8 +40,8 @@ def build_lag_fmu(dest_dir):
 
 
 def chain_system(lag_fmu, stop_time=STOP_TIME):
-    """The chain as an :class:`orchestrator.system.System`."""
-    from orchestrator.system import Component, Connection, Connector, System
+    """The chain as an :class:`orchestrator.model.system.System`."""
+    from orchestrator.model.system import Component, Connection, Connector, System
 
     components = []
     for name, tau in TAUS.items():

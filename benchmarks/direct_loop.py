@@ -220,7 +220,7 @@ class DirectLedges:
         rows of :data:`COLUMNS` (the master's column order).
         """
         try:
-            from orchestrator.algorithm import decimal_ticks  # the master's exact tick times
+            from orchestrator.algorithm.fixed_step import decimal_ticks  # the master's exact tick times
         except ImportError:  # an older master: round(t0 + k*h, 12)
             def decimal_ticks(t0, h):
                 return None
@@ -319,8 +319,8 @@ def check_against_master(system, stop_time=2.0):
     """
     import numpy as np
 
-    from orchestrator.execution import Execution
-    from orchestrator.observers import MemoryObserver
+    from orchestrator.run.execution import Execution
+    from orchestrator.observer.observers import MemoryObserver
 
     execution = Execution(system)
     memory = MemoryObserver()

@@ -1,4 +1,4 @@
-"""CSV text of a results block: tickloop.format_rows (Schubfach, orchestrator/shortest_double.h) against
+"""CSV text of a results block: tickloop.format_rows (Schubfach, orchestrator/algorithm/shortest_double.h) against
 tickloop.format_rows_reference (PyOS_double_to_string per value, the path before), in the same process.
 
 The block is shaped like the headline run's results: 4,200 rows x 39 columns, a time column of 5 ms steps
@@ -15,7 +15,7 @@ import time
 import numpy as np
 
 from machine import cpu_model
-from orchestrator import tickloop
+from orchestrator.algorithm import tickloop
 
 ROWS, COLUMNS = 4200, 39
 

@@ -8,7 +8,7 @@
   loop for reference, and the cost of each single call.
 * :func:`ledges_floor` — the same for a SeaVis system: the FMI calls and value
   copies of our master's schedule, as straight-line code with no status or
-  NaN checks, on slaves set up by :class:`orchestrator.execution.Execution`.
+  NaN checks, on slaves set up by :class:`orchestrator.run.execution.Execution`.
 """
 
 import time
@@ -23,7 +23,7 @@ class ChainFloor:
     """Three Lag instances, instantiated and initialised by fmpy, for the floor loops."""
 
     def __init__(self, lag_fmu):
-        from orchestrator.slave import _extract_once  # one extraction per process, as our master does
+        from orchestrator.fmi.slave import _extract_once  # one extraction per process, as our master does
 
         description = read_model_description(str(lag_fmu))
         self.vr = {v.name: v.valueReference for v in description.modelVariables}
@@ -119,12 +119,12 @@ def ledges_floor(system, stop_time=None):
     """Seconds for the FMI calls and value copies of ``system``'s schedule alone; returns (seconds, steps).
 
     The slaves are instantiated, parameterised and initialised by our
-    :class:`~orchestrator.execution.Execution`; the loop is generated
+    :class:`~orchestrator.run.execution.Execution`; the loop is generated
     straight-line code with raw ctypes calls and no checks of any kind.
     """
     import numpy as np
 
-    from orchestrator.execution import Execution
+    from orchestrator.run.execution import Execution
 
     execution = Execution(system)
     stop_time = system.stop_time if stop_time is None else stop_time

@@ -7,7 +7,7 @@ Run as a script in a fresh process (so that ``ru_maxrss`` is this run's)::
 1. A 10 s run (warm-up: every import, the FMU's library, the first blocks)
    and ``ru_maxrss`` after it: the process's high-water mark before the long run.
 2. The long run (``--hours``, 720 000 base steps per hour) with
-   :class:`~orchestrator.observers.CsvObserver`, and ``ru_maxrss`` after it.
+   :class:`~orchestrator.observer.observers.CsvObserver`, and ``ru_maxrss`` after it.
    Resident memory that grew with the run would raise the high-water mark by
    the size of what is held (720 000 rows × 4 columns as floats: 23 MB as an
    array, ~100 MB as Python floats). The current resident size (``VmRSS``)
@@ -43,8 +43,8 @@ HERE = Path(__file__).resolve().parent
 sys.path[:0] = [str(HERE.parent), str(HERE)]
 
 import chain  # noqa: E402
-from orchestrator.execution import Execution  # noqa: E402
-from orchestrator.observers import BLOCK_ROWS, CsvObserver  # noqa: E402
+from orchestrator.run.execution import Execution  # noqa: E402
+from orchestrator.observer.observers import BLOCK_ROWS, CsvObserver  # noqa: E402
 
 
 def _maxrss_bytes():

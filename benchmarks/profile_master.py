@@ -23,8 +23,8 @@ sys.path[:0] = [str(ROOT), str(HERE)]
 
 
 def _execution(name, tmp, stop_time, observer, step_loop=None):
-    from orchestrator.execution import Execution
-    from orchestrator.observers import CsvObserver, MemoryObserver
+    from orchestrator.run.execution import Execution
+    from orchestrator.observer.observers import CsvObserver, MemoryObserver
 
     if name == "chain":
         import chain

@@ -17,8 +17,8 @@ from pathlib import Path
 
 
 def main(folder):
-    from orchestrator.results import load_series
-    from orchestrator.runner import write_metrics_and_report
+    from orchestrator.results.read import load_series
+    from orchestrator.run.runner import write_metrics_and_report
 
     with tempfile.TemporaryDirectory(prefix="profile_report_") as work:
         copy = Path(work) / Path(folder).name

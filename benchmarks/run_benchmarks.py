@@ -147,8 +147,8 @@ def _our_master(system, observer, out_dir=None, step_loop=None, processes=1):
     With ``processes`` > 1 the instances are stepped by that many processes (``run --processes``); the
     CSV then goes to ``results_<processes>_processes.csv``, and the time includes forking them.
     """
-    from orchestrator.execution import Execution
-    from orchestrator.observers import CsvObserver, MemoryObserver
+    from orchestrator.run.execution import Execution
+    from orchestrator.observer.observers import CsvObserver, MemoryObserver
 
     csv_name = "results.csv" if processes == 1 else f"results_{processes}_processes.csv"
 
@@ -258,7 +258,7 @@ def bench_ledges(work_dir, repeat, ecos_missing=None):
     ``ecos_missing`` says why not."""
     from direct_loop import DirectLedges, check_against_master
     from fmi_floor import ledges_floor
-    from orchestrator.runner import run_system
+    from orchestrator.run.runner import run_system
     from orchestrator.ssp import read_system
 
     system = read_system(LEDGES_SSP, work_dir=work_dir)

@@ -2,15 +2,15 @@
 
 Modules, after libcosim's concepts:
 
-* :mod:`~orchestrator.system` — the in-memory system (components, connections, rates);
+* :mod:`~orchestrator.model.system` — the in-memory system (components, connections, rates);
 * :mod:`~orchestrator.ssp` — reading, validating and writing SSP files;
-* :mod:`~orchestrator.slave` — one FMU instance driven through fmpy;
-* :mod:`~orchestrator.algorithm` — the fixed-step multi-rate algorithm;
-* :mod:`~orchestrator.execution` — slaves + algorithm + observers + manipulators;
-* :mod:`~orchestrator.observers` — CSV and in-memory recording;
-* :mod:`~orchestrator.manipulators` — scenario changes during a run;
-* :mod:`~orchestrator.runner`, :mod:`~orchestrator.metrics`, :mod:`~orchestrator.report` — results folders;
-* :mod:`~orchestrator.cli` — ``python -m orchestrator``.
+* :mod:`~orchestrator.fmi.slave` — one FMU instance driven through fmpy;
+* :mod:`~orchestrator.algorithm.fixed_step` — the fixed-step multi-rate algorithm;
+* :mod:`~orchestrator.run.execution` — slaves + algorithm + observers + manipulators;
+* :mod:`~orchestrator.observer.observers` — CSV and in-memory recording;
+* :mod:`~orchestrator.manipulator.manipulators` — scenario changes during a run;
+* :mod:`~orchestrator.run.runner`, :mod:`~orchestrator.metrics`, :mod:`~orchestrator.report.generic` — results folders;
+* :mod:`~orchestrator.cli.main` — ``python -m orchestrator``.
 """
 
 __version__ = "0.1.0"

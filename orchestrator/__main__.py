@@ -1,4 +1,4 @@
-"""``python -m orchestrator``: see :mod:`orchestrator.cli`.
+"""``python -m orchestrator``: see :mod:`orchestrator.cli.main`.
 
 Importing the command line takes a while (numpy, fmpy, lxml). A Ctrl-C or SIGTERM that comes in
 that time ends the process as the commands end on a signal before they have done anything: one
@@ -21,7 +21,7 @@ def _stop_while_starting(signum, frame):
 
 
 _previous = {signum: signal.signal(signum, _stop_while_starting) for signum in STARTING_UP}
-from .cli import main  # noqa: E402 - the handlers above cover this import
+from .cli.main import main  # noqa: E402 - the handlers above cover this import
 
 for _signum, _handler in _previous.items():
     signal.signal(_signum, _handler)

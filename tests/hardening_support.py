@@ -6,8 +6,8 @@ import sys
 import zipfile
 from pathlib import Path
 
-from orchestrator.builder import SystemBuilder
-from orchestrator.export import export_system
+from orchestrator.ssp.builder import SystemBuilder
+from orchestrator.cli.export import export_system
 from orchestrator.ssp import write_sources
 from orchestrator.ssp.writer import unit_definitions_from_fmus
 

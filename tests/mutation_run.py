@@ -77,8 +77,8 @@ def unpack_head(dest):
     (dest / "src").mkdir()
     for package in (dest / "components").iterdir():
         package.rename(dest / "src" / package.name)
-    for built in list((ROOT / "orchestrator").glob("*.so")):  # the compiled tick loop (not tracked)
-        shutil.copy2(built, dest / "orchestrator" / built.name)
+    for built in list((ROOT / "orchestrator" / "algorithm").glob("*.so")):  # the compiled tick loop (not tracked)
+        shutil.copy2(built, dest / "orchestrator" / "algorithm" / built.name)
     if (ROOT / "fmus").is_dir():
         shutil.copytree(ROOT / "fmus", dest / "fmus")
     for ssp in (ROOT / "ssp").glob("*.ssp"):

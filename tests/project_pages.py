@@ -27,8 +27,8 @@ def orchestrator(*args, cwd=ROOT):
 
 def write_generic_reports(out, folders):
     """The generic report of ``folders`` alone (the first) and side by side: ``[run page, comparison page]``."""
-    from orchestrator.report import write_report
-    from orchestrator.results import read_run
+    from orchestrator.report.generic import write_report
+    from orchestrator.results.read import read_run
 
     runs = []
     for folder in folders:

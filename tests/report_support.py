@@ -5,7 +5,7 @@ from html import unescape
 from html.parser import HTMLParser
 from pathlib import Path
 
-from orchestrator.runner import run_system
+from orchestrator.run.runner import run_system
 from orchestrator.ssp import read_system
 
 

@@ -1,5 +1,5 @@
 """The package structure holds: a generic master that names nothing of SeaVis, no import cycles,
-no private names imported across modules, matplotlib only through orchestrator.mplsvg, every module named in
+no private names imported across modules, matplotlib only through orchestrator.report.mplsvg, every module named in
 docs/ARCHITECTURE.md's tables, and modules of a readable size (docs/ARCHITECTURE.md)."""
 
 import ast
@@ -168,7 +168,7 @@ def test_every_module_is_in_the_architecture_tables(folder):
     assert not missing, f"{folder}: not in docs/ARCHITECTURE.md under {DOCUMENTED_FOLDERS[folder]!r}: {missing}"
 
 
-#: What :mod:`orchestrator.mplsvg` provides for drawing with matplotlib.
+#: What :mod:`orchestrator.report.mplsvg` provides for drawing with matplotlib.
 MPLSVG_NAMES = {"plt", "svg_of", "SVG_METADATA"}
 
 
@@ -179,11 +179,11 @@ def test_matplotlib_is_reached_only_through_mplsvg():
     for name, path in all_modules().items():
         for target, names, line in imports_of(path):
             where = f"{path.relative_to(ROOT)}:{line}"
-            if target.split(".")[0] == "matplotlib" and name != "orchestrator.mplsvg":
-                offenders.append(f"{where} imports {target}; use orchestrator.mplsvg")
-            elif MPLSVG_NAMES & set(names) and target != "orchestrator.mplsvg":
+            if target.split(".")[0] == "matplotlib" and name != "orchestrator.report.mplsvg":
+                offenders.append(f"{where} imports {target}; use orchestrator.report.mplsvg")
+            elif MPLSVG_NAMES & set(names) and target != "orchestrator.report.mplsvg":
                 offenders.append(f"{where} imports {sorted(MPLSVG_NAMES & set(names))} from {target}, "
-                                 f"not from orchestrator.mplsvg")
+                                 f"not from orchestrator.report.mplsvg")
     assert not offenders, "\n".join(offenders)
 
 

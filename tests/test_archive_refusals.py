@@ -1,4 +1,4 @@
-"""Each refusal of orchestrator/ssp/archive.py, with its exact text, and each size limit on and either side of it
+"""Each refusal of orchestrator/archive.py, with its exact text, and each size limit on and either side of it
 (issue 25: a check that refuses for the wrong reason, or at the wrong size, must turn a test red).
 
 The archives are real zip files written by :mod:`zipfile`; a few header fields are patched in place to say
@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from orchestrator.errors import InputError
-from orchestrator.ssp.archive import (Limits, check_fmu_archive, entry_name_problem, extract_archive,
+from orchestrator.archive import (Limits, check_fmu_archive, entry_name_problem, extract_archive,
                                       inspect_archive, parse_xml, read_member)
 
 REFUSED = "the archive is refused; rebuild it from trusted sources"
@@ -327,7 +327,7 @@ def test_read_member_names_the_display_and_reads_through_the_budget(tmp_path):
 
 
 def test_read_file_bounded_on_and_either_side_of_the_limit(tmp_path):
-    from orchestrator.ssp.archive import read_file_bounded
+    from orchestrator.archive import read_file_bounded
 
     path = tmp_path / "a.xml"
     path.write_bytes(b"x" * 100)
@@ -340,7 +340,7 @@ def test_read_file_bounded_on_and_either_side_of_the_limit(tmp_path):
 
 
 def test_parse_xml_file_reads_parses_and_names_the_line(tmp_path):
-    from orchestrator.ssp.archive import parse_xml_file
+    from orchestrator.archive import parse_xml_file
 
     good = tmp_path / "good.xml"
     good.write_bytes(b'<?xml version="1.0"?>\n<a x="1"><b/></a>\n')

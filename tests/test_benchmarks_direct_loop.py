@@ -38,7 +38,7 @@ def test_direct_loop_is_bit_identical_to_the_master(name, tmp_path):
 
 
 def test_direct_loop_with_the_flap_angles_from_the_sensors(tmp_path):
-    from orchestrator.system import Connection
+    from orchestrator.model.system import Connection
 
     system = _system("ledges", tmp_path)
     controller = system.component("controller")

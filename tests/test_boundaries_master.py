@@ -1,12 +1,13 @@
 """The master's step arithmetic on and either side of its limits (issue 25): a component's decimation (its step
 as a whole number of base steps, within MULTIPLE_TOLERANCE), the exact decimal tick times (at most TIME_DECIMALS
-decimals) and the rounded ones beyond (orchestrator/algorithm.py)."""
+decimals) and the rounded ones beyond (orchestrator/algorithm/fixed_step.py)."""
 
 import math
 
 import pytest
 
-from orchestrator.algorithm import MULTIPLE_TOLERANCE, TIME_DECIMALS, decimal_ticks, decimation_factor, tick_time
+from orchestrator.algorithm.fixed_step import MULTIPLE_TOLERANCE, decimal_ticks, decimation_factor, tick_time
+from orchestrator.model.experiment import TIME_DECIMALS
 from orchestrator.errors import InputError
 
 

@@ -10,16 +10,16 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from orchestrator.application import GenericApplication
-from orchestrator.builder import SystemBuilder
+from orchestrator.run.application import GenericApplication
+from orchestrator.ssp.builder import SystemBuilder
 from orchestrator.campaign import (CASES_FILE, NON_METRIC_COLUMNS, Campaign, GridAxis, derive_seed, label_systems,
                                    parse_grid, parse_options, rerun_command, run_campaign)
 from orchestrator.campaign import engine, worker
-from orchestrator.cli import main
+from orchestrator.cli.main import main
 from orchestrator.errors import InputError
-from orchestrator.html import format_number
+from orchestrator.report.html import format_number
 from orchestrator.seavis.campaign import SEED_NAMESPACE
-from orchestrator.system import Component, Connection, System
+from orchestrator.model.system import Component, Connection, System
 
 #: The columns a campaign of a system no application knows has, grid columns aside (no seeds).
 GENERIC_COLUMNS = ["case_id", "case_index", "system", "status", "error", "end_time_s", "wall_time_s"]
@@ -287,7 +287,7 @@ def lag_pair(test_fmus, name="lags"):
 
 
 def test_a_system_no_application_knows_gets_the_generic_columns_only(test_fmus, clients, tmp_path):
-    from orchestrator.export import export_system
+    from orchestrator.cli.export import export_system
 
     archive = export_system(lag_pair(test_fmus), tmp_path / "lags.ssp")
     code = main(["sweep", str(archive), "--grid", "second.tau=0.1,0.3", "--workers", "0", "--out",
@@ -318,7 +318,7 @@ class FinalValues(GenericApplication):
 
 
 def test_metrics_come_from_the_case_application_and_failed_cases_have_none(test_fmus, tmp_path, monkeypatch):
-    from orchestrator.application import GENERIC
+    from orchestrator.run.application import GENERIC
     from orchestrator.campaign import definition, report
 
     monkeypatch.setattr(worker, "PROCESS", worker.WorkerProcess())  # no application cached from other tests

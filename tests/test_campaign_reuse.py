@@ -2,7 +2,7 @@
 
 The cases go through :func:`orchestrator.campaign.run_case` (what a Dask task runs) in one process, in a
 shuffled order, so each case runs on instances that ran other cases (other systems, parameters, seeds, failures)
-before; each is compared with the same case run alone by :func:`orchestrator.runner.run_system` (the ``run``
+before; each is compared with the same case run alone by :func:`orchestrator.run.runner.run_system` (the ``run``
 command's code path) on new instances: every recorded column bit for bit (the CSV files byte for byte: values are
 written with ``repr``) and the campaign metrics exactly.
 """
@@ -15,10 +15,10 @@ import pytest
 from orchestrator.campaign import Campaign, label_systems, make_bundle, parse_grid, run_case, worker
 from orchestrator.campaign.reuse import ExecutionPool, ReusableExecution
 from orchestrator.errors import InputError, RunError
-from orchestrator.results import load_series
-from orchestrator.runner import run_system
+from orchestrator.results.read import load_series
+from orchestrator.run.runner import run_system
 from orchestrator.ssp import read_system
-from orchestrator.system import Component, Connection, System
+from orchestrator.model.system import Component, Connection, System
 
 
 @pytest.fixture
@@ -104,8 +104,8 @@ def set_count_fmu(tmp_path_factory):
 def test_a_restarted_run_makes_the_fmi_calls_of_a_new_one(test_fmus, set_count_fmu, step_loop):
     """Counted by an FMU: the C loop leaves out an fmi2SetReal whose values it gave last (native_loop); on
     restarted instances "last" must be this run's, or a constant input would never be set again."""
-    from orchestrator.execution import Execution
-    from orchestrator.observers import MemoryObserver
+    from orchestrator.run.execution import Execution
+    from orchestrator.observer.observers import MemoryObserver
 
     components = [Component("source", test_fmus["Lag"], parameters={"tau": 0.05, "u": 0.0}),  # y stays 0.0
                   Component("counter", set_count_fmu)]
@@ -150,7 +150,7 @@ def test_an_execution_that_cannot_be_reset_is_rebuilt_and_bad_overrides_are_refu
 
 
 def test_an_fmu_that_passed_its_probe_is_not_checked_again_in_the_process(test_fmus, monkeypatch):
-    from orchestrator import probe
+    from orchestrator.fmi import probe
 
     lag = str(test_fmus["Lag"])
     probe.probe_fmus([(lag, lag, "lag", "Lag")])  # probed (or remembered from the disk cache)

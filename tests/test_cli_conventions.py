@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from orchestrator import __version__
-from orchestrator.cli import _parser, main, program_name
+from orchestrator.cli.main import _parser, main, program_name
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -26,7 +26,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from hardening_support import ROOT, cli_command, cli_env, lag_ssp
-from orchestrator.cli import build_parser
+from orchestrator.cli.main import build_parser
 
 EXAMPLES = int(os.environ.get("CLI_FUZZ_EXAMPLES") or (60 if os.environ.get("CI") == "true" else 200))
 #: A child that is still running after this long is a failure (a drawn value that makes a command hang).
@@ -53,7 +53,7 @@ def world(test_fmus, tmp_path_factory):
                           capture_output=True, text=True, timeout=CHILD_TIMEOUT)
     assert done.returncode == 0, done.stderr
     system_file = folder / "tiny_system.py"
-    system_file.write_text("from orchestrator.builder import SystemBuilder\n\ndef system():\n"
+    system_file.write_text("from orchestrator.ssp.builder import SystemBuilder\n\ndef system():\n"
                            f"    return SystemBuilder('tiny', stop_time=0.05, base_step=0.01).add('first', "
                            f"{str(test_fmus['Lag'])!r}).build()\n")
     return {"system": str(tiny), "fmu": str(test_fmus["Lag"]), "results": str(results), "file": str(system_file),

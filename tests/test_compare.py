@@ -1,4 +1,4 @@
-"""`compare` (orchestrator/cli.py cmd_compare and the reports): --label, the difference column, the links to
+"""`compare` (orchestrator/cli/main.py cmd_compare and the reports): --label, the difference column, the links to
 every compared folder's files."""
 
 import json
@@ -7,9 +7,9 @@ from urllib.parse import unquote
 
 import pytest
 
-from orchestrator.cli import main
-from orchestrator.display import to_display_angle, to_display_small_length
-from orchestrator.html import format_difference, format_number
+from orchestrator.cli.main import main
+from orchestrator.report.display import to_display_angle, to_display_small_length
+from orchestrator.report.html import format_difference, format_number
 from page_check import static_problems
 from report_support import headline, hrefs, section, short_run
 

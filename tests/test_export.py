@@ -22,14 +22,14 @@ from pythonfmu.builder import FmuBuilder
 
 from conftest import TEST_FMU_SOURCES
 
-from orchestrator import cli
+from orchestrator.cli import main as cli
 from orchestrator.errors import InputError
-from orchestrator.export import load_system_description
-from orchestrator.interop import compare_series, run_libcosim_isolated
-from orchestrator.results import load_series
-from orchestrator.runner import run_system
+from orchestrator.cli.export import load_system_description
+from interop import compare_series, run_libcosim_isolated
+from orchestrator.results.read import load_series
+from orchestrator.run.runner import run_system
 from orchestrator.ssp import read_system
-from orchestrator.system import System
+from orchestrator.model.system import System
 
 pytest.importorskip("libcosimpy")
 
@@ -39,7 +39,7 @@ TOLERANCE = 1e-6  # relative, as in test_interop_libcosim.py
 
 USER_FILE = '''
 """A user's systems, described in Python."""
-from orchestrator.builder import SystemBuilder
+from orchestrator.ssp.builder import SystemBuilder
 from orchestrator.seavis.scenarios import Scenario
 
 LAG, STAMP = {lag!r}, {stamp!r}
@@ -175,7 +175,7 @@ def test_bad_user_functions_are_input_errors(user_file, tmp_path, function, mess
 def test_an_invalid_system_is_not_written(tmp_path, test_fmus):
     user = tmp_path / "bad.py"
     user.write_text(textwrap.dedent(f"""
-        from orchestrator.builder import SystemBuilder
+        from orchestrator.ssp.builder import SystemBuilder
         def system():
             return SystemBuilder("bad", stop_time=1.0).add("a", {str(test_fmus["Lag"])!r}).add(
                 "b", "no/such.fmu").connect("a.y", "b.u")

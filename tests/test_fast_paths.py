@@ -24,10 +24,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from orchestrator.algorithm import FixedStepAlgorithm, decimal_ticks
-from orchestrator.execution import Execution
-from orchestrator.observers import CsvObserver, MemoryObserver, format_rows
-from orchestrator.system import Component, Connection, System
+from orchestrator.algorithm.fixed_step import FixedStepAlgorithm, decimal_ticks
+from orchestrator.run.execution import Execution
+from orchestrator.observer.observers import CsvObserver, MemoryObserver, format_rows
+from orchestrator.model.system import Component, Connection, System
 from seavis_core.vehicle import VehicleModel, VehicleParameters
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -1,4 +1,4 @@
-"""The C extension's float text (orchestrator/shortest_double.h, Schubfach) is Python's ``repr`` for every double.
+"""The C extension's float text (orchestrator/algorithm/shortest_double.h, Schubfach) is Python's ``repr`` for every double.
 
 ``tickloop.format_rows`` writes results.csv; its values must stay byte-identical to ``repr(float)``. These tests
 compare it with ``repr`` on hypothesis' floats, on a million random bit patterns, on hand-picked edges of the
@@ -15,10 +15,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from orchestrator import native_loop
+from orchestrator.algorithm import native_loop
 
 tickloop = native_loop.tickloop
-pytestmark = pytest.mark.skipif(tickloop is None, reason="orchestrator/tickloop.c is not compiled (pip install -e .)")
+pytestmark = pytest.mark.skipif(tickloop is None, reason="orchestrator/algorithm/tickloop.c is not compiled (pip install -e .)")
 
 
 def c_text(values):

@@ -1,6 +1,6 @@
 """One set of FMI value rules: the same value gets the same answer wherever it is given.
 
-``orchestrator/fmi_values.py`` says what a value means for a variable of each
+``orchestrator/fmi/values.py`` says what a value means for a variable of each
 FMI type. Property-based tests (hypothesis) give the same values to every
 place that reads one: ``run --param`` (an :class:`Execution`'s overrides,
 checked and then set on the real FMU by :class:`FmuSlave`), a campaign's grid
@@ -16,13 +16,13 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from pythonfmu.builder import FmuBuilder
 
-from orchestrator import fmi_values
+from orchestrator.fmi import values as fmi_values
 from orchestrator.campaign.definition import value_problem as campaign_value_problem
 from orchestrator.errors import InputError
-from orchestrator.execution import Execution
-from orchestrator.overrides import parse_value
+from orchestrator.run.execution import Execution
+from orchestrator.run.overrides import parse_value
 from orchestrator.ssp.validate import validate_system
-from orchestrator.system import Component, Connection, System
+from orchestrator.model.system import Component, Connection, System
 
 TEST_FMU_SOURCES = Path(__file__).resolve().parent / "fmu_sources"
 

@@ -16,12 +16,12 @@ from pathlib import Path
 
 import pytest
 
-from orchestrator.builder import SystemBuilder
-from orchestrator.export import export_system
-from orchestrator.reference_algorithm import ReferenceAlgorithm
-from orchestrator.runner import run_system
+from orchestrator.ssp.builder import SystemBuilder
+from orchestrator.cli.export import export_system
+from orchestrator.algorithm.reference import ReferenceAlgorithm
+from orchestrator.run.runner import run_system
 from orchestrator.ssp import read_system
-from orchestrator.system import Connection
+from orchestrator.model.system import Connection
 
 ROOT = Path(__file__).resolve().parents[1]
 #: sha256 of results.csv of `run ssp/ledges.ssp` (25 s) at commit 1b7338a, before the restructuring.

@@ -15,7 +15,7 @@ import time
 import pytest
 
 from hardening_support import cli, cli_command, cli_env, lag_ssp, refused
-from orchestrator.line_table import cut_torn_tail
+from orchestrator.campaign.line_table import cut_torn_tail
 
 
 @pytest.fixture(scope="module")

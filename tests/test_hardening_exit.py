@@ -4,7 +4,7 @@ The cause of the occasional abort at exit ("corrupted double-linked list",
 exit 134): pythonfmu's ``findClass`` releases a borrowed reference to its
 slave module's globals on every instantiation, so the interpreter frees that
 dictionary during finalisation while it is still referenced. The master gives
-the reference back (:func:`orchestrator.slave.balance_pythonfmu_globals`), and
+the reference back (:func:`orchestrator.fmi.slave.balance_pythonfmu_globals`), and
 the command line ends with ``os._exit`` after everything is written in any
 case. Counted here in clean child processes, then 200 CLI runs two at a time.
 """
@@ -23,7 +23,7 @@ import gc, json, sys
 sys.path.insert(0, {root!r})
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
-from orchestrator.slave import FmuSlave, fmi_callbacks
+from orchestrator.fmi.slave import FmuSlave, fmi_callbacks
 
 fmu, how, n = sys.argv[1], sys.argv[2], int(sys.argv[3])
 if how == "master":

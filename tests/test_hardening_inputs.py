@@ -15,8 +15,8 @@ import pytest
 from pythonfmu.builder import FmuBuilder
 
 from hardening_support import cli, edit_text, lag_folder, lag_ssp, refused, remake_zip
-from orchestrator.builder import SystemBuilder
-from orchestrator.export import export_system
+from orchestrator.ssp.builder import SystemBuilder
+from orchestrator.cli.export import export_system
 
 SOURCES = Path(__file__).resolve().parent / "fmu_sources"
 
@@ -243,7 +243,7 @@ def test_compare_never_writes_over_a_compared_folders_report(two_runs, tmp_path)
 def test_export_to_a_place_that_cannot_be_written_is_exit_2(test_fmus, tmp_path, where):
     user = tmp_path / "user_system.py"
     lag = str(test_fmus["Lag"])
-    user.write_text("from orchestrator.builder import SystemBuilder\n\n\ndef system():\n"
+    user.write_text("from orchestrator.ssp.builder import SystemBuilder\n\n\ndef system():\n"
                     f"    return SystemBuilder('mine', stop_time=1.0, base_step=0.01).add('a', {lag!r})\n")
     (tmp_path / "afile").write_text("x")
     (tmp_path / "folder.ssp").mkdir()
@@ -254,7 +254,7 @@ def test_export_to_a_place_that_cannot_be_written_is_exit_2(test_fmus, tmp_path,
 
 
 def test_csv_header_quoting_round_trips_with_the_csv_module():
-    from orchestrator.observers import csv_header
+    from orchestrator.observer.observers import csv_header
 
     names = ["time", "a,b", 'q"q', "x\ny", "plain", "ü"]
     assert next(csv.reader(io.StringIO(csv_header(names)))) == names

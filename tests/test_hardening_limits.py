@@ -12,8 +12,8 @@ import subprocess
 import pytest
 
 from hardening_support import cli, cli_command, cli_env, lag_ssp, refused, remake_zip
-from orchestrator.builder import SystemBuilder
-from orchestrator.export import export_system
+from orchestrator.ssp.builder import SystemBuilder
+from orchestrator.cli.export import export_system
 
 NAME_300 = "n" * 300
 PATH_5000 = "/tmp/" + "/".join(["p" * 200] * 25)
@@ -146,7 +146,7 @@ def test_every_numeric_option_is_checked_up_front_in_one_line(lags, tmp_path, ar
 # -- 6. text XML cannot hold ----------------------------------------------------------------------------------------
 
 SYSTEM_FILE = '''
-from orchestrator.builder import SystemBuilder
+from orchestrator.ssp.builder import SystemBuilder
 
 def system(fmu_dir):
     return (SystemBuilder("odd", stop_time=1, base_step=0.01)

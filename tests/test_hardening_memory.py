@@ -1,6 +1,6 @@
 """Issue 13, item 6: the report and metrics of a long run read its results in bounded memory.
 
-A results table longer than :data:`orchestrator.results.LAZY_ROWS` rows is
+A results table longer than :data:`orchestrator.results.read.LAZY_ROWS` rows is
 streamed into a column store on disk and read back a column at a time; the
 figures of a long run show every k-th row. (The whole-process measurement of
 a 1-hour run is in docs/PERFORMANCE.md, ``benchmarks/memory_run.py --cli``.)
@@ -12,9 +12,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from orchestrator import results
-from orchestrator.observers import csv_header, format_rows
-from orchestrator.results import ColumnSeries, for_figures, load_series
+from orchestrator.results import read as results
+from orchestrator.observer.observers import csv_header, format_rows
+from orchestrator.results.read import ColumnSeries, for_figures, load_series
 
 ROWS, COLUMNS = 30_000, 40
 

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from hardening_support import cli, lag_ssp, refused
-from orchestrator.results import load_series
-from orchestrator.results_folder import write_file_atomically
+from orchestrator.results.read import load_series
+from orchestrator.results.folder import write_file_atomically
 
 GRID = ("--grid", "first.tau=0.1,0.2")
 

@@ -16,8 +16,8 @@ from pathlib import Path
 import pytest
 
 from hardening_support import (cli, cli_command, cli_env, data_lines, edit_text, lag_folder, lag_ssp, refused)
-from orchestrator.observers import BLOCK_ROWS
-from orchestrator.results_folder import safe_name
+from orchestrator.observer.observers import BLOCK_ROWS
+from orchestrator.results.folder import safe_name
 
 
 @pytest.fixture(scope="module")

@@ -19,13 +19,14 @@ import numpy as np
 import pytest
 from pythonfmu.builder import FmuBuilder
 
-from orchestrator import matv4, native_loop
-from orchestrator.builder import SystemBuilder
-from orchestrator.execution import Execution
-from orchestrator.export import export_system
-from orchestrator.observers import CsvObserver
-from orchestrator.reference_algorithm import ReferenceAlgorithm
-from orchestrator.results import load_series
+from orchestrator.observer import matv4
+from orchestrator.algorithm import native_loop
+from orchestrator.ssp.builder import SystemBuilder
+from orchestrator.run.execution import Execution
+from orchestrator.cli.export import export_system
+from orchestrator.observer.observers import CsvObserver
+from orchestrator.algorithm.reference import ReferenceAlgorithm
+from orchestrator.results.read import load_series
 from orchestrator.ssp import read_system
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -198,7 +199,7 @@ def test_fmpy_gives_the_same_results(counting, tmp_path):
 
 def test_libcosim_gives_the_same_results(counting, tmp_path):
     pytest.importorskip("libcosimpy")
-    from orchestrator.interop import run_libcosim_isolated
+    from interop import run_libcosim_isolated
 
     archive = counting[0]
     done = cli("run", archive, "--out", tmp_path / "ours", "--no-report", "--quiet")
@@ -245,7 +246,7 @@ def test_a_string_connection_is_refused_in_one_line_naming_it(counting, tmp_path
 
 def test_a_string_connection_in_python_is_refused_before_any_instance_exists(counting):
     from orchestrator.errors import InputError
-    from orchestrator.system import Connection
+    from orchestrator.model.system import Connection
 
     system = read_system(counting[0])
     system.connections.append(Connection("counter", "label", "gate", "label_in"))
@@ -300,7 +301,7 @@ def live_counters():
 
 def test_every_instance_is_freed_whatever_stops_the_set_up_or_the_run(counting, tmp_path):
     from orchestrator.errors import InputError
-    from orchestrator.system import Connection
+    from orchestrator.model.system import Connection
 
     system = read_system(counting[0], work_dir=tmp_path / "unpacked")
     assert Execution(system).run().ok
@@ -327,8 +328,8 @@ def test_every_instance_is_freed_whatever_stops_the_set_up_or_the_run(counting, 
 
 @pytest.mark.parametrize("owners", [None, [0, 1], [1, 0]], ids=["one process", "counter here", "counter there"])
 def test_a_failed_fmi2GetInteger_ends_every_loop_alike_with_the_rows_kept(counting, tmp_path, monkeypatch, owners):
-    from orchestrator import process_split
-    from orchestrator.observers import MemoryObserver
+    from orchestrator.algorithm import process_split
+    from orchestrator.observer.observers import MemoryObserver
 
     system = read_system(counting[0], work_dir=tmp_path / "unpacked")
     system.component("counter").parameters["fail_reading_at"] = 2  # count 1, 2, 3 with increment 1
@@ -377,7 +378,7 @@ def test_selected_integer_and_boolean_columns_keep_their_types(counting, tmp_pat
 
 def test_a_real_into_an_integer_is_refused_before_any_instance_exists(counting):
     from orchestrator.errors import InputError
-    from orchestrator.system import Connection
+    from orchestrator.model.system import Connection
 
     system = read_system(counting[0])
     system.connections = [c for c in system.connections if c.end_connector != "count_in"]

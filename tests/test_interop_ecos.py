@@ -43,9 +43,9 @@ import pytest
 from pythonfmu.builder import FmuBuilder
 
 from conftest import ROOT, TEST_FMU_SOURCES
-from orchestrator.execution import Execution
-from orchestrator.export import export_system
-from orchestrator.observers import MemoryObserver
+from orchestrator.run.execution import Execution
+from orchestrator.cli.export import export_system
+from orchestrator.observer.observers import MemoryObserver
 from orchestrator.ssp import read_system
 
 try:

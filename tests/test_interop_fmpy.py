@@ -232,8 +232,8 @@ SIMULATE_SSP_STOP = {"ledges": 25.0, "ledges_pid": 10.0}   #: s: the whole ledge
 
 
 def _ours(ssp_path, stop):
-    from orchestrator.execution import Execution
-    from orchestrator.observers import MemoryObserver
+    from orchestrator.run.execution import Execution
+    from orchestrator.observer.observers import MemoryObserver
     from orchestrator.ssp import read_system
 
     execution = Execution(read_system(ssp_path))

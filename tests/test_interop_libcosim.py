@@ -1,6 +1,6 @@
 """Our SSPs run unchanged in libcosim (libcosimpy) at the ICD rates and match our master.
 
-Findings these tests pin down (docs/INTEROP.md, orchestrator/interop.py):
+Findings these tests pin down (docs/INTEROP.md, tests/interop.py):
 
 * ``ssp/ledges.ssp`` and ``ssp/ledges_pid.ssp`` load in libcosim as archives,
   as extracted folders and as the extracted ``SystemStructure.ssd``; libcosim
@@ -47,11 +47,11 @@ from fmpy import read_model_description
 # pythonfmu package (without the binaries the builder needs) first on sys.path.
 from pythonfmu.builder import FmuBuilder
 
-from orchestrator.builder import SystemBuilder
-from orchestrator.export import export_system
-from orchestrator.interop import compare_series, libcosim_version, run_libcosim_isolated
-from orchestrator.results import load_series
-from orchestrator.runner import run_system
+from orchestrator.ssp.builder import SystemBuilder
+from orchestrator.cli.export import export_system
+from interop import compare_series, libcosim_version, run_libcosim_isolated
+from orchestrator.results.read import load_series
+from orchestrator.run.runner import run_system
 from orchestrator.seavis.icd import TRAJECTORY_COLUMNS as TRAJECTORY_VARIABLES
 from orchestrator.seavis.scenarios import Scenario, icd_system
 from orchestrator.ssp import read_system

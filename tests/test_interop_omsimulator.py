@@ -53,13 +53,13 @@ from lxml import etree
 from conftest import FMU_NAMES
 
 from orchestrator.errors import InputError
-from orchestrator.execution import Execution
-from orchestrator.observers import MemoryObserver
+from orchestrator.run.execution import Execution
+from orchestrator.observer.observers import MemoryObserver
 from orchestrator.ssp import read_system
 from orchestrator.ssp.omsimulator import (OMS_NS, OPENMODELICA_ANNOTATION, main, omsimulator_dialect,
                                           omsimulator_system, with_openmodelica_annotation)
 from orchestrator.ssp.validate import NS
-from orchestrator.system import Component, Connection, Connector, System
+from orchestrator.model.system import Component, Connection, Connector, System
 
 H = 0.005              #: s, the base step of the project's systems
 STOP = 3.0             #: s simulated per system comparison (the controller acts from t = 1 s)
@@ -184,7 +184,7 @@ def test_the_output_is_deterministic(dialect, ssp_dir, tmp_path):
 
 def test_libcosim_runs_the_dialect_like_our_master_at_one_rate(dialect, tmp_path):
     pytest.importorskip("libcosimpy")
-    from orchestrator.interop import run_libcosim_isolated
+    from interop import run_libcosim_isolated
 
     run = run_libcosim_isolated(dialect.path, tmp_path / "libcosim", stop_time=1.0)
     assert set(run.step_sizes.values()) == {H}  # the controller too

@@ -12,13 +12,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestrator.algorithm import decimation_factor
+from orchestrator.algorithm.fixed_step import decimation_factor
 from orchestrator.errors import InputError
-from orchestrator.execution import Execution
-from orchestrator.observers import BLOCK_ROWS, CsvObserver, MemoryObserver
-from orchestrator.results import load_series
-from orchestrator.runner import run_system
-from orchestrator.system import Component, Connection, System
+from orchestrator.run.execution import Execution
+from orchestrator.observer.observers import BLOCK_ROWS, CsvObserver, MemoryObserver
+from orchestrator.results.read import load_series
+from orchestrator.run.runner import run_system
+from orchestrator.model.system import Component, Connection, System
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -158,9 +158,9 @@ def test_csv_observer_holds_one_block_however_long_the_run(test_fmus, tmp_path):
 SIGNAL_SCRIPT = """
 import sys
 sys.path[:0] = {paths!r}
-from orchestrator.system import System, Component, Connection
-from orchestrator.runner import run_system
-from orchestrator.cli import EXIT_INTERRUPTED
+from orchestrator.model.system import System, Component, Connection
+from orchestrator.run.runner import run_system
+from orchestrator.cli.main import EXIT_INTERRUPTED
 components = [Component("source", {lag!r}, parameters={{"tau": 0.05, "u": 1.0}}),
               Component("faulty", {faulty!r}, parameters={{"mode": 5, "fail_at": 0.5, "hang_seconds": 3}})]
 system = System("hang", components, [Connection("source", "y", "faulty", "u")], stop_time=2.0)

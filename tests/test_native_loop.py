@@ -1,4 +1,4 @@
-"""The C tick loop (orchestrator.native_loop) against the compiled Python step and the plain reference loop.
+"""The C tick loop (orchestrator.algorithm.native_loop) against the compiled Python step and the plain reference loop.
 
 The C loop must make the same FMI calls with the same arguments, so every
 result is bit for bit the same: on every rate pattern, on the project's
@@ -19,12 +19,12 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from pythonfmu.builder import FmuBuilder
 
-from orchestrator import native_loop
-from orchestrator.execution import Execution
-from orchestrator.observers import CsvObserver, MemoryObserver, format_rows
-from orchestrator.reference_algorithm import ReferenceAlgorithm
+from orchestrator.algorithm import native_loop
+from orchestrator.run.execution import Execution
+from orchestrator.observer.observers import CsvObserver, MemoryObserver, format_rows
+from orchestrator.algorithm.reference import ReferenceAlgorithm
 from orchestrator.ssp import read_system
-from orchestrator.system import Component, Connection, System
+from orchestrator.model.system import Component, Connection, System
 from test_reference_algorithm import stamp_ring
 
 TEST_FMU_SOURCES = Path(__file__).resolve().parent / "fmu_sources"
@@ -32,7 +32,7 @@ LOOPS = (native_loop.NATIVE, native_loop.PYTHON)
 
 
 def test_the_c_loop_is_built():
-    assert native_loop.available(), "orchestrator/tickloop.c is not compiled: run `make setup` (pip install -e .)"
+    assert native_loop.available(), "orchestrator/algorithm/tickloop.c is not compiled: run `make setup` (pip install -e .)"
 
 
 @pytest.fixture(scope="module")

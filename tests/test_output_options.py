@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 from hardening_support import cli, refused
-from orchestrator.reference_algorithm import ReferenceAlgorithm
-from orchestrator.results import load_series
-from orchestrator.runner import run_system
+from orchestrator.algorithm.reference import ReferenceAlgorithm
+from orchestrator.results.read import load_series
+from orchestrator.run.runner import run_system
 from orchestrator.ssp import read_system
 
 ROOT = Path(__file__).resolve().parents[1]

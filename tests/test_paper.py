@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestrator.cli import main
+from orchestrator.cli.main import main
 from orchestrator.seavis import paper
 from orchestrator.seavis.metrics import actuation
 from orchestrator.seavis.paper import (ABLATIONS, EXPERIMENTS, FAILS, HOLDS, MEASUREMENT_ERROR, NOT_COMPARABLE, NOT_MATCHED,
@@ -23,8 +23,8 @@ from orchestrator.seavis.paper.linearisation import LINEARISATION_FILE, load_lin
 from orchestrator.seavis.paper.page import differences_html, write_index
 from orchestrator.seavis.paper.tables import runs_table
 from orchestrator.seavis.paper.studies import members
-from orchestrator.results import load_series
-from orchestrator.runner import run_system
+from orchestrator.results.read import load_series
+from orchestrator.run.runner import run_system
 from orchestrator.seavis.scenarios import LEDGES_PROFILE, build_all
 from orchestrator.ssp import read_system
 

@@ -1,4 +1,4 @@
-"""Stepping one system in several processes gives the bytes of one process (orchestrator/process_split.py).
+"""Stepping one system in several processes gives the bytes of one process (orchestrator/algorithm/process_split.py).
 
 The instances are split among processes forked after the first block; every
 process steps its share with the C loop and they exchange outputs after every
@@ -18,12 +18,13 @@ from pathlib import Path
 
 import pytest
 
-from orchestrator import native_loop, process_split
-from orchestrator.execution import Execution
-from orchestrator.observers import CsvObserver
-from orchestrator.runner import run_system
+from orchestrator.algorithm import native_loop
+from orchestrator.algorithm import process_split
+from orchestrator.run.execution import Execution
+from orchestrator.observer.observers import CsvObserver
+from orchestrator.run.runner import run_system
 from orchestrator.ssp import read_system
-from orchestrator.system import Component, Connection, System
+from orchestrator.model.system import Component, Connection, System
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -81,7 +82,7 @@ def split_of(system, owners):
 
 
 def test_the_process_limit_is_the_c_loops():
-    from orchestrator import tickloop
+    from orchestrator.algorithm import tickloop
 
     assert process_split.MAX_PROCESSES == tickloop.MAX_PROCESSES
 
@@ -179,9 +180,9 @@ def test_a_python_failure_inside_another_process_keeps_the_models_message(test_f
 HANG_SCRIPT = """
 import sys
 sys.path[:0] = {paths!r}
-from orchestrator import process_split
-from orchestrator.system import System, Component, Connection
-from orchestrator.runner import run_system
+from orchestrator.algorithm import process_split
+from orchestrator.model.system import System, Component, Connection
+from orchestrator.run.runner import run_system
 process_split.balance = lambda costs, n: [0, 1]
 components = [Component("source", {lag!r}, parameters={{"tau": 0.05, "u": 1.0}}),
               Component("faulty", {faulty!r}, parameters={{"mode": 5, "fail_at": 1.5, "hang_seconds": 60}})]

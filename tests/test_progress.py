@@ -1,4 +1,4 @@
-"""Progress on stderr (orchestrator/progress.py): the plain lines exactly (a fake clock), their rate, the choice of
+"""Progress on stderr (orchestrator/observer/progress.py): the plain lines exactly (a fake clock), their rate, the choice of
 reporter, --progress/--no-progress on `run` (a real run with stderr a pipe) and on `sweep` (the Dask dashboard)."""
 
 import argparse
@@ -10,9 +10,9 @@ import sys
 
 import pytest
 
-from orchestrator.builder import SystemBuilder
-from orchestrator.cli import main
-from orchestrator.progress import (BarProgress, CaseMeter, LineProgress, NoProgress, SimulationMeter, duration_text,
+from orchestrator.ssp.builder import SystemBuilder
+from orchestrator.cli.main import main
+from orchestrator.observer.progress import (BarProgress, CaseMeter, LineProgress, NoProgress, SimulationMeter, duration_text,
                                    progress_wanted, reporter)
 
 
@@ -139,7 +139,7 @@ def test_a_real_run_without_a_terminal_prints_its_final_line_and_no_progress_pri
 
 @pytest.fixture
 def lags_archive(test_fmus, tmp_path):
-    from orchestrator.export import export_system
+    from orchestrator.cli.export import export_system
 
     system = (SystemBuilder("lags", stop_time=1.0, base_step=0.01)
               .add("first", test_fmus["Lag"], parameters={"tau": 0.1})

@@ -1,4 +1,4 @@
-"""The compiled step loop (orchestrator.algorithm) against the plain reference (orchestrator.reference_algorithm).
+"""The compiled step loop (orchestrator.algorithm.fixed_step) against the plain reference (orchestrator.algorithm.reference).
 
 Both must give bit-identical results on every rate pattern the compiled code
 treats differently: one group of due slaves, an if-chain of groups, a
@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 from pythonfmu.builder import FmuBuilder
 
-from orchestrator.execution import Execution
-from orchestrator.observers import MemoryObserver
-from orchestrator.reference_algorithm import ReferenceAlgorithm
-from orchestrator.system import Component, Connection, System
+from orchestrator.run.execution import Execution
+from orchestrator.observer.observers import MemoryObserver
+from orchestrator.algorithm.reference import ReferenceAlgorithm
+from orchestrator.model.system import Component, Connection, System
 
 
 TEST_FMU_SOURCES = Path(__file__).resolve().parent / "fmu_sources"

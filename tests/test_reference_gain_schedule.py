@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestrator.results import load_series
+from orchestrator.results.read import load_series
 from orchestrator.seavis.paper.measures import step_responses
 from orchestrator.seavis.paper.studies import PHYSICAL, PUBLISHED
 from orchestrator.seavis.scenarios import SCENARIOS, seabed_depth_at

@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestrator.results import load_series
-from orchestrator.runner import run_system
+from orchestrator.results.read import load_series
+from orchestrator.run.runner import run_system
 from orchestrator.seavis.paper import reference_logs as logs_module
 from orchestrator.seavis.paper.reference_logs import (
     DEFAULT_LOG_FOLDER, LOG_COLUMNS, OVERLAYS_TITLE, REFERENCE_LOG_FILES, ReferenceLogs, Trace, compare,

@@ -19,11 +19,11 @@ from pythonfmu.builder import FmuBuilder
 
 from conftest import TEST_FMU_SOURCES
 from orchestrator.errors import InputError
-from orchestrator.export import export_system
-from orchestrator.results import load_series
-from orchestrator.runner import run_system
+from orchestrator.cli.export import export_system
+from orchestrator.results.read import load_series
+from orchestrator.run.runner import run_system
 from orchestrator.seavis.scenarios import build_system
-from orchestrator.system import Connection
+from orchestrator.model.system import Connection
 from orchestrator.ssp import read_system, validate_system
 
 DEG = np.pi / 180

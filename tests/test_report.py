@@ -1,4 +1,4 @@
-"""The run reports (orchestrator/seavis/report.py, orchestrator/report.py): they lead with the answer, from the
+"""The run reports (orchestrator/seavis/report.py, orchestrator/report/generic.py): they lead with the answer, from the
 run's own files, with every abbreviation explained, links that work, no raw JSON, and no plotting library."""
 
 import json
@@ -10,10 +10,10 @@ from urllib.parse import unquote
 import numpy as np
 import pytest
 
-from orchestrator.display import to_display_angle, to_display_small_length
-from orchestrator.html import format_number
-from orchestrator.report import difference_table, write_report
-from orchestrator.results import RunData, read_run
+from orchestrator.report.display import to_display_angle, to_display_small_length
+from orchestrator.report.html import format_number
+from orchestrator.report.generic import difference_table, write_report
+from orchestrator.results.read import RunData, read_run
 from orchestrator.seavis.report import HEADLINE, MEANINGS
 from page_check import static_problems
 from report_support import headline, hrefs, section, short_run, table_rows
@@ -112,9 +112,9 @@ def test_writing_a_run_report_imports_no_plotting_or_dataframe_library(ledges, t
     folder = tmp_path / "again"
     shutil.copytree(ledges, folder)
     before = (folder / "metrics.json").read_bytes()
-    code = ("import sys\nimport orchestrator.report, orchestrator.seavis.report, orchestrator.html\n"
+    code = ("import sys\nimport orchestrator.report.generic, orchestrator.seavis.report, orchestrator.report.html\n"
             "assert not {'matplotlib', 'pandas'} & set(sys.modules), 'report modules'\n"
-            "from orchestrator.runner import write_metrics_and_report\n"
+            "from orchestrator.run.runner import write_metrics_and_report\n"
             f"write_metrics_and_report({str(folder)!r})\n"
             "assert 'matplotlib' not in sys.modules, 'write_metrics_and_report'\n")
     done = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True)

@@ -10,7 +10,7 @@ import shutil
 
 import pytest
 
-from orchestrator.runner import run_system, write_metrics_and_report
+from orchestrator.run.runner import run_system, write_metrics_and_report
 from orchestrator.ssp import read_system
 
 
@@ -29,13 +29,13 @@ def test_report_from_memory_equals_report_from_the_file(ssp_dir, tmp_path, optio
 
 
 def test_the_runner_does_not_read_the_results_file_back(ssp_dir, tmp_path, monkeypatch):
-    import orchestrator.results
+    import orchestrator.results.read
 
     def refuse(*args, **kwargs):
         raise AssertionError("the results file was read back")
 
     system = read_system(ssp_dir / "ledges.ssp", work_dir=tmp_path / "ssp")
-    monkeypatch.setattr(orchestrator.results, "load_series", refuse)
+    monkeypatch.setattr(orchestrator.results.read, "load_series", refuse)
     outcome, folder = run_system(system, tmp_path / "run", stop_time=1.0, progress=False)
     assert outcome.ok and outcome.report_error is None
     assert (folder / "report.html").is_file() and (folder / "metrics.json").is_file()

@@ -17,11 +17,11 @@ import numpy as np
 import pytest
 
 from hardening_support import cli, cli_command, cli_env, lag_ssp
-from orchestrator.builder import SystemBuilder
-from orchestrator.export import export_system
-from orchestrator.matv4 import TIME_DESCRIPTION
-from orchestrator.observers import BLOCK_ROWS
-from orchestrator.results import load_series
+from orchestrator.ssp.builder import SystemBuilder
+from orchestrator.cli.export import export_system
+from orchestrator.observer.matv4 import TIME_DESCRIPTION
+from orchestrator.observer.observers import BLOCK_ROWS
+from orchestrator.results.read import load_series
 
 pq = pytest.importorskip("pyarrow.parquet")
 DyMat = pytest.importorskip("DyMat")
@@ -176,7 +176,7 @@ def test_the_report_and_metrics_are_the_same_for_every_format(ledges_runs):
 
 
 def test_reading_results_imports_no_pandas(chain_runs):
-    code = ("import sys\nfrom orchestrator.results import load_series\n"
+    code = ("import sys\nfrom orchestrator.results.read import load_series\n"
             f"for folder in {[str(folder) for folder in chain_runs.values()]!r}:\n"
             "    assert len(load_series(folder)['time']) == 2401\n"
             "print(sorted(m for m in ('pandas', 'pyarrow') if m in sys.modules))\n")
@@ -309,8 +309,8 @@ def test_openmodelicas_reader_finds_the_csv_values_in_the_mat_file(runs):
 def test_a_long_table_of_any_format_is_read_column_by_column_bit_for_bit(results_format, tmp_path, monkeypatch):
     """Above LAZY_ROWS rows load_series streams the file (CHUNK_ROWS rows or a row group at a time) into its
     column store; extreme exponents, -0.0 and the smallest subnormal come back as written."""
-    from orchestrator import results
-    from orchestrator.result_formats import results_observer
+    from orchestrator.results import read as results
+    from orchestrator.observer.result_formats import results_observer
 
     monkeypatch.setattr(results, "LAZY_ROWS", 3_000)
     monkeypatch.setattr(results, "CHUNK_ROWS", 700)

@@ -26,11 +26,11 @@ from lxml import etree
 from pythonfmu.builder import FmuBuilder
 
 from conftest import ROOT, TEST_FMU_SOURCES
-from orchestrator.builder import SystemBuilder
+from orchestrator.ssp.builder import SystemBuilder
 from orchestrator.errors import InputError
-from orchestrator.execution import Execution
-from orchestrator.export import export_system
-from orchestrator.results import load_series
+from orchestrator.run.execution import Execution
+from orchestrator.cli.export import export_system
+from orchestrator.results.read import load_series
 from orchestrator.ssp import read_system, ssd_bytes
 from orchestrator.ssp.validate import schema
 
@@ -196,8 +196,8 @@ def test_a_plain_fmpy_loop_in_sequence_gives_the_same_bits(stamp, runs, tmp_path
 
 
 def test_without_an_order_the_results_stay_those_of_every_jacobi_loop(archives, runs, tmp_path):
-    from orchestrator.observers import CsvObserver
-    from orchestrator.reference_algorithm import ReferenceAlgorithm
+    from orchestrator.observer.observers import CsvObserver
+    from orchestrator.algorithm.reference import ReferenceAlgorithm
 
     expected = (runs["jacobi_slow"] / "results.csv").read_bytes()
     system = read_system(archives["jacobi_slow"], work_dir=tmp_path / "unpacked")
@@ -355,7 +355,7 @@ def test_a_bad_order_in_python_is_refused_by_the_builder_and_the_master(stamp, o
 
 def test_libcosim_ignores_the_annotation_and_runs_it_jacobi(archives, runs, tmp_path):
     pytest.importorskip("libcosimpy")
-    from orchestrator.interop import run_libcosim_isolated
+    from interop import run_libcosim_isolated
 
     theirs = run_libcosim_isolated(archives["sequential"], tmp_path / "libcosim", stop_time=STOP).series
     jacobi, sequential = series(runs, "jacobi"), series(runs, "sequential")
@@ -415,7 +415,7 @@ def test_a_campaign_runs_the_declared_order_on_reused_instances(stamp, test_fmus
     import gzip
 
     from orchestrator.campaign import Campaign, label_systems, make_bundle, parse_grid, run_case, worker
-    from orchestrator.runner import run_system
+    from orchestrator.run.runner import run_system
 
     process = worker.WorkerProcess()
     monkeypatch.setattr(worker, "PROCESS", process)

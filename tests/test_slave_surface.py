@@ -1,10 +1,10 @@
 """The step loops call FMUs through FmuSlave's public surface, and take the C loop's numbers from the C module.
 
-* No module but ``orchestrator/slave.py`` touches a private attribute of an
-  :class:`~orchestrator.slave.FmuSlave` (``slave._component`` and the like):
+* No module but ``orchestrator/fmi/slave.py`` touches a private attribute of an
+  :class:`~orchestrator.fmi.slave.FmuSlave` (``slave._component`` and the like):
   the loops use :attr:`FmuSlave.calls`, ``fail`` and ``raise_non_finite``.
 * No Python module writes down the C loop's call codes or its process limit:
-  they come from ``orchestrator.tickloop`` (``CALL_*``, ``CALL_NAMES``, ``MAX_PROCESSES``).
+  they come from ``orchestrator.algorithm.tickloop`` (``CALL_*``, ``CALL_NAMES``, ``MAX_PROCESSES``).
 * ``FmuSlave.calls`` of an FMU with Real, Integer and Boolean inputs and outputs.
 """
 
@@ -13,8 +13,10 @@ from pathlib import Path
 
 from pythonfmu.builder import FmuBuilder
 
-from orchestrator import native_loop, process_split, tickloop
-from orchestrator.slave import FmuSlave
+from orchestrator.algorithm import native_loop
+from orchestrator.algorithm import process_split
+from orchestrator.algorithm import tickloop
+from orchestrator.fmi.slave import FmuSlave
 
 ROOT = Path(__file__).resolve().parents[1]
 TEST_FMU_SOURCES = Path(__file__).resolve().parent / "fmu_sources"
@@ -22,7 +24,7 @@ TEST_FMU_SOURCES = Path(__file__).resolve().parent / "fmu_sources"
 
 def private_slave_attributes():
     """The ``self._name`` attributes FmuSlave's methods set (its private state)."""
-    tree = ast.parse((ROOT / "orchestrator" / "slave.py").read_text(encoding="utf-8"))
+    tree = ast.parse((ROOT / "orchestrator" / "fmi" / "slave.py").read_text(encoding="utf-8"))
     slave = next(node for node in tree.body if isinstance(node, ast.ClassDef) and node.name == "FmuSlave")
     return {node.attr for node in ast.walk(slave) if isinstance(node, ast.Attribute) and node.attr.startswith("_")
             and isinstance(node.value, ast.Name) and node.value.id == "self" and not node.attr.startswith("__")}
@@ -33,7 +35,7 @@ def test_no_module_uses_the_slaves_private_attributes():
     assert {"_callbacks", "_last_messages"} <= private  # the check sees FmuSlave's private names
     found = []
     for path in sorted((ROOT / "orchestrator").rglob("*.py")) + sorted((ROOT / "benchmarks").glob("*.py")):
-        if path.name == "slave.py":
+        if path == ROOT / "orchestrator" / "fmi" / "slave.py":
             continue
         for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
             if isinstance(node, ast.Attribute) and node.attr in private and not (

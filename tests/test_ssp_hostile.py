@@ -18,8 +18,10 @@ from hypothesis import strategies as st
 from lxml import etree
 
 from orchestrator.errors import InputError
-from orchestrator.ssp import Limits, check_fmu_archive, extract_archive, load_model_description, read_system
-from orchestrator.ssp.archive import parse_xml
+from orchestrator.archive import Limits, check_fmu_archive, extract_archive
+from orchestrator.fmi.model_description import load_model_description
+from orchestrator.ssp import read_system
+from orchestrator.archive import parse_xml
 
 from test_ssp_validation import fake_model_description, write_folder
 
@@ -524,7 +526,7 @@ HOSTILE_EDITS = st.one_of(
 @settings(max_examples=150, deadline=5000, suppress_health_check=[HealthCheck.too_slow])
 @given(edits=st.lists(HOSTILE_EDITS, min_size=1, max_size=4))
 def test_hostile_names_and_numbers_give_input_errors_or_runnable_systems(playground, edits):
-    from orchestrator.experiment import time_problems
+    from orchestrator.model.experiment import time_problems
     from orchestrator.ssp.names import connector_name_problem, instance_name_problem
 
     folder, valid = playground
@@ -576,7 +578,7 @@ def test_an_fmu_that_passed_is_checked_again_once_it_changes(tmp_path, monkeypat
     import os
     import zipfile
 
-    from orchestrator.ssp import archive
+    from orchestrator import archive
 
     fmu = tmp_path / "A.fmu"
     with zipfile.ZipFile(fmu, "w") as zf:

@@ -117,7 +117,7 @@ def test_an_integer_parameter_outside_the_fmi2integer_range_is_refused(tmp_path,
     assert problem.hint == "give a whole number in that range"
 
 
-# -- orchestrator.experiment: the run's grid, also for a System built in code (not read, so not validated) ---------
+# -- orchestrator.model.experiment: the run's grid, also for a System built in code (not read, so not validated) ---------
 
 EXTREMES = [0.0, 1.0, -1.0, 0.005, 1e-10, 5e-324, 1e308, -1e308, 1.7976931348623157e308, float("inf"),
             float("-inf"), float("nan"), 10 ** 400, -10 ** 400, 2 ** 70]
@@ -125,7 +125,7 @@ EXTREMES = [0.0, 1.0, -1.0, 0.005, 1e-10, 5e-324, 1e308, -1e308, 1.7976931348623
 
 @pytest.mark.parametrize("start", EXTREMES)
 def test_base_steps_is_a_whole_number_of_steps_or_an_input_error(start):
-    from orchestrator.experiment import MAX_BASE_STEPS, base_steps
+    from orchestrator.model.experiment import MAX_BASE_STEPS, base_steps
 
     for stop in EXTREMES:
         for base_step in EXTREMES:
@@ -138,7 +138,7 @@ def test_base_steps_is_a_whole_number_of_steps_or_an_input_error(start):
 
 
 def test_a_base_step_longer_than_the_run_is_refused():
-    from orchestrator.experiment import base_steps
+    from orchestrator.model.experiment import base_steps
 
     with pytest.raises(InputError) as caught:
         base_steps(0.0, 1.0, 1e308, "--stop-time", "1.0", "baseStepSize")
@@ -154,7 +154,7 @@ def test_a_base_step_longer_than_the_run_is_refused():
     (0.0, -0.005, "base step -0.005 is not a positive finite number"),
     (0.0, 0.0, "base step 0.0 is not a positive finite number")])
 def test_base_steps_refuses_a_start_time_or_base_step_that_makes_no_grid(start, base_step, words):
-    from orchestrator.experiment import base_steps
+    from orchestrator.model.experiment import base_steps
 
     with pytest.raises(InputError) as caught:
         base_steps(start, 1.0, base_step)
@@ -162,7 +162,7 @@ def test_base_steps_refuses_a_start_time_or_base_step_that_makes_no_grid(start, 
 
 
 def test_one_base_step_is_the_shortest_run():
-    from orchestrator.experiment import base_steps
+    from orchestrator.model.experiment import base_steps
 
     assert base_steps(0.0, 0.005, 0.005) == 1
     assert base_steps(0.0, 1.0, 0.005) == 200

@@ -11,9 +11,9 @@ from pathlib import Path
 import pytest
 
 from orchestrator.errors import InputError
-from orchestrator.ssp import (UnitDefinition, algebraic_loops, check_system, load_model_description, read_system,
-                              validate_system, write_sources)
-from orchestrator.system import Component, Connection, Connector, System
+from orchestrator.ssp import UnitDefinition, algebraic_loops, check_system, read_system, validate_system, write_sources
+from orchestrator.fmi.model_description import load_model_description
+from orchestrator.model.system import Component, Connection, Connector, System
 
 UNITS = {"m": {"m": 1}, "m/s": {"m": 1, "s": -1}, "rad": {"rad": 1}, "rad/s": {"rad": 1, "s": -1}, "s": {"s": 1}}
 

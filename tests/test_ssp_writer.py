@@ -18,7 +18,7 @@ from fmpy.ssp.ssd import read_ssd
 from lxml import etree
 
 from orchestrator.errors import InputError
-from orchestrator.builder import SystemBuilder
+from orchestrator.ssp.builder import SystemBuilder
 from orchestrator.seavis.scenarios import (COURSE_STOP_TIME, ICD_CONNECTIONS, LEDGES_PROFILE, SCENARIOS, Scenario,
                                            build_all, icd_system, seabed_depth_at)
 from orchestrator.ssp import read_system, ssd_bytes, ssp_bytes, ssv_bytes, write_sources, write_ssd, write_ssp

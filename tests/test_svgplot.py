@@ -1,4 +1,4 @@
-"""The SVG line figures of the reports (orchestrator/svgplot.py): what they keep of a line, their axes, their SVG."""
+"""The SVG line figures of the reports (orchestrator/report/svgplot.py): what they keep of a line, their axes, their SVG."""
 
 import math
 import re
@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from orchestrator.svgplot import LINE_SCALE, Line, Panel, decimate, figure_svg, nice_step, tick_labels, ticks
+from orchestrator.report.svgplot import LINE_SCALE, Line, Panel, decimate, figure_svg, nice_step, tick_labels, ticks
 
 SVG = "{http://www.w3.org/2000/svg}"
 

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from orchestrator.seavis.metrics import altitude_error
-from orchestrator.results import load_series
-from orchestrator.runner import run_system
+from orchestrator.results.read import load_series
+from orchestrator.run.runner import run_system
 from orchestrator.ssp import read_system
 
 ROOT = Path(__file__).resolve().parents[1]

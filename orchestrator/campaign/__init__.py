@@ -16,7 +16,7 @@ seed parameters keep the system's values and each grid point runs once.
 
 Every finished case is one row: its description, its outcome (status, error,
 end time, wall time) and the campaign metrics of the system's application
-(:meth:`~orchestrator.application.GenericApplication.campaign_metrics`; none
+(:meth:`~orchestrator.run.application.GenericApplication.campaign_metrics`; none
 for a system no installed application knows). A case that runs and fails is
 recorded with status ``failed`` and its error, its metric columns empty
 (partial runs stay out of the distributions); a case whose task never came

@@ -15,11 +15,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Dict, List, Optional, Tuple
 
-from ..application import application_for
+from ..run.application import application_for
 from ..errors import InputError, Problem
-from ..fmi_values import EXPECTED, did_you_mean
-from ..fmi_values import value_problem as fmi_value_problem
-from ..system import System
+from ..fmi.values import EXPECTED, did_you_mean
+from ..fmi.values import value_problem as fmi_value_problem
+from ..model.system import System
 from .seeds import SEED_PARAMETER, derive_seed, seed_derivation
 
 
@@ -293,7 +293,7 @@ def target_problems(variables, option, instance, name, values, where, components
 
     ``variables`` is :meth:`Campaign.variables` of the system, ``where`` names
     it in the messages. A name that is not a parameter is one line in the
-    words ``run --param`` uses (:mod:`orchestrator.execution`): what is
+    words ``run --param`` uses (:mod:`orchestrator.run.execution`): what is
     wrong, the closest names, then what there is.
     """
     shown = f"{instance}.{name}"
@@ -335,7 +335,7 @@ def parameter_list(parameters, component):
 
 def value_problem(variable, value):
     """Why ``value`` does not fit the FMI type of ``variable`` (an fmpy variable), or None
-    (the rules of :mod:`orchestrator.fmi_values`, which ``run --param`` and the SSV check share)."""
+    (the rules of :mod:`orchestrator.fmi.values`, which ``run --param`` and the SSV check share)."""
     if not fmi_value_problem(variable.type, value):
         return None
     return f"expected {EXPECTED.get(variable.type, 'a value of its type')}"
@@ -393,7 +393,7 @@ def label_systems(systems, paths=None):
 
 def default_out_dir(campaign):
     """``reports/<system labels>_sweep`` (made one safe path component): where a campaign goes without ``--out``."""
-    from ..results_folder import safe_name
+    from ..results.folder import safe_name
 
     names = "_".join(dict.fromkeys(entry.label for entry in campaign.systems))
     return Path("reports") / safe_name(f"{names}_sweep")  # the labels come from files: one safe component

@@ -21,8 +21,8 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from ..errors import InputError, MasterError, Problem
-from ..progress import CaseMeter, NoProgress, reporter, say
-from ..results_folder import write_file_atomically
+from ..observer.progress import CaseMeter, NoProgress, reporter, say
+from ..results.folder import write_file_atomically
 from ..termination import SignalStop
 from .table import (CAMPAIGN_FILE, CASES_FILE, COMPLETED, DONE_STATUSES, FAILED, INTERRUPTED, LOST, RUNS_DIR, CaseLog,
                     build_frame, case_row, read_campaign_record, remove_partial_records, write_case_files,
@@ -72,7 +72,7 @@ def connect(workers=DEFAULT_WORKERS, scheduler=None, note=None):
     note = note or (lambda text: None)
     if scheduler is None:
         return local_cluster(workers, note)
-    from ..scheduler_check import ANSWER_TIMEOUT_S, check_scheduler
+    from .scheduler_check import ANSWER_TIMEOUT_S, check_scheduler
 
     # Nothing is noted before the checks: bad input stays one line on stderr.
     # Not a Dask scheduler (silent, or talking something else): one line within seconds, before Dask waits.
@@ -454,7 +454,7 @@ def run_campaign(campaign, out_dir, workers=DEFAULT_WORKERS, scheduler=None, cli
     progress : bool, optional
         False: nothing on stderr. Otherwise what Dask is doing while it starts
         (and its dashboard address), then the cases: a bar on a terminal, a
-        plain line every few seconds elsewhere (:mod:`orchestrator.progress`).
+        plain line every few seconds elsewhere (:mod:`orchestrator.observer.progress`).
     report : bool
         Also write ``report.html``.
 
@@ -551,7 +551,7 @@ def unrecorded_error(out_dir, error, recorded):
     Nothing more is written then: the tables and ``campaign.json`` would not fit either, and the previous
     ones are whole (they are replaced, never rewritten in place).
     """
-    from ..observers import os_reason
+    from ..observer.observers import os_reason
 
     where = error.filename or out_dir
     return MasterError(f"campaign: cannot record a case in {out_dir}/ ({where}: {os_reason(error)}); "

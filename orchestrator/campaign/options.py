@@ -3,7 +3,7 @@
 import math
 
 from ..errors import InputError, Problem
-from ..overrides import overrides_from, parse_value
+from ..run.overrides import overrides_from, parse_value
 from .definition import GridAxis
 
 

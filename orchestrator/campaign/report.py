@@ -5,10 +5,10 @@ Distributions of the headline metrics grouped by the swept dimensions
 whiskers: p5–p95, every case as a dot), a p5/p50/p95 table, the application's
 further sections of metrics, and the worst cases and failures with their seeds
 and the exact command to rerun each alone. Self-contained (inline SVG), built
-from the blocks of :mod:`orchestrator.html`.
+from the blocks of :mod:`orchestrator.report.html`.
 
 Which metrics lead and how each is titled and converted for display is the
-application's (:meth:`~orchestrator.application.GenericApplication.campaign_column_title`,
+application's (:meth:`~orchestrator.run.application.GenericApplication.campaign_column_title`,
 ``campaign_headline_columns``, ``campaign_column_sections``); the table stays SI.
 """
 
@@ -18,10 +18,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..application import GENERIC, application_named
-from ..html import figure_section, format_number, page
-from ..mplsvg import plt, svg_of
-from ..results_folder import write_file_atomically
+from ..run.application import GENERIC, application_named
+from ..report.html import figure_section, format_number, page
+from ..report.mplsvg import plt, svg_of
+from ..results.folder import write_file_atomically
 from .rerun import is_missing, rerun_command
 from .table import CAMPAIGN_FILE, COMPLETED, NON_METRIC_COLUMNS, TABLE_PARQUET
 

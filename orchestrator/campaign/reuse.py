@@ -1,6 +1,6 @@
 """Executions kept between the cases a worker runs: built once per system, reset for every further case.
 
-Building an :class:`~orchestrator.execution.Execution` checks every FMU
+Building an :class:`~orchestrator.run.execution.Execution` checks every FMU
 archive, reads its model description (twice), probes the FMUs and
 instantiates them; for a pythonfmu FMU instantiating also runs its slave
 script again, which may import its modules anew. For a 25 s case of the
@@ -10,11 +10,11 @@ worker runs many cases of the same few systems, so :class:`ExecutionPool`
 keeps each system's execution after its run, and the next case of that system
 resets it (:meth:`ReusableExecution.restart`) instead of building a new one.
 
-Identical results: :meth:`~orchestrator.slave.FmuSlave.reset` puts every
+Identical results: :meth:`~orchestrator.fmi.slave.FmuSlave.reset` puts every
 instance back into its state right after instantiation (``fmi2Reset``) with
 its exchange buffers zeroed; the algorithm is made anew by the very call the
 execution's construction made (so no state of a run survives in it, e.g. the
-C loop's record of the inputs it last gave, :mod:`orchestrator.native_loop`);
+C loop's record of the inputs it last gave, :mod:`orchestrator.algorithm.native_loop`);
 the case's parameters are set over the SSP's bindings exactly as a new
 execution sets them, and the instances are initialised again. ``tests/test_campaign_reuse.py``
 runs different cases (systems, parameters, seeds, failures) in shuffled order
@@ -24,22 +24,22 @@ single runs.
 
 from collections import OrderedDict
 
-from ..algorithm import FixedStepAlgorithm
+from ..algorithm.fixed_step import FixedStepAlgorithm
 from ..errors import RunError
-from ..execution import Execution, exchange_algorithm
+from ..run.execution import Execution, exchange_algorithm
 
 #: Idle executions a pool keeps (the least recently used is freed first): a campaign has a few systems.
 IDLE_LIMIT = 4
 
 
 class ReusableExecution(Execution):
-    """An :class:`~orchestrator.execution.Execution` whose instances survive its run, for :meth:`restart`.
+    """An :class:`~orchestrator.run.execution.Execution` whose instances survive its run, for :meth:`restart`.
 
     At the end of a run (:meth:`close`, which ``run`` calls) the instances
     are kept instead of freed; :meth:`dispose` frees them for good. An
     instance that ended in ``fmi2Error``/``fmi2Fatal`` cannot be reset: it is
     closed as usual, and the execution is no longer :attr:`reusable`.
-    Parameters are those of :class:`~orchestrator.execution.Execution`.
+    Parameters are those of :class:`~orchestrator.run.execution.Execution`.
     """
 
     def __init__(self, system, overrides=None, algorithm=FixedStepAlgorithm, **options):

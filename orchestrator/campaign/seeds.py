@@ -13,7 +13,7 @@ and grid point of a campaign sees the same random inputs in replicate ``k``
 unrelated values.
 
 The namespace is the application's
-(:meth:`~orchestrator.application.GenericApplication.campaign_seed_namespace`):
+(:meth:`~orchestrator.run.application.GenericApplication.campaign_seed_namespace`):
 it is part of every derived seed, so an application keeps its own for good.
 """
 

@@ -15,8 +15,8 @@ import os
 from pathlib import Path
 
 from ..errors import InputError, Problem
-from ..line_table import cut_torn_tail
-from ..results_folder import is_partial_name, write_file_atomically
+from .line_table import cut_torn_tail
+from ..results.folder import is_partial_name, write_file_atomically
 
 CASES_FILE = "cases.jsonl"
 CAMPAIGN_FILE = "campaign.json"

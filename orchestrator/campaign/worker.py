@@ -33,9 +33,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Dict, List
 
-from ..application import application_for
-from ..slave import set_extract_root
-from ..system import System
+from ..run.application import application_for
+from ..fmi.slave import set_extract_root
+from ..model.system import System
 from .reuse import ExecutionPool
 from .table import COMPLETED, FAILED, INTERRUPTED
 
@@ -196,7 +196,7 @@ def execute(system, overrides, stop_time, keep_results=False, scratch=None, metr
     """
     import contextlib
 
-    from ..runner import run_info
+    from ..run.runner import run_info
 
     metrics = metrics or application_for(system).campaign_metrics
     began = wallclock.perf_counter()
@@ -237,7 +237,7 @@ def execute(system, overrides, stop_time, keep_results=False, scratch=None, metr
 
 def _execution(system, overrides, stop_time, pool, key):
     """The execution of one case: from ``pool`` (restarted, or new and kept after), else a new one."""
-    from ..execution import Execution
+    from ..run.execution import Execution
 
     if pool is None:
         return Execution(system, overrides)
@@ -246,7 +246,7 @@ def _execution(system, overrides, stop_time, pool, key):
 
 def _record(execution, keep_results, scratch):
     """Add the case's observers: memory (the metrics) and, with ``keep_results``, a CSV; ``(memory, CSV path)``."""
-    from ..observers import CsvObserver, MemoryObserver
+    from ..observer.observers import CsvObserver, MemoryObserver
 
     memory = MemoryObserver()
     execution.add_observer(memory)

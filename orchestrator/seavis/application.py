@@ -1,6 +1,6 @@
 """The SeaVis application object: which systems it knows, their metrics, report and commands."""
 
-from ..application import GenericApplication
+from ..run.application import GenericApplication
 from .icd import REQUIRED_COLUMNS
 
 #: Metrics leave out the first second: the tow-speed ramp, before the controller is on.

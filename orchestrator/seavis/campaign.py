@@ -10,7 +10,7 @@ degrees.
 
 import math
 
-from ..display import DISPLAY_ANGLE_UNIT, to_display_angle
+from ..report.display import DISPLAY_ANGLE_UNIT, to_display_angle
 from .icd import ALTITUDE_REF, DEPTH, FLAPS, PITCH, ROLL, SEABED_DEPTH, X
 from .metrics import compute_metrics
 

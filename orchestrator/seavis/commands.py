@@ -5,10 +5,10 @@ import signal
 import sys
 from pathlib import Path
 
-from ..command_line import Number, path_problem, read_numbers, shown_path
+from ..cli.command_line import Number, path_problem, read_numbers, shown_path
 from ..errors import InputError, Problem
-from ..exit_status import EXIT_OK, EXIT_RUN_FAILED
-from ..progress import add_progress_option, progress_wanted
+from ..cli.exit_status import EXIT_OK, EXIT_RUN_FAILED
+from ..observer.progress import add_progress_option, progress_wanted
 from ..termination import SignalStop, forward_to_children
 
 

@@ -1,14 +1,14 @@
 """The SeaVis report of a run or of several side by side: the answer first, then track, errors, attitude, flaps.
 
 A self-contained HTML page (figures inlined as SVG; opens offline):
-:func:`write_report` takes a list of :class:`~orchestrator.results.RunData`.
+:func:`write_report` takes a list of :class:`~orchestrator.results.read.RunData`.
 It leads with the headline metrics ("how well did it hold altitude, with how
 much actuation", from ``metrics.json``; for several runs with the difference
 of each from the first), what ran (controller design, course, commit, FMU
 versions) and links to the result files; the abbreviations are spelt out in
 a glossary under the headline and in the title of each. Figures are small
-functions, one figure each, drawn by :mod:`orchestrator.svgplot`; angles are
-shown in degrees and the altitude error in cm (:mod:`orchestrator.display`).
+functions, one figure each, drawn by :mod:`orchestrator.report.svgplot`; angles are
+shown in degrees and the altitude error in cm (:mod:`orchestrator.report.display`).
 """
 
 import html
@@ -16,12 +16,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ..display import (DISPLAY_ANGLE_UNIT, DISPLAY_SMALL_LENGTH_UNIT, to_display_angle,
+from ..report.display import (DISPLAY_ANGLE_UNIT, DISPLAY_SMALL_LENGTH_UNIT, to_display_angle,
                        to_display_small_length)
-from ..html import GLOSSARY_ID, abbr, figure_section, format_difference, format_number, glossary, page
-from ..report import difference_table
-from ..run_summary import files_list, metadata_section, status_banner, what_ran_table
-from ..svgplot import Line, Panel, colour, figure_svg
+from ..report.html import GLOSSARY_ID, abbr, figure_section, format_difference, format_number, glossary, page
+from ..report.generic import difference_table
+from ..report.run_summary import files_list, metadata_section, status_banner, what_ran_table
+from ..report.svgplot import Line, Panel, colour, figure_svg
 from .icd import (ALTITUDE_REF, CONTROLLER, DEPTH, ENVIRONMENT, FLAPS, PITCH, ROLL, SEABED_DEPTH, TIME, VEHICLE, X,
                   command, deflection, duty)
 from .metrics import altitude_error
@@ -295,7 +295,7 @@ def write_report(path, runs, title=None, figures=STANDARD_FIGURES, intro=""):
     path : path-like
         The ``report.html`` to write; links to result files are relative to its folder.
     runs : list of RunData
-        A run's folder, where known, is ``run.folder`` (:func:`~orchestrator.run_summary.run_folder`).
+        A run's folder, where known, is ``run.folder`` (:func:`~orchestrator.report.run_summary.run_folder`).
     title : str, optional
     figures : sequence of callable
         Each ``figure(runs) -> (title, svg, note)``.

@@ -63,8 +63,8 @@ from typing import Dict, List, Mapping, Optional, Sequence
 
 from ..errors import InputError, Problem
 from ..ssp.writer import write_sources, write_ssp, unit_definitions_from_fmus
-from ..builder import SystemBuilder
-from ..system import System
+from ..ssp.builder import SystemBuilder
+from ..model.system import System
 
 ROOT = Path(__file__).resolve().parents[2]
 #: The shipped seabed profile of the ledges course (x [m], seabed depth [m]).

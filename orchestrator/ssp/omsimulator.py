@@ -60,8 +60,8 @@ from typing import Dict, Mapping, Optional, Tuple, Union
 from lxml import etree
 
 from ..errors import InputError, Problem
-from ..system import System
-from .archive import DEFAULT_LIMITS
+from ..model.system import System
+from ..archive import DEFAULT_LIMITS
 from .reader import read_system
 from .validate import NS, SSD_NAME, check_system, schema, source_info
 from .writer import ssd_bytes, ssp_bytes, unit_definitions_from_fmus, write_if_changed
@@ -265,7 +265,7 @@ def omsimulator_dialect(source: Union[System, str, os.PathLike], out, *, limits=
     Parameters
     ----------
     source : System or path
-        A :class:`~orchestrator.system.System`, or an ``.ssp`` archive, SSP
+        A :class:`~orchestrator.model.system.System`, or an ``.ssp`` archive, SSP
         folder or ``.ssd`` file (read with
         :func:`~orchestrator.ssp.reader.read_system`).
     out : path

@@ -1,4 +1,4 @@
-"""Read an SSP (archive, unpacked folder or bare ``.ssd``) into a :class:`~orchestrator.system.System`.
+"""Read an SSP (archive, unpacked folder or bare ``.ssd``) into a :class:`~orchestrator.model.system.System`.
 
 :func:`read_system` is hardened against hostile files (see :mod:`.archive`:
 zip slip, links, zip bombs, DOCTYPE/entity attacks, oversized XML) and reports
@@ -60,8 +60,8 @@ from urllib.parse import unquote, urlsplit
 from lxml import etree
 
 from ..errors import InputError, Problem
-from ..system import Component, Connection, Connector, System
-from .archive import DEFAULT_LIMITS, entry_name_problem, extract_archive, parse_xml, read_file_bounded
+from ..model.system import Component, Connection, Connector, System
+from ..archive import DEFAULT_LIMITS, entry_name_problem, extract_archive, parse_xml, read_file_bounded
 from .xmlvalues import BOOLEAN_WORDS, INTEGER_PATTERN, element_children, parse_double, parse_finite, prefixed_tag, q
 from .exchange_order import EXCHANGE_ANNOTATION, read_step_order
 from .validate import (FMU_TYPE, NS, OSP_ANNOTATION, PARAMETER_SET_TYPE, SSD_NAME, SourceInfo, UnitDefinition,
@@ -501,7 +501,7 @@ class _Reader:
 
 
 def read_system(path, *, work_dir=None, fmu_dir=None, limits=DEFAULT_LIMITS, validate=True) -> System:
-    """Read an SSP into a :class:`~orchestrator.system.System`.
+    """Read an SSP into a :class:`~orchestrator.model.system.System`.
 
     Parameters
     ----------

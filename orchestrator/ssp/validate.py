@@ -1,6 +1,6 @@
 """Semantic checks of a system: every problem found in one pass.
 
-:func:`validate_system` checks a :class:`~orchestrator.system.System` (read
+:func:`validate_system` checks a :class:`~orchestrator.model.system.System` (read
 from SSP files by :mod:`.reader`, or built in Python by
 :mod:`orchestrator.scenarios`) and returns a list of
 :class:`~orchestrator.errors.Problem`; :func:`check_system` raises them as one
@@ -17,7 +17,7 @@ Checks
   ends), with equal types and equal units at both ends; no input is fed twice;
 * each ``osp:StepSizeHint`` is a positive whole multiple of the base step
   (relative tolerance 1e-9);
-* each FMU exists and passes :func:`~.archive.check_fmu_archive`; its
+* each FMU exists and passes :func:`~orchestrator.archive.check_fmu_archive`; its
   ``modelDescription.xml`` is safe XML, valid FMI 2.0 co-simulation;
 * every connector the SSD declares exists in the FMU with the matching
   causality (``input``/``output``/``parameter``), type and unit, and the SSD's
@@ -34,7 +34,6 @@ Algebraic loops are found by :mod:`.loops`.
 """
 
 import math
-import tempfile
 import threading
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -43,9 +42,10 @@ from typing import Dict, List, Optional, Tuple
 from lxml import etree
 
 from ..errors import InputError, Problem
-from ..experiment import time_problems
-from ..fmi_values import value_problem, variable_unit
-from .archive import DEFAULT_LIMITS, check_fmu_archive, file_identity, parse_xml, read_file_bounded, read_member
+from ..model.experiment import time_problems
+from ..fmi.values import value_problem, variable_unit
+from ..archive import DEFAULT_LIMITS
+from ..fmi.model_description import load_model_description
 from .exchange_order import EXCHANGE_NS, EXCHANGE_PREFIX, SEQUENTIAL_NAME, step_order_problems
 from .loops import algebraic_loops
 from .names import connector_name_problem, instance_name_problem
@@ -110,7 +110,7 @@ class UnitDefinition:
 class SourceInfo:
     """Where a system read from files came from, so that problems can name files and lines.
 
-    The reader attaches one to the :class:`~orchestrator.system.System` it returns
+    The reader attaches one to the :class:`~orchestrator.model.system.System` it returns
     (see :func:`source_info`); it is not part of the system's value (equality).
     """
 
@@ -185,69 +185,6 @@ def schema_problems(root, display, xsd="SystemStructureDescription.xsd") -> List
         problems.append(Problem(display, "document", f"{len(entries) - MAX_SCHEMA_PROBLEMS} more schema violations",
                                 "fix the ones above first"))
     return problems
-
-
-# -- FMU model descriptions -----------------------------------------------------
-
-#: Model descriptions :func:`load_model_description` read from FMU files in this process: ``(identity, limits) ->``.
-_READ = {}
-
-
-def load_model_description(fmu, display=None, limits=DEFAULT_LIMITS):
-    """The fmpy ``ModelDescription`` of an FMU file (or extracted FMU folder), read safely.
-
-    The archive passes :func:`~.archive.check_fmu_archive`; its
-    ``modelDescription.xml`` is parsed with :func:`~.archive.parse_xml` (no
-    DOCTYPE, no entities) before fmpy reads and schema-validates it. An FMU
-    file read once is not read again in the same process while its path, size
-    and modification time stay the same (the description is shared: do not
-    change it). Raises :class:`InputError`.
-    """
-    fmu = Path(fmu)
-    key = None
-    if fmu.is_file():
-        key = (file_identity(fmu), limits)
-        if key in _READ:
-            return _READ[key]
-    description = _read_model_description(fmu, display, limits)
-    if key is not None:
-        _READ[key] = description
-    return description
-
-
-def _read_model_description(fmu, display, limits):
-    from fmpy import read_model_description
-
-    shown = display if display is not None else str(fmu)
-    if fmu.is_dir():
-        data = read_file_bounded(fmu / "modelDescription.xml", f"{shown}/modelDescription.xml", limits)
-        where = f"{shown}/modelDescription.xml"
-    else:
-        if not fmu.exists():
-            raise InputError.single(shown, "file", "does not exist", "build the FMUs with `make fmus`")
-        check_fmu_archive(fmu, shown, limits)
-        data = read_member(fmu, "modelDescription.xml", shown, limits)
-        where = f"{shown} (modelDescription.xml)"
-    parse_xml(data, where, limits, "fmiModelDescription")
-    with tempfile.TemporaryDirectory(prefix="orchestrator_md_") as folder:
-        copy = Path(folder) / "modelDescription.xml"
-        copy.write_bytes(data)
-        try:
-            description = read_model_description(str(copy), validate=True)
-        except Exception as error:  # fmpy raises bare Exception / ValidationError with any text
-            text = "; ".join(getattr(error, "problems", None) or [str(error)])
-            raise InputError.single(where, "fmiModelDescription", f"is not a valid FMI model description: {text}",
-                                    "rebuild the FMU")
-    problems = []
-    if description.fmiVersion != "2.0":
-        problems.append(Problem(where, "fmiModelDescription", f"is FMI {description.fmiVersion}, not FMI 2.0",
-                                "use FMI 2.0 co-simulation FMUs"))
-    if description.coSimulation is None:
-        problems.append(Problem(where, "fmiModelDescription", "has no CoSimulation element",
-                                "use a co-simulation FMU"))
-    if problems:
-        raise InputError(problems)
-    return description
 
 
 # -- the checks -----------------------------------------------------------------

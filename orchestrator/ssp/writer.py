@@ -1,4 +1,4 @@
-"""Write a :class:`~orchestrator.system.System` as SSP 1.0 files.
+"""Write a :class:`~orchestrator.model.system.System` as SSP 1.0 files.
 
 Layout (the same SSD text in both, so an unpacked archive equals the sources
 plus the FMUs)::
@@ -59,10 +59,10 @@ from typing import Dict, Mapping, Optional
 from lxml import etree
 
 from ..errors import InputError, Problem
-from .archive import entry_name_problem
+from ..archive import entry_name_problem
 from .exchange_order import EXCHANGE_ANNOTATION, EXCHANGE_PREFIX
-from .validate import (BASE_UNITS, NS, OSP_ANNOTATION, SSD_NAME, UnitDefinition, load_model_description, schema,
-                       readable)
+from .validate import BASE_UNITS, NS, OSP_ANNOTATION, SSD_NAME, UnitDefinition, schema, readable
+from ..fmi.model_description import load_model_description
 
 ZIP_DATE = (1980, 1, 1, 0, 0, 0)
 _DECLARATION = b'<?xml version="1.0" encoding="UTF-8"?>\n'
@@ -95,7 +95,7 @@ def unit_definitions_from_fmus(system, limits=None) -> Dict[str, UnitDefinition]
     Raises :class:`InputError` if an FMU cannot be read or two FMUs define a
     unit name differently.
     """
-    from .archive import DEFAULT_LIMITS
+    from ..archive import DEFAULT_LIMITS
 
     limits = limits or DEFAULT_LIMITS
     units, origin, problems = {}, {}, []

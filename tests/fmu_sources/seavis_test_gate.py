@@ -5,7 +5,7 @@ back into ``Counter.reset``), ``doubled`` = ``2 * count_in`` (Integer),
 ``signed`` = ``level_in`` when ``flag_in`` (negated when ``invert``) else
 ``-level_in``, and the Reals ``seen_count`` and ``seen_flag`` repeat the
 Integer and Boolean inputs, so that a master that records only Reals
-(libcosim through orchestrator.interop) shows what it exchanged. ``label_in`` is
+(libcosim through interop) shows what it exchanged. ``label_in`` is
 a String input.
 Written directly against pythonfmu's API, independent of the project's slave kit.
 """

@@ -1,6 +1,6 @@
 """The report's figures: the paper's course and gain-scheduling figures, settling against speed, linearisation.
 
-Each ``figure_*`` returns ``(title, svg)`` for :func:`orchestrator.html.figure_section`.
+Each ``figure_*`` returns ``(title, svg)`` for :func:`orchestrator.report.html.figure_section`.
 Angles are drawn in display units (degrees), depth errors in cm.
 """
 
@@ -8,8 +8,8 @@ import math
 
 import numpy as np
 
-from ...display import DISPLAY_ANGLE_UNIT, to_display_angle
-from ...mplsvg import plt, svg_of
+from ...report.display import DISPLAY_ANGLE_UNIT, to_display_angle
+from ...report.mplsvg import plt, svg_of
 from ..icd import (ALTITUDE_REF, DEPTH, DISTURBANCE_ACCEL_HEAVE, DISTURBANCE_ACCEL_PITCH, DISTURBANCE_ACCEL_ROLL,
                    DISTURBANCE_HEAVE, DISTURBANCE_PITCH, DISTURBANCE_ROLL, FLAPS, PITCH, ROLL,
                    SEABED_DEPTH, TIME, TOW_SPEED, X, deflection)

@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 
-from ...display import to_display_angle
+from ...report.display import to_display_angle
 from ..icd import ALTITUDE_REF, FLAPS, PITCH, ROLL, TIME, TOW_SPEED, command, deflection
 from ..metrics import altitude_error
 from .course import CONTROL_START, NotComparable

@@ -17,7 +17,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Dict, List, Optional
 
-from ...html import GLOSSARY_ID, figure_section, glossary, page
+from ...report.html import GLOSSARY_ID, figure_section, glossary, page
 from .ablations import cause, flips
 from .answer import answer_section, comparison_table
 from .matched import MATCHED_TITLE, evaluate_matched, matched_experiments

@@ -28,9 +28,9 @@ from typing import Dict, Optional
 
 import numpy as np
 
-from ...display import DISPLAY_ANGLE_UNIT, to_display_angle, to_display_small_length
-from ...html import format_number
-from ...mplsvg import plt, svg_of
+from ...report.display import DISPLAY_ANGLE_UNIT, to_display_angle, to_display_small_length
+from ...report.html import format_number
+from ...report.mplsvg import plt, svg_of
 from ..icd import (ALTITUDE_REF, DEPTH, DISTURBANCE_ACCEL_HEAVE, FLAPS, PITCH, ROLL, SEABED_DEPTH, TIME, X,
                    deflection)
 from ..metrics import altitude_error
@@ -532,7 +532,7 @@ def figure_overlays(our_runs, logs):
     Returns
     -------
     list of (str, str)
-        ``(title, svg)`` per controller for :func:`orchestrator.html.figure_section`; where its log or our run is
+        ``(title, svg)`` per controller for :func:`orchestrator.report.html.figure_section`; where its log or our run is
         missing, ``(title, paragraph)`` saying which; where no nominal log was found, one ``(OVERLAYS_TITLE,
         paragraph)`` naming the folder.
     """

@@ -3,7 +3,7 @@
 from pathlib import Path
 
 from ...errors import InputError, Problem
-from ...results_folder import ResultsFolder
+from ...results.folder import ResultsFolder
 from .ablations import ABLATIONS, ablation_experiments
 from .experiments import run_experiments
 from .linearisation import LINEARISATION_FILE, run_linearisation

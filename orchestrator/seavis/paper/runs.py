@@ -5,7 +5,7 @@ from pathlib import Path
 from typing import Optional
 
 from ...errors import InputError
-from ...results import load_series, read_json_object
+from ...results.read import load_series, read_json_object
 from ..icd import ENVIRONMENT, TIME
 from .experiments import Experiment
 from .studies import EXPERIMENTS

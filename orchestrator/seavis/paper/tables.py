@@ -6,7 +6,7 @@ Every value arrives in SI and is converted for display here (angles through
 
 import html
 
-from ...run_summary import value_text
+from ...report.run_summary import value_text
 from ..icd import CONTROLLER, ENVIRONMENT, FLAPS
 from ..metrics import actuation
 from .claims import FAILS, HOLDS, NOT_COMPARABLE, angle, length, seconds
@@ -75,7 +75,7 @@ def runs_table(entries, records=None):
     """One row per run: link to its report, study, controller, figure, status, times, design and environment.
 
     The design and environment parameters read as text (``design: paper; design_model: reference``), as
-    every report writes ``run.json`` values (:func:`~orchestrator.run_summary.value_text`).
+    every report writes ``run.json`` values (:func:`~orchestrator.report.run_summary.value_text`).
 
     Parameters
     ----------
