@@ -1,6 +1,14 @@
-"""Build the SeaVis FMUs into ``fmus/`` with pythonfmu.
+"""Build the SeaVis FMUs into ``fmus/`` with pythonfmu (FMI 2.0), or into ``fmus3/`` with pythonfmu3 (FMI 3.0).
 
-Usage: ``python components/build_fmus.py [--dest fmus] [NAME ...]``
+Usage: ``python components/build_fmus.py [--fmi {2,3}] [--dest DIR] [NAME ...]``
+
+Both FMI versions are built from the same slave scripts, slave kit and cores. ``--fmi 3`` writes
+:data:`FMI_VERSION_FILE` (``3.0``) beside the kit, which then builds its slaves on pythonfmu3's
+``Fmi3Slave`` (``slaves/seavis_slavekit.py``), and adds a generated entry module
+(:func:`fmi3_entry`): pythonfmu3 instantiates the class that a line ``class NAME(... Fmi3Slave ...):``
+of the FMU's slave module names, and the FMI 2.0 build's module name must stay free for that build in
+the same process. The entry imports the unchanged slave script under a name of its own and
+subclasses its slave class, adding nothing.
 
 An FMU's ``resources/`` hold only what it runs: its slave script (a unique
 file name, since pythonfmu FMUs sharing a script name collide in one process),
@@ -77,46 +85,18 @@ SLAVES = HERE / "slaves"
 KIT = ("seavis_resources.py", "seavis_slavekit.py")
 
 
-def lqr_gain_table(workdir):
-    """Design the scheduled LQR and write ``lqr_gains.json`` into ``workdir``; return its path."""
-    from seavis_design.lqr_design import write_gain_table
+def gain_table(name):
+    """The artefact (see :class:`FmuSpec`) writing the build-time table ``name`` into ``workdir``.
 
-    return write_gain_table(Path(workdir) / "lqr_gains.json")
+    ``name`` is a file name of ``seavis_design.gain_tables.DESIGNS``; its design runs when the FMU is
+    built, and ``seavis_design.gain_tables.write_design`` writes it.
+    """
+    def write(workdir):
+        from seavis_design.gain_tables import write_design
 
+        return write_design(name, workdir)
 
-def lqr_matched_gain_table(workdir):
-    """The LQR at the control weight matched to the PID; write ``lqr_gains_matched.json``; return its path."""
-    from seavis_design.lqr_matching import write_matched_table
-
-    return write_matched_table(Path(workdir) / "lqr_gains_matched.json")
-
-
-def pid_gain_table(workdir):
-    """Design the scheduled PID and write ``pid_gains.json`` into ``workdir``; return its path."""
-    from seavis_design.pid_design import write_pid_table
-
-    return write_pid_table(Path(workdir) / "pid_gains.json")
-
-
-def reference_pid_gain_table(workdir):
-    """Design and tune the PID on the reference plant; write ``pid_gains_reference.json``; return its path."""
-    from seavis_design.pid_reference_design import write_reference_pid_table
-
-    return write_reference_pid_table(Path(workdir) / "pid_gains_reference.json")
-
-
-def reference_script_pid_table(workdir):
-    """The reference's own PID as its scripts ran it; write ``pid_gains_reference_script.json``; return its path."""
-    from seavis_design.reference_script import write_reference_pid_table
-
-    return write_reference_pid_table(Path(workdir) / "pid_gains_reference_script.json")
-
-
-def paper_lqr_gain_table(workdir):
-    """Design the paper's LQR as written on both design models; write ``paper_lqr_gains.json``; return its path."""
-    from seavis_design.paper_lqr_design import write_paper_gain_table
-
-    return write_paper_gain_table(Path(workdir) / "paper_lqr_gains.json")
+    return write
 
 
 @dataclass(frozen=True)
@@ -146,9 +126,10 @@ FMUS = {
     "ROTVReference": FmuSpec("seavis_rotvref_fmu.py"),
     "Sensors": FmuSpec("seavis_sensors_fmu.py"),
     "Servos": FmuSpec("seavis_servos_fmu.py"),
-    "LQR": FmuSpec("seavis_lqr_fmu.py", artefacts=(lqr_gain_table, lqr_matched_gain_table, paper_lqr_gain_table)),
-    "PID": FmuSpec("seavis_pid_fmu.py", artefacts=(pid_gain_table, reference_pid_gain_table,
-                                                         reference_script_pid_table)),
+    "LQR": FmuSpec("seavis_lqr_fmu.py", artefacts=(gain_table("lqr_gains.json"), gain_table("lqr_gains_matched.json"),
+                                                   gain_table("paper_lqr_gains.json"))),
+    "PID": FmuSpec("seavis_pid_fmu.py", artefacts=(gain_table("pid_gains.json"), gain_table("pid_gains_reference.json"),
+                                                   gain_table("pid_gains_reference_script.json"))),
 }
 
 
@@ -353,8 +334,54 @@ def stage_resources(name, workdir, compiled=True):
     return [*(SLAVES / kit for kit in KIT), core, *(Path(make(artefacts)) for make in spec.artefacts)]
 
 
+#: The FMI versions built (``--fmi``): pythonfmu builds 2.0, pythonfmu3 builds 3.0.
+FMI_VERSIONS = ("2", "3")
+#: Beside the kit in an FMI 3.0 FMU's resources: its FMI version, which the kit reads (``seavis_slavekit.FMI_VERSION_FILE``).
+FMI_VERSION_FILE = "seavis_fmi_version.txt"
+#: The FMI 3.0 entry module of an FMU (:func:`fmi3_entry`); pythonfmu3 finds its class by the line ``class ...``.
+FMI3_ENTRY = '''"""FMI 3.0 entry of the {name} FMU, written by components/build_fmus.py --fmi 3.
+
+Its slave is {name} of {script}, the slave script of the FMI 2.0 build, here on the slave kit's
+FMI 3.0 flavour ({version_file}). pythonfmu3 instantiates the class that this file's class
+statement names; the script is imported as the module {module}, a name of its own, so that the
+FMI 2.0 build of the same FMU runs in the same process.
+"""
+
+import importlib.util
+import os
+import sys
+
+from pythonfmu3 import Fmi3Slave
+
+_spec = importlib.util.spec_from_file_location(
+    "{module}", os.path.join(os.path.dirname(os.path.abspath(__file__)), "{script}"))
+_script = importlib.util.module_from_spec(_spec)
+sys.modules[_spec.name] = _script
+_spec.loader.exec_module(_script)
+
+
+class {name}(_script.{name}, Fmi3Slave):
+    """{name} of {script} (FMI 3.0)."""
+'''
+
+
+def fmi3_modules(name):
+    """``(entry, script)``: the module names of FMU ``name``'s FMI 3.0 entry and of its slave script in it."""
+    stem = Path(FMUS[name].script).stem
+    return f"{stem}_fmi3", f"{stem}_fmi3_slave"
+
+
+def fmi3_entry(name, folder):
+    """Write FMU ``name``'s FMI 3.0 entry module (:data:`FMI3_ENTRY`) into ``folder``; return its path."""
+    entry, module = fmi3_modules(name)
+    path = Path(folder) / f"{entry}.py"
+    path.write_text(FMI3_ENTRY.format(name=name, script=FMUS[name].script, module=module,
+                                      version_file=FMI_VERSION_FILE), encoding="utf-8")
+    return path
+
+
 @contextmanager
-def _imports_from_the_source_tree(script):
+def _imports_from_the_source_tree(script, *modules):
     """Import the shared modules from ``components/`` while building, and give back the caller's afterwards.
 
     pythonfmu imports the slave script to describe it, in this process. In a process that has run
@@ -363,7 +390,7 @@ def _imports_from_the_source_tree(script):
     header then points the shared modules at the build's temporary folder, which is deleted
     afterwards, so the caller's modules and path are restored when the build is done.
     """
-    names = {"seavis_core", "seavis_design", "seavis_resources", "seavis_slavekit", Path(script).stem}
+    names = {"seavis_core", "seavis_design", "seavis_resources", "seavis_slavekit", Path(script).stem, *modules}
 
     def ours(module_name):
         return module_name.split(".")[0] in names
@@ -382,11 +409,14 @@ def _imports_from_the_source_tree(script):
         sys.modules.update(saved_modules)
 
 
-def build(name, dest, compiled=True):
+def build(name, dest, compiled=True, fmi="2"):
     """Build FMU ``name`` into the folder ``dest``; return the ``.fmu`` path.
 
-    ``compiled=False`` ships the core modules as sources only (``--pure-python``).
+    ``compiled=False`` ships the core modules as sources only (``--pure-python``). ``fmi="3"``
+    builds it for FMI 3.0 with pythonfmu3 (see the module docstring).
     """
+    if fmi == "3":
+        return _build_fmi3(name, dest, compiled)
     script = FMUS[name].script
     with _imports_from_the_source_tree(script), tempfile.TemporaryDirectory(prefix=f"seavis_{name}_") as workdir:
         fmu = FmuBuilder.build_FMU(
@@ -394,6 +424,28 @@ def build(name, dest, compiled=True):
             dest=Path(dest) / f"{name}.fmu",
             project_files=stage_resources(name, workdir, compiled=compiled),
             needsExecutionTool="true",
+        )
+    add_bytecode(fmu)
+    return fmu
+
+
+def _build_fmi3(name, dest, compiled):
+    """:func:`build` for FMI 3.0: the same resources, the slave script beside its entry, the version file."""
+    from pythonfmu3.builder import FmuBuilder as Fmi3Builder
+
+    script = FMUS[name].script
+    with _imports_from_the_source_tree(script, *fmi3_modules(name)), \
+            tempfile.TemporaryDirectory(prefix=f"seavis_{name}_fmi3_") as workdir:
+        staged = Path(workdir) / "fmi3"
+        staged.mkdir()
+        version_file = staged / FMI_VERSION_FILE
+        version_file.write_text("3.0\n", encoding="utf-8")
+        fmu = Fmi3Builder.build_FMU(
+            fmi3_entry(name, staged),
+            dest=Path(dest),
+            project_files=[*stage_resources(name, workdir, compiled=compiled), SLAVES / script, version_file],
+            needsExecutionTool=True,
+            canHandleVariableCommunicationStepSize=True,  # as the FMI 2.0 build (pythonfmu3's default is lost)
         )
     add_bytecode(fmu)
     return fmu
@@ -430,24 +482,27 @@ def main(argv: Optional[list] = None):
     """Build the FMUs named in ``argv`` (default: all of :data:`FMUS`)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("names", nargs="*", choices=[*FMUS, []], help="FMUs to build (default: all)")
-    parser.add_argument("--dest", default="fmus", help="output folder (default: fmus)")
+    parser.add_argument("--fmi", choices=FMI_VERSIONS, default="2",
+                        help="FMI version: 2 (FMI 2.0, pythonfmu) or 3 (FMI 3.0, pythonfmu3) (default: 2)")
+    parser.add_argument("--dest", help="output folder (default: fmus for --fmi 2, fmus3 for --fmi 3)")
     parser.add_argument("--pure-python", action="store_true",
                         help=f"ship the core modules as Python sources only, without the mypyc-compiled "
                              f"{', '.join(COMPILED_CORES)} (same results, slower)")
     args = parser.parse_args(argv)
+    args.dest = args.dest or ("fmus3" if args.fmi == "3" else "fmus")
     Path(args.dest).mkdir(parents=True, exist_ok=True)
     names = args.names or list(FMUS)
     if len(names) == 1:
         try:
-            print(f"built {build(names[0], args.dest, compiled=not args.pure_python)}")
+            print(f"built {build(names[0], args.dest, compiled=not args.pure_python, fmi=args.fmi)}")
         except CompileError as error:
             sys.exit(f"build_fmus.py: {names[0]}: {error}")
         return
     # One process per FMU: building imports the slave script, whose import header re-points the
     # shared modules at the FMU's temporary build folder.
     for name in names:
-        subprocess.run([sys.executable, __file__, "--dest", args.dest, *(["--pure-python"] * args.pure_python), name],
-                       check=True)
+        subprocess.run([sys.executable, __file__, "--fmi", args.fmi, "--dest", args.dest,
+                        *(["--pure-python"] * args.pure_python), name], check=True)
 
 
 if __name__ == "__main__":

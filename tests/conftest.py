@@ -49,6 +49,18 @@ def fmu_dir(tmp_path_factory):
 
 
 @pytest.fixture(scope="session")
+def fmu3_dir(tmp_path_factory):
+    """Folder holding the FMI 3.0 builds of all the project FMUs (``fmus3/`` if built, else a fresh build)."""
+    built = ROOT / "fmus3"
+    if all((built / f"{name}.fmu").exists() for name in FMU_NAMES):
+        return built
+    dest = tmp_path_factory.mktemp("fmus3")
+    subprocess.run([sys.executable, str(ROOT / "components" / "build_fmus.py"), "--fmi", "3", "--dest", str(dest)],
+                   check=True, cwd=ROOT, capture_output=True)
+    return dest
+
+
+@pytest.fixture(scope="session")
 def ssp_dir(fmu_dir, tmp_path_factory):
     """Folder holding the packed project SSPs (``ssp/`` if built, else a fresh build)."""
     from orchestrator.seavis.scenarios import build_all
