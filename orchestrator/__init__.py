@@ -1,16 +1,23 @@
 """A generic co-simulation master: SSP systems of FMI 2.0 co-simulation FMUs, run with fmpy.
 
-Modules, after libcosim's concepts:
+Packages, after libcosim's concepts, from the bottom layer up (docs/ARCHITECTURE.md; each imports only
+those below it, which ``tests/test_architecture.py`` enforces):
 
-* :mod:`~orchestrator.model.system` — the in-memory system (components, connections, rates);
-* :mod:`~orchestrator.ssp` — reading, validating and writing SSP files;
-* :mod:`~orchestrator.fmi.slave` — one FMU instance driven through fmpy;
-* :mod:`~orchestrator.algorithm.fixed_step` — the fixed-step multi-rate algorithm;
-* :mod:`~orchestrator.run.execution` — slaves + algorithm + observers + manipulators;
-* :mod:`~orchestrator.observer.observers` — CSV and in-memory recording;
-* :mod:`~orchestrator.manipulator.manipulators` — scenario changes during a run;
-* :mod:`~orchestrator.run.runner`, :mod:`~orchestrator.metrics`, :mod:`~orchestrator.report.generic` — results folders;
-* :mod:`~orchestrator.cli.main` — ``python -m orchestrator``.
+* :mod:`~orchestrator.errors`, :mod:`~orchestrator.archive`, :mod:`~orchestrator.termination` — the
+  errors every layer reports, hardened zip and XML reading, Ctrl-C and SIGTERM;
+* :mod:`orchestrator.model` — the in-memory system and its time axis;
+* :mod:`orchestrator.fmi` — one FMU instance driven through fmpy; the FMI value rules;
+* :mod:`orchestrator.ssp` — reading, validating, building and writing SSP systems;
+* :mod:`orchestrator.algorithm` — the fixed-step multi-rate algorithm (plain, compiled, in C, split among
+  processes);
+* :mod:`orchestrator.observer`, :mod:`orchestrator.manipulator` — recording; changes during a run;
+* :mod:`orchestrator.results` — results folders, provenance, results read back;
+* :mod:`orchestrator.report` — HTML reports;
+* :mod:`orchestrator.run` — slaves + algorithm + observers + manipulators, and one run to a results folder;
+* :mod:`orchestrator.campaign` — parameter sweeps on Dask;
+* :mod:`orchestrator.cli` — ``python -m orchestrator``.
+
+Applications (:mod:`orchestrator.seavis`) sit on top; no generic module imports one.
 """
 
 __version__ = "0.1.0"
