@@ -17,7 +17,8 @@ those below it, which ``tests/test_architecture.py`` enforces):
 * :mod:`orchestrator.campaign` — parameter sweeps on Dask;
 * :mod:`orchestrator.cli` — ``python -m orchestrator``.
 
-Applications (:mod:`orchestrator.seavis`) sit on top; no generic module imports one.
+Applications sit on top, found by entry point (:mod:`orchestrator.run.application`); no generic module
+imports one.
 """
 
 __version__ = "0.1.0"

@@ -1,9 +1,13 @@
-"""The package structure holds: a generic master that names nothing of SeaVis, no import cycles,
-no private names imported across modules, matplotlib only through orchestrator.report.mplsvg, every module named in
-docs/ARCHITECTURE.md's tables, and modules of a readable size (docs/ARCHITECTURE.md)."""
+"""The package structure holds (docs/ARCHITECTURE.md): the generic master's layers and the third-party packages
+each may import, as ARCHITECTURE.md's table states them; no cycle between packages or modules; nothing of SeaVis
+or components/ in a generic package; reading an SSP without the stepping engine; a generic master that names
+nothing of SeaVis; no private names imported across modules; matplotlib only through orchestrator.report.mplsvg;
+every module named in docs/ARCHITECTURE.md's tables; modules of a readable size."""
 
 import ast
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -147,16 +151,33 @@ def test_no_private_names_imported_across_modules():
 ARCHITECTURE = ROOT / "docs" / "ARCHITECTURE.md"
 #: Which section of docs/ARCHITECTURE.md names the modules of which folder (the paper's modules, one job each, are
 #: described in docs/PAPER.md).
-DOCUMENTED_FOLDERS = {"orchestrator": "## The generic master", "orchestrator/ssp": "## The generic master",
-                      "orchestrator/campaign": "### Campaigns", "orchestrator/seavis": "## The SeaVis application"}
+DOCUMENTED_FOLDERS = {
+    "orchestrator": "### The top-level modules", "orchestrator/model": "### `model/`",
+    "orchestrator/fmi": "### `fmi/`", "orchestrator/ssp": "### `ssp/`", "orchestrator/algorithm": "### `algorithm/`",
+    "orchestrator/observer": "### `observer/` and `manipulator/`",
+    "orchestrator/manipulator": "### `observer/` and `manipulator/`", "orchestrator/results": "### `results/`",
+    "orchestrator/report": "### `report/`", "orchestrator/run": "### `run/`", "orchestrator/cli": "### `cli/`",
+    "orchestrator/campaign": "### Campaigns", "orchestrator/seavis": "## The SeaVis application",
+}
+
+
+def architecture_section(heading):
+    """The text of docs/ARCHITECTURE.md from the line that starts with ``heading`` to the next heading."""
+    text = ARCHITECTURE.read_text(encoding="utf-8")
+    start = re.search(rf"^{re.escape(heading)}(?: .*)?$", text, re.MULTILINE)
+    assert start, f"docs/ARCHITECTURE.md has no section {heading!r}"
+    end = re.search(r"^#", text[start.end():], re.MULTILINE)
+    return text[start.end():start.end() + end.start() if end else len(text)]
 
 
 def documented_modules(heading):
     """The ``name.py`` files named in backticks in the section of docs/ARCHITECTURE.md under ``heading``."""
-    text = ARCHITECTURE.read_text(encoding="utf-8")
-    section = text[text.index(heading + " "):]
-    section = section[:re.search(r"\n##+ ", section[len(heading):]).start() + len(heading)]
-    return set(re.findall(r"`(\w+\.py)`", section))
+    return set(re.findall(r"`(\w+\.py)`", architecture_section(heading)))
+
+
+def test_every_package_has_its_section():
+    packages = {str(p.parent.relative_to(ROOT)) for p in (ROOT / "orchestrator").glob("*/__init__.py")}
+    assert packages | {"orchestrator"} == set(DOCUMENTED_FOLDERS)
 
 
 @pytest.mark.parametrize("folder", sorted(DOCUMENTED_FOLDERS))
@@ -166,6 +187,155 @@ def test_every_module_is_in_the_architecture_tables(folder):
     missing = [p.name for p in sorted((ROOT / folder).glob("*.py")) if p.name not in ("__init__.py", "__main__.py")
                and p.name not in named]
     assert not missing, f"{folder}: not in docs/ARCHITECTURE.md under {DOCUMENTED_FOLDERS[folder]!r}: {missing}"
+
+
+# -- the layers ----------------------------------------------------------------------------------------------
+
+LAYERS_HEADING = "## The layers of the generic master"
+
+
+def layer_table():
+    """``{package: (layer, {third-party names})}`` from docs/ARCHITECTURE.md's table; a package is a top-level
+    module (``errors``) or a folder of orchestrator/ (``fmi``)."""
+    table = {}
+    for line in architecture_section(LAYERS_HEADING).splitlines():
+        cells = [cell.strip() for cell in line.strip().strip("|").split("|")]
+        if len(cells) != 4 or not cells[0].isdigit():
+            continue
+        package = re.fullmatch(r"`(\w+)(?:\.py|/)`", cells[1])
+        assert package, f"docs/ARCHITECTURE.md: {cells[1]!r} is not `name.py` or `name/`"
+        table[package.group(1)] = (int(cells[0]), set(re.findall(r"`([\w.]+)`", cells[3])))
+    return table
+
+
+def package_of(module):
+    """The package of the layer table that an ``orchestrator`` module belongs to; None for ``orchestrator`` itself."""
+    parts = module.split(".")
+    return parts[1] if parts[0] == "orchestrator" and len(parts) > 1 else None
+
+
+def generic_imports():
+    """``[(importing module, its package, imported module, line)]`` of every module of orchestrator/, relative
+    imports resolved and ``from orchestrator import x`` counted as importing ``orchestrator.x``."""
+    modules = all_modules()
+    found = []
+    for name, path in modules.items():
+        if not name.startswith("orchestrator.") or name == "orchestrator.__main__":
+            continue
+        for target, names, line in imports_of(path):
+            if target == "orchestrator":
+                found += [(name, package_of(name), f"orchestrator.{n}", line) for n in names
+                          if f"orchestrator.{n}" in modules]
+            else:
+                found.append((name, package_of(name), target, line))
+    return found
+
+
+def layer_violations(imports, table):
+    """Each import of an orchestrator package that is not of a lower layer than the importing one."""
+    found = []
+    for name, package, target, line in imports:
+        imported = package_of(target)
+        if imported is None or imported == package:
+            continue
+        if imported not in table:
+            found.append(f"{name}:{line} imports {target}, of a package not in the layer table")
+        elif table[imported][0] >= table[package][0]:
+            found.append(f"{name}:{line} (layer {table[package][0]}, {package}) imports {target} "
+                         f"(layer {table[imported][0]}, {imported})")
+    return found
+
+
+def third_party_violations(imports, table):
+    """Each import of a third-party package that the importing package's row does not list."""
+    found = []
+    for name, package, target, line in imports:
+        top = target.split(".")[0]
+        if top in sys.stdlib_module_names or top in ("orchestrator", ""):
+            continue
+        if top not in table[package][1]:
+            found.append(f"{name}:{line} imports {target}; {package} may import only {sorted(table[package][1])}")
+    return found
+
+
+def package_graph(imports):
+    graph = {}
+    for _, package, target, _ in imports:
+        graph.setdefault(package, set())
+        imported = package_of(target)
+        if imported is not None and imported != package:
+            graph[package].add(imported)
+            graph.setdefault(imported, set())
+    return graph
+
+
+def test_the_layer_table_names_every_package_once():
+    table = layer_table()
+    packages = {p.stem for p in (ROOT / "orchestrator").glob("*.py") if p.stem not in ("__init__", "__main__")}
+    packages |= {p.parent.name for p in (ROOT / "orchestrator").glob("*/__init__.py")}
+    assert set(table) == packages
+    assert table["errors"] == (0, set()) and table["seavis"][0] == max(layer for layer, _ in table.values())
+    assert not any("libcosimpy" in allowed or "ecospy" in allowed for _, allowed in table.values())
+
+
+def test_the_layer_checks_find_what_breaks_the_rules():
+    table = {"errors": (0, set()), "fmi": (3, {"fmpy"}), "ssp": (4, {"lxml"}), "observer": (6, set()),
+             "manipulator": (6, set())}
+    imports = [("orchestrator.ssp.reader", "ssp", "orchestrator.fmi.values", 1),
+               ("orchestrator.ssp.reader", "ssp", "orchestrator.ssp.names", 2),
+               ("orchestrator.fmi.slave", "fmi", "orchestrator.ssp.reader", 3),
+               ("orchestrator.observer.a", "observer", "orchestrator.manipulator.b", 4),
+               ("orchestrator.fmi.slave", "fmi", "orchestrator", 5)]
+    assert layer_violations(imports, table) == [
+        "orchestrator.fmi.slave:3 (layer 3, fmi) imports orchestrator.ssp.reader (layer 4, ssp)",
+        "orchestrator.observer.a:4 (layer 6, observer) imports orchestrator.manipulator.b (layer 6, manipulator)"]
+    third = [("orchestrator.fmi.slave", "fmi", "fmpy.fmi2", 1), ("orchestrator.fmi.slave", "fmi", "ctypes", 2),
+             ("orchestrator.ssp.reader", "ssp", "fmpy", 3), ("orchestrator.ssp.reader", "ssp", "lxml.etree", 4)]
+    assert third_party_violations(third, table) == [
+        "orchestrator.ssp.reader:3 imports fmpy; ssp may import only ['lxml']"]
+    assert find_cycles(package_graph(imports)) == [["fmi", "ssp", "fmi"]]
+
+
+def test_no_package_imports_its_own_layer_or_above():
+    violations = layer_violations(generic_imports(), layer_table())
+    assert not violations, "imports against the layers of docs/ARCHITECTURE.md:\n" + "\n".join(violations)
+
+
+def test_each_package_imports_only_its_third_party_packages():
+    violations = third_party_violations(generic_imports(), layer_table())
+    assert not violations, "imports not in docs/ARCHITECTURE.md's table:\n" + "\n".join(violations)
+
+
+def test_no_import_cycle_between_packages():
+    cycles = find_cycles(package_graph(generic_imports()))
+    assert not cycles, "package cycles: " + "; ".join(" -> ".join(c) for c in cycles)
+
+
+def test_no_generic_package_imports_the_application_or_the_components():
+    components = {p.name for p in (ROOT / "components").iterdir() if p.is_dir()} | {"components"}
+    found = [f"{name}:{line} imports {target}" for name, package, target, line in generic_imports()
+             if package != "seavis" and (target.startswith("orchestrator.seavis")
+                                         or target.split(".")[0] in components)]
+    assert not found, "\n".join(found)
+
+
+READ_AN_SSP = """
+import sys
+from orchestrator.ssp import check_system, read_system
+check_system(read_system(sys.argv[1]))
+print(" ".join(sorted(name for name in sys.modules if name.startswith("orchestrator"))))
+"""
+
+
+def test_reading_and_checking_an_ssp_does_not_load_the_stepping_engine(ssp_dir):
+    done = subprocess.run([sys.executable, "-c", READ_AN_SSP, str(ssp_dir / "ledges.ssp")], cwd=ROOT,
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    loaded = set(done.stdout.split())
+    assert "orchestrator.ssp.validate" in loaded and "orchestrator.fmi.model_description" in loaded
+    table = layer_table()
+    above = sorted(name for name in loaded if package_of(name) and table[package_of(name)][0] > table["ssp"][0])
+    assert above == [], f"reading an SSP loaded {above}"
 
 
 #: What :mod:`orchestrator.report.mplsvg` provides for drawing with matplotlib.
