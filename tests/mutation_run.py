@@ -48,12 +48,16 @@ MODULES = {
                                                         "tests/test_reference_gain_schedule.py",
                                                         "-k", "not the_run_holds and not refused_binding "
                                                               "and not bind_the"]),
-    "vehicle": ("src/seavis_core/vehicle.py", ["tests/test_vehicle.py", "tests/test_fast_paths.py"]),
+    # test_fast_paths.py: its two vehicle tests (the others need components/slaves, src/slaves in the copy)
+    "vehicle": ("src/seavis_core/vehicle.py", ["tests/test_vehicle.py", "tests/test_linearise.py",
+                                                "tests/test_fast_paths.py::test_vehicle_scalar_rk4_is_bit_identical_"
+                                                "to_vector_rk4", "tests/test_fast_paths.py::test_vehicle_variant_"
+                                                "overriding_force_terms_is_what_steps_and_outputs_use"]),
     # its FMU tests build an FMU in a module fixture: left out ("-k", applied to the module's tests)
     "reference_plant": ("src/seavis_core/reference_plant.py", ["tests/test_reference_plant.py",
                                                                 "tests/test_mutation_survivors.py", "-k", "not fmu"]),
     "metrics": ("orchestrator/seavis/metrics.py", ["tests/test_segments.py", "tests/test_metrics_exact.py"]),
-    "archive": ("orchestrator/archive.py", ["tests/test_archive_refusals.py"]),
+    "archive": ("orchestrator/archive.py", ["tests/test_archive_refusals.py", "tests/test_archive_exact.py"]),
     "experiment": ("orchestrator/model/experiment.py", ["tests/test_ssp_overflow.py", "tests/test_hardening_inputs.py"]),
     "algorithm": ("orchestrator/algorithm/fixed_step.py", ["tests/test_boundaries_master.py", "tests/test_master_algorithm.py"]),
     "results_folder": ("orchestrator/results/folder.py", ["tests/test_hardening_results.py"]),
