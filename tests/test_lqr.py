@@ -13,6 +13,7 @@ from seavis_core.lqr import LQRController, load_gain_table
 from seavis_core.units import DEG
 from seavis_design import closed_loop as cl
 from seavis_design import lqr_design as ld
+from seavis_design.gain_tables import write_table
 from seavis_design.linearise import linearise
 
 DT = ld.SAMPLE_TIME
@@ -109,7 +110,7 @@ def test_the_literal_continuous_lqr_is_unstable_in_the_50_hz_loop():
 
 
 def test_table_round_trip(tmp_path):
-    t = load_gain_table(ld.write_gain_table(tmp_path / "g.json"))
+    t = load_gain_table(write_table(tmp_path / "g.json", ld.gain_table()))
     assert t["speeds"] == list(ld.DEFAULT_SPEEDS) and t["Q_deg"] == list(ld.PAPER_Q_DEG)
     assert np.array(t["K"]).shape == (10, 3, 6) and np.array(t["K_servo"]).shape == (10, 3, 3)
     assert np.array(t["K_delay"]).shape == (10, 3, 3) and np.array(t["n_u"]).shape == (10, 3)

@@ -16,6 +16,7 @@ import pytest
 from seavis_core.controller_parameters import LQRParameters
 from seavis_core.lqr import LQRController
 from seavis_design import lqr_design, lqr_matching, pid_design
+from seavis_design.gain_tables import write_design
 
 ROOT = Path(__file__).resolve().parents[1]
 MATCHED = "resources/lqr_gains_matched.json"
@@ -44,7 +45,7 @@ def pid_record(fmu_dir):
 
 def test_the_record_is_reproducible_byte_for_byte(shipped, tmp_path):
     """Built a second time, here, the file is the same bytes as the FMU's."""
-    again = lqr_matching.write_matched_table(tmp_path / "lqr_gains_matched.json")
+    again = write_design("lqr_gains_matched.json", tmp_path)
     assert again.read_bytes() == shipped
 
 

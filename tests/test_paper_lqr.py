@@ -12,15 +12,16 @@ import control
 import numpy as np
 import pytest
 
-from seavis_core.errors import ParameterError
 from seavis_core.controller_parameters import LQRParameters
+from seavis_core.errors import ParameterError
 from seavis_core.lqr_designs import lqr_controller
 from seavis_core.paper_lqr import PaperLQRController
 from seavis_core.reference_plant import reference_matrices
 from seavis_core.units import DEG
 from seavis_design import closed_loop as cl
+from seavis_design.gain_tables import write_design
 from seavis_design.linearise import linearise
-from seavis_design.lqr_design import DEFAULT_SPEEDS, design_model, write_gain_table
+from seavis_design.lqr_design import DEFAULT_SPEEDS, design_model
 from seavis_design.paper_lqr_design import design_matrices, paper_gain, paper_gain_table
 
 SPEEDS = (1.0, 2.0, 3.0, 4.0, 5.0)
@@ -128,7 +129,7 @@ def test_on_the_nonlinear_plant_the_papers_lqr_diverges(table, design):
 
 def test_the_fmu_core_factory_chooses_the_design(tmp_path, table):
     (tmp_path / "paper_lqr_gains.json").write_text(json.dumps(table), encoding="utf-8")
-    write_gain_table(tmp_path / "lqr_gains.json")
+    write_design("lqr_gains.json", tmp_path)
     assert isinstance(lqr_controller(tmp_path, LQRParameters(design="paper", design_model="reference")),
                       PaperLQRController)
     assert type(lqr_controller(tmp_path, LQRParameters())).__name__ == "LQRController"

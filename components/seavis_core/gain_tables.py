@@ -1,4 +1,4 @@
-"""Reading the build-time tables an FMU ships in its resources (JSON written by ``seavis_design``)."""
+"""Reading the build-time tables an FMU ships in its resources (JSON written by ``seavis_design.gain_tables``)."""
 
 import json
 import os

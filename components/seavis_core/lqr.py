@@ -3,7 +3,7 @@
 Plain Python, no numpy: :meth:`LQRController.update` is called 50 times per
 simulated second in large campaigns, so it does scalar arithmetic on
 preallocated lists only. Everything it uses comes from a table written at
-build time by :func:`seavis_design.lqr_design.write_gain_table` (python-control,
+build time by :func:`seavis_design.lqr_design.gain_table` (python-control,
 discrete LQR with the paper's Q and R, loop-shaped outer PI); nothing here
 solves a Riccati equation. The design and its evidence: docs/CONTROLLERS.md.
 
@@ -72,7 +72,7 @@ MATCHED_TABLE_FILE = "lqr_gains_matched.json"
 
 
 def load_gain_table(path: TablePath) -> dict[str, Any]:
-    """Read a gain table written by :func:`seavis_design.lqr_design.write_gain_table`.
+    """Read a gain table of :func:`seavis_design.lqr_design.gain_table` (:mod:`seavis_design.gain_tables` writes it).
 
     Returns
     -------

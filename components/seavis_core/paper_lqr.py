@@ -34,7 +34,7 @@ TABLE_FILE = "paper_lqr_gains.json"
 
 
 def load_paper_table(path):
-    """Read a table written by :func:`seavis_design.paper_lqr_design.write_paper_gain_table` (JSON dict)."""
+    """Read a table of :func:`seavis_design.paper_lqr_design.paper_gain_table` (JSON dict)."""
     return read_table(path, TABLE_FORMAT)
 
 

@@ -72,7 +72,7 @@ def pid_controller(resources: TablePath, params: Optional[PIDParameters] = None)
 
 
 def load_pid_table(path: TablePath) -> dict[str, Any]:
-    """Read a table written by :func:`seavis_design.pid_design.write_pid_table` (JSON dict)."""
+    """Read a table of :func:`seavis_design.pid_design.tune` or :func:`seavis_design.pid_reference_design.tune`."""
     return read_table(path, TABLE_FORMAT)
 
 

@@ -36,7 +36,7 @@ TABLE_FILE = "pid_gains_reference_script.json"
 
 
 def load_reference_pid_table(path):
-    """Read a table written by :func:`seavis_design.reference_script.write_reference_pid_table` (JSON dict)."""
+    """Read a table of :func:`seavis_design.reference_script.reference_pid_table` (JSON dict)."""
     return read_table(path, TABLE_FORMAT)
 
 

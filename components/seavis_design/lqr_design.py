@@ -50,9 +50,7 @@ This module needs numpy, scipy and python-control; it runs when the FMUs are
 built, never inside one.
 """
 
-import json
 import math
-from pathlib import Path
 
 import control
 import numpy as np
@@ -448,10 +446,3 @@ def gain_table(speeds=DEFAULT_SPEEDS, Q_deg=PAPER_Q_DEG, R_deg=PAPER_R_DEG, samp
         "prefilter_bandwidth": PREFILTER_BANDWIDTH,
         "seabed_filter_time": SEABED_FILTER_TIME,
     }
-
-
-def write_gain_table(path, **kwargs):
-    """Write :func:`gain_table` (``kwargs`` passed on) as JSON to ``path``; return the path."""
-    path = Path(path)
-    path.write_text(json.dumps(gain_table(**kwargs), indent=1), encoding="utf-8")
-    return path

@@ -32,9 +32,7 @@ and run again; the record holds that run's numbers and whether it agreed with
 the search's (``search_agrees_with_full_table``).
 """
 
-import json
 import math
-from pathlib import Path
 
 from seavis_core.controller_parameters import LQRParameters
 from seavis_core.lqr import LQRController
@@ -185,10 +183,3 @@ def matched_table(speeds=DEFAULT_SPEEDS, params=None, pid_table=None, bracket=SC
         "scan_columns": ["r_scale", "lqr_settling_time_s", "max_abs_pitch_rad"],
     }
     return table
-
-
-def write_matched_table(path, **kwargs):
-    """Write :func:`matched_table` (``kwargs`` passed on) as JSON to ``path``; return the path."""
-    path = Path(path)
-    path.write_text(json.dumps(matched_table(**kwargs), indent=1), encoding="utf-8")
-    return path

@@ -30,9 +30,6 @@ same design diverges, its pitch loop asking for far more than the servos give
 (docs/CONTROLLERS.md).
 """
 
-import json
-from pathlib import Path
-
 import control
 import numpy as np
 
@@ -109,10 +106,3 @@ def paper_gain_table(speeds=DEFAULT_SPEEDS, params=None):
         # "gain_scheduling_script"): seavis_design.reference_script.
         "script_designs": script_lqr_tables(),
     }
-
-
-def write_paper_gain_table(path, **kwargs):
-    """Write :func:`paper_gain_table` as JSON to ``path``; return the path."""
-    path = Path(path)
-    path.write_text(json.dumps(paper_gain_table(**kwargs), indent=1), encoding="utf-8")
-    return path

@@ -42,9 +42,7 @@ whole scan, the pitch objective |θ| ≤ 5° and the same scan continued above t
 cap, ``"uncapped"``). The reference plant's PID: :mod:`seavis_design.pid_reference_design`.
 """
 
-import json
 import math
-from pathlib import Path
 
 import control
 import numpy as np
@@ -291,10 +289,3 @@ def tune(speeds=DEFAULT_SPEEDS, params=None, scan_points=SCAN_POINTS, lqr_table=
                               for _, sc, st, pi in uncapped]},
     }
     return table
-
-
-def write_pid_table(path, **kwargs):
-    """Write :func:`tune` (``kwargs`` passed on) as JSON to ``path``; return the path."""
-    path = Path(path)
-    path.write_text(json.dumps(tune(**kwargs), indent=1), encoding="utf-8")
-    return path

@@ -35,10 +35,8 @@ smallest round band above that cycle. The closest scale is kept; the record
 says whether it matched, and the pitch objective (|θ| ≤ 5° in the run).
 """
 
-import json
 import math
 from functools import lru_cache
-from pathlib import Path
 
 import numpy as np
 from scipy.optimize import minimize
@@ -278,10 +276,3 @@ def tune(speeds=DEFAULT_SPEEDS, lqr_table=None):
         "reference_gains": reference_gains_result(),
     }
     return table
-
-
-def write_reference_pid_table(path, **kwargs):
-    """Write :func:`tune` as JSON to ``path``; return the path."""
-    path = Path(path)
-    path.write_text(json.dumps(tune(**kwargs), indent=1), encoding="utf-8")
-    return path

@@ -26,9 +26,6 @@ PID
     discrete integral and derivative.
 """
 
-import json
-from pathlib import Path
-
 import control
 import numpy as np
 
@@ -146,10 +143,3 @@ def reference_pid_table():
         "control_period": CONTROL_PERIOD,
         "flap_limit_deg": FLAP_LIMIT_DEG,
     }
-
-
-def write_reference_pid_table(path):
-    """Write :func:`reference_pid_table` as JSON to ``path``; return the path."""
-    path = Path(path)
-    path.write_text(json.dumps(reference_pid_table(), indent=1), encoding="utf-8")
-    return path
