@@ -2,7 +2,7 @@
 
 For each module asked for (default: all of :data:`MODULES`), the files of ``git archive HEAD`` are unpacked into
 ``build/mutation/<module>/`` (``build/`` is not tracked), with the built FMUs, SSP archives and the compiled
-``orchestrator`` extension copied beside them, and ``mutmut run`` is started there, one mutant at a time
+``orchestrator`` extensions copied beside them, and ``mutmut run`` is started there, one mutant at a time
 (``--max-children``, default 1: the machine is shared). mutmut copies that tree once more into its own
 ``mutants/`` folder and runs only the tests listed for the module. The results go to
 ``build/mutation/report.md`` and ``build/mutation/results.json``: per module the mutants killed, survived,
@@ -41,6 +41,10 @@ MODULES = {
                                                 "tests/test_mutation_survivors.py"]),
     # test_lqr.py and test_pid.py design their gain tables in a module fixture (13 s a mutant): not run here
     "lqr": ("src/seavis_core/lqr.py", ["tests/test_boundaries_controllers.py"]),
+    "gain_schedule": ("src/seavis_core/gain_schedule.py", ["tests/test_boundaries_controllers.py",
+                                                            "tests/test_pid_exact.py"]),
+    "controller_parameters": ("src/seavis_core/controller_parameters.py", ["tests/test_boundaries_controllers.py",
+                                                                            "tests/test_pid_exact.py"]),
     "pid": ("src/seavis_core/pid.py", ["tests/test_boundaries_controllers.py", "tests/test_pid_exact.py"]),
     # with the speed profiles' tests; its runs of FMUs (6 s of set-up each) are left out
     "environment": ("src/seavis_core/environment.py", ["tests/test_environment.py",
@@ -58,11 +62,17 @@ MODULES = {
                                                                 "tests/test_mutation_survivors.py", "-k", "not fmu"]),
     "metrics": ("orchestrator/seavis/metrics.py", ["tests/test_segments.py", "tests/test_metrics_exact.py"]),
     "archive": ("orchestrator/archive.py", ["tests/test_archive_refusals.py", "tests/test_archive_exact.py"]),
-    "experiment": ("orchestrator/model/experiment.py", ["tests/test_ssp_overflow.py", "tests/test_hardening_inputs.py"]),
-    "algorithm": ("orchestrator/algorithm/fixed_step.py", ["tests/test_boundaries_master.py", "tests/test_master_algorithm.py"]),
+    "experiment": ("orchestrator/model/experiment.py", ["tests/test_ssp_overflow.py",
+                                                         "tests/test_hardening_inputs.py"]),
+    "reference_loop": ("orchestrator/algorithm/reference.py", ["tests/test_reference_algorithm.py"]),
+    "sequential_loop": ("orchestrator/algorithm/sequential.py", ["tests/test_sequential_exchange.py"]),
+    "algorithm": ("orchestrator/algorithm/fixed_step.py", ["tests/test_boundaries_master.py",
+                                                            "tests/test_master_algorithm.py"]),
     "results_folder": ("orchestrator/results/folder.py", ["tests/test_hardening_results.py"]),
     "result_formats": ("orchestrator/observer/result_formats.py", ["tests/test_result_formats.py"]),
     "campaign_seeds": ("orchestrator/campaign/seeds.py", ["tests/test_campaign.py", "tests/test_campaign_reuse.py"]),
+    "campaign_resume": ("orchestrator/campaign/line_table.py", ["tests/test_hardening_campaign.py",
+                                                                 "tests/test_campaign_reuse.py"]),
 }
 
 STATUS = {"killed", "survived", "timeout", "no tests", "suspicious", "skipped", "segfault"}
@@ -81,8 +91,10 @@ def unpack_head(dest):
     (dest / "src").mkdir()
     for package in (dest / "components").iterdir():
         package.rename(dest / "src" / package.name)
-    for built in list((ROOT / "orchestrator" / "algorithm").glob("*.so")):  # the compiled tick loop (not tracked)
-        shutil.copy2(built, dest / "orchestrator" / "algorithm" / built.name)
+    for built in sorted(ROOT.glob("orchestrator/**/*.so")):  # the compiled extensions (not tracked)
+        target = dest / built.relative_to(ROOT)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(built, target)
     if (ROOT / "fmus").is_dir():
         shutil.copytree(ROOT / "fmus", dest / "fmus")
     for ssp in (ROOT / "ssp").glob("*.ssp"):
