@@ -41,8 +41,8 @@ MODULES = {
                                                 "tests/test_mutation_survivors.py"]),
     # test_lqr.py and test_pid.py design their gain tables in a module fixture (13 s a mutant): not run here
     "lqr": ("src/seavis_core/lqr.py", ["tests/test_boundaries_controllers.py"]),
-    "gain_schedule": ("src/seavis_core/gain_schedule.py", ["tests/test_boundaries_controllers.py",
-                                                            "tests/test_pid_exact.py"]),
+    "gain_schedule": ("src/seavis_core/gain_schedule.py", ["tests/test_gain_schedule.py",
+                                                            "tests/test_boundaries_controllers.py"]),
     "controller_parameters": ("src/seavis_core/controller_parameters.py", ["tests/test_boundaries_controllers.py",
                                                                             "tests/test_pid_exact.py"]),
     "pid": ("src/seavis_core/pid.py", ["tests/test_boundaries_controllers.py", "tests/test_pid_exact.py"]),
