@@ -26,8 +26,10 @@ the stop time (we take the first row per time point). The tolerance is
 
 Since the controllers keep their own 50 Hz rate whatever step a master gives them (issue 24.1), our master
 at a single rate computes exactly the ICD's system (tested here without OMSimulator), and OMSimulator's runs
-are also compared with our master at the ICD's rates, within the issue's 1e-9 (those tests skip without
-OMSimulator: it was not installed when they were written, so they have not run yet).
+at one 5 ms step are compared with our master at the ICD's rates through OMSimulator's ``.mat`` result file
+(every value at full precision): equal bit for bit up to the first time point where OMSimulator's
+accumulated time (``t += 0.005``) differs from ours, within the issue's 1e-9 after it (measured 2026-12-22 with
+v3.0.0-114: 5.6e-13 over 3 s, 3.0e-11 over the 25 s course), but for the sensors' first row.
 
 OMSimulator runs in child processes: its command line is one anyway, and a
 child keeps its FMU instances (and the abort at exit pythonfmu's finalisers
@@ -53,6 +55,7 @@ from lxml import etree
 from conftest import FMU_NAMES
 
 from orchestrator.errors import InputError
+from orchestrator.observer import matv4
 from orchestrator.run.execution import Execution
 from orchestrator.observer.observers import MemoryObserver
 from orchestrator.ssp import read_system
@@ -329,6 +332,51 @@ def read_oms_csv(path, prefix=""):
     return {name: data[:, i] for i, name in enumerate(header)}
 
 
+def read_oms_mat(path, prefix=""):
+    """OMSimulator's ``.mat`` result file (full precision) as ``{column: array}``, ``prefix`` removed from names.
+
+    Like :func:`read_oms_csv`, the first row per communication point (``round(t / H)``): OMSimulator's time is
+    accumulated, so its extra row at the stop time is a step of a few 1e-14 s to it.
+    """
+    layout = matv4.read_layout(path)
+    rows = matv4.read_rows(path, layout, 0, layout["data_2"][1])
+    points = np.round(rows[:, 0] / H)
+    first = np.concatenate([[True], np.diff(points) != 0])
+    return {name.removeprefix(prefix): sign * rows[first, row]
+            for name, matrix, row, sign in matv4.column_sources(layout) if matrix == 2}  # data_1: parameters
+
+
+def accumulated_time(steps):
+    """OMSimulator's communication points: ``t += H`` from 0, ``steps`` times."""
+    times, t = [0.0], 0.0
+    for _ in range(steps):
+        t += H
+        times.append(t)
+    return np.array(times)
+
+
+def assert_icd_rates(ours, theirs):
+    """OMSimulator at one 5 ms step against our master at the ICD's rates.
+
+    OMSimulator passes its accumulated time (``t += H``, SystemWC's fixed-step ``doStep``) where our master
+    passes exact decimals; our FMUs integrate over the step they are given, and the environment's speed
+    ramp is a function of time. So every column is equal bit for bit up to the first time point where the
+    two times differ, and within the issue's 1e-9 after it. The sensors' first row differs by design
+    (OMSimulator initialises all instances together, docs/INTEROP.md section 3.5).
+    """
+    steps = len(ours["time"]) - 1
+    assert np.array_equal(theirs["time"], accumulated_time(steps))
+    assert np.abs(theirs["time"] - ours["time"]).max() < 1e-13
+    split = int(np.argmax(theirs["time"] != ours["time"]))
+    assert split == 6  # 0.005 added six times is 0.030000000000000002
+    for column in outputs(ours):
+        first = 1 if column.startswith("sensors.") else 0
+        a, b = ours[column][first:], theirs[column][first:]
+        assert np.array_equal(a[:split - first], b[:split - first]), column
+        difference = np.abs(a - b) / np.maximum(1.0, np.abs(a))
+        assert difference.max() <= ICD_RATES_TOLERANCE, (column, int(difference.argmax()) + first)
+
+
 def outputs(columns):
     return [c for c in columns if c != "time"]
 
@@ -453,24 +501,24 @@ def test_our_master_at_one_rate_computes_the_icd_rates(ours_single_rate, ours_ic
 
 @pytest.mark.parametrize("name", SYSTEMS)
 def test_python_api_on_the_unchanged_archive_gives_the_icd_rates(oms, ssp_dir, ours_icd_rates, name, tmp_path):
-    run = oms.python(PYTHON_SSP, [str(ssp_dir / f"{name}.ssp"), STOP, H, "py.csv"], tmp_path)
+    run = oms.python(PYTHON_SSP, [str(ssp_dir / f"{name}.ssp"), STOP, H, "py.mat"], tmp_path)
     assert run.returncode == 0, run.stdout + run.stderr
     ours = ours_icd_rates[name]
-    theirs = read_oms_csv(tmp_path / "py.csv", prefix=f"{name}.")
-    sensors = [c for c in ours if c.startswith("sensors.")]
-    assert assert_same(ours, theirs, outputs(ours), skip_first_row=sensors) <= ICD_RATES_TOLERANCE
+    theirs = read_oms_mat(tmp_path / "py.mat", prefix=f"{name}.")
+    assert set(outputs(ours)) <= set(theirs)
+    assert_icd_rates(ours, theirs)
 
 
 @pytest.mark.parametrize("name", SYSTEMS)
 def test_cli_on_the_dialect_gives_the_icd_rates(oms, ssp_dir, ours_icd_rates, name, tmp_path):
     archive = omsimulator_dialect(ssp_dir / f"{name}.ssp", tmp_path / f"{name}_omsim.ssp").path
-    run = oms.run_cli(f"--stopTime={STOP}", "--resultFile=cli.csv", "--stripRoot=true", "--emitEvents=false",
+    run = oms.run_cli(f"--stopTime={STOP}", "--resultFile=cli.mat", "--stripRoot=true", "--emitEvents=false",
                       archive, cwd=tmp_path)
     assert run.returncode == 0, run.stdout + run.stderr
     ours = ours_icd_rates[name]
-    theirs = read_oms_csv(tmp_path / "cli.csv")
-    sensors = [c for c in ours if c.startswith("sensors.")]
-    assert assert_same(ours, theirs, outputs(ours), skip_first_row=sensors) <= ICD_RATES_TOLERANCE
+    theirs = read_oms_mat(tmp_path / "cli.mat")
+    assert set(outputs(ours)) <= set(theirs)
+    assert_icd_rates(ours, theirs)
 
 
 def test_the_cli_refuses_the_unchanged_archive(oms, ssp_dir, tmp_path):
