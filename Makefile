@@ -18,10 +18,12 @@ BUILD_ONLY := scipy|control|mypy|mypy_extensions|librt|ast_serialize|pathspec|Cy
 # compile the hot core modules into the FMUs). `make lock` rewrites both.
 setup: $(VENV)/.installed
 
-# setup.py and the C sources: `pip install -e .` compiles orchestrator/algorithm/tickloop.c with shortest_double.h
-# (gcc and the Python headers).
-$(VENV)/.installed: pyproject.toml requirements.lock setup.py orchestrator/algorithm/tickloop.c \
-                    orchestrator/algorithm/shortest_double.h
+# setup.py and the C sources: `pip install -e .` compiles the two extensions, the step loop
+# (orchestrator/algorithm/tickloop.c, lockstep.c) and the CSV text (orchestrator/observer/csv_text.c with
+# shortest_double.h) (gcc and the Python headers).
+C_SOURCES := orchestrator/algorithm/tickloop.c orchestrator/algorithm/lockstep.c orchestrator/algorithm/tickloop.h \
+             orchestrator/observer/csv_text.c orchestrator/observer/shortest_double.h
+$(VENV)/.installed: pyproject.toml requirements.lock setup.py $(C_SOURCES)
 	@$(PYTHON) -c "import os, sysconfig; raise SystemExit(not os.path.exists(os.path.join(sysconfig.get_paths()['include'], 'Python.h')))" \
 	  && { command -v cc || command -v gcc; } >/dev/null 2>&1 \
 	  || { echo "installing a C compiler and the Python headers for orchestrator/algorithm/tickloop.c (apt-get)"; \
@@ -66,28 +68,34 @@ test: fmus
 benchmark: fmus
 	$(PY) benchmarks/run_benchmarks.py
 
-# The C extension (orchestrator/algorithm/tickloop.c) built with AddressSanitizer and UndefinedBehaviorSanitizer into a
-# copy of the tree (build/sanitize/, so the work tree's extension is left alone), where the native-loop and
-# process-split tests, and the Integer/Boolean exchange tests, run with the sanitizer runtimes preloaded: the test process, the stepping processes it
-# forks and the masters its tests start (their working folder is the copy) all load the sanitized extension.
-# Any report ends the run with a non-zero status. Leaks are not checked (CPython's own allocations).
+# The C extensions (the step loop, orchestrator/algorithm/tickloop.c and lockstep.c, and the CSV text,
+# orchestrator/observer/csv_text.c) built with AddressSanitizer and UndefinedBehaviorSanitizer into a copy of the
+# tree (build/sanitize/, so the work tree's extensions are left alone), where the native-loop, process-split,
+# Integer/Boolean exchange, slave-surface and float-text tests run with the sanitizer runtimes preloaded: the test
+# process, the stepping processes it forks and the masters its tests start (their working folder is the copy) all
+# load the sanitized extensions. Any report ends the run with a non-zero status. Leaks are not checked (CPython's
+# own allocations).
 SANITIZE_DIR := build/sanitize
 SANITIZE_RUNTIMES = $(shell gcc -print-file-name=libasan.so) $(shell gcc -print-file-name=libubsan.so)
+SANITIZE_CC = gcc -O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined \
+  -std=c99 -Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers -Wno-cast-function-type -fPIC -shared \
+  -I$$($(PY) -c 'import sysconfig; print(sysconfig.get_paths()["include"])')
+EXT_SUFFIX = $$($(PY) -c 'import sysconfig; print(sysconfig.get_config_var("EXT_SUFFIX"))')
 sanitize: fmus
 	rm -rf $(SANITIZE_DIR) && mkdir -p $(SANITIZE_DIR)
 	cp -r orchestrator tests components pyproject.toml $(SANITIZE_DIR)/
 	ln -s $(CURDIR)/fmus $(CURDIR)/ssp $(SANITIZE_DIR)/
-	rm -f $(SANITIZE_DIR)/orchestrator/algorithm/tickloop*.so
-	gcc -O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined -std=c99 \
-	  -Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers -Wno-cast-function-type -fPIC -shared \
-	  -I$$($(PY) -c 'import sysconfig; print(sysconfig.get_paths()["include"])') orchestrator/algorithm/tickloop.c \
-	  -o $(SANITIZE_DIR)/orchestrator/algorithm/tickloop$$($(PY) -c 'import sysconfig; print(sysconfig.get_config_var("EXT_SUFFIX"))')
+	rm -f $(SANITIZE_DIR)/orchestrator/algorithm/tickloop*.so $(SANITIZE_DIR)/orchestrator/observer/csv_text*.so
+	$(SANITIZE_CC) orchestrator/algorithm/tickloop.c orchestrator/algorithm/lockstep.c \
+	  -o $(SANITIZE_DIR)/orchestrator/algorithm/tickloop$(EXT_SUFFIX)
+	$(SANITIZE_CC) orchestrator/observer/csv_text.c -o $(SANITIZE_DIR)/orchestrator/observer/csv_text$(EXT_SUFFIX)
 	cd $(SANITIZE_DIR) && export LD_PRELOAD="$(SANITIZE_RUNTIMES)" ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 \
 	  UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 && \
-	  $(CURDIR)/$(PY) -c 'import orchestrator.algorithm.tickloop as t, sys; sys.exit(0 if "/$(SANITIZE_DIR)/" in t.__file__ else \
-	    "the sanitized extension is not the one imported: " + t.__file__)' && \
+	  $(CURDIR)/$(PY) -c 'import sys, orchestrator.algorithm.tickloop as t, orchestrator.observer.csv_text as c; \
+	    wrong = [m.__file__ for m in (t, c) if "/$(SANITIZE_DIR)/" not in m.__file__]; \
+	    sys.exit("the sanitized extensions are not the ones imported: " + ", ".join(wrong) if wrong else 0)' && \
 	  $(CURDIR)/$(PY) -m pytest tests/test_native_loop.py tests/test_process_split.py tests/test_integer_boolean.py \
-	    tests/test_slave_surface.py -q -p no:cacheprovider
+	    tests/test_slave_surface.py tests/test_float_text.py -q -p no:cacheprovider
 
 # Every page the project writes (run, compare, generic, campaign and paper reports, from real runs into
 # build/pages/) rendered in headless Chromium at 1400 px and 390 px and checked: no sideways scrolling, readable

@@ -1,5 +1,5 @@
-"""CSV text of a results block: tickloop.format_rows (Schubfach, orchestrator/algorithm/shortest_double.h) against
-tickloop.format_rows_reference (PyOS_double_to_string per value, the path before), in the same process.
+"""CSV text of a results block: csv_text.format_rows (Schubfach, orchestrator/observer/shortest_double.h) against
+csv_text.format_rows_reference (PyOS_double_to_string per value, CPython's repr), in the same process.
 
 The block is shaped like the headline run's results: 4,200 rows x 39 columns, a time column of 5 ms steps
 and signals of mixed magnitudes (1e-6 to 1e4), most of them 16-17 significant digits. "changing" has every
@@ -15,7 +15,7 @@ import time
 import numpy as np
 
 from machine import cpu_model
-from orchestrator.algorithm import tickloop
+from orchestrator.observer import csv_text
 
 ROWS, COLUMNS = 4200, 39
 
@@ -50,11 +50,11 @@ def main():
     args = parser.parse_args()
     print(f"CPU: {cpu_model()}; block {ROWS} x {COLUMNS}; best (median) of {args.repeats}")
     for name, block in blocks().items():
-        new = tickloop.format_rows(block, ROWS, COLUMNS)
-        assert new == tickloop.format_rows_reference(block, ROWS, COLUMNS)
+        new = csv_text.format_rows(block, ROWS, COLUMNS)
+        assert new == csv_text.format_rows_reference(block, ROWS, COLUMNS)
         assert new.decode() == "".join(",".join(map(repr, row)) + "\n" for row in block.tolist())
-        for label, function in (("PyOS_double_to_string", tickloop.format_rows_reference),
-                                ("Schubfach", tickloop.format_rows)):
+        for label, function in (("PyOS_double_to_string", csv_text.format_rows_reference),
+                                ("Schubfach", csv_text.format_rows)):
             best, median = best_seconds(function, block, args.repeats)
             print(f"{name:10s} {label:22s} {best * 1e3:7.2f} ms ({median * 1e3:7.2f})  "
                   f"{best * 1e6 / (ROWS * COLUMNS):6.3f} us/value ({median * 1e6 / (ROWS * COLUMNS):6.3f})  "

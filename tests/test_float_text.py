@@ -1,8 +1,10 @@
-"""The C extension's float text (orchestrator/algorithm/shortest_double.h, Schubfach) is Python's ``repr`` for every double.
+"""The C float text (orchestrator/observer/shortest_double.h, Schubfach) is Python's ``repr`` of every double.
 
-``tickloop.format_rows`` writes results.csv; its values must stay byte-identical to ``repr(float)``. These tests
-compare it with ``repr`` on hypothesis' floats, on a million random bit patterns, on hand-picked edges of the
-algorithm and of repr's layout, and check the tables the C code computes at import against exact integers.
+``csv_text.format_rows`` (orchestrator/observer/csv_text.c) writes results.csv; its values must stay
+byte-identical to ``repr(float)``. These tests compare it with ``repr`` on hypothesis' floats, on a million
+random bit patterns, on hand-picked edges of the algorithm and of repr's layout, and with the Python text of
+whole blocks (special values, strided blocks, whole-number columns), and check the tables the C code computes at
+import against exact integers.
 """
 
 import math
@@ -14,17 +16,20 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
 
-from orchestrator.algorithm import native_loop
+from orchestrator.observer import observers
+from orchestrator.observer.observers import format_rows, format_rows_c
 
-tickloop = native_loop.tickloop
-pytestmark = pytest.mark.skipif(tickloop is None, reason="orchestrator/algorithm/tickloop.c is not compiled (pip install -e .)")
+csv_text = observers.csv_text
+pytestmark = pytest.mark.skipif(csv_text is None,
+                                reason="orchestrator/observer/csv_text.c is not compiled (pip install -e .)")
 
 
 def c_text(values):
     """format_rows of a 1 x n block: the C text of each value, in order."""
     block = np.ascontiguousarray(values, dtype=np.float64).reshape(1, -1)
-    return tickloop.format_rows(block, 1, block.shape[1]).decode("ascii")
+    return format_rows_c(block).decode("ascii")
 
 
 def repr_text(values):
@@ -38,7 +43,7 @@ def from_bits(bits):
 @settings(max_examples=2000, deadline=None)
 @given(st.floats(allow_nan=True, allow_infinity=True, width=64))
 def test_every_float_is_its_repr(x):
-    assert tickloop.double_text(x) == repr(x)
+    assert csv_text.double_text(x) == repr(x)
     assert c_text([x]) == repr(x) + "\n"
 
 
@@ -78,7 +83,7 @@ def test_hand_picked_edges():
     edges += [0.12345678901234568, 1.2345678901234567, 12345678.901234567, 8.41e21, 5.0e-310, 4.35679e-309]
     edges += [np.nextafter(x, d) for x in (0.1, 1e16, 1e-4, 1e22, 1e23, 5e-324, 1.0) for d in (0.0, np.inf)]
     assert c_text(edges) == repr_text(edges)
-    assert [tickloop.double_text(x) for x in edges] == [repr(float(x)) for x in edges]
+    assert [csv_text.double_text(x) for x in edges] == [repr(float(x)) for x in edges]
 
 
 def test_ties_and_exact_halves():
@@ -101,9 +106,32 @@ def test_format_rows_layout_and_reference_agree():
     rng = np.random.default_rng(9)
     block = np.repeat(rng.standard_normal((60, 5)) * 10.0 ** rng.integers(-20, 20, (60, 5)), 3, axis=0)
     block[::7, 2] = -0.0
-    text = tickloop.format_rows(block, *block.shape)
-    assert text == tickloop.format_rows_reference(block, *block.shape)
+    text = csv_text.format_rows(block, *block.shape)
+    assert text == csv_text.format_rows_reference(block, *block.shape)
     assert text.decode() == "".join(",".join(map(repr, row)) + "\n" for row in block.tolist())
+
+
+
+finite_or_not = st.floats(allow_nan=True, allow_infinity=True, width=64)
+
+
+@settings(max_examples=200, deadline=None)
+@given(arrays(np.float64, st.tuples(st.integers(0, 12), st.integers(1, 9)), elements=finite_or_not))
+def test_c_csv_text_is_the_python_csv_text_of_every_block(block):
+    assert format_rows_c(block) == format_rows(block).encode("ascii")
+
+
+def test_c_csv_text_of_special_values_and_strided_blocks():
+    block = np.array([[0.0, -0.0, 1e-05, 1e16, 123456789012345680.0, 5e-324, np.nan, -np.inf, 0.1, 2.5]])
+    assert format_rows_c(block) == (",".join(map(repr, block[0].tolist())) + "\n").encode()
+    assert format_rows_c(block[:, ::2]) == (",".join(map(repr, block[0, ::2].tolist())) + "\n").encode()
+
+
+def test_whole_number_columns():
+    block = np.array([[0.5, 3.0, 1.0, -2.0], [0.25, -7.0, 0.0, 2.0 ** 40]])
+    whole = [0, 1, 1, 1]
+    assert format_rows_c(block, whole) == b"0.5,3,1,-2\n0.25,-7,0,1099511627776\n"
+    assert format_rows_c(block, whole) == format_rows(block, whole).encode("ascii")
 
 
 # -- the tables sd_init computes, against Python's exact integers ------------------------------------------
@@ -128,7 +156,7 @@ def floor_log2(x):
 
 @pytest.fixture(scope="module")
 def tables():
-    found = tickloop.shortest_double_tables()
+    found = csv_text.shortest_double_tables()
     if found is None:
         pytest.skip("built without unsigned __int128: format_rows uses PyOS_double_to_string")
     return found

@@ -4,8 +4,8 @@ The C loop must make the same FMI calls with the same arguments, so every
 result is bit for bit the same: on every rate pattern, on the project's
 systems (CSV bytes), and when a run fails part-way (the same outcome and the
 same rows kept). Its one deliberate difference, leaving out an ``fmi2SetReal``
-whose values were all given before, is counted by a test FMU. Its CSV text is
-Python's ``repr`` of every value.
+whose values were all given before, is counted by a test FMU. (The C text of
+results.csv is tests/test_float_text.py's.)
 """
 
 import hashlib
@@ -14,14 +14,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
-from hypothesis.extra.numpy import arrays
 from pythonfmu.builder import FmuBuilder
 
 from orchestrator.algorithm import native_loop
 from orchestrator.run.execution import Execution
-from orchestrator.observer.observers import CsvObserver, MemoryObserver, format_rows
+from orchestrator.observer.observers import CsvObserver, MemoryObserver
 from orchestrator.algorithm.reference import ReferenceAlgorithm
 from orchestrator.ssp import read_system
 from orchestrator.model.system import Component, Connection, System
@@ -124,17 +121,3 @@ def test_the_c_loop_sets_inputs_only_when_they_changed(fmus):
     assert native["counter.sets"][-1] == 1 + 1 + 50
     assert native["counter.y"].tobytes() == python["counter.y"].tobytes()
 
-
-finite_or_not = st.floats(allow_nan=True, allow_infinity=True, width=64)
-
-
-@settings(max_examples=200, deadline=None)
-@given(arrays(np.float64, st.tuples(st.integers(0, 12), st.integers(1, 9)), elements=finite_or_not))
-def test_c_csv_text_is_python_repr_of_every_value(block):
-    assert native_loop.format_rows(block) == format_rows(block).encode("ascii")
-
-
-def test_c_csv_text_of_special_values():
-    block = np.array([[0.0, -0.0, 1e-05, 1e16, 123456789012345680.0, 5e-324, np.nan, -np.inf, 0.1, 2.5]])
-    assert native_loop.format_rows(block) == (",".join(map(repr, block[0].tolist())) + "\n").encode()
-    assert native_loop.format_rows(block[:, ::2]) == (",".join(map(repr, block[0, ::2].tolist())) + "\n").encode()

@@ -189,14 +189,3 @@ class NativeTicks:
         """Ticks completed by the last :meth:`run`, also when it raised."""
         return self._loop.ticks_done
 
-
-def format_rows(rows, whole=None):
-    """CSV bytes of a 2-D block of floats, ``repr`` text: :func:`orchestrator.observer.observers.format_rows`, in C.
-
-    ``whole`` (one flag byte per column, or None) marks the columns written as whole numbers.
-    """
-    rows = rows if rows.flags.c_contiguous else rows.copy()
-    n_rows, width = rows.shape
-    if whole is None:
-        return tickloop.format_rows(rows, n_rows, width)
-    return tickloop.format_rows(rows, n_rows, width, bytes(whole))

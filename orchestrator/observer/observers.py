@@ -23,7 +23,9 @@ Speed (see docs/PERFORMANCE.md): a row is recorded by memory copies
 (``memoryview`` slice assignments from the output buffers into the block, no
 Python floats created). Turning a block into text is the expensive part
 (``repr`` of a 17-digit float takes ~0.4 µs): :func:`format_rows` makes the
-text of each distinct value of a block once.
+text of each distinct value of a block once; where the extension
+``orchestrator.observer.csv_text`` is built, :func:`format_rows_c` writes the
+same bytes in C.
 """
 
 import csv
@@ -33,8 +35,12 @@ import os
 
 import numpy as np
 
-from ..algorithm import native_loop
 from ..errors import RunError
+
+try:
+    from . import csv_text
+except ImportError:  # not compiled (a source tree without `pip install -e .`): format_rows in Python
+    csv_text = None
 
 #: Rows per block (1000 rows = 5 s simulated at 200 Hz).
 BLOCK_ROWS = 1000
@@ -67,6 +73,18 @@ def format_rows(rows, whole=None):
     texts = np.array(repr(distinct.view(np.float64).tolist())[1:-1].split(", "), dtype=object)
     table = texts[where.reshape(rows.shape)]
     return "\n".join(map(",".join, table.tolist())) + "\n"
+
+
+def format_rows_c(rows, whole=None):
+    """:func:`format_rows` as ASCII bytes, in C (``csv_text.c``; docs/PERFORMANCE.md, "CSV text"): the same text.
+
+    ``whole`` (one flag per column, or None) marks the columns written as whole numbers.
+    """
+    rows = rows if rows.flags.c_contiguous else rows.copy()
+    n_rows, width = rows.shape
+    if whole is None:
+        return csv_text.format_rows(rows, n_rows, width)
+    return csv_text.format_rows(rows, n_rows, width, bytes(whole))
 
 
 def _format_ascii(rows, whole=None):
@@ -229,7 +247,7 @@ class CsvObserver(BlockObserver):
             super().flush()
 
     def write_block(self, rows):
-        text_of = native_loop.format_rows if native_loop.available() else _format_ascii
+        text_of = format_rows_c if csv_text is not None else _format_ascii
         for first in range(0, len(rows), TEXT_ROWS):
             self._write(text_of(rows[first:first + TEXT_ROWS], self._whole))
         self._good = os.lseek(self._fd, 0, os.SEEK_CUR)

@@ -1,4 +1,4 @@
-/* Shortest round-trip text of a double, byte for byte what Python's repr(float) gives (included by tickloop.c).
+/* Shortest round-trip text of a double, byte for byte what Python's repr(float) gives (included by csv_text.c).
  *
  * The algorithm is Schubfach (Raffaello Giulietti, "The Schubfach way to render doubles", 2020), written here
  * from the paper. A finite double v = c * 2^q has the rounding interval R of the reals that round to it
@@ -22,7 +22,7 @@
  * in CPython's Python/pystrtod.c does for repr: positional for -4 < decpt <= 16, else d.ddde+XX.
  *
  * Needs unsigned __int128 (gcc and clang on 64-bit targets); elsewhere SHORTEST_DOUBLE_AVAILABLE is 0 and
- * tickloop.c keeps PyOS_double_to_string.
+ * csv_text.c keeps PyOS_double_to_string.
  */
 #ifndef SHORTEST_DOUBLE_H
 #define SHORTEST_DOUBLE_H
