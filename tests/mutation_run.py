@@ -43,8 +43,8 @@ MODULES = {
     "lqr": ("src/seavis_core/lqr.py", ["tests/test_boundaries_controllers.py"]),
     "gain_schedule": ("src/seavis_core/gain_schedule.py", ["tests/test_gain_schedule.py",
                                                             "tests/test_boundaries_controllers.py"]),
-    "controller_parameters": ("src/seavis_core/controller_parameters.py", ["tests/test_boundaries_controllers.py",
-                                                                            "tests/test_pid_exact.py"]),
+    "controller_parameters": ("src/seavis_core/controller_parameters.py", ["tests/test_controller_parameters.py",
+                                                                            "tests/test_boundaries_controllers.py"]),
     "pid": ("src/seavis_core/pid.py", ["tests/test_boundaries_controllers.py", "tests/test_pid_exact.py"]),
     # with the speed profiles' tests; its runs of FMUs (6 s of set-up each) are left out
     "environment": ("src/seavis_core/environment.py", ["tests/test_environment.py",
@@ -65,7 +65,8 @@ MODULES = {
     "experiment": ("orchestrator/model/experiment.py", ["tests/test_ssp_overflow.py",
                                                          "tests/test_hardening_inputs.py"]),
     "reference_loop": ("orchestrator/algorithm/reference.py", ["tests/test_reference_algorithm.py"]),
-    "sequential_loop": ("orchestrator/algorithm/sequential.py", ["tests/test_sequential_exchange.py"]),
+    # test_sequential_exchange.py runs the loop through the command line, in a process mutmut does not see
+    "sequential_loop": ("orchestrator/algorithm/sequential.py", ["tests/test_sequential_loop.py"]),
     "algorithm": ("orchestrator/algorithm/fixed_step.py", ["tests/test_boundaries_master.py",
                                                             "tests/test_master_algorithm.py"]),
     "results_folder": ("orchestrator/results/folder.py", ["tests/test_hardening_results.py"]),

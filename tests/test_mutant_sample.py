@@ -68,6 +68,20 @@ MUTANTS = [
            "if self._sigma == 0.0 or not (self._x_start <= x <= self._x_end):",
            "if self._sigma == 0.0 or not (self._x_start < x <= self._x_end):",
            ("tests/test_environment.py::test_disturbances_only_inside_the_x_window",)),
+    Mutant("seabed lookup one cell off on a grid point", "components/seavis_core/environment.py",
+           "elif i < self._last_cell and x >= xs[i + 1]:", "elif i < self._last_cell and x > xs[i + 1]:",
+           ("tests/test_boundaries_environment.py::"
+            "test_the_uniform_lookup_gives_the_bisections_depth_to_the_bit_on_and_beside_every_grid_point",)),
+    Mutant("PID altitude gain divided by the scale ratio", "components/seavis_core/pid.py",
+           "[ratio * P[i], ratio * I[i], ratio * D[i]]", "[ratio / P[i], ratio * I[i], ratio * D[i]]",
+           ("tests/test_pid_exact.py::test_an_altitude_scale_scales_the_altitude_row_by_its_ratio_to_the_tables",)),
+    Mutant("gains interpolated with a wrong weight", "components/seavis_core/gain_schedule.py",
+           "w = (U - speeds[i]) / (speeds[i + 1] - speeds[i])",
+           "w = (U - speeds[i]) / (speeds[i + 1] + speeds[i])",
+           ("tests/test_gain_schedule.py::test_gains_on_between_and_beyond_the_grid_points",)),
+    Mutant("an operating range of one speed refused", "components/seavis_core/controller_parameters.py",
+           "if self.max_speed < self.enable_speed:", "if self.max_speed <= self.enable_speed:",
+           ("tests/test_controller_parameters.py::test_an_operating_range_of_one_speed_is_accepted",)),
     # -- the master: step arithmetic, input checks ------------------------------------------------------------
     Mutant("a step shorter than the base step taken as one", "orchestrator/algorithm/fixed_step.py",
            "if factor < 1 or abs(ratio - factor) > MULTIPLE_TOLERANCE * max(1.0, ratio):",
@@ -76,6 +90,13 @@ MUTANTS = [
     Mutant("tick times one tick late", "orchestrator/algorithm/fixed_step.py",
            "return (n0 + tick * d) / p", "return (n0 + (tick + 1) * d) / p",
            ("tests/test_boundaries_master.py::test_tick_times_are_exact_decimals",)),
+    Mutant("the reference loop steps the slaves due at the tick after", "orchestrator/algorithm/reference.py",
+           "due = [i for i, n in enumerate(self.decimations) if k % n == 0]",
+           "due = [i for i, n in enumerate(self.decimations) if k % n == 1 % n]",
+           ("tests/test_reference_algorithm.py::test_compiled_and_reference_loops_agree_bit_for_bit",)),
+    Mutant("the sequential exchange steps in the reversed order", "orchestrator/algorithm/sequential.py",
+           "for i in self.order:", "for i in reversed(self.order):",
+           ("tests/test_sequential_loop.py::test_the_declared_order_hands_each_output_on_within_the_tick",)),
     Mutant("a StepSizeHint overflowing to inf reaches round()", "orchestrator/ssp/validate.py",
            "if not math.isfinite(ratio):  # e.g. a 1e308 s hint", "if math.isnan(ratio):  # e.g. a 1e308 s hint",
            ("tests/test_ssp_overflow.py::test_a_step_size_hint_of_1e308_is_refused_with_its_reason",)),
@@ -83,6 +104,9 @@ MUTANTS = [
            "if whole < 1:", "if whole < 0:",
            ("tests/test_ssp_overflow.py::test_a_base_step_longer_than_the_run_is_refused",)),
     # -- results folder and formats ---------------------------------------------------------------------------
+    Mutant("archive counts only the last chunk of an entry", "orchestrator/archive.py",
+           "produced += len(chunk)", "produced = len(chunk)",
+           ("tests/test_archive_exact.py::test_an_entry_larger_than_one_read_is_extracted_and_read_whole",)),
     Mutant("a folder name one character too long", "orchestrator/results/folder.py",
            'return _UNSAFE.sub("_", str(name)).strip("._")[:100].strip("._") or fallback',
            'return _UNSAFE.sub("_", str(name)).strip("._")[:101].strip("._") or fallback',
@@ -136,13 +160,14 @@ def test_the_mutant_is_killed(tmp_path, mutant):
         f"(a test renamed, or a crash):\n{tail}")
 
 
-def test_the_sample_covers_every_module_the_issue_lists():
+def test_the_sample_covers_every_module_of_the_mutation_run():
+    """Each module ``make mutants`` runs (tests/mutation_run.py) has a mutant here."""
+    from mutation_run import MODULES
+
     files = {m.file for m in MUTANTS}
-    for core in ("servo", "vehicle", "reference_plant", "lqr", "pid", "sensors", "environment"):
-        assert f"components/seavis_core/{core}.py" in files
-    for module in ("algorithm", "results_folder", "result_formats", "seavis/metrics", "ssp/archive",
-                   "campaign/seeds", "line_table"):
-        assert f"orchestrator/{module}.py" in files
+    missing = [name for name, (path, _) in MODULES.items()
+               if path.replace("src/", "components/", 1) not in files]
+    assert not missing, f"no mutant of {', '.join(missing)} in tests/test_mutant_sample.py's MUTANTS"
 
 
 def test_the_copy_is_what_the_tests_import(tmp_path):
