@@ -23,6 +23,7 @@ from seavis_core.lqr import LQRController
 from seavis_core.paper_lqr import PaperLQRController
 from seavis_core.pid import PIDController
 from seavis_design import pid_reference_design as prd
+from seavis_design.pid_tuning import REFERENCE
 
 ROOT = Path(__file__).resolve().parents[1]
 INPUTS = {"altitude_meas", "z_dot_meas", "phi_meas", "theta_meas", "p_meas", "q_meas", "U", "altitude_ref",
@@ -205,10 +206,10 @@ def test_each_tuning_record_shows_what_was_matched(fmus, member):
 def test_the_reference_record_is_reproduced_by_its_own_table(fmus):
     """The shipped reference table, run again in the tuning experiment, settles as its record says."""
     table = _table(fmus["PID"], "pid_gains_reference.json")
-    settling, pitch, _ = prd.tuning_run(PIDController(table))
+    settling, pitch, _ = REFERENCE.measure(PIDController(table))
     assert settling == pytest.approx(table["tuning"]["pid_settling_time_s"])
     assert pitch == pytest.approx(table["tuning"]["max_abs_pitch_rad"])
-    lqr_settling, _, _ = prd.tuning_run(prd.paper_lqr())
+    lqr_settling, _, _ = REFERENCE.measure(prd.paper_lqr())
     assert lqr_settling == pytest.approx(table["tuning"]["lqr_settling_time_s"])
 
 

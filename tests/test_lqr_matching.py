@@ -15,7 +15,7 @@ import pytest
 # At module level, before any FMU runs in this process (a later import could find an FMU's partial seavis_core).
 from seavis_core.controller_parameters import LQRParameters
 from seavis_core.lqr import LQRController
-from seavis_design import lqr_design, lqr_matching, pid_design
+from seavis_design import lqr_design, lqr_matching, pid_tuning
 from seavis_design.gain_tables import write_design
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -53,7 +53,7 @@ def test_the_record_is_labelled_as_this_projects_rule_and_matches_against_the_pi
     assert record["addition"] == "this project's, not the paper's"
     assert record["rule"].startswith("the cascaded LQR's control weight R scaled by one factor r")
     assert record["experiment"] == pid_record["experiment"]
-    assert record["tolerance"] == pid_design.TOLERANCE == 0.1
+    assert record["tolerance"] == pid_tuning.TOLERANCE == 0.1
     assert record["bracket"] == [1.0, 100.0] and record["scan_points"] == 17
     # The target is the PID FMU's own tuning record; r = 1 is the paper-weight LQR of that record.
     assert record["pid_settling_time_s"] == pid_record["pid_settling_time_s"]

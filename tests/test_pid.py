@@ -10,6 +10,7 @@ from seavis_core.units import DEG
 from seavis_design import closed_loop as cl
 from seavis_design import lqr_design as ld
 from seavis_design import pid_design as pdz
+from seavis_design.pid_tuning import PHYSICAL, SCAN_POINTS
 
 DT = 0.02
 
@@ -30,8 +31,8 @@ def _step(c, t, altitude=1.0, z_dot=0.0, phi=0.0, theta=0.0, p=0.0, q=0.0, U=5.0
 
 def test_tuning_follows_the_papers_rule_and_is_reproducible(table, lqr_table):
     tuning = table["tuning"]
-    assert tuning["lqr_settling_time_s"] == pytest.approx(pdz.step_settling_time(LQRController(lqr_table)))
-    assert pdz.step_settling_time(PIDController(table)) == pytest.approx(tuning["pid_settling_time_s"])
+    assert tuning["lqr_settling_time_s"] == pytest.approx(PHYSICAL.measure(LQRController(lqr_table)).settling_time)
+    assert PHYSICAL.measure(PIDController(table)).settling_time == pytest.approx(tuning["pid_settling_time_s"])
     assert pdz.SCALE_BRACKET[0] <= table["altitude_scale"] <= pdz.SCALE_BRACKET[1]
     assert (tuning["step_m"], tuning["band_m"], tuning["speed_m_s"], tuning["tolerance"]) == (0.5, 0.05, 5.0, 0.10)
     miss = abs(tuning["pid_settling_time_s"] - tuning["lqr_settling_time_s"])
@@ -43,7 +44,7 @@ def test_tuning_follows_the_papers_rule_and_is_reproducible(table, lqr_table):
         assert tuning["structure_limited"] and tuning["reason"]
     misses = [abs(settling - tuning["lqr_settling_time_s"]) for _, settling, _ in tuning["scan"]]
     assert miss == pytest.approx(min(misses), abs=1e-6)
-    assert len(tuning["scan"]) == pdz.SCAN_POINTS
+    assert len(tuning["scan"]) == SCAN_POINTS
     assert tuning["pid_settling_time_s"] < 3.0  # regression bound
     assert tuning["pitch_within_objective"] == (tuning["max_abs_pitch_rad"] <= 5.0 * DEG)
 

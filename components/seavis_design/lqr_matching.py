@@ -9,8 +9,8 @@ LQR's control weight R becomes r·R, ONE scalar r for the three flaps and every
 grid speed, Q unchanged, the outer loop loop-shaped again by the design's own
 rule (:func:`seavis_design.lqr_design.gain_table` with ``R_deg`` scaled), so
 that the LQR's settling time equals the PID's within
-:data:`seavis_design.pid_design.TOLERANCE` (relative), in the PID tuning's own
-experiment (:func:`seavis_design.pid_design.tuning_run`).
+:data:`seavis_design.pid_tuning.TOLERANCE` (relative), in the PID tuning's own
+experiment (:data:`seavis_design.pid_tuning.PHYSICAL`).
 
 Search. The PID as tuned is designed again here (:func:`~seavis_design.pid_design.tune`,
 deterministic: the table of ``pid_gains.json``) and its settling time is the
@@ -37,7 +37,7 @@ import math
 from seavis_core.controller_parameters import LQRParameters
 from seavis_core.lqr import LQRController
 
-from . import pid_design
+from . import pid_design, pid_tuning
 from .lqr_design import DEFAULT_SPEEDS, PAPER_R_DEG, gain_table
 
 #: Range of the control-weight scale r scanned (r = 1: the paper's R; larger r: cheaper-looking error, slower).
@@ -59,8 +59,8 @@ def scaled_weight(r, R_deg=PAPER_R_DEG):
 
 def _run(r, speeds, params):
     table = gain_table(speeds, R_deg=scaled_weight(r), params=params)
-    settling, pitch = pid_design.tuning_run(LQRController(table, LQRParameters(enable_speed=speeds[0],
-                                                                                max_speed=speeds[-1])))
+    range_covered = LQRParameters(enable_speed=speeds[0], max_speed=speeds[-1])
+    settling, pitch, _ = pid_tuning.PHYSICAL.measure(LQRController(table, range_covered))
     return settling, pitch
 
 
@@ -141,7 +141,7 @@ def matched_table(speeds=DEFAULT_SPEEDS, params=None, pid_table=None, bracket=SC
     pid_record = pid["tuning"]
     target = pid_record["pid_settling_time_s"]
     target = math.inf if target is None else float(target)
-    tolerance = pid_design.TOLERANCE
+    tolerance = pid_tuning.TOLERANCE
     search_speeds = list(SCAN_SPEEDS) if set(SCAN_SPEEDS) <= set(speeds) else speeds
     scan, bisection = _search(target, tolerance, search_speeds, params, bracket, scan_points)
     tried = scan + bisection
@@ -150,7 +150,7 @@ def matched_table(speeds=DEFAULT_SPEEDS, params=None, pid_table=None, bracket=SC
     else:
         r, search_settling = 1.0, scan[0][1]
     table = gain_table(speeds, R_deg=scaled_weight(r), params=params)
-    achieved, pitch = pid_design.tuning_run(LQRController(table))
+    achieved, pitch, _ = pid_tuning.PHYSICAL.measure(LQRController(table))
     matched = bool(math.isfinite(achieved) and math.isfinite(target)
                    and abs(achieved - target) <= tolerance * target)
     table["tuning"] = {
@@ -161,13 +161,13 @@ def matched_table(speeds=DEFAULT_SPEEDS, params=None, pid_table=None, bracket=SC
         "plant": "physical", "lqr": "cascaded servo-aware LQR (design cascaded), R_deg scaled by r",
         "pid": "the PID as tuned by the paper's rule (seavis_design.pid_design.tune, pid_gains.json)",
         "experiment": pid_record["experiment"],
-        "speed_m_s": pid_design.TUNING_SPEED, "step_m": pid_design.TUNING_STEP,
-        "band_m": pid_design.SETTLING_BAND, "tolerance": tolerance,
+        "speed_m_s": pid_tuning.TUNING_SPEED, "step_m": pid_tuning.TUNING_STEP,
+        "band_m": pid_tuning.PHYSICAL.band, "tolerance": tolerance,
         "r_scale": r, "R_deg": scaled_weight(r), "paper_R_deg": list(PAPER_R_DEG),
         "bracket": list(bracket), "scan_points": scan_points,
         "lqr_settling_time_s": achieved if math.isfinite(achieved) else None,
-        "lqr_max_abs_pitch_rad": pitch, "pitch_objective_rad": pid_design.PITCH_OBJECTIVE,
-        "pitch_within_objective": bool(pitch <= pid_design.PITCH_OBJECTIVE),
+        "lqr_max_abs_pitch_rad": pitch, "pitch_objective_rad": pid_tuning.PITCH_OBJECTIVE,
+        "pitch_within_objective": bool(pitch <= pid_tuning.PITCH_OBJECTIVE),
         "pid_settling_time_s": pid_record["pid_settling_time_s"],
         "pid_altitude_scale": pid_record["altitude_scale"],
         "paper_weight_lqr_settling_time_s": pid_record["lqr_settling_time_s"],

@@ -31,12 +31,12 @@ deflects the largest flap by :data:`ALTITUDE_FLAP_SHARE`, so that roll and
 pitch keep authority (without it a large altitude error saturates the tail and
 the pitch is lost).
 
-Tuning (the paper's rule). One scale factor s on the altitude channel (P, I
-together, all speeds) is chosen from a scan of :data:`SCALE_BRACKET` so that
+Tuning (the paper's rule, :mod:`seavis_design.pid_tuning`). One scale factor s on the altitude
+channel (P, I together, all speeds) is chosen from a scan of :data:`SCALE_BRACKET` so that
 the 5 cm settling time of a 0.5 m altitude-reference step at 5 m/s on flat
-terrain (:mod:`seavis_design.closed_loop`, servo model, σ = 0 sensors) matches the
-LQR's within :data:`TOLERANCE` (10 %, relative). The bracket's upper end 1 keeps the
-loop-shaped margins; if the LQR's settling time cannot be reached inside it,
+terrain (:data:`seavis_design.pid_tuning.PHYSICAL`, servo model, σ = 0 sensors) matches the
+cascaded LQR's within :data:`seavis_design.pid_tuning.TOLERANCE` (10 %, relative). The bracket's
+upper end 1 keeps the loop-shaped margins; if the LQR's settling time cannot be reached inside it,
 the closest scale of the scan is kept and the tuning record says so (with the
 whole scan, the pitch objective |θ| ≤ 5° and the same scan continued above the
 cap, ``"uncapped"``). The reference plant's PID: :mod:`seavis_design.pid_reference_design`.
@@ -48,13 +48,14 @@ import control
 import numpy as np
 
 from seavis_core.lqr import LQRController
-from seavis_core.pid import TABLE_FORMAT, PIDController
+from seavis_core.pid import TABLE_FORMAT
 from seavis_core.units import DEG
 
-from . import closed_loop
 from . import lqr_design
 from .linearise import linearise
 from .lqr_design import DEFAULT_SPEEDS, SAMPLE_TIME, SENSOR_DELAY, design_model, gain_table
+from .pid_tuning import (PHYSICAL, PITCH_OBJECTIVE, SCAN_POINTS, closest, finite, matches, scan, scan_rows,
+                         tune_altitude_scale, tuning_record)
 
 #: Gain of the flap-angle loop [1].
 FLAP_LOOP_GAIN = 8.0
@@ -62,25 +63,13 @@ FLAP_LOOP_GAIN = 8.0
 ALTITUDE_FLAP_SHARE = 10.0 * DEG
 #: Largest steady pitch the altitude channel alone may cause [rad] (the LQR's pitch-reference limit).
 PITCH_LIMIT = lqr_design.PITCH_REFERENCE_LIMIT
-#: The paper's attitude objective: rotations within ±5° [rad] (recorded by the tuning, not imposed).
-PITCH_OBJECTIVE = 5.0 * DEG
 #: Loop-shaping requirements of every channel: phase margin [deg], gain margin [dB].
 PHASE_MARGIN = 50.0
 GAIN_MARGIN = 6.0
 #: Roll/pitch PD: crossover / zero frequency.
 PD_RATIO = 2.0
-#: Tuning experiment: speed [m/s], step [m] of the altitude reference at t = STEP_TIME [s], band [m].
-TUNING_SPEED = 5.0
-TUNING_STEP = 0.5
-STEP_TIME = 5.0
-SETTLING_BAND = 0.05
-TUNING_DURATION = 30.0
-#: The paper's rule: the PID's settling time within this fraction of the LQR's.
-TOLERANCE = 0.10
 #: Range of the altitude scale factor scanned by :func:`tune`.
 SCALE_BRACKET = (0.25, 1.0)
-#: Scales tried by :func:`tune`, geometrically spaced over the bracket.
-SCAN_POINTS = 25
 #: Scales tried above the bracket for the ``"uncapped"`` record (same spacing: up to 1.0·4^(12/24) = 2).
 UNCAPPED_POINTS = 12
 
@@ -207,31 +196,10 @@ def pid_table(scale, speeds=DEFAULT_SPEEDS, points=None, params=None):
     }
 
 
-def tuning_run(controller):
-    """The tuning experiment (0.5 m reference step at 5 m/s, flat seabed): ``(5 cm settling time [s], max |θ| [rad])``."""
-    result = closed_loop.simulate(controller, TUNING_DURATION, speed=closed_loop.ramp_speed(TUNING_SPEED),
-                                  altitude_ref=closed_loop.step_reference(1.0, STEP_TIME, TUNING_STEP),
-                                  sensors=closed_loop.exact_sensors())
-    return (closed_loop.settling_time(result.time, result.altitude_error, 0.0, SETTLING_BAND, STEP_TIME),
-            float(np.max(np.abs(result.theta))))
-
-
-def step_settling_time(controller):
-    """5 cm settling time [s] of the tuning experiment (see :func:`tuning_run`)."""
-    return tuning_run(controller)[0]
-
-
-def _finite(value):
-    return value if math.isfinite(value) else None
-
-
 def tune(speeds=DEFAULT_SPEEDS, params=None, scan_points=SCAN_POINTS, lqr_table=None):
-    """Scan the altitude scale for the PID settling time closest to the LQR's.
+    """The paper's rule (:func:`seavis_design.pid_tuning.tune_altitude_scale`) against the cascaded LQR.
 
-    A scan, not a bisection: the settling time is not monotonic in the scale
-    (past ~0.6 the step overshoots the 5 cm band and settles later), so a
-    bisection can stop on the wrong side of the best scale. The same scan is
-    continued above the bracket's upper end (``"uncapped"``: the loop-shaped
+    The same scan is continued above the bracket's upper end (``"uncapped"``: the loop-shaped
     margins no longer hold there) to show what removing that bound would give.
 
     Returns
@@ -241,51 +209,30 @@ def tune(speeds=DEFAULT_SPEEDS, params=None, scan_points=SCAN_POINTS, lqr_table=
         whether they match, the pitch objective, and the uncapped scan.
     """
     lqr_table = lqr_table or gain_table(speeds, params=params)
-    target, lqr_pitch = tuning_run(LQRController(lqr_table))
     points = [design_point(float(U), params) for U in speeds]
+
+    def make_table(scale):
+        return pid_table(scale, speeds, points, params)
+
+    tuning = tune_altitude_scale(PHYSICAL, LQRController(lqr_table), make_table, SCALE_BRACKET, scan_points)
     lo, hi = SCALE_BRACKET
-    scan = []
-    for k in range(scan_points):
-        scale = lo * (hi / lo) ** (k / (scan_points - 1))  # geometric grid, both ends included
-        table = pid_table(scale, speeds, points, params)
-        settling, pitch = tuning_run(PIDController(table))
-        scan.append((abs(settling - target), scale, table, settling, pitch))
-    miss, scale, table, achieved, pitch = min(scan, key=lambda entry: entry[:2])  # closest; gentler on a tie
-    matched = bool(math.isfinite(achieved) and miss <= TOLERANCE * target)
     ratio = (hi / lo) ** (1.0 / (scan_points - 1))
-    uncapped = []
-    for k in range(1, UNCAPPED_POINTS + 1):
-        up = hi * ratio ** k
-        settling, up_pitch = tuning_run(PIDController(pid_table(up, speeds, points, params)))
-        uncapped.append((abs(settling - target), up, settling, up_pitch))
-    u_miss, u_scale, u_settling, u_pitch = min(uncapped + [(miss, scale, achieved, pitch)], key=lambda e: e[:2])
+    uncapped = scan(PHYSICAL, make_table, [hi * ratio ** k for k in range(1, UNCAPPED_POINTS + 1)], tuning.target)
+    best, beyond = tuning.best, closest(uncapped + [tuning.best])
     reason = ""
-    if not matched:
-        faster = [st for _, _, st, _ in uncapped if math.isfinite(st)]
+    if not tuning.matched:
+        faster = [c.settling_time for c in uncapped if math.isfinite(c.settling_time)]
         reason = (f"no altitude scale in {lo:g}..{hi:g} (the cap keeps the loop-shaped 50 deg / 6 dB margins) "
-                  f"matches: the closest, {scale:.3g}, settles in {achieved:.2f} s against the LQR's "
-                  f"{target:.2f} s; above the cap (to {uncapped[-1][1]:.3g}) the altitude demand limit makes "
-                  f"the step overshoot the band and settle later"
+                  f"matches: the closest, {best.scale:.3g}, settles in {best.settling_time:.2f} s against the "
+                  f"LQR's {tuning.target:.2f} s; above the cap (to {uncapped[-1].scale:.3g}) the altitude demand "
+                  f"limit makes the step overshoot the band and settle later"
                   + (f" ({min(faster):.2f} s at best)" if faster else "")
                   + "; the demand limit and the flap-angle loop (the structure) set the pace")
-    table["tuning"] = {
-        "rule": "PID settling time within tolerance (relative) of the LQR's, same plant, same experiment",
-        "plant": "physical", "lqr": "cascaded servo-aware LQR (design cascaded)",
-        "experiment": f"{TUNING_STEP} m altitude-reference step at t = {STEP_TIME} s, {TUNING_SPEED} m/s, "
-                      f"flat seabed, {SETTLING_BAND} m band, servo model, exact sensors",
-        "speed_m_s": TUNING_SPEED, "step_m": TUNING_STEP, "band_m": SETTLING_BAND, "tolerance": TOLERANCE,
-        "lqr_settling_time_s": target, "pid_settling_time_s": _finite(achieved), "matched": matched,
-        "altitude_scale": scale, "bracket": list(SCALE_BRACKET),
-        "max_abs_pitch_rad": pitch, "pitch_objective_rad": PITCH_OBJECTIVE,
-        "pitch_within_objective": bool(pitch <= PITCH_OBJECTIVE), "lqr_max_abs_pitch_rad": lqr_pitch,
-        "structure_limited": not matched, "reason": reason,
-        "scan": [[round(sc, 6), round(st, 6) if math.isfinite(st) else None, round(pi, 6)]
-                 for _, sc, _, st, pi in scan],
-        "scan_columns": ["altitude_scale", "pid_settling_time_s", "max_abs_pitch_rad"],
-        "uncapped": {"scale": u_scale, "pid_settling_time_s": _finite(u_settling),
-                     "matched": bool(math.isfinite(u_settling) and u_miss <= TOLERANCE * target),
-                     "max_abs_pitch_rad": u_pitch, "pitch_within_objective": bool(u_pitch <= PITCH_OBJECTIVE),
-                     "scan": [[round(sc, 6), round(st, 6) if math.isfinite(st) else None, round(pi, 6)]
-                              for _, sc, st, pi in uncapped]},
-    }
+    table = best.table
+    table["tuning"] = tuning_record(tuning, "cascaded servo-aware LQR (design cascaded)", reason, after_scan={
+        "uncapped": {"scale": beyond.scale, "pid_settling_time_s": finite(beyond.settling_time),
+                     "matched": matches(beyond.settling_time, tuning.target),
+                     "max_abs_pitch_rad": beyond.max_abs_pitch,
+                     "pitch_within_objective": bool(beyond.max_abs_pitch <= PITCH_OBJECTIVE),
+                     "scan": scan_rows(uncapped)}})
     return table

@@ -23,11 +23,11 @@ the physical PID, does not apply: this plant is open-loop unstable (a real pole
 at +2.8 1/s at 5 m/s from the heave–pitch coupling 2.81 U ḣ), and the pitch
 channel alone never crosses 0 dB once.
 
-Tuning (the paper's rule): one scale factor s on the altitude channel, scanned
-over :data:`SCALE_BRACKET` (geometric, :data:`SCAN_POINTS`), so that the
-settling time of a :data:`TUNING_STEP` m altitude-reference step at 5 m/s on flat
-terrain matches the paper LQR's (design ``reference``) on the same plant within
-:data:`TOLERANCE` (relative). Band: :data:`SETTLING_BAND`. The 5 cm band of the
+Tuning (the paper's rule, :mod:`seavis_design.pid_tuning`): one scale factor s on the altitude
+channel, scanned over :data:`SCALE_BRACKET` (geometric, ``pid_tuning.SCAN_POINTS``), so that the
+settling time of a 0.5 m altitude-reference step at 5 m/s on flat terrain matches the paper
+LQR's (design ``reference``) on the same plant within ``pid_tuning.TOLERANCE`` (relative). Band:
+10 cm (:data:`seavis_design.pid_tuning.REFERENCE`). The 5 cm band of the
 physical tuning cannot be used here: on this plant the paper LQR never settles
 into it (the servos' dead band leaves it in a ±6.2 cm limit cycle, recorded as
 ``lqr_limit_cycle_m``), so no settling time exists to match; 10 cm is the
@@ -47,27 +47,18 @@ from seavis_core.pid import PIDController, TABLE_FORMAT
 from seavis_core.reference_plant import reference_matrices
 from seavis_core.units import DEG, RAD_TO_DEG
 
-from . import closed_loop
 from .lqr_design import DEFAULT_SPEEDS, SAMPLE_TIME, design_model
 from .paper_lqr_design import paper_gain, paper_gain_table
-from .pid_design import PITCH_OBJECTIVE
+from .pid_tuning import (PITCH_OBJECTIVE, REFERENCE, TUNING_DURATION, TUNING_SPEED, finite, tune_altitude_scale,
+                         tuning_record)
 
 #: The reference's allocation: flap angles [deg] per channel output [altitude, roll, pitch].
 REFERENCE_T_DEG = ((-0.10, -0.357, -0.195), (-0.10, 0.357, -0.195), (-0.014, 0.0, 0.165))
 #: The reference's own gains per channel [altitude, roll, pitch] (errors in m and deg): at 5 m/s, and below.
 REFERENCE_GAINS = {"5 m/s": {"P": (39.0, 1.6, 94.0), "I": (3.1, 0.0, 0.0), "D": (10.9, 0.125, 0.6)},
                    "lower speeds": {"P": (40.0, 5.0, 100.0), "I": (0.0, 0.0, 0.0), "D": (4.4, 0.2, 0.6)}}
-#: Tuning experiment: speed [m/s], step [m] at STEP_TIME [s], band [m], run length [s].
-TUNING_SPEED = 5.0
-TUNING_STEP = 0.5
-STEP_TIME = 5.0
-SETTLING_BAND = 0.10
-TUNING_DURATION = 30.0
-#: The paper's rule: settling times within this fraction of the LQR's.
-TOLERANCE = 0.10
 #: Altitude scale factors scanned (geometric, both ends included).
 SCALE_BRACKET = (0.25, 4.0)
-SCAN_POINTS = 25
 
 
 def reference_structure_table(speeds, T_deg, P, I, D, scale=1.0, extra=None):
@@ -194,15 +185,6 @@ def designed_table(scale, speeds=DEFAULT_SPEEDS, points=None):
                                             "spectral_radius": radius})
 
 
-def tuning_run(controller):
-    """The tuning experiment on the reference plant: ``(settling time [s], max |θ| [rad], result)``."""
-    result = closed_loop.simulate(controller, TUNING_DURATION, speed=closed_loop.ramp_speed(TUNING_SPEED),
-                                  altitude_ref=closed_loop.step_reference(1.0, STEP_TIME, TUNING_STEP),
-                                  sensors=closed_loop.exact_sensors(), plant="reference")
-    settling = closed_loop.settling_time(result.time, result.altitude_error, 0.0, SETTLING_BAND, STEP_TIME)
-    return settling, float(np.max(np.abs(result.theta))), result
-
-
 def paper_lqr(lqr_table=None):
     """The paper's LQR designed on the reference model (the LQR the PID is matched against)."""
     return PaperLQRController(lqr_table or paper_gain_table(),
@@ -215,64 +197,39 @@ def reference_gains_result():
     # Flat in U (the run is at 5 m/s once the controller is on): the grid only has to cover enable_speed.
     table = reference_structure_table([0.5, TUNING_SPEED], [REFERENCE_T_DEG] * 2, [gains["P"]] * 2,
                                       [gains["I"]] * 2, [gains["D"]] * 2)
-    settling, pitch, result = tuning_run(PIDController(table))
+    settling, pitch, result = REFERENCE.measure(PIDController(table))
     late = result.time > TUNING_DURATION - 5.0
-    return {"gains": gains, "settling_time_s": _finite(settling), "max_abs_pitch_rad": pitch,
+    return {"gains": gains, "settling_time_s": finite(settling), "max_abs_pitch_rad": pitch,
             "final_max_abs_error_m": float(np.max(np.abs(result.altitude_error[late]))),
             "holds_the_vehicle": bool(math.isfinite(settling) and pitch <= PITCH_OBJECTIVE)}
 
 
-def _finite(value):
-    return value if math.isfinite(value) else None
-
-
 def tune(speeds=DEFAULT_SPEEDS, lqr_table=None):
-    """Scan the altitude scale for the settling time closest to the paper LQR's on the reference plant.
+    """The paper's rule (:func:`seavis_design.pid_tuning.tune_altitude_scale`) against the paper's LQR, this plant.
 
     Returns
     -------
     dict
         The table (:func:`designed_table`) with ``"tuning"``: the record of what was matched.
     """
-    lqr_settling, lqr_pitch, lqr_result = tuning_run(paper_lqr(lqr_table))
-    late = lqr_result.time > TUNING_DURATION - 10.0
-    limit_cycle = float(np.max(np.abs(lqr_result.altitude_error[late])))
-    lqr_5cm = closed_loop.settling_time(lqr_result.time, lqr_result.altitude_error, 0.0, 0.05, STEP_TIME)
     points = [design_point(float(U)) for U in speeds]
-    lo, hi = SCALE_BRACKET
-    scan = []
-    for k in range(SCAN_POINTS):
-        scale = lo * (hi / lo) ** (k / (SCAN_POINTS - 1))
-        settling, pitch, _ = tuning_run(PIDController(designed_table(scale, speeds, points)))
-        scan.append((abs(settling - lqr_settling), scale, settling, pitch))
-    miss, scale, settling, pitch = min(scan, key=lambda entry: entry[:2])
-    matched = bool(math.isfinite(settling) and miss <= TOLERANCE * lqr_settling)
-    within = bool(pitch <= PITCH_OBJECTIVE)
-    table = designed_table(scale, speeds, points)
+    tuning = tune_altitude_scale(REFERENCE, paper_lqr(lqr_table), lambda scale: designed_table(scale, speeds, points),
+                                 SCALE_BRACKET)
+    lqr = tuning.lqr
+    limit_cycle = float(np.max(np.abs(lqr.result.altitude_error[lqr.result.time > TUNING_DURATION - 10.0])))
+    best, (lo, hi) = tuning.best, SCALE_BRACKET
     reason = ""
-    if not matched:
-        reason = (f"closest scale {scale:.3g} of {lo:g}..{hi:g} settles in {settling:.2f} s against the LQR's "
-                  f"{lqr_settling:.2f} s")
-    elif not within:
-        reason = f"matched, but the pitch reaches {pitch / DEG:.1f} deg (objective 5 deg)"
-    table["tuning"] = {
-        "rule": "PID settling time within tolerance (relative) of the LQR's, same plant, same experiment",
-        "plant": "reference", "lqr": "paper LQR as written, design_model reference",
-        "experiment": f"{TUNING_STEP} m altitude-reference step at t = {STEP_TIME} s, {TUNING_SPEED} m/s, flat "
-                      f"seabed, {SETTLING_BAND} m band, servo model, exact sensors",
-        "speed_m_s": TUNING_SPEED, "step_m": TUNING_STEP, "band_m": SETTLING_BAND, "tolerance": TOLERANCE,
-        "lqr_settling_time_s": lqr_settling, "pid_settling_time_s": _finite(settling), "matched": matched,
-        "altitude_scale": scale, "bracket": list(SCALE_BRACKET),
-        "max_abs_pitch_rad": pitch, "pitch_objective_rad": PITCH_OBJECTIVE, "pitch_within_objective": within,
-        "lqr_max_abs_pitch_rad": lqr_pitch,
+    if not tuning.matched:
+        reason = (f"closest scale {best.scale:.3g} of {lo:g}..{hi:g} settles in {best.settling_time:.2f} s against "
+                  f"the LQR's {tuning.target:.2f} s")
+    elif not best.max_abs_pitch <= PITCH_OBJECTIVE:
+        reason = f"matched, but the pitch reaches {best.max_abs_pitch / DEG:.1f} deg (objective 5 deg)"
+    table = best.table
+    table["tuning"] = tuning_record(tuning, "paper LQR as written, design_model reference", reason, after_pitch={
         "band_note": "not the 5 cm band of the physical tuning: on this plant the paper LQR stays in a limit "
                      "cycle (lqr_limit_cycle_m, max |error| over the last 10 s) from the servos' dead band, so "
                      "its 5 cm settling time (lqr_settling_time_5cm_s) is where the run's end falls in that cycle",
-        "lqr_settling_time_5cm_s": _finite(lqr_5cm), "lqr_limit_cycle_m": limit_cycle,
-        "structure_limited": not matched, "reason": reason,
-        "scan": [[round(sc, 6), _finite(round(st, 6)) if math.isfinite(st) else None, round(pi, 6)]
-                 for _, sc, st, pi in scan],
-        "scan_columns": ["altitude_scale", "pid_settling_time_s", "max_abs_pitch_rad"],
-        "reference_gains": reference_gains_result(),
-    }
+        "lqr_settling_time_5cm_s": finite(REFERENCE.settling_time(lqr.result, band=0.05)),
+        "lqr_limit_cycle_m": limit_cycle,
+    }, after_scan={"reference_gains": reference_gains_result()})
     return table

@@ -20,11 +20,12 @@ from seavis_core.units import DEG  # noqa: E402
 from seavis_design import closed_loop as cl  # noqa: E402
 from seavis_design import pid_design as pdz  # noqa: E402
 from seavis_design.lqr_design import DEFAULT_SPEEDS, gain_table  # noqa: E402
+from seavis_design.pid_tuning import PHYSICAL  # noqa: E402
 
 DERIVATIVE_TIMES = (0.0, 0.1, 0.2, 0.3, 0.4)
 SCALES = 13
 
-target = pdz.step_settling_time(LQRController(gain_table()))
+target = PHYSICAL.measure(LQRController(gain_table())).settling_time
 points = [pdz.design_point(float(U)) for U in DEFAULT_SPEEDS]
 lo, hi = pdz.SCALE_BRACKET
 best = None
@@ -34,7 +35,7 @@ for derivative_time in DERIVATIVE_TIMES:
         table = pdz.pid_table(scale, DEFAULT_SPEEDS, points)
         for P, D in zip(table["P"], table["D"]):
             D[0] = derivative_time * P[0]
-        settling = pdz.step_settling_time(PIDController(table))
+        settling = PHYSICAL.measure(PIDController(table)).settling_time
         if best is None or abs(settling - target) < abs(best[0] - target):
             best = (settling, scale, derivative_time, table)
 settling, scale, derivative_time, table = best
