@@ -336,7 +336,8 @@ def stage_resources(name, workdir, compiled=True):
 
 #: The FMI versions built (``--fmi``): pythonfmu builds 2.0, pythonfmu3 builds 3.0.
 FMI_VERSIONS = ("2", "3")
-#: Beside the kit in an FMI 3.0 FMU's resources: its FMI version, which the kit reads (``seavis_slavekit.FMI_VERSION_FILE``).
+#: Beside the kit in an FMI 3.0 FMU's resources: its FMI version, which the kit reads
+#: (``seavis_slavekit.FMI_VERSION_FILE``).
 FMI_VERSION_FILE = "seavis_fmi_version.txt"
 #: The FMI 3.0 entry module of an FMU (:func:`fmi3_entry`); pythonfmu3 finds its class by the line ``class ...``.
 FMI3_ENTRY = '''"""FMI 3.0 entry of the {name} FMU, written by components/build_fmus.py --fmi 3.

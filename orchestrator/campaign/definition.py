@@ -120,10 +120,12 @@ class Campaign:
         if system_index not in self._variables:
             from fmpy import read_model_description
 
+            from ..fmi.model_description import as_exchanged_types
+
             system = self.systems[system_index].system
             found = {}
             for component in system.components:
-                description = read_model_description(str(component.fmu))
+                description = as_exchanged_types(read_model_description(str(component.fmu)))
                 found[component.name] = {v.name: v for v in description.modelVariables}
             self._variables[system_index] = found
         return self._variables[system_index]

@@ -44,10 +44,11 @@ PROBE_VERSION = 1
 _PASSED = set()
 
 
-def _platform():
-    from fmpy import platform, sharedLibraryExtension
+def _platform(fmi3=False):
+    """This platform's binaries folder (FMI 2.0's ``linux64``, FMI 3.0's ``x86_64-linux``) and library extension."""
+    from fmpy import platform, platform_tuple, sharedLibraryExtension
 
-    return platform, sharedLibraryExtension
+    return platform_tuple if fmi3 else platform, sharedLibraryExtension
 
 
 def binary_problems(fmu, display, model_identifier):
@@ -62,7 +63,9 @@ def binary_problems(fmu, display, model_identifier):
     model_identifier : str
         From ``CoSimulation/@modelIdentifier``.
     """
-    platform, extension = _platform()
+    from .model_description import is_fmi3, load_model_description
+
+    platform, extension = _platform(is_fmi3(load_model_description(fmu, display)))
     expected = f"binaries/{platform}/{model_identifier}{extension}"
     with zipfile.ZipFile(fmu) as archive:
         names = archive.namelist()
@@ -230,24 +233,32 @@ def _probe_here(fmu, folder):
     The answer as a dict.
     """
     from fmpy.fmi2 import FMU2Slave
+    from fmpy.fmi3 import FMU3Slave
 
     from .slave import fmi_callbacks
     from ..archive import extract_archive
-    from .model_description import load_model_description
+    from .model_description import is_fmi3, load_model_description
 
     description = load_model_description(fmu)
     extract_archive(fmu, folder)  # into the parent's folder: a crash here must not leave it behind
     messages = []
     callbacks = fmi_callbacks(messages)
+    fmi3 = is_fmi3(description)
     try:
-        slave = FMU2Slave(guid=description.guid, unzipDirectory=folder,
-                          modelIdentifier=description.coSimulation.modelIdentifier, instanceName="probe")
-        slave.instantiate(loggingOn=True, callbacks=callbacks)
+        slave = (FMU3Slave if fmi3 else FMU2Slave)(guid=description.guid, unzipDirectory=folder,
+                                                   modelIdentifier=description.coSimulation.modelIdentifier,
+                                                   instanceName="probe")
+        if fmi3:
+            slave.instantiate(loggingOn=True, logMessage=lambda env, status, category, message: messages.append(
+                message.decode("utf-8", "replace") if message else ""))
+        else:
+            slave.instantiate(loggingOn=True, callbacks=callbacks)
     except Exception as error:  # noqa: BLE001 - fmpy raises bare Exception; the FMU's words explain it
         said = [m for m in messages if m and "PyObject_CallMethod" not in m]
         detail = " | ".join(" ".join(m.split()) for m in said[-3:]).replace(folder + os.sep, "")
         return {"ok": False, "error": f"{' '.join(str(error).split())}" + (f": {detail}" if detail else "")}
-    slave.fmi2FreeInstance(slave.component)  # not freeInstance(): see FmuSlave.close
+    # not freeInstance(): see FmuSlave.close
+    (slave.fmi3FreeInstance if fmi3 else slave.fmi2FreeInstance)(slave.component)
     return {"ok": True}
 
 

@@ -1,4 +1,4 @@
-"""One FMU instance, driven through fmpy: read → instantiate → set up → step.
+"""One FMU instance, FMI 2.0 or FMI 3.0 co-simulation, driven through fmpy: read → instantiate → set up → step.
 
 :class:`FmuSlave` follows FMPy's pipeline (read the model description, extract,
 instantiate, set start values, initialise) and then exposes the three calls the
@@ -14,6 +14,14 @@ fmi2Boolean are exactly doubles (a Boolean 0.0 or 1.0). :attr:`FmuSlave.calls`
 instance, its ``fmi2DoStep`` and one :class:`ValueGroup` per type present,
 with the ``fmi2Set*``/``fmi2Get*`` function, the value references and where
 the group lies in the buffer.
+
+An FMI 3.0 FMU is a :class:`Fmu3Slave` (:func:`open_slave` chooses): the same buffers and surface,
+through ``fmi3SetFloat64``/``fmi3SetInt32``/``fmi3SetBoolean`` and their getters (with their
+``nValues``) and ``fmi3DoStep`` (its out-arguments in variables made once). Its ``Float64`` variables
+are exchanged as FMI 2.0's ``Real``, its ``Int32`` as ``Integer``
+(:func:`~orchestrator.fmi.model_description.as_exchanged_types`). The C tick loop calls ``fmi2``
+functions only: a system with an FMI 3.0 instance is stepped by the Python loop, which makes the same
+calls in the same order and computes the same numbers (:func:`orchestrator.algorithm.fixed_step.c_loop_can_step`).
 """
 
 import ctypes
@@ -26,8 +34,10 @@ from typing import Optional, Tuple
 
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave, fmi2Boolean, fmi2Integer, fmi2Real, fmi2ValueReference
+from fmpy.fmi3 import FMU3Slave, fmi3Boolean, fmi3Float64, fmi3Int32
 
 from ..errors import InputError, Problem, RunError
+from .model_description import as_exchanged_types
 from .values import EXCHANGED_KINDS, coerce, exchange_kind
 
 _FMI2_STATUS = {0: "ok", 1: "warning", 2: "discard", 3: "error", 4: "fatal", 5: "pending"}
@@ -36,6 +46,10 @@ _FMI2_STATUS = {0: "ok", 1: "warning", 2: "discard", 3: "error", 4: "fatal", 5: 
 _SETTERS = {"Real": "fmi2SetReal", "Integer": "fmi2SetInteger", "Boolean": "fmi2SetBoolean"}
 _GETTERS = {"Real": "fmi2GetReal", "Integer": "fmi2GetInteger", "Boolean": "fmi2GetBoolean"}
 _C_TYPES = {"Real": fmi2Real, "Integer": fmi2Integer, "Boolean": fmi2Boolean}
+#: The same for FMI 3.0 (each call also takes the number of values, ``nValues``).
+_SETTERS3 = {"Real": "fmi3SetFloat64", "Integer": "fmi3SetInt32", "Boolean": "fmi3SetBoolean"}
+_GETTERS3 = {"Real": "fmi3GetFloat64", "Integer": "fmi3GetInt32", "Boolean": "fmi3GetBoolean"}
+_C_TYPES3 = {"Real": fmi3Float64, "Integer": fmi3Int32, "Boolean": fmi3Boolean}
 
 
 @dataclass(frozen=True)
@@ -73,33 +87,48 @@ class FmiCalls:
     Attributes
     ----------
     component : int
-        The ``fmi2Component`` (an address).
-    do_step : ctypes function
-        The FMU's ``fmi2DoStep``.
+        The ``fmi2Component`` (``fmi3Instance``; an address).
+    do_step : ctypes function or function
+        The FMU's ``fmi2DoStep``; for FMI 3.0 a function with its arguments and result that calls
+        ``fmi3DoStep`` (:func:`_fmi3_do_step`).
     inputs, outputs : tuple of ValueGroup
         One group per FMI type present, in buffer order (Real first).
+    fmi_version : str
+        ``"2.0"`` or ``"3.0"``.
+    do_step_name : str
+        The FMI function that ``do_step`` calls, for messages.
     """
 
     component: int
     do_step: object
     inputs: Tuple[ValueGroup, ...]
     outputs: Tuple[ValueGroup, ...]
+    fmi_version: str = "2.0"
+    do_step_name: str = "fmi2DoStep"
 
     @property
     def real_only(self):
-        """Whether every exchanged value is a Real (one group or none each way, starting at 0)."""
-        return all(group.kind == "Real" for group in self.inputs + self.outputs)
+        """Whether every exchanged value is a Real (one group or none each way, starting at 0) set and got
+        through FMI 2.0's calls (FMI 3.0's take one more argument: their instances set and get their own)."""
+        return self.fmi_version == "2.0" and all(group.kind == "Real" for group in self.inputs + self.outputs)
 
 
-def _groups(dll, names, variables, functions):
+def _groups(dll, names, variables, functions, c_types=_C_TYPES):
     groups, start = [], 0
     for kind in EXCHANGED_KINDS:
         refs = [variables[n].valueReference for n in names if exchange_kind(variables[n].type) == kind]
         if refs:
             groups.append(ValueGroup(kind, getattr(dll, functions[kind]), functions[kind], _refs(refs), start,
-                                     len(refs), None if kind == "Real" else (_C_TYPES[kind] * len(refs))()))
+                                     len(refs), None if kind == "Real" else (c_types[kind] * len(refs))()))
             start += len(refs)
     return tuple(groups)
+
+
+def open_slave(name, fmu_path, inputs, outputs, display=None, model_description=None):
+    """A :class:`Fmu3Slave` for an FMI 3.0 FMU, else a :class:`FmuSlave` (same parameters as they take)."""
+    description = as_exchanged_types(model_description or read_model_description(str(fmu_path)))
+    slave_class = Fmu3Slave if description.fmiVersion.startswith("3.") else FmuSlave
+    return slave_class(name, fmu_path, inputs, outputs, display=display, model_description=description)
 
 
 def _in_buffer_order(names, variables):
@@ -108,7 +137,7 @@ def _in_buffer_order(names, variables):
 
 
 class FmuSlave:
-    """An instantiated FMI 2.0 co-simulation FMU.
+    """An instantiated FMI 2.0 co-simulation FMU (:class:`Fmu3Slave`: FMI 3.0).
 
     Parameters
     ----------
@@ -141,23 +170,15 @@ class FmuSlave:
         self.name = name
         self.fmu_path = str(fmu_path)
         self.display = str(display) if display is not None else self.fmu_path
-        self.model_description = model_description or read_model_description(self.fmu_path)
+        self.model_description = as_exchanged_types(model_description or read_model_description(self.fmu_path))
         self.variables = {v.name: v for v in self.model_description.modelVariables}
         self.messages = []
         self._check_names(inputs, outputs)
         unzipdir = _extract_once(self.fmu_path)
-        self._callbacks = fmi_callbacks(self.messages)
+        self._callbacks = self._logger()
         self.alive = False
         try:
-            self.fmu = FMU2Slave(
-                guid=self.model_description.guid,
-                unzipDirectory=unzipdir,
-                modelIdentifier=self.model_description.coSimulation.modelIdentifier,
-                instanceName=name,
-            )
-            # Logging on: pythonfmu passes an exception's text to the logger only then.
-            self.fmu.instantiate(loggingOn=True, callbacks=self._callbacks)
-            balance_pythonfmu_globals(self.model_description, unzipdir)
+            self.fmu = self._instantiate(unzipdir)
         except Exception as error:  # fmpy raises bare Exception (no library, NULL instance); OSError from dlopen
             raise InputError([Problem(self.display, name, f"cannot be instantiated: {' '.join(str(error).split())}"
                                       f"{self._last_messages()}", "fix or rebuild the FMU")]) from None
@@ -168,14 +189,33 @@ class FmuSlave:
         self.output_values = (fmi2Real * len(outputs))()
         self.n_inputs = len(inputs)
         self.n_outputs = len(outputs)
-        dll = self.fmu.dll
-        self.calls = FmiCalls(self.fmu.component, dll.fmi2DoStep,
-                              _groups(dll, self.input_names, self.variables, _SETTERS),
-                              _groups(dll, self.output_names, self.variables, _GETTERS))
+        self.calls = self._fmi_calls(self.fmu.dll)
         self.alive = True
         self.worst_status = 0
         #: Set when another process steps this instance (:mod:`orchestrator.algorithm.process_split`): this copy is stale.
         self.stepped_elsewhere = False
+
+    #: The prefix of this FMI version's function names, for messages.
+    FMI_PREFIX = "fmi2"
+
+    def _logger(self):
+        """The FMI callbacks (FMI 3.0: the log function) that append every FMU message to :attr:`messages`."""
+        return fmi_callbacks(self.messages)
+
+    def _instantiate(self, unzipdir):
+        """The fmpy FMU of the extracted folder ``unzipdir``, instantiated."""
+        fmu = FMU2Slave(guid=self.model_description.guid, unzipDirectory=unzipdir,
+                        modelIdentifier=self.model_description.coSimulation.modelIdentifier, instanceName=self.name)
+        # Logging on: pythonfmu passes an exception's text to the logger only then.
+        fmu.instantiate(loggingOn=True, callbacks=self._callbacks)
+        balance_pythonfmu_globals(self.model_description, unzipdir)
+        return fmu
+
+    def _fmi_calls(self, dll):
+        """The :class:`FmiCalls` of the instantiated FMU whose library is ``dll``."""
+        return FmiCalls(self.fmu.component, dll.fmi2DoStep,
+                        _groups(dll, self.input_names, self.variables, _SETTERS),
+                        _groups(dll, self.output_names, self.variables, _GETTERS))
 
     def _check_names(self, inputs, outputs):
         problems = []
@@ -205,7 +245,7 @@ class FmuSlave:
                                         f"the FMU has no parameter '{name}'"))
                 continue
             try:
-                _set_value(self.fmu, variable, value)
+                self._set_value(variable, value)
             except (TypeError, ValueError) as error:
                 problems.append(Problem(self.display, f"{self.name}.{name}",
                                         f"cannot set {variable.type} to {value!r}: it {error}"))
@@ -223,7 +263,7 @@ class FmuSlave:
             function()
         except Exception as error:  # fmpy raises FMICallException; keep the FMU's own words
             self.worst_status = max(self.worst_status, getattr(error, "status", 3))
-            raise RunError(f"{self.name}: fmi2{what[0].upper()}{what[1:]} failed"
+            raise RunError(f"{self.name}: {self.FMI_PREFIX}{what[0].upper()}{what[1:]} failed"
                            f"{self._last_messages()}", instance=self.name) from error
 
     def _last_messages(self):
@@ -247,10 +287,10 @@ class FmuSlave:
                 self.fail(group.name, status, None)
 
     def do_step(self, time, step_size):
-        """``fmi2DoStep`` from ``time`` over ``step_size`` seconds."""
+        """``fmi2DoStep`` (``fmi3DoStep``) from ``time`` over ``step_size`` seconds."""
         status = self.calls.do_step(self.calls.component, time, step_size, 1)
         if status > 1:
-            self.fail("fmi2DoStep", status, time)
+            self.fail(self.calls.do_step_name, status, time)
 
     def get_outputs(self):
         """Read the outputs into :attr:`output_values` (one ``fmi2Get*`` per FMI type); raise on NaN or infinity."""
@@ -314,9 +354,17 @@ class FmuSlave:
             # unloading pythonfmu's library while the interpreter still holds objects it created
             # crashes the garbage collector. The library stays loaded (once per extracted FMU,
             # see _extract_once) and is reused by the next instance.
-            self.fmu.fmi2FreeInstance(self.fmu.component)
+            self._free_instance()
         except Exception:
             pass
+
+    def _free_instance(self):
+        """``fmi2FreeInstance``, leaving the library loaded."""
+        self.fmu.fmi2FreeInstance(self.fmu.component)
+
+    def _set_value(self, variable, value):
+        """Give ``value`` to ``variable`` (:func:`_set_value`)."""
+        _set_value(self.fmu, variable, value)
 
     def reset(self):
         """``fmi2Reset``: this instance as it was right after instantiation, ready for another run.
@@ -343,6 +391,118 @@ class FmuSlave:
         self.worst_status = 0
         for buffer in (self.input_values, self.output_values):
             ctypes.memset(buffer, 0, ctypes.sizeof(buffer))
+
+
+class Fmu3Slave(FmuSlave):
+    """An instantiated FMI 3.0 co-simulation FMU, with the surface of :class:`FmuSlave`.
+
+    The same buffers of doubles and the same calls per step, FMI 3.0's: ``fmi3SetFloat64``,
+    ``fmi3SetInt32`` and ``fmi3SetBoolean`` (each with ``nValues``, one value per scalar variable),
+    ``fmi3DoStep`` and the getters. Initialisation is ``fmi3EnterInitializationMode`` with the start
+    and stop time (FMI 3.0 has no ``setupExperiment``), then ``fmi3ExitInitializationMode``. No event
+    mode, no early return. A step that asks the master to terminate, or returns early, is a failure
+    of that step. Stepped by the Python loop, never the C loop (``calls.fmi_version``).
+    """
+
+    FMI_PREFIX = "fmi3"
+
+    def _logger(self):
+        messages = self.messages
+
+        def log_message(instance_environment, status, category, message):
+            messages.append(message.decode("utf-8", "replace") if message else "")
+
+        return log_message
+
+    def _instantiate(self, unzipdir):
+        fmu = FMU3Slave(guid=self.model_description.guid, unzipDirectory=unzipdir,
+                        modelIdentifier=self.model_description.coSimulation.modelIdentifier, instanceName=self.name)
+        fmu.instantiate(loggingOn=True, logMessage=self._callbacks)  # fmpy keeps the callback's C wrapper
+        return fmu
+
+    def _fmi_calls(self, dll):
+        return FmiCalls(self.fmu.component, _fmi3_do_step(dll.fmi3DoStep, self.messages),
+                        _groups(dll, self.input_names, self.variables, _SETTERS3, _C_TYPES3),
+                        _groups(dll, self.output_names, self.variables, _GETTERS3, _C_TYPES3),
+                        fmi_version="3.0", do_step_name="fmi3DoStep")
+
+    def initialize(self, start_time, stop_time):
+        """``fmi3EnterInitializationMode`` with the experiment's times, then ``fmi3ExitInitializationMode``."""
+        self._call("enterInitializationMode",
+                   lambda: self.fmu.enterInitializationMode(startTime=start_time, stopTime=stop_time))
+        self._call("exitInitializationMode", self.fmu.exitInitializationMode)
+
+    def set_inputs(self):
+        """Pass :attr:`input_values` to the FMU (one ``fmi3Set*`` call per FMI type)."""
+        calls = self.calls
+        values = self.input_values
+        for group in calls.inputs:
+            if group.scratch is None:  # Float64: the doubles themselves (the group starts the buffer)
+                status = group.function(calls.component, group.refs, group.count, values, group.count)
+            else:
+                scratch, start = group.scratch, group.start
+                for j in range(group.count):
+                    scratch[j] = int(values[start + j]) if group.kind == "Integer" else values[start + j] != 0.0
+                status = group.function(calls.component, group.refs, group.count, scratch, group.count)
+            if status > 1:
+                self.fail(group.name, status, None)
+
+    def get_outputs(self):
+        """Read the outputs into :attr:`output_values` (one ``fmi3Get*`` per FMI type); raise on NaN or infinity."""
+        calls = self.calls
+        values = self.output_values
+        for group in calls.outputs:
+            if group.scratch is None:
+                status = group.function(calls.component, group.refs, group.count, values, group.count)
+            else:
+                status = group.function(calls.component, group.refs, group.count, group.scratch, group.count)
+                if status <= 1:
+                    scratch, start = group.scratch, group.start
+                    for j in range(group.count):
+                        values[start + j] = scratch[j] if group.kind == "Integer" else float(scratch[j] != 0)
+            if status > 1:
+                self.fail(group.name, status, None)
+        if self.n_outputs:
+            total = sum(values)
+            if total - total != 0.0:
+                self.raise_non_finite()
+
+    def _free_instance(self):
+        self.fmu.fmi3FreeInstance(self.fmu.component)
+
+    def _set_value(self, variable, value):
+        vr = [variable.valueReference]
+        value = coerce(variable.type, value)
+        if variable.type == "Real":
+            self.fmu.setFloat64(vr, [value])
+        elif variable.type == "Integer":
+            self.fmu.setInt32(vr, [value])
+        elif variable.type == "Boolean":
+            self.fmu.setBoolean(vr, [value])
+        else:
+            self.fmu.setString(vr, [value])
+
+
+def _fmi3_do_step(do_step, messages):
+    """``fmi3DoStep`` behind ``fmi2DoStep``'s arguments and result: ``step(instance, t, h, no_prior_state) -> status``.
+
+    The out-arguments are variables made once. A step that asks to terminate the simulation or returns
+    early (neither of which a master without event mode can follow) returns ``fmi3Error`` (3), saying so
+    in ``messages``.
+    """
+    event, terminate, early, last = fmi3Boolean(), fmi3Boolean(), fmi3Boolean(), fmi3Float64()
+    out = (ctypes.byref(event), ctypes.byref(terminate), ctypes.byref(early), ctypes.byref(last))
+
+    def step(instance, time, step_size, no_prior_state):
+        status = do_step(instance, time, step_size, no_prior_state, *out)
+        if status <= 1 and (terminate.value or early.value):
+            messages.append(f"fmi3DoStep at t = {time:.6g} s: " + (
+                "the FMU asks to terminate the simulation" if terminate.value else
+                f"the FMU returned early, at t = {last.value:.6g} s"))
+            return 3
+        return status
+
+    return step
 
 
 #: pythonfmu versions whose ``findClass`` releases a reference it does not own (see :func:`balance_pythonfmu_globals`).
@@ -413,10 +573,14 @@ def _extract_once(fmu_path):
 
 
 def _runs_here(member):
-    """Whether an FMU's zip member is extracted: everything but the binaries of other platforms."""
-    from fmpy import platform
+    """Whether an FMU's zip member is extracted: everything but the binaries of other platforms.
 
-    return not member.startswith("binaries/") or member.startswith(f"binaries/{platform}/")
+    This platform's folder is FMI 2.0's (``binaries/linux64/``) or FMI 3.0's (``binaries/x86_64-linux/``).
+    """
+    from fmpy import platform, platform_tuple
+
+    return not member.startswith("binaries/") or member.startswith((f"binaries/{platform}/",
+                                                                    f"binaries/{platform_tuple}/"))
 
 
 def _refs(values):
@@ -461,11 +625,13 @@ def describe_fmu(path):
     """
     from .model_description import load_model_description
 
+    from .model_description import fmu_type_name
+
     description = load_model_description(path)
     lines = [f"{description.modelName} ({path}): {description.description or ''}".rstrip()]
     for variable in description.modelVariables:
         unit = variable.unit or (variable.declaredType.unit if variable.declaredType else "") or ""
         start = "" if variable.start is None else f" = {variable.start}"
-        lines.append(f"  {variable.causality:10s} {variable.type:7s} {variable.name}{start} [{unit}]"
-                     f"  {variable.description or ''}")
+        lines.append(f"  {variable.causality:10s} {fmu_type_name(description, variable):7s} {variable.name}{start} "
+                     f"[{unit}]  {variable.description or ''}")
     return "\n".join(lines)
