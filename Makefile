@@ -6,12 +6,13 @@ BIN    := $(VENV)/bin
 PY     := $(BIN)/python
 FMU_NAMES := Environment ROTV ROTVReference Sensors Servos LQR PID
 FMU_FILES := $(FMU_NAMES:%=fmus/%.fmu)
+FMU3_FILES := $(FMU_NAMES:%=fmus3/%.fmu)
 CORE_SOURCES := $(wildcard components/seavis_core/*.py components/seavis_core/*.pxd components/seavis_core/data/* components/seavis_design/*.py) components/slaves/seavis_slavekit.py components/slaves/seavis_resources.py components/build_fmus.py
 
 # Packages only the build needs (requirements-build.lock), never an FMU at run time.
-BUILD_ONLY := scipy|control|mypy|mypy_extensions|librt|ast_serialize|pathspec|Cython
+BUILD_ONLY := scipy|control|mypy|mypy_extensions|librt|ast_serialize|pathspec|Cython|pythonfmu3
 
-.PHONY: setup fmus ssp report paper test benchmark lock clean check-pages sanitize
+.PHONY: setup fmus ssp fmus3 ssp3 report paper test benchmark lock clean check-pages sanitize
 
 # The exact versions CI used: requirements.lock (run time and tests), requirements-build.lock
 # (the build extra: scipy and python-control, for designing the gain tables, and mypy and Cython, which
@@ -56,13 +57,23 @@ fmus/%.fmu: $(VENV)/.build-installed $(CORE_SOURCES) components/slaves/seavis_*_
 ssp: $(FMU_FILES)
 	$(PY) -m orchestrator build-ssp
 
+# FMI 3.0 builds of the same components (pythonfmu3, components/build_fmus.py --fmi 3) into fmus3/, and the
+# systems of ssp/ with them into ssp/fmi3/ (SSP 1.0 archives; their sources are ssp/<name>/'s).
+fmus3: $(FMU3_FILES) ssp3
+
+fmus3/%.fmu: $(VENV)/.build-installed $(CORE_SOURCES) components/slaves/seavis_*_fmu.py
+	$(PY) components/build_fmus.py --fmi 3 --dest fmus3 $(FMU_BUILD_OPTIONS) $*
+
+ssp3: $(FMU3_FILES)
+	$(PY) -m orchestrator build-ssp --fmus fmus3 --ssp-dir ssp/fmi3
+
 report: fmus
 	$(PY) -m orchestrator run ssp/ledges.ssp --overwrite
 
 paper: fmus
 	$(PY) -m orchestrator paper
 
-test: fmus
+test: fmus fmus3
 	$(PY) -m pytest
 
 benchmark: fmus
@@ -107,7 +118,7 @@ check-pages: fmus
 	$(PY) tests/page_check.py --write build/pages --screenshots build/pages/screenshots
 
 clean:
-	rm -rf fmus ssp/*.ssp reports build
+	rm -rf fmus fmus3 ssp/*.ssp ssp/fmi3 reports build
 
 # Mutation testing (issue 25; not in CI, too slow: CI runs the fixed sample of tests/test_mutant_sample.py):
 # mutmut 3 (the version of pyproject's mutation extra) on a copy of HEAD in build/mutation/, never on this work
