@@ -73,6 +73,18 @@ def ssp_dir(fmu_dir, tmp_path_factory):
 
 
 @pytest.fixture(scope="session")
+def ssp3_dir(fmu3_dir, tmp_path_factory):
+    """Folder holding the systems of ``ssp/`` packed with the FMI 3.0 builds (``ssp/fmi3/`` if built, else fresh)."""
+    from orchestrator.seavis.scenarios import build_all
+
+    if fmu3_dir == ROOT / "fmus3" and (ROOT / "ssp" / "fmi3" / "ledges.ssp").exists():
+        return ROOT / "ssp" / "fmi3"
+    dest = tmp_path_factory.mktemp("ssp3")
+    build_all(fmu_dir=fmu3_dir, ssp_dir=dest)
+    return dest
+
+
+@pytest.fixture(scope="session")
 def test_fmus(tmp_path_factory):
     """Build the small test FMUs (Lag, Faulty) once: ``{name: path}``."""
     dest = tmp_path_factory.mktemp("test_fmus")
