@@ -28,7 +28,7 @@ Measures, side by side, each the best of ``--repeat`` runs after a warm-up
    an installation; otherwise the section says it was skipped and why): the
    chain, nothing recorded and CSV, interleaved with our master's same runs,
    and the ledges scenario at a single rate (OMSimulator steps every component
-   at the one system step), against ours at a single rate;
+   at the one system step; the controllers keep their own 50 Hz), against ours at a single rate;
 7. the whole ``python -m orchestrator run ssp/ledges.ssp`` command as a
    process (set-up, stepping, CSV, metrics, report), with and without the
    report, run with Python's default bytecode caching (``PYTHONDONTWRITEBYTECODE``
@@ -591,7 +591,7 @@ def report(results):
     elif oms:
         lines.append(f"Against OMSimulator (interleaved runs; seconds of stepping, median / best)")
         for section, title in (("chain", "chain of 3 Lag FMUs, 4000 steps"),
-                               ("ledges_single_rate", f"ledges, {LEDGES_STOP:g} s, every component at 200 Hz")):
+                               ("ledges_single_rate", f"ledges, {LEDGES_STOP:g} s, every component stepped at 5 ms")):
             for key, entry in oms.get(section, {}).items():
                 if isinstance(entry, dict):
                     lines.append(f"  {title:<48s}{key:<26s}{entry['median']:9.4f}{entry['best']:9.4f}")
