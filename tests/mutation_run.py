@@ -53,7 +53,8 @@ MODULES = {
                                                         "-k", "not the_run_holds and not refused_binding "
                                                               "and not bind_the"]),
     # test_fast_paths.py: its two vehicle tests (the others need components/slaves, src/slaves in the copy)
-    "vehicle": ("src/seavis_core/vehicle.py", ["tests/test_vehicle.py", "tests/test_linearise.py",
+    "vehicle": ("src/seavis_core/vehicle.py", ["tests/test_vehicle.py", "tests/test_vehicle_exact.py",
+                                                "tests/test_linearise.py",
                                                 "tests/test_fast_paths.py::test_vehicle_scalar_rk4_is_bit_identical_"
                                                 "to_vector_rk4", "tests/test_fast_paths.py::test_vehicle_variant_"
                                                 "overriding_force_terms_is_what_steps_and_outputs_use"]),

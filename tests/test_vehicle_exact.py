@@ -1,0 +1,53 @@
+"""The vehicle core's inertia check on its threshold, its defaults, the disturbance accelerations one axis at a
+time and the named force terms, with exact values and texts (issue 25, survivors of its mutation run)."""
+
+import math
+
+import pytest
+
+from seavis_core.errors import ParameterError
+from seavis_core.vehicle import VehicleModel, VehicleParameters
+
+#: Roll inertia 2 + 2 = 4, pitch 5 + 4 = 9 kg·m²: the inertia matrix is singular at |I_xy| = 6.
+SMALL = dict(inertia_roll=2.0, added_inertia_roll=2.0, inertia_pitch=5.0, added_inertia_pitch=4.0)
+
+
+@pytest.mark.parametrize("inertia_xy", [6.0, -6.0, 7.0])
+def test_a_product_of_inertia_that_makes_the_matrix_singular_or_indefinite_is_refused(inertia_xy):
+    with pytest.raises(ParameterError) as caught:
+        VehicleParameters(inertia_xy=inertia_xy, **SMALL).validate()
+    assert caught.value.name == "inertia_xy"
+    assert str(caught.value) == "parameter 'inertia_xy': makes the roll/pitch inertia matrix singular or indefinite"
+
+
+@pytest.mark.parametrize("inertia_xy", [math.nextafter(6.0, 0.0), -math.nextafter(6.0, 0.0), 5.0, 0.0])
+def test_a_product_of_inertia_just_inside_is_accepted(inertia_xy):
+    params = VehicleParameters(inertia_xy=inertia_xy, **SMALL)
+    assert params.validate() is params
+
+
+def test_a_model_starts_at_rest_at_the_origin_with_one_substep():
+    model = VehicleModel()
+    assert model.substeps == 1 and model.state == [0.0] * 7 and model.inputs == [0.0] * 7
+
+
+@pytest.mark.parametrize("accelerations", [(0.0, 0.0, 0.5), (0.0, 0.25, 0.0), (0.5, 0.0, 0.0)])
+def test_each_disturbance_acceleration_alone_becomes_its_force(accelerations):
+    model = VehicleModel(VehicleParameters(inertia_xy=-1.0, **SMALL))
+    P = model.params
+    a_heave, alpha_roll, alpha_pitch = accelerations
+    assert model.disturbance_forces(1.0, 2.0, 4.0, *accelerations) == (
+        1.0 + (P.mass + P.added_mass_heave) * a_heave,
+        2.0 + 4.0 * alpha_roll + 1.0 * alpha_pitch,
+        4.0 + 1.0 * alpha_roll + 9.0 * alpha_pitch)
+
+
+def test_without_disturbance_accelerations_the_forces_pass_bit_for_bit():
+    assert VehicleModel().disturbance_forces(-0.0, 2.0, 4.0, 0.0, 0.0, 0.0) == (-0.0, 2.0, 4.0)
+    assert math.copysign(1.0, VehicleModel().disturbance_forces(-0.0, 2.0, 4.0, 0.0, 0.0, 0.0)[0]) == -1.0
+
+
+def test_the_named_terms_include_the_disturbance_given():
+    terms = VehicleModel().generalised_forces(0.1, 0.0, 0.0, 0.0, 0.0, 2.0, 0.0, 0.0, 0.0, 1.0, 2.0, 4.0)
+    assert sorted(terms) == ["cable", "coriolis_added_mass", "coriolis_rigid_body", "damping", "disturbance", "lift"]
+    assert terms["disturbance"] == (1.0, 2.0, 4.0)
