@@ -258,7 +258,7 @@ def bench_ledges(work_dir, repeat, ecos_missing=None):
     ``ecos_missing`` says why not."""
     from direct_loop import DirectLedges, check_against_master
     from fmi_floor import ledges_floor
-    from orchestrator.run.runner import run_system
+    from orchestrator.run.runner import RunTimes, run_system
     from orchestrator.ssp import read_system
 
     system = read_system(LEDGES_SSP, work_dir=work_dir)
@@ -300,8 +300,8 @@ def bench_ledges(work_dir, repeat, ecos_missing=None):
         entry["value"] = None
         entry["real_time_factor"] = (LEDGES_STOP - system.start_time) / entry["best"]
         entry["us_per_step"] = entry["best"] / steps * 1e6
-    outcome, folder = run_system(system, Path(work_dir) / "run_system", stop_time=LEDGES_STOP, progress=False,
-                                 report=False)
+    outcome, folder = run_system(system, Path(work_dir) / "run_system", times=RunTimes(stop_time=LEDGES_STOP),
+                                 progress=False, report=False)
     info = json.loads((folder / "run.json").read_text())
     results["run_system"] = {"status": outcome.status, "wall_time_s": info["wall_time_s"],
                              "real_time_factor": info["real_time_factor"]}

@@ -76,6 +76,7 @@ class SignalStop:
         if self.signum is None:
             self.signum = signum
         for execution in self._watched:
+            execution.stop_signal = self.signum
             execution.stop_reason = REASONS[self.signum]
 
     def _handle(self, signum, frame):
@@ -116,6 +117,7 @@ class SignalStop:
     def stopping(self, execution):
         """Inside: a signal (and one that came before) asks ``execution`` to stop after its current base step."""
         if self.signum is not None:
+            execution.stop_signal = self.signum
             execution.stop_reason = self.reason
         self._watched.append(execution)
         try:

@@ -5,14 +5,14 @@ from html import unescape
 from html.parser import HTMLParser
 from pathlib import Path
 
-from orchestrator.run.runner import run_system
+from orchestrator.run.runner import RunTimes, run_system
 from orchestrator.ssp import read_system
 
 
 def short_run(ssp, out, stop_time=4.0):
     """Run the system ``ssp`` for ``stop_time`` seconds into ``out`` (report included); the folder."""
     outcome, folder = run_system(read_system(ssp, work_dir=Path(out).parent / f"{Path(out).name}_work"), out,
-                                 stop_time=stop_time, progress=False)
+                                 times=RunTimes(stop_time=stop_time), progress=False)
     assert outcome.ok, outcome.error
     return folder
 

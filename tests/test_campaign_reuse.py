@@ -16,7 +16,7 @@ from orchestrator.campaign import Campaign, label_systems, make_bundle, parse_gr
 from orchestrator.campaign.reuse import ExecutionPool, ReusableExecution
 from orchestrator.errors import InputError, RunError
 from orchestrator.results.read import load_series
-from orchestrator.run.runner import run_system
+from orchestrator.run.runner import RunTimes, run_system
 from orchestrator.ssp import read_system
 from orchestrator.model.system import Component, Connection, System
 
@@ -43,7 +43,8 @@ def shuffled_results(campaign, seed):
 def assert_same_as_a_single_run(bundle, case, result, stop_time, folder):
     """``result`` of the reusing worker path against ``case`` run alone on new instances."""
     system = worker.PROCESS.systems(bundle)[case.system]
-    outcome, _ = run_system(system, folder, case.overrides, stop_time=stop_time, progress=False, report=False)
+    outcome, _ = run_system(system, folder, case.overrides, times=RunTimes(stop_time=stop_time), progress=False,
+                            report=False)
     assert result["status"] == outcome.status, case.case_id
     assert result["end_time_s"] == outcome.end_time, case.case_id
     alone = (folder / "results.csv").read_bytes()

@@ -19,7 +19,7 @@ import pytest
 from orchestrator.ssp.builder import SystemBuilder
 from orchestrator.cli.export import export_system
 from orchestrator.algorithm.reference import ReferenceAlgorithm
-from orchestrator.run.runner import run_system
+from orchestrator.run.runner import SteppingOptions, run_system
 from orchestrator.ssp import read_system
 from orchestrator.model.system import Connection
 
@@ -114,7 +114,6 @@ def test_the_ledges_system_gets_the_seavis_application(ssp_dir, tmp_path):
 @pytest.mark.parametrize("algorithm", [None, ReferenceAlgorithm], ids=["compiled", "reference"])
 def test_ledges_results_are_those_recorded_before_the_restructuring(algorithm, ssp_dir, tmp_path):
     system = read_system(ssp_dir / "ledges.ssp", work_dir=tmp_path / "work")
-    kwargs = {} if algorithm is None else {"algorithm": algorithm}
-    outcome, out = run_system(system, tmp_path / "out", progress=False, report=False, **kwargs)
+    outcome, out = run_system(system, tmp_path / "out", stepping=SteppingOptions(algorithm), progress=False, report=False)
     assert outcome.status == "completed"
     assert digest_without(out / "results.csv", ADDED_COLUMNS) == LEDGES_RESULTS_SHA256

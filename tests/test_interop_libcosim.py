@@ -51,7 +51,7 @@ from orchestrator.ssp.builder import SystemBuilder
 from orchestrator.cli.export import export_system
 from interop import compare_series, libcosim_version, run_libcosim_isolated
 from orchestrator.results.read import load_series
-from orchestrator.run.runner import run_system
+from orchestrator.run.runner import RunTimes, run_system
 from orchestrator.seavis.icd import TRAJECTORY_COLUMNS as TRAJECTORY_VARIABLES
 from orchestrator.seavis.scenarios import Scenario, icd_system
 from orchestrator.ssp import read_system
@@ -78,8 +78,8 @@ def ours(ssp_dir, tmp_path_factory):
     out = {}
     for name in SYSTEMS:
         folder = tmp_path_factory.mktemp(f"ours_{name}")
-        outcome, folder = run_system(read_system(ssp_dir / f"{name}.ssp"), folder, stop_time=STOP,
-                                     progress=False, report=False)
+        outcome, folder = run_system(read_system(ssp_dir / f"{name}.ssp"), folder,
+                                     times=RunTimes(stop_time=STOP), progress=False, report=False)
         assert outcome.status == "completed", outcome.error
         out[name] = load_series(folder / "results.csv")
     return out

@@ -15,7 +15,7 @@ import pytest
 from hardening_support import cli, refused
 from orchestrator.algorithm.reference import ReferenceAlgorithm
 from orchestrator.results.read import load_series
-from orchestrator.run.runner import run_system
+from orchestrator.run.runner import RecordingOptions, SteppingOptions, run_system
 from orchestrator.ssp import read_system
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -83,8 +83,8 @@ def test_the_per_step_path_decimates_and_selects_alike(chain_ssp, full_run, tmp_
     system = read_system(chain_ssp, work_dir=tmp_path / "work")
     for algorithm in (None, ReferenceAlgorithm):
         out = tmp_path / f"out_{algorithm is None}"
-        outcome, _ = run_system(system, out, report=False, algorithm=algorithm, output_interval=0.015,
-                                output_variables=["lag2.y"], results_format="mat")
+        outcome, _ = run_system(system, out, report=False, stepping=SteppingOptions(algorithm),
+                                recording=RecordingOptions("mat", 0.015, ["lag2.y"]))
         assert outcome.ok
         series = load_series(out)
         assert same_bits(series["time"], full_run["time"][::3]) and same_bits(series["lag2.y"],

@@ -24,7 +24,7 @@ from orchestrator.seavis.paper.page import differences_html, write_index
 from orchestrator.seavis.paper.tables import runs_table
 from orchestrator.seavis.paper.studies import members
 from orchestrator.results.read import load_series
-from orchestrator.run.runner import run_system
+from orchestrator.run.runner import RunTimes, run_system
 from orchestrator.seavis.scenarios import LEDGES_PROFILE, build_all
 from orchestrator.ssp import read_system
 
@@ -61,7 +61,7 @@ def _systems(ssp_dir, fmu_dir, tmp_path_factory, names):
 def _run(ssp_dir, name, tmp_path, overrides, stop_time):
     out = tmp_path / f"{name}_{len(list(tmp_path.iterdir()))}"
     system = read_system(Path(ssp_dir) / f"{name}.ssp", work_dir=tmp_path / "work")
-    outcome, _ = run_system(system, out, overrides, stop_time=stop_time, progress=False, report=False)
+    outcome, _ = run_system(system, out, overrides, times=RunTimes(stop_time=stop_time), progress=False, report=False)
     assert outcome.ok, outcome.error
     return load_series(out / "results.csv")
 

@@ -22,7 +22,7 @@ from orchestrator.algorithm import native_loop
 from orchestrator.algorithm import process_split
 from orchestrator.run.execution import Execution
 from orchestrator.observer.observers import CsvObserver
-from orchestrator.run.runner import run_system
+from orchestrator.run.runner import SteppingOptions, run_system
 from orchestrator.ssp import read_system
 from orchestrator.model.system import Component, Connection, System
 
@@ -182,12 +182,12 @@ import sys
 sys.path[:0] = {paths!r}
 from orchestrator.algorithm import process_split
 from orchestrator.model.system import System, Component, Connection
-from orchestrator.run.runner import run_system
+from orchestrator.run.runner import SteppingOptions, run_system
 process_split.balance = lambda costs, n: [0, 1]
 components = [Component("source", {lag!r}, parameters={{"tau": 0.05, "u": 1.0}}),
               Component("faulty", {faulty!r}, parameters={{"mode": 5, "fail_at": 1.5, "hang_seconds": 60}})]
 system = System("hang", components, [Connection("source", "y", "faulty", "u")], stop_time=3.0)
-outcome, out = run_system(system, {out!r}, report=False, processes=2)
+outcome, out = run_system(system, {out!r}, report=False, stepping=SteppingOptions(processes=2))
 print(outcome.status, outcome.steps, outcome.error, flush=True)
 """
 
@@ -290,4 +290,5 @@ def test_processes_without_the_c_loop_is_bad_input(test_fmus, tmp_path, monkeypa
 
     monkeypatch.setenv(native_loop.LOOP_VARIABLE, native_loop.PYTHON)
     with pytest.raises(InputError, match="needs the C tick loop"):
-        run_system(faulty_system(test_fmus, 2), tmp_path / "out", report=False, processes=2)
+        run_system(faulty_system(test_fmus, 2), tmp_path / "out", report=False,
+                   stepping=SteppingOptions(processes=2))

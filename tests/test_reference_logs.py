@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from orchestrator.results.read import load_series
-from orchestrator.run.runner import run_system
+from orchestrator.run.runner import RunTimes, run_system
 from orchestrator.seavis.paper import reference_logs as logs_module
 from orchestrator.seavis.paper.reference_logs import (
     DEFAULT_LOG_FOLDER, LOG_COLUMNS, OVERLAYS_TITLE, REFERENCE_LOG_FILES, ReferenceLogs, Trace, compare,
@@ -295,7 +295,7 @@ def as_simulated(ssp_dir, tmp_path_factory):
         experiment = EXPERIMENT[role]
         out = tmp_path / experiment.name
         system = read_system(Path(ssp_dir) / f"{experiment.system_name}.ssp", work_dir=tmp_path / "work")
-        outcome, _ = run_system(system, out, {}, stop_time=20.0, progress=False, report=False)
+        outcome, _ = run_system(system, out, {}, times=RunTimes(stop_time=20.0), progress=False, report=False)
         assert outcome.ok, outcome.error
         runs[role] = load_run(out, experiment)
         assert runs[role].status == "completed"

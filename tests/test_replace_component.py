@@ -21,7 +21,7 @@ from conftest import TEST_FMU_SOURCES
 from orchestrator.errors import InputError
 from orchestrator.cli.export import export_system
 from orchestrator.results.read import load_series
-from orchestrator.run.runner import run_system
+from orchestrator.run.runner import RunTimes, run_system
 from orchestrator.seavis.scenarios import build_system
 from orchestrator.model.system import Connection
 from orchestrator.ssp import read_system, validate_system
@@ -128,6 +128,7 @@ def test_editing_the_ssd_sources_by_hand(ideal_servo, fmu_dir, ssp_dir, tmp_path
     ssd.write_text(text.replace('source="resources/Servos.fmu"', 'source="resources/IdealServo.fmu"'))
     system = read_system(folder)  # validates against the FMUs
     assert system.component("servos").fmu == folder / "resources" / "IdealServo.fmu"
-    outcome, results = run_system(system, tmp_path / "results", stop_time=2.0, progress=False, report=False)
+    outcome, results = run_system(system, tmp_path / "results", times=RunTimes(stop_time=2.0), progress=False,
+                                  report=False)
     assert outcome.status == "completed"
     assert np.ptp(load_series(results / "results.csv")["servos.delta_port"]) > 0

@@ -10,14 +10,15 @@ import shutil
 
 import pytest
 
-from orchestrator.run.runner import run_system, write_metrics_and_report
+from orchestrator.run.runner import RecordingOptions, RunTimes, run_system, write_metrics_and_report
 from orchestrator.ssp import read_system
 
 
-@pytest.mark.parametrize("options", [{}, {"output_interval": 0.02}], ids=["every step", "every 4th step"])
-def test_report_from_memory_equals_report_from_the_file(ssp_dir, tmp_path, options):
+@pytest.mark.parametrize("interval", [None, 0.02], ids=["every step", "every 4th step"])
+def test_report_from_memory_equals_report_from_the_file(ssp_dir, tmp_path, interval):
     system = read_system(ssp_dir / "ledges.ssp", work_dir=tmp_path / "ssp")
-    outcome, folder = run_system(system, tmp_path / "run", stop_time=3.0, progress=False, **options)
+    outcome, folder = run_system(system, tmp_path / "run", times=RunTimes(stop_time=3.0),
+                                 recording=RecordingOptions(output_interval=interval), progress=False)
     assert outcome.ok
     again = tmp_path / "again"
     shutil.copytree(folder, again)
@@ -36,6 +37,6 @@ def test_the_runner_does_not_read_the_results_file_back(ssp_dir, tmp_path, monke
 
     system = read_system(ssp_dir / "ledges.ssp", work_dir=tmp_path / "ssp")
     monkeypatch.setattr(orchestrator.results.read, "load_series", refuse)
-    outcome, folder = run_system(system, tmp_path / "run", stop_time=1.0, progress=False)
+    outcome, folder = run_system(system, tmp_path / "run", times=RunTimes(stop_time=1.0), progress=False)
     assert outcome.ok and outcome.report_error is None
     assert (folder / "report.html").is_file() and (folder / "metrics.json").is_file()

@@ -101,7 +101,7 @@ class ReusableExecution(Execution):
         self.overrides = dict(overrides or {})
         self._check_parameters({slave.name: slave.model_description for slave in self.slaves})
         self.observers, self.manipulators = [], []
-        self.stop_reason = None
+        self.stop_signal, self.stop_reason = None, None
         self.parameters = {}
         for component, slave in zip(self.system.components, self.slaves):
             slave.reset()

@@ -8,6 +8,7 @@ Exit status: 0 success; 1 a run failed (results up to the failure are kept);
 import argparse
 import contextlib
 import shutil
+import signal
 import sys
 from pathlib import Path
 
@@ -167,7 +168,7 @@ def loaded_system(path, fmu_dir="fmus"):
 def cmd_run(args):
     from ..observer.result_formats import RESULT_FILES
     from ..results.folder import safe_name
-    from ..run.runner import run_system
+    from ..run.runner import FolderOptions, RecordingOptions, RunTimes, SteppingOptions, run_system
 
     from ..algorithm.process_split import MAX_PROCESSES
 
@@ -177,12 +178,12 @@ def cmd_run(args):
     processes = numbers["--processes"]
     with loaded_system(args.system, args.fmu_dir) as system:
         out = Path(args.out) if args.out else Path("reports") / safe_name(system.name)
-        outcome, out = run_system(system, out, overrides, stop_time=stop,
-                                  progress=progress_wanted(args), report=not args.no_report,
-                                  overwrite=args.overwrite, option="--out" if args.out else "results folder",
-                                  start_time=start, results_format=args.results_format,
-                                  output_interval=interval, output_variables=args.output_variables,
-                                  processes=processes)
+        outcome, out = run_system(
+            system, out, overrides, times=RunTimes(start, stop),
+            recording=RecordingOptions(args.results_format, interval, args.output_variables),
+            stepping=SteppingOptions(processes=processes),
+            folder=FolderOptions(args.overwrite, "--out" if args.out else "results folder"),
+            progress=progress_wanted(args), report=not args.no_report)
     results = RESULT_FILES[args.results_format]
     if outcome.status == "completed" and not outcome.report_error:
         if not args.quiet:
@@ -194,24 +195,16 @@ def cmd_run(args):
     if outcome.status == "completed":
         print(f"{system.name}: run completed; {outcome.report_error}; {results} and run.json are in {out}/",
               file=sys.stderr)
-        return signal_status(outcome.report_error) or EXIT_RUN_FAILED
+        return SIGNAL_STATUS.get(outcome.signal, EXIT_RUN_FAILED)
     print(f"{system.name}: run {outcome.status} at t = {outcome.end_time:g} s: {outcome.error}; "
           f"results up to then are in {out}/", file=sys.stderr)
     if outcome.status == "interrupted":
-        return signal_status(outcome.error) or EXIT_INTERRUPTED
+        return SIGNAL_STATUS.get(outcome.signal, EXIT_INTERRUPTED)
     return EXIT_RUN_FAILED
 
 
-def signal_status(reason):
-    """130 or 143 for a record's reason that names Ctrl-C or SIGTERM (termination.REASONS), else None."""
-    import signal
-
-    from ..termination import REASONS
-
-    for signum, status in ((signal.SIGTERM, EXIT_TERMINATED), (signal.SIGINT, EXIT_INTERRUPTED)):
-        if REASONS[signum] in (reason or ""):
-            return status
-    return None
+#: The exit status of a command that a signal stopped (the outcome's ``signal``).
+SIGNAL_STATUS = {signal.SIGTERM: EXIT_TERMINATED, signal.SIGINT: EXIT_INTERRUPTED}
 
 
 #: The numeric options of ``run`` and ``sweep``: each read and checked before anything runs (command_line.Number).

@@ -4,7 +4,21 @@ A manipulator is given the execution once (:meth:`start`) and is then called
 after every base step with the new time (:meth:`apply`), before the step's
 row is recorded and before the next exchange, so what it changes is what the
 next consumers see and what the results show.
+
+:class:`Manipulator` is what an execution asks of one (a structural type: anything with these methods).
 """
+
+from typing import Protocol
+
+
+class Manipulator(Protocol):
+    """Changes a running system between two base steps."""
+
+    def start(self, execution) -> None:
+        """Given the :class:`~orchestrator.run.execution.Execution` once, before the first step."""
+
+    def apply(self, time: float) -> None:
+        """Called after every base step with the new time [s], before its row is recorded."""
 
 
 class OutputOverride:

@@ -157,8 +157,15 @@ class SelectedRows:
         self._count = 0
         self._gather = []
 
-    def __getattr__(self, name):  # what the runner asks the results observer (e.g. ``failed``)
-        return getattr(self.__dict__["inner"], name)
+    @property
+    def failed(self):
+        """Whether the results file behind failed (:class:`~orchestrator.observer.interface.ResultsObserver`)."""
+        return self.inner.failed
+
+    @property
+    def rows_written(self):
+        """Rows the results file behind holds."""
+        return self.inner.rows_written
 
     def start(self, columns, buffers, kinds=None):
         if self.selected is None:

@@ -21,6 +21,7 @@ every instance is terminated and freed; :meth:`Execution.run` returns a
 """
 
 import functools
+import signal
 import time as wallclock
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,6 +34,8 @@ from ..fmi.probe import probe_fmus
 from ..results.provenance import now_utc
 from ..algorithm.reference import ReferenceAlgorithm
 from ..algorithm.sequential import SequentialAlgorithm
+from ..manipulator.manipulators import Manipulator
+from ..observer.interface import Observer
 from ..fmi.slave import FmuSlave
 from ..archive import check_fmu_archive
 from ..ssp.exchange_order import step_order_problems
@@ -60,6 +63,9 @@ class RunOutcome:
         Why the run stopped early.
     instance, variable : str or None
         Where it failed, when known.
+    signal : int or None
+        The signal (``signal.SIGINT`` or ``signal.SIGTERM``) that stopped the run, or its report after it
+        (:attr:`report_error`); None when none did.
     """
 
     status: str
@@ -72,6 +78,7 @@ class RunOutcome:
     init_wall_time: float = 0.0
     #: Why the report and metrics could not be written after the run (the results are kept), if so.
     report_error: Optional[str] = None
+    signal: Optional[int] = None
 
     @property
     def ok(self):
@@ -145,6 +152,8 @@ class Execution:
         self.slaves = []
         self.parameters = {}
         self._stop_reason = None
+        #: The signal number behind :attr:`stop_reason`, when a signal asked the run to stop (set before it).
+        self.stop_signal = None
         #: When :meth:`prepare` began initialising (ISO 8601, UTC), or None before.
         self.started_at = None
         self._prepared = None  # seconds :meth:`prepare` took, once it has run
@@ -278,10 +287,10 @@ class Execution:
         """The FMI type of every column of :attr:`columns` as exchanged: ``"Real"``, ``"Integer"`` or ``"Boolean"``."""
         return ["Real"] + [exchange_kind(s.variables[o].type) for s in self.slaves for o in s.output_names]
 
-    def add_observer(self, observer):
+    def add_observer(self, observer: Observer):
         self.observers.append(observer)
 
-    def add_manipulator(self, manipulator):
+    def add_manipulator(self, manipulator: Manipulator):
         self.manipulators.append(manipulator)
 
     # -- running ------------------------------------------------------------
@@ -362,9 +371,10 @@ class Execution:
                                  error=str(error), instance=error.instance, variable=getattr(error, "variable", None))
         except (KeyboardInterrupt, TerminationRequested) as signal_:
             done = algorithm.tick
-            why = str(signal_) if isinstance(signal_, TerminationRequested) else "interrupted (Ctrl-C)"
+            requested = isinstance(signal_, TerminationRequested)
+            why = str(signal_) if requested else "interrupted (Ctrl-C)"
             outcome = RunOutcome("interrupted", algorithm.time_at(done), done, wallclock.perf_counter() - began,
-                                 error=why)
+                                 error=why, signal=self.stop_signal if requested else signal.SIGINT)
         finally:
             for observer in self.observers:
                 try:
@@ -376,9 +386,9 @@ class Execution:
         return outcome
 
     def _blockwise(self):
-        """Whether the run can go a block of steps at a time: no manipulator, every observer takes rows."""
-        return (hasattr(self.algorithm, "advance") and not self.manipulators
-                and all(hasattr(observer, "observe_rows") for observer in self.observers))
+        """Whether the run can go a block of steps at a time: an algorithm that advances blocks, no manipulator
+        (every :class:`~orchestrator.observer.interface.Observer` takes rows)."""
+        return hasattr(self.algorithm, "advance") and not self.manipulators
 
     def _step_each(self, n_steps, progress, progress_every):
         """Step one base step at a time: manipulators act and observers look between any two steps."""

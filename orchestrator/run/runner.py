@@ -28,6 +28,7 @@ import math
 import os
 import platform
 from pathlib import Path
+from typing import Optional, Sequence
 
 from ..algorithm.fixed_step import FixedStepAlgorithm
 from .application import GENERIC, application_for, application_named
@@ -137,9 +138,72 @@ def _progress_bar(system, stop, enabled):
 RUN_FILES = (*RESULT_FILES.values(), "run.json", "metrics.json", "report.html")
 
 
-def run_system(system, out_dir, overrides=None, stop_time=None, progress=None, report=True, algorithm=None,
-               overwrite=True, option="--out", start_time=None, results_format="csv", output_interval=None,
-               output_variables=None, processes=1):
+@dataclasses.dataclass(frozen=True)
+class RunTimes:
+    """The start and stop time of a run [s], overriding the system's DefaultExperiment; None keeps it.
+
+    Checked as :func:`orchestrator.model.experiment.run_times` says.
+    """
+
+    start_time: Optional[float] = None
+    stop_time: Optional[float] = None
+
+
+@dataclasses.dataclass(frozen=True)
+class RecordingOptions:
+    """What a run records (checked by :mod:`orchestrator.observer.recording` before anything runs).
+
+    Attributes
+    ----------
+    results_format : {"csv", "parquet", "mat"}
+        The results file: ``results.csv``, ``results.parquet`` or ``results.mat``
+        (:mod:`orchestrator.observer.result_formats`).
+    output_interval : float, optional
+        Record every ``output_interval`` seconds, a whole multiple of the base step (default: every base step).
+    output_variables : sequence of str, optional
+        Record only these ``instance.variable`` columns (and ``time``); default: every output.
+    """
+
+    results_format: str = "csv"
+    output_interval: Optional[float] = None
+    output_variables: Optional[Sequence[str]] = None
+
+
+@dataclasses.dataclass(frozen=True)
+class SteppingOptions:
+    """How the instances are stepped (same results either way).
+
+    Attributes
+    ----------
+    algorithm : type, optional
+        The algorithm class (default: the compiled :class:`~orchestrator.algorithm.fixed_step.FixedStepAlgorithm`).
+    processes : int
+        Step the instances in this many processes (:mod:`orchestrator.algorithm.process_split`).
+    """
+
+    algorithm: Optional[type] = None
+    processes: int = 1
+
+
+@dataclasses.dataclass(frozen=True)
+class FolderOptions:
+    """How the results folder is taken (see :class:`~orchestrator.results.folder.ResultsFolder`).
+
+    Attributes
+    ----------
+    overwrite : bool
+        Replace an earlier run's files in the folder (the default here, whose callers choose their folders);
+        without it a used folder is an :class:`InputError`.
+    named_as : str
+        How problems name where the folder came from (the command line's ``--out``).
+    """
+
+    overwrite: bool = True
+    named_as: str = "--out"
+
+
+def run_system(system, out_dir, overrides=None, *, times=RunTimes(), recording=RecordingOptions(),
+               stepping=SteppingOptions(), folder=FolderOptions(), progress=None, report=True):
     """Run ``system`` and write its results folder.
 
     Parameters
@@ -150,32 +214,19 @@ def run_system(system, out_dir, overrides=None, stop_time=None, progress=None, r
         :class:`~orchestrator.results.folder.ResultsFolder`).
     overrides : dict, optional
         ``{(instance, name): value}``.
-    stop_time, start_time : float, optional
-        Override the DefaultExperiment's stop and start time [s]; checked as
-        :func:`orchestrator.model.experiment.run_times` says.
+    times : RunTimes
+        Start and stop time overriding the DefaultExperiment's.
+    recording : RecordingOptions
+        The results format, the output interval and the recorded variables.
+    stepping : SteppingOptions
+        The algorithm class and the number of stepping processes.
+    folder : FolderOptions
+        Whether an earlier run's files are replaced, and how problems name the folder.
     progress : bool, optional
         False: no progress; otherwise progress on stderr, a bar on a terminal
         and a plain line every few seconds elsewhere (:mod:`orchestrator.observer.progress`).
     report : bool
         Also write ``metrics.json`` (if the application has metrics) and ``report.html``.
-    algorithm : type, optional
-        The algorithm class (default: the compiled :class:`~orchestrator.algorithm.fixed_step.FixedStepAlgorithm`).
-    overwrite : bool
-        Replace an earlier run's files in ``out_dir`` (the command line's
-        ``--overwrite``; the default of this function, whose callers choose
-        their folders); without it a used folder is an :class:`InputError`.
-    option : str
-        How problems name where ``out_dir`` came from.
-    results_format : {"csv", "parquet", "mat"}
-        The results file: ``results.csv``, ``results.parquet`` or ``results.mat``
-        (:mod:`orchestrator.observer.result_formats`).
-    output_interval : float, optional
-        Record every ``output_interval`` seconds, a whole multiple of the
-        base step (default: every base step).
-    output_variables : list of str, optional
-        Record only these ``instance.variable`` columns (and ``time``).
-    processes : int
-        Step the instances in this many processes (:mod:`orchestrator.algorithm.process_split`; same results).
 
     Returns
     -------
@@ -188,7 +239,8 @@ def run_system(system, out_dir, overrides=None, stop_time=None, progress=None, r
         no folder is left behind.
     """
     out_dir = Path(out_dir)
-    start, stop = run_times(system, start_time, None if stop_time is None else float(stop_time))
+    stop_time, output_interval = times.stop_time, recording.output_interval
+    start, stop = run_times(system, times.start_time, None if stop_time is None else float(stop_time))
     if start != system.start_time:
         system = dataclasses.replace(system, start_time=start)
     every, problems = interval_steps(output_interval, system.base_step,
@@ -196,28 +248,28 @@ def run_system(system, out_dir, overrides=None, stop_time=None, progress=None, r
         if not _too_many_steps(output_interval, system.base_step) else (None, [Problem(
             "--output-interval", repr(output_interval), f"is more than the {MAX_BASE_STEPS:.0e} base steps of "
             f"{system.base_step!r} s one run may take", "give at most the length of the run")])
-    problems = format_problems(results_format) + problems
+    problems = format_problems(recording.results_format) + problems
     if problems:
         raise InputError(problems)
-    folder = ResultsFolder(out_dir, RUN_FILES, option, overwrite)
-    folder.check()
+    results_folder = ResultsFolder(out_dir, RUN_FILES, folder.named_as, folder.overwrite)
+    results_folder.check()
     # From here a signal is noted (termination.SignalStop): the FMUs' own code is running. One that comes
     # before the folder is written stops the command with nothing written; after, the run stops after its step.
     with SignalStop() as signals:
-        execution = Execution(system, overrides, algorithm or FixedStepAlgorithm, processes=processes)
+        execution = Execution(system, overrides, stepping.algorithm or FixedStepAlgorithm, processes=stepping.processes)
         try:
-            recording = Recording(results_format, every, output_interval,
-                                  selected_columns(output_variables, execution))
+            recorded = Recording(recording.results_format, every, output_interval,
+                                 selected_columns(recording.output_variables, execution))
             execution.prepare(stop)  # an FMU refusing its parameters is bad input: before anything is written
             signals.check()
-            folder.open()
+            results_folder.open()
         except BaseException:
             execution.close()
             raise
         try:
-            return _run_into(folder, execution, stop, progress, report, recording, signals), out_dir
+            return _run_into(results_folder, execution, stop, progress, report, recorded, signals), out_dir
         finally:
-            folder.close()
+            results_folder.close()
 
 
 def _too_many_steps(interval, base_step):
@@ -276,7 +328,7 @@ def _run_into(folder, execution, stop, progress, report, recording, signals):
         with signals.holding():
             shown.close(outcome.end_time if outcome is not None and outcome.ok else None)
     with signals.holding():
-        if getattr(results, "failed", False):
+        if results.failed:
             kept_to_the_file(outcome, execution, results, recording)
         info = run_info(execution, outcome, stop, application, recording)
         try:
@@ -287,7 +339,7 @@ def _run_into(folder, execution, stop, progress, report, recording, signals):
                               f"kept") from None
     if report and outcome.steps > 1:
         # The rows just recorded, unless the results file could not keep them all (then it is the record).
-        series = memory.series() if memory is not None and not getattr(results, "failed", False) else None
+        series = memory.series() if memory is not None and not results.failed else None
         _report_into(folder, info, series, outcome, signals)
     return outcome
 
@@ -319,6 +371,7 @@ def _report_into(folder, info, series, outcome, signals):
     expected = 1 if outcome.status == "interrupted" and signals.count else 0
     if signals.count > expected:
         why = f"not written: {signals.reason} after the run"
+        outcome.signal = signals.signum
     else:
         try:
             with signals.raising(earlier=False):
@@ -329,6 +382,7 @@ def _report_into(folder, info, series, outcome, signals):
             if signals.reason is None:
                 raise
             why = f"not written: {signals.reason} while it was being written"
+            outcome.signal = signals.signum
     if why is None:
         return
     with signals.holding():
