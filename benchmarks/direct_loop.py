@@ -220,7 +220,7 @@ class DirectLedges:
         rows of :data:`COLUMNS` (the master's column order).
         """
         try:
-            from orchestrator.algorithm.fixed_step import decimal_ticks  # the master's exact tick times
+            from orchestrator.algorithm.reference import decimal_ticks  # the master's exact tick times
         except ImportError:  # an older master: round(t0 + k*h, 12)
             def decimal_ticks(t0, h):
                 return None

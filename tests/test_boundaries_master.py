@@ -6,7 +6,8 @@ import math
 
 import pytest
 
-from orchestrator.algorithm.fixed_step import MULTIPLE_TOLERANCE, decimal_ticks, decimation_factor, tick_time
+from orchestrator.algorithm.fixed_step import MULTIPLE_TOLERANCE, decimation_factor
+from orchestrator.algorithm.reference import decimal_ticks, tick_time
 from orchestrator.model.experiment import TIME_DECIMALS
 from orchestrator.errors import InputError
 

@@ -24,7 +24,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from orchestrator.algorithm.fixed_step import FixedStepAlgorithm, decimal_ticks
+from orchestrator.algorithm.fixed_step import FixedStepAlgorithm
+from orchestrator.algorithm.reference import decimal_ticks
 from orchestrator.run.execution import Execution
 from orchestrator.observer.observers import CsvObserver, MemoryObserver, format_rows
 from orchestrator.model.system import Component, Connection, System
@@ -205,11 +206,12 @@ def jacobi_reference(hints, taus, steps, h=0.005):
     return np.array(rows)
 
 
+@pytest.mark.parametrize("step_loop", ["native", "python"])
 @pytest.mark.parametrize("hints", [(None, None, None), (None, 0.02, None), (None, 0.01, 0.015),
                                    (None, 0.01, 0.015, 0.025)])
-def test_compiled_ticks_follow_the_multirate_jacobi_recurrence(test_fmus, hints):
+def test_both_loops_follow_the_multirate_jacobi_recurrence(test_fmus, hints, step_loop):
     system, taus = multirate_chain(test_fmus, hints, stop=0.6)
-    execution = Execution(system)
+    execution = Execution(system, step_loop=step_loop)
     memory = MemoryObserver()
     execution.add_observer(memory)
     outcome = execution.run()
@@ -219,10 +221,7 @@ def test_compiled_ticks_follow_the_multirate_jacobi_recurrence(test_fmus, hints)
     for i in range(len(hints)):
         assert np.array_equal(series[f"lag{i}.y"], expected[:, i]), i
     assert np.array_equal(series["time"], [execution.algorithm.time_at(k) for k in range(121)])
-    if len(hints) == 4:
-        assert "GROUPS[k % PERIOD](t, t1, k)" in execution.algorithm.source  # the dispatch table
-    elif any(hints):
-        assert "phase = k % PERIOD" in execution.algorithm.source  # the if-chain
+    assert execution.algorithm.step_loop == step_loop
 
 
 @pytest.mark.parametrize("t0, h", [(0.0, 0.005), (0.0, 0.02), (1.5, 0.005), (0.0, 0.001), (-2.0, 0.01),

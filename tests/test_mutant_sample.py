@@ -87,7 +87,7 @@ MUTANTS = [
            "if factor < 1 or abs(ratio - factor) > MULTIPLE_TOLERANCE * max(1.0, ratio):",
            "if factor < 0 or abs(ratio - factor) > MULTIPLE_TOLERANCE * max(1.0, ratio):",
            ("tests/test_boundaries_master.py::test_a_step_far_below_the_base_step_is_refused_not_taken_as_zero_steps",)),
-    Mutant("tick times one tick late", "orchestrator/algorithm/fixed_step.py",
+    Mutant("tick times one tick late", "orchestrator/algorithm/reference.py",
            "return (n0 + tick * d) / p", "return (n0 + (tick + 1) * d) / p",
            ("tests/test_boundaries_master.py::test_tick_times_are_exact_decimals",)),
     Mutant("the reference loop steps the slaves due at the tick after", "orchestrator/algorithm/reference.py",

@@ -1,9 +1,12 @@
-"""The C tick loop (orchestrator.algorithm.native_loop) against the compiled Python step and the plain reference loop.
+"""The C tick loop (orchestrator.algorithm.native_loop) against the plain reference loop (algorithm/reference.py).
 
 The C loop must make the same FMI calls with the same arguments, so every
-result is bit for bit the same: on every rate pattern, on the project's
-systems (CSV bytes), and when a run fails part-way (the same outcome and the
-same rows kept). Its one deliberate difference, leaving out an ``fmi2SetReal``
+result is bit for bit the same: on every rate pattern, a block of base steps
+per call or one at a time (a manipulator acting between them), on the
+project's systems (CSV bytes), and when a run fails part-way (the same outcome
+and the same rows kept). The reference loop runs on its own and as
+``FixedStepAlgorithm``'s ``python`` step loop (the C loop switched off or not
+built). The C loop's one deliberate difference, leaving out an ``fmi2SetReal``
 whose values were all given before, is counted by a test FMU. (The C text of
 results.csv is tests/test_float_text.py's.)
 """
@@ -18,6 +21,7 @@ from pythonfmu.builder import FmuBuilder
 
 from orchestrator.algorithm import native_loop
 from orchestrator.run.execution import Execution
+from orchestrator.manipulator.manipulators import OutputOverride
 from orchestrator.observer.observers import CsvObserver, MemoryObserver
 from orchestrator.algorithm.reference import ReferenceAlgorithm
 from orchestrator.ssp import read_system
@@ -56,7 +60,7 @@ def assert_same_columns(a, b):
 
 @pytest.mark.parametrize("decimations", [[1, 1, 1], [1, 4, 1], [1, 2, 3], [1, 2, 3, 5], [7, 3]])
 @pytest.mark.parametrize("times", [(0.005, 0.0), (1 / 300, 0.1)], ids=["decimal ticks", "rounded ticks"])
-def test_the_c_loop_gives_the_python_loops_results_bit_for_bit(fmus, decimations, times):
+def test_the_c_loop_gives_the_reference_loops_results_bit_for_bit(fmus, decimations, times):
     base_step, start = times
     system = stamp_ring(fmus["Stamp"], decimations, base_step=base_step, start_time=start,
                         stop_time=start + 180 * base_step)
@@ -68,6 +72,32 @@ def test_the_c_loop_gives_the_python_loops_results_bit_for_bit(fmus, decimations
     assert_same_columns(native, reference)
     # The stamps show the arguments of every doStep: from t_k over t_{k+n} - t_k.
     assert np.any(native["s0.dt"] > 0)
+
+
+def overridden(system, **options):
+    """A run with an output forced from 0.2 s to 0.5 s, stepped one base step at a time: the loop, the columns."""
+    execution = Execution(system, **options)
+    execution.add_manipulator(OutputOverride("s1", "y", 7.25, start_time=0.2, stop_time=0.5))
+    memory = MemoryObserver()
+    execution.add_observer(memory)
+    assert not execution._blockwise()  # a manipulator acts between any two base steps
+    assert execution.run().ok
+    return execution.algorithm.step_loop, memory.series()
+
+
+@pytest.mark.parametrize("decimations", [[1, 1, 1], [1, 2, 3]])
+def test_one_base_step_at_a_time_the_c_loop_gives_the_reference_loops_results(fmus, decimations):
+    system = stamp_ring(fmus["Stamp"], decimations, stop_time=0.9)
+    loop, native = overridden(system, step_loop=native_loop.NATIVE)
+    assert loop == native_loop.NATIVE
+    _, python = overridden(system, step_loop=native_loop.PYTHON)
+    _, reference = overridden(system, algorithm=ReferenceAlgorithm)
+    assert_same_columns(native, python)
+    assert_same_columns(native, reference)
+    forced = (native["time"] >= 0.2) & (native["time"] < 0.5)
+    assert forced.sum() == 60 and np.all(native["s1.y"][forced] == 7.25)
+    # s2 steps on the forced value: the input it saw is what s1's output was forced to.
+    assert np.any(native["s2.u_seen"] == 7.25) and not np.any(native["s2.u_seen"][native["time"] < 0.2] == 7.25)
 
 
 def csv_digest(system, loop, tmp_path):

@@ -1,9 +1,9 @@
-"""The compiled step loop (orchestrator.algorithm.fixed_step) against the plain reference (orchestrator.algorithm.reference).
+"""The C step loop (orchestrator.algorithm.fixed_step, native_loop) against the plain reference loop
+(orchestrator.algorithm.reference).
 
-Both must give bit-identical results on every rate pattern the compiled code
-treats differently: one group of due slaves, an if-chain of groups, a
-dispatch table of groups, connections copied one by one or gathered at once,
-and exact decimal or rounded tick times.
+Both must give bit-identical results on every kind of rate pattern: one rate,
+two, several whose pattern repeats after 6 and 30 base ticks, thirteen
+connections at two rates, and exact decimal or rounded tick times.
 """
 
 from pathlib import Path
@@ -47,20 +47,20 @@ def stamp_ring(stamp_fmu, decimations, base_step=0.005, start_time=0.0, stop_tim
 
 
 PATTERNS = {
-    "all at the base step (one group)": [1, 1, 1],
-    "1 and 4 (if-chain)": [1, 4, 1],
-    "1, 2, 3 (four groups, if-chain)": [1, 2, 3],
-    "1, 2, 3, 5 (dispatch table)": [1, 2, 3, 5],
+    "all at the base step": [1, 1, 1],
+    "1 and 4": [1, 4, 1],
+    "1, 2, 3 (period 6)": [1, 2, 3],
+    "1, 2, 3, 5 (period 30)": [1, 2, 3, 5],
 }
 
 
 @pytest.mark.parametrize("decimations", PATTERNS.values(), ids=PATTERNS.keys())
 def test_compiled_and_reference_loops_agree_bit_for_bit(stamp_fmu, decimations):
     system = stamp_ring(stamp_fmu, decimations)
-    compiled, reference = run(system), run(system, algorithm=ReferenceAlgorithm)
-    assert compiled.keys() == reference.keys()
-    for name in compiled:
-        assert np.array_equal(compiled[name], reference[name]), name
+    c_loop, reference = run(system, step_loop="native"), run(system, algorithm=ReferenceAlgorithm)
+    assert c_loop.keys() == reference.keys()
+    for name in c_loop:
+        assert np.array_equal(c_loop[name], reference[name]), name
     slow = max(range(len(decimations)), key=lambda i: decimations[i])
     steps = reference[f"s{slow}.dt"][1:]
     assert np.allclose(steps, decimations[slow] * 0.005, rtol=0, atol=1e-15)  # each slave over its own step
@@ -69,19 +69,18 @@ def test_compiled_and_reference_loops_agree_bit_for_bit(stamp_fmu, decimations):
 def test_rounded_tick_times_agree(stamp_fmu):
     """A base step with more than 12 decimals: both loops fall back to round(t0 + k h, 12)."""
     system = stamp_ring(stamp_fmu, [1, 3], base_step=1 / 300, start_time=0.1, stop_time=0.6)
-    compiled, reference = run(system), run(system, algorithm=ReferenceAlgorithm)
-    for name in compiled:
-        assert np.array_equal(compiled[name], reference[name]), name
+    c_loop, reference = run(system, step_loop="native"), run(system, algorithm=ReferenceAlgorithm)
+    for name in c_loop:
+        assert np.array_equal(c_loop[name], reference[name]), name
     assert reference["time"][1] == round(0.1 + 1 / 300, 12)
 
 
-def test_gathered_connections_agree(stamp_fmu):
-    """Twelve and more connections: the compiled loop copies them with one numpy.take."""
+def test_thirteen_connections_at_two_rates_agree(stamp_fmu):
     names = [f"s{i}" for i in range(13)]
     components = [Component(name, stamp_fmu, step_size=0.01 if i % 2 else None)
                   for i, name in enumerate(names)]
     connections = [Connection(a, "y", b, "u") for a, b in zip(names, names[1:] + names[:1])]
     system = System("ring13", components, connections, base_step=0.005, stop_time=0.3)
-    compiled, reference = run(system), run(system, algorithm=ReferenceAlgorithm)
-    for name in compiled:
-        assert np.array_equal(compiled[name], reference[name]), name
+    c_loop, reference = run(system, step_loop="native"), run(system, algorithm=ReferenceAlgorithm)
+    for name in c_loop:
+        assert np.array_equal(c_loop[name], reference[name]), name

@@ -1,16 +1,51 @@
-"""The fixed-step multi-rate algorithm in plain Python: the specification the compiled one is tested against.
+"""The fixed-step multi-rate algorithm in plain Python: the specification, and the loop where the C one is not.
 
-:class:`~orchestrator.algorithm.fixed_step.FixedStepAlgorithm` compiles the same
-schedule into straight-line code for speed; this one says what that code
-does, one base step at a time (libcosim's ``fixed_step_algorithm::do_step``).
-Both produce bit-identical results (``tests/test_reference_algorithm.py``).
+It says what the C loop (:mod:`.native_loop`) does, one base step at a time
+(libcosim's ``fixed_step_algorithm::do_step``); both give bit-identical results
+(``tests/test_reference_algorithm.py``, ``tests/test_native_loop.py``).
+:class:`~orchestrator.algorithm.fixed_step.FixedStepAlgorithm` runs this step
+where the C loop is not built or is switched off. The tick times are here:
+``t0 + k·h`` as ``(N0 + k·D) / 10^p`` in integers when ``t0`` and ``h`` have at
+most 12 decimals (the exact decimal ``t0 + k·h``, correctly rounded: the same
+values as ``round(t0 + k·h, 12)`` below 4096 s, and still exact beyond, where
+``round`` can no longer round to 1e-12 s); otherwise ``round(t0 + k·h, 12)``.
 """
 
-from .fixed_step import decimal_ticks, tick_time
+from decimal import Decimal
+
+from ..model.experiment import TIME_DECIMALS
+
+
+def decimal_ticks(start_time, base_step):
+    """``(N0, D, 10**p)`` with ``t0 = N0/10**p`` and ``h = D/10**p`` exactly as written (``repr``), or None.
+
+    None when either has more than :data:`TIME_DECIMALS` decimals or is not finite.
+    """
+    scaled = []
+    try:
+        values = [Decimal(repr(float(start_time))), Decimal(repr(float(base_step)))]
+    except (TypeError, ValueError):
+        return None
+    if not all(v.is_finite() for v in values):
+        return None
+    places = max(0, *(-v.as_tuple().exponent for v in values))
+    if places > TIME_DECIMALS:
+        return None
+    for value in values:
+        scaled.append(int(value.scaleb(places)))
+    return scaled[0], scaled[1], 10 ** places
+
+
+def tick_time(ticks, start_time, base_step, tick):
+    """``t0 + tick·h`` [s]: exact decimal arithmetic with ``ticks`` (:func:`decimal_ticks`), else rounded to 1e-12 s."""
+    if ticks is not None:
+        n0, d, p = ticks
+        return (n0 + tick * d) / p
+    return round(start_time + tick * base_step, TIME_DECIMALS)
 
 
 class ReferenceAlgorithm:
-    """Steps ``slaves`` at their own rates on a common base step (same interface as FixedStepAlgorithm).
+    """Steps ``slaves`` at their own rates on a common base step (the interface FixedStepAlgorithm extends).
 
     Parameters
     ----------
@@ -24,6 +59,9 @@ class ReferenceAlgorithm:
         Seconds.
     """
 
+    #: What ``run.json`` records as the tick loop (``master.step_loop``).
+    step_loop = "python"
+
     def __init__(self, slaves, decimations, exchange, base_step, start_time):
         self.slaves, self.decimations, self.exchange = slaves, decimations, exchange
         self.base_step, self.start_time = base_step, start_time
@@ -31,7 +69,7 @@ class ReferenceAlgorithm:
         self.tick = 0
 
     def time_at(self, tick):
-        """``t0 + tick·h`` [s], as the compiled algorithm computes it."""
+        """``t0 + tick·h`` [s] (:func:`tick_time`)."""
         return tick_time(self.ticks, self.start_time, self.base_step, tick)
 
     def initialize_outputs(self):

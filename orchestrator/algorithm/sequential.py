@@ -33,9 +33,6 @@ class SequentialAlgorithm(ReferenceAlgorithm):
         Accepted for the interface of :class:`~orchestrator.algorithm.fixed_step.FixedStepAlgorithm`: there is no other loop.
     """
 
-    #: What ``run.json`` records as the tick loop (``master.step_loop``).
-    step_loop = "python"
-
     def __init__(self, slaves, decimations, exchange, base_step, start_time, order, step_loop=None):
         if sorted(order) != list(range(len(slaves))):
             raise ValueError(f"the step order {list(order)} does not name each of the {len(slaves)} slaves once")
