@@ -87,6 +87,16 @@ def _pack_buffers(slaves):
     return packed
 
 
+def c_loop_can_step(slaves):
+    """Whether the C loop (:mod:`.native_loop`) can step ``slaves``: it calls ``fmi2`` functions, so FMI 2.0 only.
+
+    A system with an FMI 3.0 instance is stepped by the reference loop's Python step, which makes the same calls in
+    the same order with the same arguments (FMI 3.0's), so it computes the numbers the C loop computes for
+    the same system of FMI 2.0 builds.
+    """
+    return all(slave.calls.fmi_version == "2.0" for slave in slaves)
+
+
 class FixedStepAlgorithm(ReferenceAlgorithm):
     """Steps a list of slaves at their own rates on a common base step, by the C loop where it is built.
 
@@ -119,12 +129,19 @@ class FixedStepAlgorithm(ReferenceAlgorithm):
         super().__init__(slaves, decimations, exchange, base_step, start_time)
         self.outputs, self.inputs = _pack_buffers(slaves)
         if step_loop is None:
-            step_loop = native_loop.NATIVE if native_loop.available() else native_loop.PYTHON
+            step_loop = native_loop.NATIVE if native_loop.available() and c_loop_can_step(slaves) \
+                else native_loop.PYTHON
+        elif step_loop == native_loop.NATIVE and not c_loop_can_step(slaves):
+            raise ValueError("the C tick loop steps FMI 2.0 instances only, and "
+                             f"{', '.join(s.name for s in slaves if s.calls.fmi_version != '2.0')} are FMI 3.0: "
+                             "run it with the python loop")
         self.step_loop = step_loop
         self._stop = ctypes.c_char(0)  # set by request_stop (e.g. from a signal handler)
         if processes != 1 and step_loop != native_loop.NATIVE:
+            fmi3 = [s.name for s in slaves if s.calls.fmi_version != "2.0"]
             raise ValueError(f"stepping in {processes} processes needs the C tick loop (orchestrator.algorithm.tickloop), "
-                             f"not the {step_loop} loop")
+                             f"not the {step_loop} loop" + (f"; the C loop steps FMI 2.0 instances only, and "
+                                                             f"{', '.join(fmi3)} are FMI 3.0" if fmi3 else ""))
         self._native = native_loop.NativeTicks(slaves, decimations, exchange, self.outputs, self._stop, processes) \
             if step_loop == native_loop.NATIVE else None
 

@@ -36,7 +36,8 @@ from ..algorithm.reference import ReferenceAlgorithm
 from ..algorithm.sequential import SequentialAlgorithm
 from ..manipulator.manipulators import Manipulator
 from ..observer.interface import Observer
-from ..fmi.slave import FmuSlave
+from ..fmi.model_description import as_exchanged_types
+from ..fmi.slave import open_slave
 from ..archive import check_fmu_archive
 from ..ssp.exchange_order import step_order_problems
 
@@ -185,7 +186,7 @@ class Execution:
                                          f"Component '{c.name}' osp:StepSizeHint") for c in system.components]
         for fmu in sorted({str(c.fmu) for c in system.components}):
             check_fmu_archive(fmu)  # zip-slip, symlinks, zip bombs: before fmpy extracts anything
-        descriptions = {c.name: read_model_description(str(c.fmu)) for c in system.components}
+        descriptions = {c.name: as_exchanged_types(read_model_description(str(c.fmu))) for c in system.components}
         self._check_parameters(descriptions)
         problems = connection_type_problems(system, descriptions)
         if problems:
@@ -196,9 +197,9 @@ class Execution:
         self.plan = plan_exchange(system, descriptions)
         try:
             for component in system.components:
-                slave = FmuSlave(component.name, component.fmu, self.plan.inputs[component.name],
-                                 self.plan.outputs[component.name], display=component_file(system, component),
-                                 model_description=descriptions[component.name])
+                slave = open_slave(component.name, component.fmu, self.plan.inputs[component.name],
+                                   self.plan.outputs[component.name], display=component_file(system, component),
+                                   model_description=descriptions[component.name])
                 self.slaves.append(slave)
                 parameters = dict(component.parameters)
                 parameters.update({name: value for (instance, name), value in self.overrides.items()
