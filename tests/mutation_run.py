@@ -72,9 +72,13 @@ MODULES = {
                                                             "tests/test_master_algorithm.py"]),
     "results_folder": ("orchestrator/results/folder.py", ["tests/test_hardening_results.py"]),
     "result_formats": ("orchestrator/observer/result_formats.py", ["tests/test_result_formats.py"]),
-    "campaign_seeds": ("orchestrator/campaign/seeds.py", ["tests/test_campaign.py", "tests/test_campaign_reuse.py"]),
-    "campaign_resume": ("orchestrator/campaign/line_table.py", ["tests/test_hardening_campaign.py",
-                                                                 "tests/test_campaign_reuse.py"]),
+    # the campaigns of test_campaign*.py run cases for seconds: their unit tests only
+    "campaign_seeds": ("orchestrator/campaign/seeds.py", ["tests/test_campaign_exact.py",
+                                                          "tests/test_campaign.py::test_seeds_derive_from_base_"
+                                                          "replicate_and_parameter_only"]),
+    "campaign_resume": ("orchestrator/campaign/line_table.py", ["tests/test_campaign_exact.py",
+                                                                 "tests/test_hardening_campaign.py::"
+                                                                 "test_cut_torn_tail"]),
 }
 
 STATUS = {"killed", "survived", "timeout", "no tests", "suspicious", "skipped", "segfault"}
