@@ -16,7 +16,9 @@ the slave kit (:data:`KIT`), the ``seavis_core`` modules that script imports
 (directly or through other cores, found by reading the imports, see
 :func:`core_modules`), the data files it reads and its build artefacts (the
 controllers' gain tables, designed here at build time with ``seavis_design``,
-scipy and python-control, none of which is shipped).
+scipy and python-control, none of which is shipped). A gain table is designed once
+per state of the sources and kept in ``build/artefacts/`` (:func:`built_artefact`):
+the FMI 2.0 and FMI 3.0 builds ship the same tables, and a rebuild reuses them.
 
 To add an FMU: write its script in ``components/slaves/`` (starting with the
 kit's two-line import header, see ``slaves/seavis_resources.py``), add one row
@@ -73,6 +75,10 @@ from pythonfmu.builder import FmuBuilder  # noqa: E402
 CORE = HERE / "seavis_core"
 #: Where compiled core modules are kept between builds (see :func:`compiled_core`).
 COMPILED_CACHE = HERE.parent / "build" / "compiled"
+#: Where the artefacts (the gain tables) are kept between builds (see :func:`built_artefact`).
+ARTEFACT_CACHE = HERE.parent / "build" / "artefacts"
+#: The libraries whose versions an artefact depends on (they design the gain tables).
+ARTEFACT_LIBRARIES = ("numpy", "scipy", "control")
 #: ``seavis_core`` modules shipped compiled too (see the module docstring).
 COMPILED_CORES = ("vehicle", "environment", "sensors", "lqr", "gain_schedule", "flap_angles", "pid", "servo")
 #: Those of :data:`COMPILED_CORES` that Cython compiles with the types of ``<module>.pxd``; mypyc compiles the others.
@@ -331,7 +337,64 @@ def stage_resources(name, workdir, compiled=True):
                 shutil.copy2(extension, core / extension.name)
     artefacts = workdir / "artefacts"
     artefacts.mkdir()
-    return [*(SLAVES / kit for kit in KIT), core, *(Path(make(artefacts)) for make in spec.artefacts)]
+    return [*(SLAVES / kit for kit in KIT), core, *(built_artefact(make, artefacts) for make in spec.artefacts)]
+
+
+def _artefact_identity(make):
+    """Which artefact ``make`` writes: its qualified name and the values it closes over (``gain_table``'s name).
+
+    A value whose ``repr`` is not stable (an object at an address) makes every build's identity new: no reuse.
+    """
+    cells = tuple(repr(cell.cell_contents) for cell in (make.__closure__ or ()))
+    return f"{make.__module__}.{make.__qualname__}{cells}"
+
+
+def _artefact_key(make):
+    """What the artefact ``make`` writes depends on: which it is, the sources it can read, the interpreter, the
+    libraries."""
+    from importlib.metadata import version
+
+    digest = hashlib.sha256()
+    for part in (_artefact_identity(make), sys.version, *(f"{name} {version(name)}" for name in ARTEFACT_LIBRARIES)):
+        digest.update(part.encode() + b"\0")
+    for source in sorted([Path(__file__).resolve(), *CORE.rglob("*.py"), *CORE.rglob("*.pxd"),
+                          *(CORE / "data").rglob("*"), *(HERE / "seavis_design").rglob("*.py")]):
+        if source.is_file() and "__pycache__" not in source.parts:
+            digest.update(source.relative_to(HERE.parent).as_posix().encode() + b"\0" + source.read_bytes() + b"\0")
+    return digest.hexdigest()[:16]
+
+
+def built_artefact(make, workdir, cache=ARTEFACT_CACHE):
+    """The file the artefact function ``make`` writes (a gain table), made once per state of its sources.
+
+    The controllers' gain tables take most of a build's time, and the FMI 2.0 and FMI 3.0 builds ship the
+    same ones: the first build keeps each in ``cache`` under :func:`_artefact_key`, later builds copy it
+    into ``workdir``.
+
+    Returns
+    -------
+    Path
+        The file in ``workdir``.
+    """
+    label = hashlib.sha256(_artefact_identity(make).encode()).hexdigest()[:8]  # one folder name per artefact
+    target = Path(cache) / f"{label}-{_artefact_key(make)}"
+    kept = sorted(target.glob("*")) if target.is_dir() else []
+    if len(kept) == 1:
+        return Path(shutil.copy2(kept[0], Path(workdir) / kept[0].name))
+    made = Path(make(workdir))
+    Path(cache).mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix=f"{label}_", dir=cache) as staging:
+        staged = Path(staging) / "kept"
+        staged.mkdir()
+        shutil.copy2(made, staged / made.name)
+        try:
+            staged.rename(target)
+        except OSError:  # another build kept it first
+            pass
+    for older in Path(cache).glob(f"{label}-*"):  # made from sources that have changed since
+        if older != target and older.is_dir():
+            shutil.rmtree(older, ignore_errors=True)
+    return made
 
 
 #: The FMI versions built (``--fmi``): pythonfmu builds 2.0, pythonfmu3 builds 3.0.

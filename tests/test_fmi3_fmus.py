@@ -123,6 +123,9 @@ def test_fmi3_build_carries_the_same_slave_script_and_kit(fmu_dir, fmu3_dir, nam
         assert ours3 - ours2 == {f"resources/{entry}.py", f"resources/__pycache__/{entry}.cpython-311.pyc",
                                  f"resources/{build_fmus.FMI_VERSION_FILE}"}
         assert ours2 - ours3 == set()
+        tables = [f for f in ours2 if f.count("/") == 1 and f.endswith(".json")]  # the gain tables
+        assert len(tables) == {"LQR": 3, "PID": 3}.get(name, 0)
+        assert all(fmi3.read(f) == fmi2.read(f) for f in tables)
         tree = ast.parse(fmi3.read(f"resources/{entry}.py"))
     texts = {node.value for node in ast.walk(tree) if isinstance(node, ast.Constant)}
     assert {module, script} <= texts  # the script beside the entry, imported under a name of its own
@@ -177,3 +180,30 @@ def test_simulate_fmu_gives_the_fmi2_builds_results_bit_for_bit(fmu_dir, fmu3_di
                    if name == "Environment"}
     assert len(set(environment[0.0])) == 101 and environment[0.0][-1] - environment[0.0][0] > 0.1  # m/s
     assert max(abs(a - b) for a, b in zip(environment[2.0], environment[0.0])) < 1e-12  # (2 + t) - 2 is not t
+
+
+def test_an_artefact_is_made_once_per_state_of_its_sources(tmp_path):
+    """The gain tables are designed once and reused by later builds (both FMI versions ship the same)."""
+    log = tmp_path / "made.txt"  # what the closures capture must have a stable repr, as gain_table's name has
+    log.write_text("")
+
+    def table(name):
+        def write(workdir):
+            log.write_text(log.read_text() + name + "\n")
+            path = Path(workdir) / name
+            path.write_text(f"{name} {log.read_text().count(chr(10))}")
+            return path
+
+        return write
+
+    cache, first, second = tmp_path / "cache", tmp_path / "first", tmp_path / "second"
+    first.mkdir()
+    second.mkdir()
+    a, b = table("a.json"), table("b.json")
+    assert build_fmus.built_artefact(a, first, cache) == first / "a.json"
+    assert build_fmus.built_artefact(b, first, cache) == first / "b.json"  # the same function, another table
+    assert build_fmus.built_artefact(table("a.json"), second, cache) == second / "a.json"
+    assert build_fmus.built_artefact(b, second, cache) == second / "b.json"
+    assert log.read_text() == "a.json\nb.json\n"  # each made once
+    assert (second / "a.json").read_text() == "a.json 1" and (second / "b.json").read_text() == "b.json 2"
+    assert len(list(cache.iterdir())) == 2
