@@ -1,4 +1,4 @@
-"""A generic co-simulation master: SSP systems of FMI 2.0 co-simulation FMUs, run with fmpy.
+"""A generic co-simulation master: SSP systems of FMI 2.0 and 3.0 co-simulation FMUs, run with fmpy.
 
 Packages, after libcosim's concepts, from the bottom layer up (docs/ARCHITECTURE.md; each imports only
 those below it, which ``tests/test_architecture.py`` enforces):

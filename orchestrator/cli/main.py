@@ -33,7 +33,7 @@ def _parser():
 
     parser = OneLineParser(
         prog=program_name(),
-        description="Fixed-step multi-rate co-simulation master for SSP systems of FMI 2.0 co-simulation FMUs: "
+        description="Fixed-step multi-rate co-simulation master for SSP systems of FMI 2.0 and 3.0 co-simulation FMUs: "
                     "run systems, compare runs, sweep parameters; installed applications add their own commands.")
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
