@@ -521,6 +521,28 @@ def test_cli_on_the_dialect_gives_the_icd_rates(oms, ssp_dir, ours_icd_rates, na
     assert_icd_rates(ours, theirs)
 
 
+@pytest.mark.parametrize("name", SYSTEMS)
+def test_the_fmi3_systems_give_the_icd_rates_in_the_python_api_and_the_cli(oms, ssp3_dir, ours_icd_rates, name,
+                                                                            tmp_path):
+    """``ssp/fmi3`` (the FMI 3.0 builds): unchanged through the Python API, its dialect through the command
+    line, the same results as the FMI 2.0 systems against our master (OMSimulator records each instance's
+    ``time`` too: FMI 3.0's independent variable)."""
+    ours = ours_icd_rates[name]
+    run = oms.python(PYTHON_SSP, [str(ssp3_dir / f"{name}.ssp"), STOP, H, "py.mat"], tmp_path)
+    assert run.returncode == 0, run.stdout + run.stderr
+    through_python = read_oms_mat(tmp_path / "py.mat", prefix=f"{name}.")
+    archive = omsimulator_dialect(ssp3_dir / f"{name}.ssp", tmp_path / f"{name}_omsim.ssp").path
+    run = oms.run_cli(f"--stopTime={STOP}", "--resultFile=cli.mat", "--stripRoot=true", "--emitEvents=false",
+                      archive, cwd=tmp_path)
+    assert run.returncode == 0, run.stdout + run.stderr
+    assert error_lines(run.stdout + run.stderr) == []
+    through_cli = read_oms_mat(tmp_path / "cli.mat")
+    instances = {column.split(".")[0] for column in outputs(ours)}
+    for theirs in (through_python, through_cli):
+        assert set(outputs(ours)) | {f"{instance}.time" for instance in instances} <= set(theirs)
+        assert_icd_rates(ours, theirs)
+
+
 def test_the_cli_refuses_the_unchanged_archive(oms, ssp_dir, tmp_path):
     """Why the dialect exists: OMSimulator's importer needs the system annotation first and refuses the
     controller's component annotation (its step-size hint), wherever it stands."""
