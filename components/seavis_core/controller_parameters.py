@@ -1,9 +1,10 @@
 """The controllers' run-time parameters: those the LQR and the PID share, and each one's own.
 
 One module for the three dataclasses, because :class:`LQRParameters` and :class:`PIDParameters`
-extend :class:`ControllerParameters`: the controller cores that use them are compiled by mypyc, one
-module at a time, and a compiled class never subclasses a class of another module
-(``components/build_fmus.py``). The allowed values of every choice parameter are tuples here too.
+extend :class:`ControllerParameters`: the controller cores are compiled by mypyc one module at a
+time, and a class compiled in one module cannot subclass a class of another
+(``components/build_fmus.py``), so neither core module could define its own. The allowed values of
+every choice parameter are tuples here too.
 """
 
 from dataclasses import dataclass, fields
