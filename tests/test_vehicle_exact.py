@@ -51,3 +51,11 @@ def test_the_named_terms_include_the_disturbance_given():
     terms = VehicleModel().generalised_forces(0.1, 0.0, 0.0, 0.0, 0.0, 2.0, 0.0, 0.0, 0.0, 1.0, 2.0, 4.0)
     assert sorted(terms) == ["cable", "coriolis_added_mass", "coriolis_rigid_body", "damping", "disturbance", "lift"]
     assert terms["disturbance"] == (1.0, 2.0, 4.0)
+
+
+@pytest.mark.parametrize("substeps", [0, 1.5, -1])
+def test_substeps_that_are_not_a_whole_number_of_at_least_one_are_refused(substeps):
+    with pytest.raises(ParameterError) as caught:
+        VehicleModel(substeps=substeps)
+    assert caught.value.name == "substeps"
+    assert str(caught.value) == f"parameter 'substeps': must be a whole number >= 1, got {substeps!r}"
