@@ -39,8 +39,15 @@ MODULES = {
                                           "tests/test_mutation_survivors.py"]),
     "sensors": ("src/seavis_core/sensors.py", ["tests/test_sensors.py", "tests/test_boundaries_sensors.py",
                                                 "tests/test_mutation_survivors.py"]),
-    # test_lqr.py and test_pid.py design their gain tables in a module fixture (13 s a mutant): not run here
-    "lqr": ("src/seavis_core/lqr.py", ["tests/test_boundaries_controllers.py"]),
+    # test_lqr.py and test_pid.py design their gain tables in a module fixture (13 s a mutant): only the tests of
+    # test_lqr.py on hand-made tables run here
+    "lqr": ("src/seavis_core/lqr.py", ["tests/test_boundaries_controllers.py"] + [
+        f"tests/test_lqr.py::test_{name}" for name in (
+            "interpolation_is_exact_at_grid_points_and_linear_between",
+            "outputs_zero_before_start_time_and_below_enable_speed", "saturation_at_20_degrees",
+            "outer_anti_windup_halts_while_the_depth_rate_command_saturates_and_resumes",
+            "inner_anti_windup_halts_under_flap_saturation_with_same_sign_error_and_resumes",
+            "any_step_size_integrates_with_that_step")]),
     "gain_schedule": ("src/seavis_core/gain_schedule.py", ["tests/test_gain_schedule.py",
                                                             "tests/test_boundaries_controllers.py"]),
     "controller_parameters": ("src/seavis_core/controller_parameters.py", ["tests/test_controller_parameters.py",
