@@ -11,6 +11,7 @@
   NaN checks, on slaves set up by :class:`orchestrator.run.execution.Execution`.
 """
 
+import math
 import time
 
 from fmpy import read_model_description
@@ -151,7 +152,7 @@ def ledges_floor(system, stop_time=None):
                               f"ivm{i}": memoryview(np.frombuffer(s.input_values)) if len(s.input_values) else None,
                               f"ovm{i}": memoryview(np.frombuffer(s.output_values)) if len(s.output_values) else None,
                               f"h{i}": algorithm.decimations[i] * system.base_step})
-        period = algorithm._period
+        period = math.lcm(*algorithm.decimations)  # the rate pattern repeats after this many base ticks
         lines = ["def loop(steps, h, t0):", "    for k in range(steps):", "        t = t0 + k * h"]
         if period > 1:
             lines.append(f"        phase = k % {period}")
