@@ -3,7 +3,7 @@
 * ``run ssp/fmi3/ledges.ssp`` (every FMU an FMI 3.0 build, ``make fmus3``) and a ``ledges`` whose vehicle and
   controller are FMI 3.0 builds and the rest FMI 2.0 write the ``results.csv`` of ``run ssp/ledges.ssp``, byte
   for byte (sha256 50162217cf896aca...); so does every other system of ``ssp/fmi3/`` over its first 2 s.
-* A system with an FMI 3.0 instance is stepped by the compiled Python step (``run.json``: ``step_loop``
+* A system with an FMI 3.0 instance is stepped by the reference loop's Python step (``run.json``: ``step_loop``
   ``python``), whose calls are those the C loop makes for FMI 2.0 (the C loop calls ``fmi2`` functions only);
   ``--processes 2``, which needs the C loop, is refused in one line naming the FMI 3.0 instances.
 * ``check`` finds the FMI 3.0 and the mixed system valid, as the FMI 2.0 one; ``describe`` lists an FMI 3.0

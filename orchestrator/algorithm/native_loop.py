@@ -1,11 +1,12 @@
-"""The tick loop in C (``orchestrator/algorithm/tickloop.c``): the same FMI calls as the compiled Python step.
+"""The tick loop in C (``orchestrator/algorithm/tickloop.c``): the same FMI calls as the reference step.
 
 :class:`~orchestrator.algorithm.fixed_step.FixedStepAlgorithm` advances a block of base
 ticks with one call into :class:`NativeTicks` when the extension is built
 (``pip install -e .`` compiles it; the Makefile's set-up does). Inside, per
-tick, the C loop makes exactly the calls of the Python step function, in the
-same order and with the same arguments: connected inputs copied from the
-packed output buffers, ``fmi2SetReal`` and ``fmi2DoStep(t_k, t_{k+n} − t_k)``
+tick, the C loop makes exactly the calls of
+:meth:`ReferenceAlgorithm.step <orchestrator.algorithm.reference.ReferenceAlgorithm.step>`, in the
+same order and with the same arguments (leaving out an ``fmi2Set*`` whose values were all given
+before): connected inputs copied from the packed output buffers, ``fmi2SetReal`` and ``fmi2DoStep(t_k, t_{k+n} − t_k)``
 for every due slave, then ``fmi2GetReal`` and a NaN/infinity check of every
 due slave's outputs (and ``fmi2Set/GetInteger``, ``fmi2Set/GetBoolean`` for
 a slave's Integer and Boolean values, one call per :class:`~orchestrator.fmi.slave.ValueGroup`
@@ -14,8 +15,8 @@ Python share (``MAX_PROCESSES``, the ``KIND_*`` of a group, the ``CALL_*`` of
 a failed call and their FMI names, ``CALL_NAMES``) come from the C module. The time points come from
 :meth:`~orchestrator.algorithm.fixed_step.FixedStepAlgorithm.time_at`, computed in Python
 as before, so every value passed to an FMU is the same double:
-``tests/test_native_loop.py`` checks results bit for bit against the Python
-loop and the plain reference loop.
+``tests/test_native_loop.py`` checks results bit for bit against the plain reference loop,
+a block of base steps per call and one.
 
 The FMUs are called through their exported ``fmi2*`` functions (the pointers
 ctypes resolved), so nothing bypasses the FMI C interface; the loop holds the

@@ -136,7 +136,7 @@ class Execution:
         :class:`~orchestrator.algorithm.sequential.SequentialAlgorithm` (:func:`exchange_algorithm`).
     step_loop : {"native", "python"}, optional
         For :class:`~orchestrator.algorithm.fixed_step.FixedStepAlgorithm`: the C tick loop (the default where it
-        is built, see :mod:`orchestrator.algorithm.native_loop`) or the compiled Python step; same results.
+        is built, see :mod:`orchestrator.algorithm.native_loop`) or the reference loop's Python step; same results.
     processes : int, optional
         For :class:`~orchestrator.algorithm.fixed_step.FixedStepAlgorithm` with the C loop: step the instances in
         this many processes (:mod:`orchestrator.algorithm.process_split`; same results). Default 1.
