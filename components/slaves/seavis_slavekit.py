@@ -41,6 +41,7 @@ drops it), so an FMI 3.0 slave's ``setup_experiment`` is called at its first ste
 start: the start time, since FMI 3.0 starts the first step there.
 """
 
+import importlib
 import os
 from decimal import Decimal
 
@@ -67,19 +68,19 @@ def _fmi_version():
 #: The FMI version of the slaves this copy of the kit builds.
 FMI_VERSION = _fmi_version()
 
+#: pythonfmu3 (FMI 3.0) or pythonfmu (FMI 2.0): each FMU carries only its own, imported here, at module level.
+_pythonfmu = importlib.import_module("pythonfmu3" if FMI_VERSION == "3.0" else "pythonfmu")
+Boolean, String = _pythonfmu.Boolean, _pythonfmu.String
 if FMI_VERSION == "3.0":
-    from pythonfmu3 import Boolean, Fmi3Slave as FmiSlave, Float64 as Real, String
-    from pythonfmu3 import Fmi3Causality as Causality, Fmi3Initial as Initial, Fmi3Variability as Variability
-    from pythonfmu3 import Fmi3Status, Fmi3StepResult
-
+    FmiSlave, Real = _pythonfmu.Fmi3Slave, _pythonfmu.Float64
+    Causality, Initial, Variability = _pythonfmu.Fmi3Causality, _pythonfmu.Fmi3Initial, _pythonfmu.Fmi3Variability
     #: What a failed ``do_step`` returns: pythonfmu3 reports False as fmi3Discard, a result's status as it is.
-    STEP_FAILED = Fmi3StepResult(status=Fmi3Status.error)
+    STEP_FAILED = _pythonfmu.Fmi3StepResult(status=_pythonfmu.Fmi3Status.error)
     #: The outputs' elements in the model description, relative to its root.
     _OUTPUTS_PATH = "ModelStructure/Output"
 else:
-    from pythonfmu import Boolean, Fmi2Slave as FmiSlave, Real, String
-    from pythonfmu import Fmi2Causality as Causality, Fmi2Initial as Initial, Fmi2Variability as Variability
-
+    FmiSlave, Real = _pythonfmu.Fmi2Slave, _pythonfmu.Real
+    Causality, Initial, Variability = _pythonfmu.Fmi2Causality, _pythonfmu.Fmi2Initial, _pythonfmu.Fmi2Variability
     STEP_FAILED = False  # pythonfmu 0.7: fmi2Error
     _OUTPUTS_PATH = "ModelStructure/Outputs/Unknown"
 
