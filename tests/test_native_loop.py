@@ -151,3 +151,29 @@ def test_the_c_loop_sets_inputs_only_when_they_changed(fmus):
     assert native["counter.sets"][-1] == 1 + 1 + 50
     assert native["counter.y"].tobytes() == python["counter.y"].tobytes()
 
+
+class Watching:
+    """A manipulator that changes nothing: the run goes one base step at a time, as with any manipulator."""
+
+    def start(self, execution):
+        pass
+
+    def apply(self, time):
+        pass
+
+
+def test_one_base_step_at_a_time_goes_through_the_c_loop(fmus):
+    # The count of sets tells the loops apart: the C loop leaves out the sets that change nothing.
+    components = [Component("source", fmus["Stamp"], step_size=0.02), Component("counter", fmus["SetCount"])]
+    system = System("skip", components, [Connection("source", "y", "counter", "u")],
+                    base_step=0.005, start_time=0.0, stop_time=1.0)
+    counts = {}
+    for loop in (native_loop.NATIVE, native_loop.PYTHON):
+        execution = Execution(system, step_loop=loop)
+        execution.add_manipulator(Watching())
+        memory = MemoryObserver()
+        execution.add_observer(memory)
+        assert execution.run().steps == 200
+        counts[loop] = memory.series()["counter.sets"][-1]
+    assert counts == {native_loop.NATIVE: 1 + 1 + 50, native_loop.PYTHON: 1 + 200}
+
