@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
+from seavis_core.controller_parameters import LQRParameters
 from seavis_core.environment import EnvironmentModel, EnvironmentParameters
 from seavis_core.errors import ParameterError
-from seavis_core.controller_parameters import LQRParameters
 from seavis_core.gain_schedule import GainSchedule
 from seavis_core.lqr import LQRController, load_gain_table
 from seavis_core.units import DEG
