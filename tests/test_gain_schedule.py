@@ -87,3 +87,8 @@ def test_an_operating_range_beyond_the_grid_is_refused(enable, highest, name, me
     with pytest.raises(ParameterError) as caught:
         check_speed_range(ControllerParameters(enable_speed=enable, max_speed=highest), schedule())
     assert caught.value.name == name and str(caught.value) == f"parameter '{name}': {message}"
+
+
+def test_a_two_speed_table_interpolates_between_its_speeds():
+    s = GainSchedule([1.0, 3.0], [[[0.0, 2.0]], [[4.0, 2.0]]])
+    assert s.interpolate(2.0) == [[2.0, 2.0]] and s.interpolate(1.5) == [[1.0, 2.0]]
