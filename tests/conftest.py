@@ -114,30 +114,3 @@ def tmpfs(tmp_path):
         pytest.skip(f"cannot mount a tmpfs here: {done.stderr.strip()}")
     yield mount
     subprocess.run(["umount", "-l", str(mount)], check=True)
-
-
-# -- process exit ---------------------------------------------------------------------------------------------------
-# fmpy.simulate_fmu unloads each FMU's binary after its run; after that, a process that ran pythonfmu 0.7 FMUs
-# sometimes aborts in interpreter finalisation ("corrupted double-linked list", docs/INTEROP.md section 0, known
-# issue), i.e. after every test has passed and been reported. So that this cannot turn a green run red, the
-# session ends like a script that has written its results: the exit handlers run (temporary folders are removed),
-# then the process exits with pytest's status without finalising the interpreter.
-_EXIT_STATUS = {}
-
-
-def pytest_sessionfinish(session, exitstatus):
-    _EXIT_STATUS["status"] = int(exitstatus)
-
-
-@pytest.hookimpl(trylast=True)
-def pytest_unconfigure(config):
-    import atexit
-    import os
-
-    # Not inside mutmut's own process (`make mutants`, MUTANT_UNDER_TEST set): it goes on after each session.
-    if "status" not in _EXIT_STATUS or hasattr(config, "workerinput") or "MUTANT_UNDER_TEST" in os.environ:
-        return
-    sys.stdout.flush()
-    sys.stderr.flush()
-    atexit._run_exitfuncs()
-    os._exit(_EXIT_STATUS["status"])

@@ -18,6 +18,7 @@ from fmpy import extract, read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
 import build_fmus
+from orchestrator.fmi.slave import balance_pythonfmu_globals
 from seavis_core.environment import LEDGES_CSV
 from seavis_core.units import DEG
 
@@ -53,7 +54,17 @@ def fmus(tmp_path_factory):
 
 
 def simulate(folder, stop_time, **kwargs):
-    return simulate_fmu(folder, stop_time=stop_time, step_size=DT, output_interval=DT, **kwargs)
+    """fmpy's own run of an extracted FMU, in this process.
+
+    pythonfmu 0.7 releases, on each instantiation, a reference to its slave module's globals that it does not
+    own; given back here as the master gives it back (``balance_pythonfmu_globals``), so that finalising this
+    interpreter never frees them while they are referenced (one reference too many, when the run failed before
+    instantiating, only keeps them alive).
+    """
+    try:
+        return simulate_fmu(folder, stop_time=stop_time, step_size=DT, output_interval=DT, **kwargs)
+    finally:
+        balance_pythonfmu_globals(read_model_description(folder), folder)
 
 
 def failing_init_message(folder, start_values):

@@ -10,9 +10,11 @@ case. Counted here in clean child processes, then 200 CLI runs two at a time.
 """
 
 import json
+import signal
 import subprocess
 import sys
 from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
 
 import pytest
 
@@ -83,3 +85,49 @@ def test_200_cli_runs_two_at_a_time_all_exit_0_with_their_results(tiny, tmp_path
         out = tmp_path / f"run{index:03d}"
         assert json.loads((out / "run.json").read_text())["status"] == "completed"
         assert len(data_lines(out / "results.csv")) == 6
+
+
+# -- an FMU that breaks the process's exit: why the command line, the probe and the stepping processes end
+# with os._exit (docs/ARCHITECTURE.md, "Where the master ends a process with os._exit") ----------------------
+
+ABORTING_HOST = """
+import sys
+sys.path.insert(0, {root!r})
+from orchestrator.fmi.slave import FmuSlave
+FmuSlave("first", sys.argv[1], ["u"], ["y"]).close()
+print("closed", flush=True)
+"""
+
+
+@pytest.fixture(scope="module")
+def finaliser(tmp_path_factory):
+    """The ``Finaliser`` test FMU: a lag whose instances make a normal process exit abort (SIGABRT)."""
+    from pythonfmu.builder import FmuBuilder
+
+    dest = tmp_path_factory.mktemp("finaliser")
+    return Path(FmuBuilder.build_FMU(ROOT / "tests" / "fmu_sources" / "seavis_test_finaliser.py",
+                                     dest=dest / "Finaliser.fmu"))
+
+
+def test_a_host_that_exits_normally_after_the_finaliser_fmu_is_aborted(finaliser):
+    """What the master guards against: the instance was freed, the work done, and the exit still aborts."""
+    done = subprocess.run([sys.executable, "-c", ABORTING_HOST.format(root=str(ROOT)), str(finaliser)],
+                          capture_output=True, text=True, timeout=120)
+    assert done.stdout == "closed\n"
+    assert done.returncode == -signal.SIGABRT
+
+
+@pytest.mark.parametrize("processes", [1, 2])
+def test_the_command_line_ends_with_its_own_status_after_the_finaliser_fmu(finaliser, tmp_path, processes):
+    """Exit 0 with every result: the probe's child accepted the FMU (it was not aborted either), the command
+    ended without the C library's exit handlers, and so did the second stepping process, forked after the
+    instances were made (its exit handlers are the master's)."""
+    ssp = lag_ssp(finaliser, tmp_path / "finaliser.ssp", name="finaliser", stop=3.0)
+    out = tmp_path / "out"
+    done = subprocess.run(cli_command("run", ssp, "--out", out, "--quiet", "--no-report", "--processes", processes),
+                          cwd=tmp_path, env=cli_env(), capture_output=True, text=True, timeout=300,
+                          stdin=subprocess.DEVNULL)
+    assert (done.returncode, done.stderr) == (0, "")
+    record = json.loads((out / "run.json").read_text())
+    assert record["status"] == "completed" and record["master"]["processes"] == processes
+    assert len(data_lines(out / "results.csv")) == 301
