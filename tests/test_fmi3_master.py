@@ -201,7 +201,7 @@ def test_fmi3_model_descriptions_come_typed_as_the_master_exchanges_them(fmu_dir
 
 
 def test_a_step_that_asks_to_terminate_is_an_error_with_its_reason():
-    from orchestrator.fmi.slave import _fmi3_do_step
+    from orchestrator.fmi.fmi3_slave import fmi3_step_function
 
     calls = []
 
@@ -211,7 +211,7 @@ def test_a_step_that_asks_to_terminate_is_an_error_with_its_reason():
         return 0
 
     messages = []
-    step = _fmi3_do_step(fmi3_do_step, messages)
+    step = fmi3_step_function(fmi3_do_step, messages)
     assert step(7, 0.5, 0.005, 1) == 0 and messages == []
     assert step(7, 1.0, 0.005, 1) == 3
     assert messages == ["fmi3DoStep at t = 1 s: the FMU asks to terminate the simulation"]

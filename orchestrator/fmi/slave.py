@@ -15,13 +15,8 @@ instance, its ``fmi2DoStep`` and one :class:`ValueGroup` per type present,
 with the ``fmi2Set*``/``fmi2Get*`` function, the value references and where
 the group lies in the buffer.
 
-An FMI 3.0 FMU is a :class:`Fmu3Slave` (:func:`open_slave` chooses): the same buffers and surface,
-through ``fmi3SetFloat64``/``fmi3SetInt32``/``fmi3SetBoolean`` and their getters (with their
-``nValues``) and ``fmi3DoStep`` (its out-arguments in variables made once). Its ``Float64`` variables
-are exchanged as FMI 2.0's ``Real``, its ``Int32`` as ``Integer``
-(:func:`~orchestrator.fmi.model_description.as_exchanged_types`). The C tick loop calls ``fmi2``
-functions only: a system with an FMI 3.0 instance is stepped by the Python loop, which makes the same
-calls in the same order and computes the same numbers (:func:`orchestrator.algorithm.fixed_step.c_loop_can_step`).
+An FMI 3.0 FMU is a :class:`~orchestrator.fmi.fmi3_slave.Fmu3Slave`, the same surface with FMI 3.0's
+calls (:func:`~orchestrator.fmi.fmi3_slave.open_slave` chooses by the FMU's version).
 """
 
 import ctypes
@@ -34,7 +29,6 @@ from typing import Optional, Tuple
 
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave, fmi2Boolean, fmi2Integer, fmi2Real, fmi2ValueReference
-from fmpy.fmi3 import FMU3Slave, fmi3Boolean, fmi3Float64, fmi3Int32
 
 from ..errors import InputError, Problem, RunError
 from .model_description import as_exchanged_types
@@ -46,10 +40,6 @@ _FMI2_STATUS = {0: "ok", 1: "warning", 2: "discard", 3: "error", 4: "fatal", 5: 
 _SETTERS = {"Real": "fmi2SetReal", "Integer": "fmi2SetInteger", "Boolean": "fmi2SetBoolean"}
 _GETTERS = {"Real": "fmi2GetReal", "Integer": "fmi2GetInteger", "Boolean": "fmi2GetBoolean"}
 _C_TYPES = {"Real": fmi2Real, "Integer": fmi2Integer, "Boolean": fmi2Boolean}
-#: The same for FMI 3.0 (each call also takes the number of values, ``nValues``).
-_SETTERS3 = {"Real": "fmi3SetFloat64", "Integer": "fmi3SetInt32", "Boolean": "fmi3SetBoolean"}
-_GETTERS3 = {"Real": "fmi3GetFloat64", "Integer": "fmi3GetInt32", "Boolean": "fmi3GetBoolean"}
-_C_TYPES3 = {"Real": fmi3Float64, "Integer": fmi3Int32, "Boolean": fmi3Boolean}
 
 
 @dataclass(frozen=True)
@@ -113,7 +103,8 @@ class FmiCalls:
         return self.fmi_version == "2.0" and all(group.kind == "Real" for group in self.inputs + self.outputs)
 
 
-def _groups(dll, names, variables, functions, c_types=_C_TYPES):
+def value_groups(dll, names, variables, functions, c_types=_C_TYPES):
+    """One :class:`ValueGroup` per FMI type among ``names``, in buffer order, with ``dll``'s ``functions``."""
     groups, start = [], 0
     for kind in EXCHANGED_KINDS:
         refs = [variables[n].valueReference for n in names if exchange_kind(variables[n].type) == kind]
@@ -124,20 +115,13 @@ def _groups(dll, names, variables, functions, c_types=_C_TYPES):
     return tuple(groups)
 
 
-def open_slave(name, fmu_path, inputs, outputs, display=None, model_description=None):
-    """A :class:`Fmu3Slave` for an FMI 3.0 FMU, else a :class:`FmuSlave` (same parameters as they take)."""
-    description = as_exchanged_types(model_description or read_model_description(str(fmu_path)))
-    slave_class = Fmu3Slave if description.fmiVersion.startswith("3.") else FmuSlave
-    return slave_class(name, fmu_path, inputs, outputs, display=display, model_description=description)
-
-
 def _in_buffer_order(names, variables):
     """``names`` grouped as the buffers hold them (Real, Integer, Boolean), each group in the order given."""
     return [n for kind in EXCHANGED_KINDS for n in names if exchange_kind(variables[n].type) == kind]
 
 
 class FmuSlave:
-    """An instantiated FMI 2.0 co-simulation FMU (:class:`Fmu3Slave`: FMI 3.0).
+    """An instantiated FMI 2.0 co-simulation FMU (:class:`~orchestrator.fmi.fmi3_slave.Fmu3Slave`: FMI 3.0).
 
     Parameters
     ----------
@@ -214,8 +198,8 @@ class FmuSlave:
     def _fmi_calls(self, dll):
         """The :class:`FmiCalls` of the instantiated FMU whose library is ``dll``."""
         return FmiCalls(self.fmu.component, dll.fmi2DoStep,
-                        _groups(dll, self.input_names, self.variables, _SETTERS),
-                        _groups(dll, self.output_names, self.variables, _GETTERS))
+                        value_groups(dll, self.input_names, self.variables, _SETTERS),
+                        value_groups(dll, self.output_names, self.variables, _GETTERS))
 
     def _check_names(self, inputs, outputs):
         problems = []
@@ -391,118 +375,6 @@ class FmuSlave:
         self.worst_status = 0
         for buffer in (self.input_values, self.output_values):
             ctypes.memset(buffer, 0, ctypes.sizeof(buffer))
-
-
-class Fmu3Slave(FmuSlave):
-    """An instantiated FMI 3.0 co-simulation FMU, with the surface of :class:`FmuSlave`.
-
-    The same buffers of doubles and the same calls per step, FMI 3.0's: ``fmi3SetFloat64``,
-    ``fmi3SetInt32`` and ``fmi3SetBoolean`` (each with ``nValues``, one value per scalar variable),
-    ``fmi3DoStep`` and the getters. Initialisation is ``fmi3EnterInitializationMode`` with the start
-    and stop time (FMI 3.0 has no ``setupExperiment``), then ``fmi3ExitInitializationMode``. No event
-    mode, no early return. A step that asks the master to terminate, or returns early, is a failure
-    of that step. Stepped by the Python loop, never the C loop (``calls.fmi_version``).
-    """
-
-    FMI_PREFIX = "fmi3"
-
-    def _logger(self):
-        messages = self.messages
-
-        def log_message(instance_environment, status, category, message):
-            messages.append(message.decode("utf-8", "replace") if message else "")
-
-        return log_message
-
-    def _instantiate(self, unzipdir):
-        fmu = FMU3Slave(guid=self.model_description.guid, unzipDirectory=unzipdir,
-                        modelIdentifier=self.model_description.coSimulation.modelIdentifier, instanceName=self.name)
-        fmu.instantiate(loggingOn=True, logMessage=self._callbacks)  # fmpy keeps the callback's C wrapper
-        return fmu
-
-    def _fmi_calls(self, dll):
-        return FmiCalls(self.fmu.component, _fmi3_do_step(dll.fmi3DoStep, self.messages),
-                        _groups(dll, self.input_names, self.variables, _SETTERS3, _C_TYPES3),
-                        _groups(dll, self.output_names, self.variables, _GETTERS3, _C_TYPES3),
-                        fmi_version="3.0", do_step_name="fmi3DoStep")
-
-    def initialize(self, start_time, stop_time):
-        """``fmi3EnterInitializationMode`` with the experiment's times, then ``fmi3ExitInitializationMode``."""
-        self._call("enterInitializationMode",
-                   lambda: self.fmu.enterInitializationMode(startTime=start_time, stopTime=stop_time))
-        self._call("exitInitializationMode", self.fmu.exitInitializationMode)
-
-    def set_inputs(self):
-        """Pass :attr:`input_values` to the FMU (one ``fmi3Set*`` call per FMI type)."""
-        calls = self.calls
-        values = self.input_values
-        for group in calls.inputs:
-            if group.scratch is None:  # Float64: the doubles themselves (the group starts the buffer)
-                status = group.function(calls.component, group.refs, group.count, values, group.count)
-            else:
-                scratch, start = group.scratch, group.start
-                for j in range(group.count):
-                    scratch[j] = int(values[start + j]) if group.kind == "Integer" else values[start + j] != 0.0
-                status = group.function(calls.component, group.refs, group.count, scratch, group.count)
-            if status > 1:
-                self.fail(group.name, status, None)
-
-    def get_outputs(self):
-        """Read the outputs into :attr:`output_values` (one ``fmi3Get*`` per FMI type); raise on NaN or infinity."""
-        calls = self.calls
-        values = self.output_values
-        for group in calls.outputs:
-            if group.scratch is None:
-                status = group.function(calls.component, group.refs, group.count, values, group.count)
-            else:
-                status = group.function(calls.component, group.refs, group.count, group.scratch, group.count)
-                if status <= 1:
-                    scratch, start = group.scratch, group.start
-                    for j in range(group.count):
-                        values[start + j] = scratch[j] if group.kind == "Integer" else float(scratch[j] != 0)
-            if status > 1:
-                self.fail(group.name, status, None)
-        if self.n_outputs:
-            total = sum(values)
-            if total - total != 0.0:
-                self.raise_non_finite()
-
-    def _free_instance(self):
-        self.fmu.fmi3FreeInstance(self.fmu.component)
-
-    def _set_value(self, variable, value):
-        vr = [variable.valueReference]
-        value = coerce(variable.type, value)
-        if variable.type == "Real":
-            self.fmu.setFloat64(vr, [value])
-        elif variable.type == "Integer":
-            self.fmu.setInt32(vr, [value])
-        elif variable.type == "Boolean":
-            self.fmu.setBoolean(vr, [value])
-        else:
-            self.fmu.setString(vr, [value])
-
-
-def _fmi3_do_step(do_step, messages):
-    """``fmi3DoStep`` behind ``fmi2DoStep``'s arguments and result: ``step(instance, t, h, no_prior_state) -> status``.
-
-    The out-arguments are variables made once. A step that asks to terminate the simulation or returns
-    early (neither of which a master without event mode can follow) returns ``fmi3Error`` (3), saying so
-    in ``messages``.
-    """
-    event, terminate, early, last = fmi3Boolean(), fmi3Boolean(), fmi3Boolean(), fmi3Float64()
-    out = (ctypes.byref(event), ctypes.byref(terminate), ctypes.byref(early), ctypes.byref(last))
-
-    def step(instance, time, step_size, no_prior_state):
-        status = do_step(instance, time, step_size, no_prior_state, *out)
-        if status <= 1 and (terminate.value or early.value):
-            messages.append(f"fmi3DoStep at t = {time:.6g} s: " + (
-                "the FMU asks to terminate the simulation" if terminate.value else
-                f"the FMU returned early, at t = {last.value:.6g} s"))
-            return 3
-        return status
-
-    return step
 
 
 #: pythonfmu versions whose ``findClass`` releases a reference it does not own (see :func:`balance_pythonfmu_globals`).

@@ -37,7 +37,7 @@ from ..algorithm.sequential import SequentialAlgorithm
 from ..manipulator.manipulators import Manipulator
 from ..observer.interface import Observer
 from ..fmi.model_description import as_exchanged_types
-from ..fmi.slave import open_slave
+from ..fmi.fmi3_slave import open_slave
 from ..archive import check_fmu_archive
 from ..ssp.exchange_order import step_order_problems
 
