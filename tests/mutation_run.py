@@ -41,7 +41,7 @@ MODULES = {
                                                 "tests/test_mutation_survivors.py"]),
     # test_lqr.py and test_pid.py design their gain tables in a module fixture (13 s a mutant): only the tests of
     # test_lqr.py on hand-made tables run here
-    "lqr": ("src/seavis_core/lqr.py", ["tests/test_boundaries_controllers.py"] + [
+    "lqr": ("src/seavis_core/lqr.py", ["tests/test_lqr_law.py", "tests/test_boundaries_controllers.py"] + [
         f"tests/test_lqr.py::test_{name}" for name in (
             "interpolation_is_exact_at_grid_points_and_linear_between",
             "outputs_zero_before_start_time_and_below_enable_speed", "saturation_at_20_degrees",

@@ -1,0 +1,110 @@
+"""The cascaded LQR's control law step by step, every state to the bit (issue 25, its mutation run).
+
+A hand-made table whose every gain differs (13 inner columns per flap, 5 outer numbers, two speeds, U between
+them) runs a fixed sequence of steps: off before the start time, the depth-rate command and its rate on their
+limits, the flaps saturated both ways with either integrator halted, a longer step, a drop below the enable
+speed and the restart after it. ``tests/data/lqr_law.json`` holds what this code computed when the test was
+written (tests/test_lqr.py shows that law, on the designed table, holds the vehicle); a change of any term of the
+law changes some of those numbers. A deliberate change of the law regenerates the file with
+``PYTHONPATH=components python tests/test_lqr_law.py`` and says why in its commit.
+"""
+
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+from seavis_core.controller_parameters import LQRParameters
+from seavis_core.errors import ParameterError
+from seavis_core.lqr import TABLE_FORMAT, LQRController, load_gain_table
+
+PINNED = Path(__file__).resolve().parent / "data" / "lqr_law.json"
+
+
+def table():
+    def K(s): return [[s * (1 + 0.1 * j + 0.01 * c) * (-1) ** (c // 2) for c in range(6)] for j in range(3)]
+    def M(s, base): return [[s * base * (1 + 0.2 * j + 0.05 * c) for c in range(3)] for j in range(3)]
+    return {"speeds": [0.5, 5.0], "K": [K(2.5), K(3.5)], "K_servo": [M(1.0, 0.1), M(1.5, 0.1)],
+            "K_delay": [M(1.0, 0.05), M(2.0, 0.05)], "n_u": [[0.3, 0.3, -0.4], [0.5, 0.5, -0.6]],
+            "n_theta": [-0.5, -0.7], "k_p": [0.3, 0.5], "k_i": [0.2, 0.4], "pitch_rate_limit": [0.5, 0.6],
+            "pitch_reference_limit": 0.1, "flap_reference_rate": 0.8, "servo_time_constant": 0.4,
+            "prefilter_bandwidth": 3.0, "seabed_filter_time": 0.5}
+
+
+STEPS = [  # time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref, deltas
+    (0.5, 0.02, 1.2, 0.0, 0.0, 0.0, 0.0, 0.0, 2.0, 1.0, (0.0, 0.0, 0.0)),       # before start_time
+    (1.0, 0.02, 1.2, 0.05, 0.01, -0.02, 0.03, 0.01, 2.0, 1.0, (0.01, -0.02, 0.03)),
+    (1.02, 0.02, 1.25, 0.1, 0.02, -0.01, 0.0, -0.02, 2.0, 1.0, (0.02, 0.0, -0.01)),
+    (1.04, 0.02, 0.2, -0.2, 0.05, 0.04, -0.1, 0.05, 2.5, 1.0, (0.1, -0.1, 0.2)),  # far too low: limits
+    (1.06, 0.02, 0.1, -0.3, -0.3, 0.3, 0.5, -0.4, 2.5, 1.0, (0.3, -0.3, 0.3)),   # flaps saturate
+    (1.08, 0.04, 2.5, 0.4, 0.3, -0.3, -0.5, 0.4, 1.5, 1.0, (-0.3, 0.3, -0.3)),   # other side, another dt
+    (1.12, 0.04, 2.6, 0.2, 0.0, 0.0, 0.0, 0.0, 0.3, 1.0, (0.0, 0.0, 0.0)),       # below enable speed
+    (1.16, 0.02, 1.1, 0.01, 0.001, 0.002, 0.003, 0.004, 2.0, 1.0, (0.001, 0.002, 0.003)),  # restart
+    (1.18, 0.02, 0.95, -0.01, 0.0, 0.001, 0.0, 0.0, 2.0, 1.0, (0.0, 0.001, 0.0)),
+    (1.20, 0.02, 2.5, 0.3, 0.3, -0.3, -0.5, 0.4, 2.0, 1.0, (-0.3, 0.3, -0.3)),  # saturated, sinking
+    (1.22, 0.02, 0.1, -0.3, -0.3, 0.3, 0.5, -0.4, 2.0, 1.0, (0.3, -0.3, 0.3)),   # saturated, rising
+]
+
+STATE = ("command", "unsaturated", "integral", "tracking_integral", "integrating", "tracking_integrating",
+         "active", "seabed_rate", "z_dot_command", "z_dot_reference", "z_dot_reference_rate", "pitch_reference")
+
+
+
+def run(**params):
+    core = LQRController(table(), LQRParameters(flap_angle_source="sensors", **params))
+    states = []
+    for time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref, deltas in STEPS:
+        core.update(time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref, *deltas)
+        states.append([list(v) if isinstance(v, list) else v for v in (getattr(core, name) for name in STATE)])
+    return states
+
+
+RUNS = {"design": {}, "ablations": {"seabed_feedforward": False, "flap_angle_feedback": False}}
+
+
+@pytest.mark.parametrize("variant", sorted(RUNS))
+def test_every_state_after_every_step_is_the_pinned_one(variant):
+    pinned = json.loads(PINNED.read_text())[variant]
+    for step, (ours, expected) in enumerate(zip(run(**RUNS[variant]), pinned)):
+        assert dict(zip(STATE, ours)) == dict(zip(STATE, expected)), f"step {step}: {STEPS[step]}"
+    assert len(pinned) == len(STEPS)
+
+
+def test_the_sequence_reaches_every_branch_of_the_law():
+    states = [dict(zip(STATE, s)) for s in json.loads(PINNED.read_text())["design"]]
+    assert not states[0]["active"] and not states[6]["active"] and states[7]["active"]
+    assert any(s["command"] != s["unsaturated"] for s in states)
+    assert {max(s["command"]) for s in states} >= {20.0 * 3.141592653589793 / 180.0}
+    assert any(not s["integrating"] for s in states) and any(not s["tracking_integrating"] for s in states)
+
+
+def test_only_the_cascaded_design_runs_here():
+    with pytest.raises(ParameterError) as caught:
+        LQRController(table(), LQRParameters(design="paper"))
+    assert str(caught.value) == "parameter 'design': LQRController is the cascaded design, got 'paper'"
+
+
+@pytest.mark.parametrize("key, value", [("K", [[[0.0] * 5] * 3] * 2), ("n_u", [[0.0, 0.0], [0.0, 0.0]]),
+                                        ("K_servo", [[[0.0] * 3] * 2] * 2)])
+def test_a_table_of_the_wrong_shape_is_refused_with_its_text(key, value):
+    values = table()
+    values[key] = value
+    with pytest.raises(ValueError) as caught:
+        LQRController(values, LQRParameters(flap_angle_source="sensors"))
+    assert str(caught.value) == ("gain table: K must be 3x6, K_servo and K_delay 3x3, n_u 3 long, and n_theta, "
+                                 "k_p, k_i, pitch_rate_limit one number per speed")
+
+
+def test_a_table_file_of_another_format_is_refused(tmp_path):
+    path = tmp_path / "lqr_gains.json"
+    path.write_text(json.dumps({"format": "seavis-pid-gains/2"}))
+    with pytest.raises(ValueError, match=f"not a {TABLE_FORMAT} table"):
+        load_gain_table(path)
+    path.write_text(json.dumps({"format": TABLE_FORMAT, **table()}))
+    assert load_gain_table(path)["k_i"] == [0.2, 0.4]
+
+
+if __name__ == "__main__":  # regenerate the pinned states (a deliberate change of the law only)
+    PINNED.write_text(json.dumps({variant: run(**params) for variant, params in RUNS.items()}, indent=1) + "\n")
+    sys.exit(0)
