@@ -72,7 +72,9 @@ MODULES = {
     "archive": ("orchestrator/archive.py", ["tests/test_archive_refusals.py", "tests/test_archive_exact.py"]),
     "experiment": ("orchestrator/model/experiment.py", ["tests/test_ssp_overflow.py",
                                                          "tests/test_hardening_inputs.py"]),
-    "reference_loop": ("orchestrator/algorithm/reference.py", ["tests/test_reference_algorithm.py"]),
+    "reference_loop": ("orchestrator/algorithm/reference.py", ["tests/test_reference_algorithm.py",
+                                                               "tests/test_tick_times.py",
+                                                               "tests/test_boundaries_master.py"]),
     # test_sequential_exchange.py runs the loop through the command line, in a process mutmut does not see
     "sequential_loop": ("orchestrator/algorithm/sequential.py", ["tests/test_sequential_loop.py"]),
     "algorithm": ("orchestrator/algorithm/fixed_step.py", ["tests/test_boundaries_master.py",
