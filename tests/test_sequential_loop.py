@@ -49,6 +49,7 @@ def test_a_slow_slave_steps_at_its_own_rate_and_its_outputs_hold(stamp):
     assert ours["b.dt"] == [0.0] + [t(k + 4) - t(k) for k in start]
     assert ours["b.u_seen"] == [0.0] + [t(k + 1) for k in start]
     assert ours["c.u_seen"] == [0.0] + [t(k + 1) for k in start]
+    assert ours["c.t"] == [0.0] + [t(j - 1) for j in range(1, ROWS)]  # c, after the idle b, steps every tick
 
 
 @pytest.mark.parametrize("order, message", [
