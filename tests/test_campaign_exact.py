@@ -39,6 +39,9 @@ def test_the_rule_as_campaign_json_states_it():
     (b"a\nb\ntorn", b"a\nb\n"),
     (b"\ntorn", b"\n"),
     (b"torn", b""),
+    (b"t", b""),
+    (b"\n", b"\n"),
+    (b"y" * 65_537, b""),                                    # one byte left after the first block
     (b"a\n" + b"x" * 70_000, b"a\n"),                        # the tail is longer than one block
     (b"a\n" * 40_000 + b"torn", b"a\n" * 40_000),            # the last newline in the last block
     (b"x" * 65_536 + b"\n" + b"y" * 65_535, b"x" * 65_536 + b"\n"),  # a newline on a block's edge
