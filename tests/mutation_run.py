@@ -71,7 +71,8 @@ MODULES = {
     "metrics": ("orchestrator/seavis/metrics.py", ["tests/test_segments.py", "tests/test_metrics_exact.py"]),
     "archive": ("orchestrator/archive.py", ["tests/test_archive_refusals.py", "tests/test_archive_exact.py"]),
     # test_hardening_inputs.py builds FMUs from scripts that import components/slaves (src/slaves in the copy)
-    "experiment": ("orchestrator/model/experiment.py", ["tests/test_ssp_overflow.py"]),
+    "experiment": ("orchestrator/model/experiment.py", ["tests/test_experiment_exact.py",
+                                                         "tests/test_ssp_overflow.py"]),
     "reference_loop": ("orchestrator/algorithm/reference.py", ["tests/test_reference_algorithm.py",
                                                                "tests/test_tick_times.py",
                                                                "tests/test_boundaries_master.py"]),
