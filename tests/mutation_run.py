@@ -80,7 +80,10 @@ MODULES = {
     "sequential_loop": ("orchestrator/algorithm/sequential.py", ["tests/test_sequential_loop.py"]),
     "algorithm": ("orchestrator/algorithm/fixed_step.py", ["tests/test_boundaries_master.py",
                                                             "tests/test_master_algorithm.py"]),
-    "results_folder": ("orchestrator/results/folder.py", ["tests/test_hardening_results.py"]),
+    # test_hardening_results.py runs the command line (a child process): only its unit test runs here
+    "results_folder": ("orchestrator/results/folder.py", ["tests/test_results_folder_exact.py",
+                                                          "tests/test_hardening_results.py::"
+                                                          "test_safe_name_keeps_one_path_component"]),
     "result_formats": ("orchestrator/observer/result_formats.py", ["tests/test_result_formats.py"]),
     # the campaigns of test_campaign*.py run cases for seconds: their unit tests only
     "campaign_seeds": ("orchestrator/campaign/seeds.py", ["tests/test_campaign_exact.py",

@@ -1,0 +1,146 @@
+"""orchestrator.results.folder in this process: safe names, atomic writes, each refusal of a place with its
+text, the lock, overwrite and clean-up, and the record written in place (issue 25; tests/test_hardening_results.py
+runs the same through the command line, out of mutmut's sight)."""
+
+import json
+import os
+
+import pytest
+
+from orchestrator.errors import InputError, Problem
+from orchestrator.results.folder import (RECORD_RESERVE, ResultsFolder, is_partial_name, is_pseudo_path, safe_name,
+                                         write_file_atomically)
+
+MEMBERS = ("results.csv", "run.json", "plots")
+
+
+def lines(call):
+    with pytest.raises(InputError) as caught:
+        call()
+    return caught.value.lines()
+
+
+@pytest.mark.parametrize("name, safe", [
+    ("ledges", "ledges"), ("../../x", "x"), ("/etc", "etc"), ("a b/c", "a_b_c"), ("._a_.", "a"), ("...", "system"),
+    ("", "system"), ("x" * 150, "x" * 100), ("a" * 99 + "._b", "a" * 99), ("ü-1.2", "-1.2"), ("Ab-9_z.q", "Ab-9_z.q"),
+])
+def test_safe_name(name, safe):
+    assert safe_name(name) == safe
+
+
+def test_safe_name_falls_back_to_the_name_given():
+    assert safe_name("..", fallback="campaign") == "campaign"
+
+
+def test_an_atomic_write_replaces_the_file_whole_and_leaves_no_temporary_file(tmp_path):
+    path = tmp_path / "run.json"
+    write_file_atomically(path, "first")
+    write_file_atomically(path, b"second \xe2\x82\xac")
+    assert path.read_bytes() == b"second \xe2\x82\xac"
+    write_file_atomically(path, "é")
+    assert path.read_bytes() == "é".encode("utf-8") and os.listdir(tmp_path) == ["run.json"]
+
+
+def test_an_atomic_write_that_fails_raises_and_leaves_nothing(tmp_path):
+    with pytest.raises(OSError):
+        write_file_atomically(tmp_path / "missing" / "run.json", "x")
+    (tmp_path / "run.json").mkdir()  # the rename over a folder fails after the temporary file was written
+    with pytest.raises(OSError):
+        write_file_atomically(tmp_path / "run.json", "x")
+    assert sorted(os.listdir(tmp_path)) == ["run.json"]
+
+
+@pytest.mark.parametrize("name, partial", [(".run.json.12.partial", True), ("run.json.partial", False),
+                                           (".run.json", False), (".partial", True)])
+def test_is_partial_name(name, partial):
+    assert is_partial_name(name) is partial
+
+
+@pytest.mark.parametrize("path, pseudo", [("/proc", True), ("/proc/self", True), ("/dev/null", True), ("/sys", True),
+                                          ("/procx", False), ("/tmp", False)])
+def test_is_pseudo_path(path, pseudo):
+    assert is_pseudo_path(path) is pseudo
+
+
+def test_each_place_results_cannot_go_is_refused_with_its_text(tmp_path):
+    assert lines(ResultsFolder("/proc/x", MEMBERS).check) == [
+        "--out: /proc/x: is on a pseudo file system (/proc, /dev, /sys), not storage; choose a folder on a disk"]
+    file = tmp_path / "file"
+    file.write_text("")
+    assert lines(ResultsFolder(file, MEMBERS, option="--report").check) == [
+        f"--report: {file}: is a file, not a folder; choose a folder"]
+    assert lines(ResultsFolder(file / "a" / "b", MEMBERS).check) == [
+        f"--out: {file / 'a' / 'b'}: lies under the file {file}, not a folder; choose a folder"]
+
+
+def test_a_folder_with_other_files_is_refused_even_with_overwrite(tmp_path):
+    for name in ("a", "b", "c", "d", "e", "f", "results.csv", ".run.json.1.partial"):
+        (tmp_path / name).write_text("")
+    assert lines(ResultsFolder(tmp_path, MEMBERS, overwrite=True).check) == [
+        f"--out: {tmp_path}: is not empty and holds files no run writes (a, b, c, d, e, ...); "
+        f"choose a new or empty folder"]
+    (tmp_path / "f").unlink()
+    assert lines(ResultsFolder(tmp_path, MEMBERS, overwrite=True).check)[0].endswith(
+        "holds files no run writes (a, b, c, d, e); choose a new or empty folder")
+
+
+def test_an_earlier_run_is_refused_without_overwrite_and_replaced_with_it(tmp_path):
+    (tmp_path / "results.csv").write_text("old")
+    (tmp_path / "plots").mkdir()
+    (tmp_path / "plots" / "x.png").write_text("")
+    (tmp_path / ".run.json.7.partial").write_text("")
+    assert lines(ResultsFolder(tmp_path, MEMBERS).check) == [
+        f"--out: {tmp_path}: holds the results of an earlier run (.run.json.7.partial, plots, results.csv); "
+        f"give --overwrite to replace them, or choose another folder"]
+    with ResultsFolder(tmp_path, MEMBERS, overwrite=True, clean=False):
+        assert sorted(os.listdir(tmp_path)) == [".run.json.7.partial", "plots", "results.csv"]
+    with ResultsFolder(tmp_path, MEMBERS, overwrite=True):
+        assert os.listdir(tmp_path) == []
+
+
+def test_an_empty_or_new_folder_is_opened_and_its_new_parents_removed_after_bad_input(tmp_path):
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    ResultsFolder(empty, MEMBERS).open().close()
+    target = tmp_path / "a" / "b" / "c"
+    folder = ResultsFolder(target, MEMBERS).open()
+    assert target.is_dir()
+    folder.close()
+    folder.abandon()
+    assert not (tmp_path / "a").exists() and empty.is_dir()
+    with pytest.raises(InputError):
+        with ResultsFolder(tmp_path / "x" / "y", MEMBERS):
+            raise InputError([Problem("x.ssd", "system", "is bad", "fix it")])
+    assert not (tmp_path / "x").exists()
+    with pytest.raises(RuntimeError):
+        with ResultsFolder(tmp_path / "kept", MEMBERS):
+            raise RuntimeError("not bad input")
+    assert (tmp_path / "kept").is_dir()
+
+
+def test_a_folder_another_writer_holds_is_refused_naming_its_pid(tmp_path):
+    first = ResultsFolder(tmp_path / "run", MEMBERS).open()
+    first.write_record({"status": "running", "pid": 4321})
+    second = ResultsFolder(tmp_path / "run", MEMBERS, overwrite=True)
+    busy = [f"--out: {tmp_path / 'run'}: is being written by another process (pid 4321); "
+            f"wait for it to end or choose another folder"]
+    assert lines(second.check) == busy and lines(second.open) == busy
+    first.close()
+    second.open().close()  # the lock is released with close
+
+
+def test_the_record_reserves_room_and_is_rewritten_in_place(tmp_path):
+    folder = ResultsFolder(tmp_path / "run", MEMBERS).open()
+    folder.write_record({"status": "running"})
+    first = json.dumps({"status": "running"}, indent=2) + "\n"
+    path = tmp_path / "run" / "run.json"
+    assert path.read_bytes() == first.encode() + b" " * RECORD_RESERVE
+    folder.write_record({"status": "done", "rows": 3})
+    assert path.read_text() == json.dumps({"status": "done", "rows": 3}, indent=2) + "\n"
+    big = {"status": "done", "values": [0] * 12_000}
+    assert len(json.dumps(big, indent=2)) > len(first) + RECORD_RESERVE > len(json.dumps(big))
+    folder.write_record(big)
+    assert path.read_text() == json.dumps(big) + "\n"
+    folder.write_record({"status": "again"}, name="other.json")
+    assert (tmp_path / "run" / "other.json").read_bytes().endswith(b" " * RECORD_RESERVE)
+    folder.close()
