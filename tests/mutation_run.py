@@ -84,7 +84,9 @@ MODULES = {
     "results_folder": ("orchestrator/results/folder.py", ["tests/test_results_folder_exact.py",
                                                           "tests/test_hardening_results.py::"
                                                           "test_safe_name_keeps_one_path_component"]),
-    "result_formats": ("orchestrator/observer/result_formats.py", ["tests/test_result_formats.py"]),
+    # the other tests of test_result_formats.py write their files through the command line (a child process)
+    "result_formats": ("orchestrator/observer/result_formats.py", [
+        "tests/test_result_formats.py::test_a_long_table_of_any_format_is_read_column_by_column_bit_for_bit"]),
     # the campaigns of test_campaign*.py run cases for seconds: their unit tests only
     "campaign_seeds": ("orchestrator/campaign/seeds.py", ["tests/test_campaign_exact.py",
                                                           "tests/test_campaign.py::test_seeds_derive_from_base_"
