@@ -26,7 +26,7 @@ def table():
     def K(s): return [[s * (1 + 0.1 * j + 0.01 * c) * (-1) ** (c // 2) for c in range(6)] for j in range(3)]
     def M(s, base): return [[s * base * (1 + 0.2 * j + 0.05 * c) for c in range(3)] for j in range(3)]
     return {"speeds": [0.5, 5.0], "K": [K(2.5), K(3.5)], "K_servo": [M(1.0, 0.1), M(1.5, 0.1)],
-            "K_delay": [M(1.0, 0.05), M(2.0, 0.05)], "n_u": [[0.3, 0.3, -0.4], [0.5, 0.5, -0.6]],
+            "K_delay": [M(1.0, 0.05), M(2.0, 0.05)], "n_u": [[0.3, 0.35, -0.4], [0.5, 0.45, -0.6]],
             "n_theta": [-0.5, -0.7], "k_p": [0.3, 0.5], "k_i": [0.2, 0.4], "pitch_rate_limit": [0.5, 0.6],
             "pitch_reference_limit": 0.1, "flap_reference_rate": 0.8, "servo_time_constant": 0.4,
             "prefilter_bandwidth": 3.0, "seabed_filter_time": 0.5}
@@ -51,24 +51,46 @@ STATE = ("command", "unsaturated", "integral", "tracking_integral", "integrating
 
 
 
-def run(**params):
-    core = LQRController(table(), LQRParameters(flap_angle_source="sensors", **params))
+def run(flap_reference_rate=None, steps=None, **params):
+    values = table()
+    if flap_reference_rate is not None:
+        values["flap_reference_rate"] = flap_reference_rate
+    core = LQRController(values, LQRParameters(**{"flap_angle_source": "sensors", **params}))
     states = []
-    for time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref, deltas in STEPS:
+    for time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref, deltas in (STEPS if steps is None else steps):
         core.update(time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref, *deltas)
         states.append([list(v) if isinstance(v, list) else v for v in (getattr(core, name) for name in STATE)])
     return states
 
 
-RUNS = {"design": {}, "ablations": {"seabed_feedforward": False, "flap_angle_feedback": False}}
+#: Active from the first step (no restart before it), the flaps' rate limit binding on the depth-rate
+#: reference's rate, and the controller's own servo model for the flap angles.
+FROM_THE_START = STEPS[1:]
+RUNS = {"design": {}, "ablations": {"seabed_feedforward": False, "flap_angle_feedback": False},
+        "from_the_start": {"flap_reference_rate": 0.02, "steps": FROM_THE_START, "flap_angle_source": "model"}}
 
 
 @pytest.mark.parametrize("variant", sorted(RUNS))
 def test_every_state_after_every_step_is_the_pinned_one(variant):
     pinned = json.loads(PINNED.read_text())[variant]
+    steps = RUNS[variant].get("steps", STEPS)
     for step, (ours, expected) in enumerate(zip(run(**RUNS[variant]), pinned)):
-        assert dict(zip(STATE, ours)) == dict(zip(STATE, expected)), f"step {step}: {STEPS[step]}"
-    assert len(pinned) == len(STEPS)
+        assert dict(zip(STATE, ours)) == dict(zip(STATE, expected)), f"step {step}: {steps[step]}"
+    assert len(pinned) == len(steps)
+
+
+def test_a_core_that_has_not_stepped_is_inactive_with_zero_commands():
+    core = LQRController(table(), LQRParameters())
+    assert core.active is False and core.command == core.unsaturated == [0.0, 0.0, 0.0]
+    assert core.flap_model is not None  # flap_angle_source "model": the controller's own servo model
+    assert LQRController(table(), LQRParameters(flap_angle_source="sensors")).flap_model is None
+
+
+def test_without_angle_inputs_the_measured_angles_are_zero():
+    given, default = (LQRController(table(), LQRParameters(flap_angle_source="sensors")) for _ in range(2))
+    for time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref, _ in STEPS[1:4]:
+        assert default.update(time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref) == given.update(
+            time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref, 0.0, 0.0, 0.0)
 
 
 def test_the_sequence_reaches_every_branch_of_the_law():
