@@ -2,6 +2,7 @@
 either side (issue 25, survivors of its mutation run)."""
 
 import math
+import sys
 
 import pytest
 
@@ -111,3 +112,43 @@ def test_run_times_name_the_option_given(system, given, expected):
 def test_run_times_name_the_systems_base_step(system):
     (line,) = refusal(run_times, system, stop_time=100.0 * MAX_BASE_STEPS)
     assert line.startswith("--stop-time: baseStepSize of s: 1e+10 s in steps of 0.1 s is 1e+11 base steps")
+
+
+@pytest.mark.parametrize("start, stop, step, chosen, expected", [
+    (0.0, 1e17, 1.0, "stop", "f.ssd: baseStepSize: base step 1.0 s " + ADVANCE.format(at="1e+17")),
+    (2.0 ** 53, 2.0 ** 53 + 100, 1.0, "stop", "f.ssd: baseStepSize: base step 1.0 s "
+                                               + ADVANCE.format(at="9007199254740992.0")),
+    (0.0, 2.0 ** 53, 1.0, "stop", "f.ssd: baseStepSize: base step 1.0 s " + ADVANCE.format(at="9007199254740992.0")),
+    (0.0, 1e-6, 5e-13, "stop", "f.ssd: baseStepSize: base step 5e-13 s " + ADVANCE.format(at="1e-06")),
+    (1.0, 1e5 + 1, 1e-6, "stop", "f.ssd: baseStepSize: 100000 s in steps of 1e-06 s is 1e+11 base steps, more than "
+                                 "the 1e+08 one run may take; give a larger base step or a shorter run"),
+    (0.0, int(sys.float_info.max), 1e300, "stop", "f.ssd: baseStepSize: 1.79769e+308 s in steps of 1e+300 s is "
+                                                  "1.8e+08 base steps, more than the 1e+08 one run may take; give a "
+                                                  "larger base step or a shorter run"),
+    (0.0, 0.1 * (1 + 1.5e-9), 0.1, "start", "f.ssd: stopTime: start time 0.0 s is 1 base steps of 0.1 s before the "
+                                            "stop time 0.10000000014999999 s, not a whole number (it is not "
+                                            "rounded); give -0.09999999985 or 1.49999984655e-10"),
+    (0.0, 0.1 * (1 + 1.5e-9), 0.1, "stop", "f.ssd: stopTime: stop time 0.10000000014999999 s is 1 base steps of "
+                                           "0.1 s after the start time, not a whole number (it is not rounded); "
+                                           "give 0.1 or 0.2"),
+])
+def test_the_edges_of_each_refusal(start, stop, step, chosen, expected):
+    """A stop time the step cannot reach though the start can, the tick resolution, the run's length in the
+    message, the largest float as a whole number, and 1.5e-9 of one step off (the tolerance is 1e-9 of at least
+    one step)."""
+    assert problems(start, stop, step, chosen=chosen) == [expected]
+
+
+def test_the_whole_steps_tolerance_from_the_start_time_is_relative_too():
+    assert problems(0.0, 1.0 + 0.1 * 5e-10, 0.1, chosen="start") == []
+
+
+def test_base_steps_names_the_stop_value_by_default():
+    assert refusal(base_steps, 0.0, 1.05, 0.1) == [
+        "--stop-time: value: stop time 1.05 s is 10.5 base steps of 0.1 s after the start time, not a whole number "
+        "(it is not rounded); give 1 or 1.1"]
+
+
+def test_run_times_name_the_systems_base_step_for_a_start_time_too(system):
+    (line,) = refusal(run_times, system, start_time=-1e8)
+    assert line.startswith("--start-time: baseStepSize of s: ")
