@@ -119,6 +119,8 @@ def test_run_times_name_the_systems_base_step(system):
     (2.0 ** 53, 2.0 ** 53 + 100, 1.0, "stop", "f.ssd: baseStepSize: base step 1.0 s "
                                                + ADVANCE.format(at="9007199254740992.0")),
     (0.0, 2.0 ** 53, 1.0, "stop", "f.ssd: baseStepSize: base step 1.0 s " + ADVANCE.format(at="9007199254740992.0")),
+    (2.0 ** 53, 2.0 ** 53 + 2, 1.0, "stop", "f.ssd: baseStepSize: base step 1.0 s "
+                                             + ADVANCE.format(at="9007199254740992.0")),  # the stop time advances
     (0.0, 1e-6, 5e-13, "stop", "f.ssd: baseStepSize: base step 5e-13 s " + ADVANCE.format(at="1e-06")),
     (1.0, 1e5 + 1, 1e-6, "stop", "f.ssd: baseStepSize: 100000 s in steps of 1e-06 s is 1e+11 base steps, more than "
                                  "the 1e+08 one run may take; give a larger base step or a shorter run"),
