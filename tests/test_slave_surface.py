@@ -69,7 +69,6 @@ def test_calls_group_an_fmus_values_by_type(tmp_path):
         assert [(g.kind, g.name, g.start, g.count) for g in slave.calls.outputs] == [
             ("Real", "fmi2GetReal", 0, 1), ("Integer", "fmi2GetInteger", 1, 1), ("Boolean", "fmi2GetBoolean", 2, 1)]
         assert [(g.kind, g.name, g.start, g.count) for g in slave.calls.inputs] == [("Boolean", "fmi2SetBoolean", 0, 1)]
-        assert not slave.calls.real_only
         slave.set_parameters({"increment": 3})
         slave.input_values[0] = 1.0  # reset: the count stays 0
         slave.set_inputs()

@@ -96,12 +96,6 @@ class FmiCalls:
     fmi_version: str = "2.0"
     do_step_name: str = "fmi2DoStep"
 
-    @property
-    def real_only(self):
-        """Whether every exchanged value is a Real (one group or none each way, starting at 0) set and got
-        through FMI 2.0's calls (FMI 3.0's take one more argument: their instances set and get their own)."""
-        return self.fmi_version == "2.0" and all(group.kind == "Real" for group in self.inputs + self.outputs)
-
 
 def value_groups(dll, names, variables, functions, c_types=_C_TYPES):
     """One :class:`ValueGroup` per FMI type among ``names``, in buffer order, with ``dll``'s ``functions``."""
