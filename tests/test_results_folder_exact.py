@@ -144,3 +144,36 @@ def test_the_record_reserves_room_and_is_rewritten_in_place(tmp_path):
     folder.write_record({"status": "again"}, name="other.json")
     assert (tmp_path / "run" / "other.json").read_bytes().endswith(b" " * RECORD_RESERVE)
     folder.close()
+
+
+def test_safe_name_strips_the_ends_before_it_cuts_to_100_characters():
+    assert safe_name("_" * 5 + "a" * 100) == "a" * 100
+    assert safe_name("Xa.X") == "Xa.X"
+
+
+def test_a_busy_folder_without_a_record_names_no_pid(tmp_path):
+    first = ResultsFolder(tmp_path / "run", MEMBERS).open()
+    assert lines(ResultsFolder(tmp_path / "run", MEMBERS, overwrite=True).check) == [
+        f"--out: {tmp_path / 'run'}: is being written by another process; wait for it to end or choose another folder"]
+    first.write_record({"status": "running", "pid": "not a number"})
+    assert lines(ResultsFolder(tmp_path / "run", MEMBERS, overwrite=True).check)[0].endswith(
+        "is being written by another process; wait for it to end or choose another folder")
+    first.close()
+
+
+def test_a_record_holds_values_json_does_not_know_as_text(tmp_path):
+    folder = ResultsFolder(tmp_path / "run", MEMBERS).open()
+    folder.write_record({"out": tmp_path})
+    assert json.loads((tmp_path / "run" / "run.json").read_text()) == {"out": str(tmp_path)}
+    folder.write_record({"out": tmp_path, "values": [0] * 12_000})  # compact, past the reserve
+    assert json.loads((tmp_path / "run" / "run.json").read_text())["out"] == str(tmp_path)
+    folder.close()
+
+
+def test_close_and_abandon_may_be_called_again(tmp_path):
+    folder = ResultsFolder(tmp_path / "a" / "b", MEMBERS).open()
+    folder.close()
+    folder.close()
+    folder.abandon()
+    folder.abandon()
+    assert not (tmp_path / "a").exists()
