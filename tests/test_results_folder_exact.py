@@ -177,3 +177,12 @@ def test_close_and_abandon_may_be_called_again(tmp_path):
     folder.abandon()
     folder.abandon()
     assert not (tmp_path / "a").exists()
+
+
+def test_an_atomic_write_makes_a_file_readable_by_all_and_writable_by_its_owner(tmp_path):
+    umask = os.umask(0o022)
+    try:
+        write_file_atomically(tmp_path / "run.json", "x")
+    finally:
+        os.umask(umask)
+    assert (tmp_path / "run.json").stat().st_mode & 0o777 == 0o644
