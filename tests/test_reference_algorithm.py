@@ -84,3 +84,15 @@ def test_thirteen_connections_at_two_rates_agree(stamp_fmu):
     c_loop, reference = run(system, step_loop="native"), run(system, algorithm=ReferenceAlgorithm)
     for name in c_loop:
         assert np.array_equal(c_loop[name], reference[name]), name
+
+
+def test_only_the_c_loop_algorithm_steps_blocks():
+    """The execution runs blocks of base steps only through an algorithm that is a BlockStepping; the reference
+    and the sequential loop are stepped one base step at a time."""
+    from orchestrator.algorithm.fixed_step import FixedStepAlgorithm
+    from orchestrator.algorithm.interface import BlockStepping
+    from orchestrator.algorithm.sequential import SequentialAlgorithm
+
+    assert issubclass(FixedStepAlgorithm, BlockStepping)
+    assert not issubclass(ReferenceAlgorithm, BlockStepping)
+    assert not issubclass(SequentialAlgorithm, BlockStepping)

@@ -7,7 +7,7 @@ controller predicts them with its own copy of the project's servo model
 (:class:`seavis_core.servo.ServoBank`, default data) driven by its own
 commands. Under the project's Jacobi master the servos act, during the
 controller step ``[t_k, t_k + dt)``, on the command the controller computed
-one step earlier (orchestrator/algorithm.py), and the copy does the same; with
+one step earlier (orchestrator/algorithm/reference.py), and the copy does the same; with
 the default servo data it then reproduces the Servos FMU's deflections exactly.
 
 ``flap_angle_source = "sensors"`` uses the optional inputs ``delta_*_meas``

@@ -34,7 +34,7 @@ interpolated linearly in U and clamped to the grid:
 of the servo model, or the Hall-sensor readings ``delta_*_meas``
 (``flap_angle_source``, :mod:`seavis_core.flap_angles`); u_prev
 the controller's previous (saturated) command, which the servos act on during
-this step under the project's Jacobi exchange (orchestrator/algorithm.py).
+this step under the project's Jacobi exchange (orchestrator/algorithm/reference.py).
 The body rates p, q stand for φ̇, θ̇ (exact at level flight, where the model
 is linearised). The controller has no absolute depth: it regulates altitude,
 and z − z_r is integrated from the measured depth rate.

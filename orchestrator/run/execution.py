@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Optional
 
 from ..algorithm.fixed_step import FixedStepAlgorithm, decimation_factor
+from ..algorithm.interface import BlockStepping
 from ..errors import InputError, Problem, RunError
 from ..fmi.values import EXPECTED, did_you_mean, exchange_kind, value_problem, with_article
 from ..fmi.probe import probe_fmus
@@ -169,7 +170,7 @@ class Execution:
     def stop_reason(self, reason):
         self._stop_reason = reason
         algorithm = getattr(self, "algorithm", None)
-        if reason is not None and hasattr(algorithm, "request_stop"):
+        if reason is not None and isinstance(algorithm, BlockStepping):
             algorithm.request_stop()
 
     # -- construction -------------------------------------------------------
@@ -389,7 +390,7 @@ class Execution:
     def _blockwise(self):
         """Whether the run can go a block of steps at a time: an algorithm that advances blocks, no manipulator
         (every :class:`~orchestrator.observer.interface.Observer` takes rows)."""
-        return hasattr(self.algorithm, "advance") and not self.manipulators
+        return isinstance(self.algorithm, BlockStepping) and not self.manipulators
 
     def _step_each(self, n_steps, progress, progress_every):
         """Step one base step at a time: manipulators act and observers look between any two steps."""
