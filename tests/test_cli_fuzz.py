@@ -22,7 +22,7 @@ import re
 import subprocess
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from hardening_support import ROOT, cli_command, cli_env, lag_ssp
@@ -191,6 +191,8 @@ def test_no_command_line_gets_a_traceback_or_writes_outside_its_output(world, tm
     @settings(max_examples=EXAMPLES, deadline=None, database=None, derandomize=os.environ.get("CI") == "true",
               suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
     @given(argv=command_lines(world), environment=st.sampled_from(ENVIRONMENTS))
+    # Found by a local run: a label of bytes that are not UTF-8 reached the report's writer (a traceback).
+    @example(argv=["compare", world["results"], "--label=\udcff\udcfe"], environment="plain")
     def check(argv, environment):
         counter[0] += 1
         folder = tmp_path_factory.mktemp(f"example{counter[0]}")

@@ -156,6 +156,20 @@ def shown_path(path, limit=80):
     return f"{text[:limit // 2]}…{text[-limit // 4:]} ({len(os.fsencode(str(path)))} bytes)"
 
 
+def text_problem(option, text):
+    """Why ``text``, given as ``option``, cannot be written into a report (one :class:`Problem`), or None.
+
+    The command line hands over bytes that are not UTF-8 as lone surrogates (Python's ``surrogateescape``);
+    such a value cannot be written into a UTF-8 file, so it is refused before anything is written.
+    """
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:
+        return Problem(option, shown_path(text), "is not UTF-8 text (bytes the locale could not decode)",
+                       "give it in UTF-8")
+    return None
+
+
 def os_reason(error):
     """A few words for an :class:`OSError` of a path (permission denied, the path is too long ...)."""
     return PATH_ERRORS.get(getattr(error, "errno", None)) or getattr(error, "strerror", None) or str(error)

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from ..run.application import installed_applications
 from .command_line import (Number, OneLineParser, guard_standard_output, os_reason, path_problems, read_numbers,
-                           report_output_failure, shown_path)
+                           report_output_failure, shown_path, text_problem)
 from ..errors import InputError, MasterError, Problem
 from .exit_status import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_OK, EXIT_RUN_FAILED, EXIT_TERMINATED
 from ..run.overrides import overrides_from
@@ -235,6 +235,9 @@ def cmd_compare(args):
     if given is not None and len(given) != len(args.folders):
         raise InputError([Problem("--label", f"{len(given)} given", f"there are {len(args.folders)} folders",
                                   "give one --label per folder, in the folders' order, or none")])
+    undecodable = [problem for problem in (text_problem("--label", label) for label in given or ()) if problem]
+    if undecodable:
+        raise InputError(undecodable[:1])
     twice = sorted({label for label in given or () if given.count(label) > 1})
     if twice:
         raise InputError([Problem("--label", repr(twice[0]), "is given twice", "give each folder its own label")])
