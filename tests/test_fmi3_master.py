@@ -89,6 +89,16 @@ def test_fmi3_instances_are_stepped_by_the_python_loop(ledges_runs):
     assert step_loop(ledges_runs["fmi2"]) == expected  # the same numbers from the C loop, where it is built
 
 
+def test_run_json_names_each_fmus_fmi_version(ledges_runs):
+    for kind, fmi3 in (("fmi2", set()), ("fmi3", None), ("mixed", MIXED_FMI3)):
+        fmus = json.loads((ledges_runs[kind] / "run.json").read_text())["fmus"]
+        for info in fmus.values():
+            built_fmi3 = fmi3 is None or Path(info["source"]).name in fmi3
+            assert info["fmi_version"] == ("3.0" if built_fmi3 else "2.0"), (kind, info)
+        if kind == "mixed":
+            assert {info["fmi_version"] for info in fmus.values()} == {"2.0", "3.0"}
+
+
 def test_the_run_reports_are_alike(ledges_runs):
     for kind in ("fmi3", "mixed"):
         written = sorted(p.name for p in ledges_runs[kind].iterdir())

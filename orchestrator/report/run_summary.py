@@ -220,11 +220,11 @@ def columns_table(info):
 
 
 def fmus_table(info):
-    """HTML table of the FMUs: instance, model, version, GUID, generation tool and source file."""
+    """HTML table of the FMUs: instance, model, FMI version, version, GUID, generation tool and source file."""
     fmus = info.get("fmus") or {}
     if not fmus:
         return ""
-    keys = ("model_name", "version", "guid", "generation_tool", "source")
+    keys = ("model_name", "fmi_version", "version", "guid", "generation_tool", "source")
     rows = "".join(f"<tr><th>{html.escape(instance)}</th>"
                    + "".join(f"<td class=\"text\">{html.escape(value_text(f.get(k)))}</td>" for k in keys) + "</tr>"
                    for instance, f in fmus.items())

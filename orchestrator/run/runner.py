@@ -51,6 +51,7 @@ def _fmu_info(execution):
         info[component.name] = {
             "source": component.source or str(component.fmu),
             "model_name": md.modelName,
+            "fmi_version": md.fmiVersion,
             "guid": md.guid,
             "version": getattr(md, "version", None),
             "generation_tool": md.generationTool,
