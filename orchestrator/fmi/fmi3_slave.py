@@ -10,6 +10,7 @@ as ``Integer`` (:func:`~orchestrator.fmi.model_description.as_exchanged_types`).
 """
 
 import ctypes
+from dataclasses import replace
 
 from fmpy import read_model_description
 from fmpy.fmi3 import FMU3Slave, fmi3Boolean, fmi3Float64, fmi3Int32
@@ -60,9 +61,10 @@ class Fmu3Slave(FmuSlave):
         return fmu
 
     def _fmi_calls(self, dll):
+        inputs = value_groups(dll, self.input_names, self.variables, _SETTERS3, _C_TYPES3)
+        outputs = value_groups(dll, self.output_names, self.variables, _GETTERS3, _C_TYPES3)
         return FmiCalls(self.fmu.component, fmi3_step_function(dll.fmi3DoStep, self.messages),
-                        value_groups(dll, self.input_names, self.variables, _SETTERS3, _C_TYPES3),
-                        value_groups(dll, self.output_names, self.variables, _GETTERS3, _C_TYPES3),
+                        tuple(map(with_value_count, inputs)), tuple(map(with_value_count, outputs)),
                         fmi_version="3.0", do_step_name="fmi3DoStep")
 
     def initialize(self, start_time, stop_time):
@@ -70,41 +72,6 @@ class Fmu3Slave(FmuSlave):
         self._call("enterInitializationMode",
                    lambda: self.fmu.enterInitializationMode(startTime=start_time, stopTime=stop_time))
         self._call("exitInitializationMode", self.fmu.exitInitializationMode)
-
-    def set_inputs(self):
-        """Pass :attr:`input_values` to the FMU (one ``fmi3Set*`` call per FMI type)."""
-        calls = self.calls
-        values = self.input_values
-        for group in calls.inputs:
-            if group.scratch is None:  # Float64: the doubles themselves (the group starts the buffer)
-                status = group.function(calls.component, group.refs, group.count, values, group.count)
-            else:
-                scratch, start = group.scratch, group.start
-                for j in range(group.count):
-                    scratch[j] = int(values[start + j]) if group.kind == "Integer" else values[start + j] != 0.0
-                status = group.function(calls.component, group.refs, group.count, scratch, group.count)
-            if status > 1:
-                self.fail(group.name, status, None)
-
-    def get_outputs(self):
-        """Read the outputs into :attr:`output_values` (one ``fmi3Get*`` per FMI type); raise on NaN or infinity."""
-        calls = self.calls
-        values = self.output_values
-        for group in calls.outputs:
-            if group.scratch is None:
-                status = group.function(calls.component, group.refs, group.count, values, group.count)
-            else:
-                status = group.function(calls.component, group.refs, group.count, group.scratch, group.count)
-                if status <= 1:
-                    scratch, start = group.scratch, group.start
-                    for j in range(group.count):
-                        values[start + j] = scratch[j] if group.kind == "Integer" else float(scratch[j] != 0)
-            if status > 1:
-                self.fail(group.name, status, None)
-        if self.n_outputs:
-            total = sum(values)
-            if total - total != 0.0:
-                self.raise_non_finite()
 
     def _free_instance(self):
         self.fmu.fmi3FreeInstance(self.fmu.component)
@@ -120,6 +87,18 @@ class Fmu3Slave(FmuSlave):
             self.fmu.setBoolean(vr, [value])
         else:
             self.fmu.setString(vr, [value])
+
+
+def with_value_count(group):
+    """``group`` with its ``fmi3Set*``/``fmi3Get*`` called as FMI 2.0's are, ``(instance, refs, count, values)``:
+    ``nValues`` is the count of variables (one value per scalar variable). :class:`FmuSlave`'s
+    ``set_inputs`` and ``get_outputs`` then serve both versions."""
+    function = group.function
+
+    def call(instance, refs, count, values):
+        return function(instance, refs, count, values, count)
+
+    return replace(group, function=call)
 
 
 def fmi3_step_function(do_step, messages):

@@ -250,7 +250,7 @@ class FmuSlave:
 
     # -- per step (hot path) -----------------------------------------------
     def set_inputs(self):
-        """Pass :attr:`input_values` to the FMU (one ``fmi2Set*`` call per FMI type)."""
+        """Pass :attr:`input_values` to the FMU (one ``fmi2Set*`` call, ``fmi3Set*`` for FMI 3.0, per FMI type)."""
         calls = self.calls
         values = self.input_values
         for group in calls.inputs:
@@ -271,7 +271,9 @@ class FmuSlave:
             self.fail(self.calls.do_step_name, status, time)
 
     def get_outputs(self):
-        """Read the outputs into :attr:`output_values` (one ``fmi2Get*`` per FMI type); raise on NaN or infinity."""
+        """Read the outputs into :attr:`output_values` (one ``fmi2Get*``, ``fmi3Get*`` for FMI 3.0, per FMI type).
+
+        Raise on NaN or infinity."""
         calls = self.calls
         values = self.output_values
         for group in calls.outputs:
