@@ -80,7 +80,8 @@ MODULES = {
     "sequential_loop": ("orchestrator/algorithm/sequential.py", ["tests/test_sequential_loop.py"]),
     # test_master_algorithm.py builds FMUs from scripts that import components/slaves (src/slaves in the copy)
     "algorithm": ("orchestrator/algorithm/fixed_step.py", ["tests/test_boundaries_master.py",
-                                                            "tests/test_reference_algorithm.py"]),
+                                                            "tests/test_reference_algorithm.py",
+                                                            "tests/test_fixed_step_exact.py"]),
     # test_hardening_results.py runs the command line (a child process): only its unit test runs here
     "results_folder": ("orchestrator/results/folder.py", ["tests/test_results_folder_exact.py",
                                                           "tests/test_hardening_results.py::"
