@@ -192,3 +192,14 @@ def test_between_one_and_two_base_steps_the_tolerance_is_relative_to_the_ratio()
     with pytest.raises(InputError):
         decimation_factor(BASE_STEP * (1 + 1.5 * MULTIPLE_TOLERANCE), BASE_STEP)
     assert decimation_factor(BASE_STEP * (1 + 0.5 * MULTIPLE_TOLERANCE), BASE_STEP) == 1
+
+
+def test_a_system_without_outputs_advances_rows_of_times_only():
+    """No instance, no buffers: the python loop's rows hold the end times and nothing else."""
+    from orchestrator.algorithm.fixed_step import FixedStepAlgorithm
+
+    algorithm = FixedStepAlgorithm([], [], [], BASE_STEP, 1.5, step_loop="python")
+    assert algorithm.outputs is None and algorithm.inputs is None
+    rows = np.full((3, 1), -1.0)
+    assert algorithm.advance(3, rows) == (3, None) and algorithm.tick == 3
+    assert rows[:, 0].tolist() == [1.505, 1.51, 1.515]
