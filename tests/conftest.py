@@ -32,32 +32,27 @@ FMU_NAMES = ("Environment", "ROTV", "ROTVReference", "Sensors", "Servos", "LQR",
 TEST_FMU_SOURCES = Path(__file__).resolve().parent / "fmu_sources"
 
 
-def _build_project_fmus(dest):
-    subprocess.run([sys.executable, str(ROOT / "components" / "build_fmus.py"), "--dest", str(dest)],
+def _project_fmus(folder, tmp_path_factory, *build_options):
+    """``ROOT/folder`` if every project FMU is built there, else a fresh build with ``build_options``."""
+    built = ROOT / folder
+    if all((built / f"{name}.fmu").exists() for name in FMU_NAMES):
+        return built
+    dest = tmp_path_factory.mktemp(folder)
+    subprocess.run([sys.executable, str(ROOT / "components" / "build_fmus.py"), *build_options, "--dest", str(dest)],
                    check=True, cwd=ROOT, capture_output=True)
+    return dest
 
 
 @pytest.fixture(scope="session")
 def fmu_dir(tmp_path_factory):
     """Folder holding all the project FMUs (``fmus/`` if built, else a fresh build)."""
-    built = ROOT / "fmus"
-    if all((built / f"{name}.fmu").exists() for name in FMU_NAMES):
-        return built
-    dest = tmp_path_factory.mktemp("fmus")
-    _build_project_fmus(dest)
-    return dest
+    return _project_fmus("fmus", tmp_path_factory)
 
 
 @pytest.fixture(scope="session")
 def fmu3_dir(tmp_path_factory):
     """Folder holding the FMI 3.0 builds of all the project FMUs (``fmus3/`` if built, else a fresh build)."""
-    built = ROOT / "fmus3"
-    if all((built / f"{name}.fmu").exists() for name in FMU_NAMES):
-        return built
-    dest = tmp_path_factory.mktemp("fmus3")
-    subprocess.run([sys.executable, str(ROOT / "components" / "build_fmus.py"), "--fmi", "3", "--dest", str(dest)],
-                   check=True, cwd=ROOT, capture_output=True)
-    return dest
+    return _project_fmus("fmus3", tmp_path_factory, "--fmi", "3")
 
 
 @pytest.fixture(scope="session")
