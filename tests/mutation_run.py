@@ -118,8 +118,9 @@ def unpack_head(dest):
         target = dest / built.relative_to(ROOT)
         target.parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(built, target)
-    if (ROOT / "fmus").is_dir():
-        shutil.copytree(ROOT / "fmus", dest / "fmus")
+    for built in ("fmus", "fmus3", "ssp/fmi3"):  # the FMI 2.0 and 3.0 builds (make fmus, make fmus3)
+        if (ROOT / built).is_dir():
+            shutil.copytree(ROOT / built, dest / built)
     for ssp in (ROOT / "ssp").glob("*.ssp"):
         shutil.copy2(ssp, dest / "ssp" / ssp.name)
     return commit
@@ -134,7 +135,9 @@ def configure(dest, module_file, tests):
         raise SystemExit("tests/mutation_run.py: pyproject.toml: no line 'pythonpath = [\"components\", \".\"]'; "
                          "update configure() to the new pytest settings")
     source = module_file.split("/")[0]
-    also = [path for path in ("fmus", "ssp", "src", "orchestrator", "setup.py") if path != source]
+    # benchmarks/: tests import its systems (chain.py); fmus3/: the FMI 3.0 builds, when made
+    also = [path for path in ("fmus", "fmus3", "ssp", "src", "orchestrator", "benchmarks", "setup.py")
+            if path != source and (dest / path).exists()]
     text += ("\n[tool.mutmut]\n"
              f"source_paths = [{json.dumps(source)}]\n"
              f"only_mutate = [{json.dumps(module_file)}]\n"
