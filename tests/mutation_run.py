@@ -222,21 +222,27 @@ def main(argv=None):
         return 2
     env = {**os.environ, "CI": "true", "HYPOTHESIS_PROFILE": "ci"}  # the same examples for every mutant
     env.pop("PYTHONPATH", None)
-    results = []
     OUT.mkdir(parents=True, exist_ok=True)
-    previous = OUT / "results.json"
-    kept = {r["module"]: r for r in json.loads(previous.read_text())} if previous.exists() else {}
     for name in args.modules or list(MODULES):
         print(f"mutants: {name} ...", flush=True)
         result = run_module(name, args.max_children, env)
-        kept[name] = result
-        results.append(result)
+        (OUT / name / "result.json").write_text(json.dumps(result, indent=1))
+        (OUT / name / "report.md").write_text(report([result]))
         print(f"mutants: {name}: {result['mutants']} mutants, kill rate {result['kill_rate']} % "
-              f"({result['seconds']} s)", flush=True)
-        previous.write_text(json.dumps(list(kept.values()), indent=1))
-        (OUT / "report.md").write_text(report(list(kept.values())))
+              f"({result['seconds']} s); {OUT / name / 'report.md'}", flush=True)
+        record_in_summary(result)
     print(f"mutants: {OUT / 'report.md'}")
     return 0
+
+
+def record_in_summary(result):
+    """Add one module's result to ``build/mutation/results.json`` and ``report.md``, read again just before:
+    runs of other modules may have finished meanwhile (each module's own files are beside its copy)."""
+    summary = OUT / "results.json"
+    kept = {r["module"]: r for r in json.loads(summary.read_text())} if summary.exists() else {}
+    kept[result["module"]] = result
+    summary.write_text(json.dumps(list(kept.values()), indent=1))
+    (OUT / "report.md").write_text(report(list(kept.values())))
 
 
 if __name__ == "__main__":
