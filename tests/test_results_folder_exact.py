@@ -1,7 +1,10 @@
 """orchestrator.results.folder in this process: safe names, atomic writes, each refusal of a place with its
-text, the lock, overwrite and clean-up, and the record written in place (issue 25; tests/test_hardening_results.py
-runs the same through the command line, out of mutmut's sight)."""
+text, the lock, overwrite and clean-up, the record written in place, and the operating system's failures (a
+read-only or full tmpfs; a system call failing with a given errno; a rival taking the folder between the check and
+the lock) with their one-line reasons (issue 25; tests/test_hardening_results.py runs the same through the command
+line, out of mutmut's sight)."""
 
+import errno
 import json
 import os
 
@@ -186,3 +189,114 @@ def test_an_atomic_write_makes_a_file_readable_by_all_and_writable_by_its_owner(
     finally:
         os.umask(umask)
     assert (tmp_path / "run.json").stat().st_mode & 0o777 == 0o644
+
+
+# -- failures of the operating system, in this process ----------------------------------------------------------
+# A real read-only or full tmpfs where the kernel can make the failure (root only: the tmpfs fixture skips
+# otherwise); where it cannot for root (permission, quota, I/O), the system call itself fails with that errno.
+
+def _remount(mount, options):
+    import subprocess
+
+    subprocess.run(["mount", "-o", f"remount,{options}", str(mount)], check=True)
+
+
+def _everything_below(folder):
+    return sorted(str(p.relative_to(folder)) for p in folder.rglob("*"))
+
+
+def test_a_read_only_file_system_is_refused_with_its_reason_and_leaves_no_folder(tmpfs):
+    _remount(tmpfs, "ro")
+    target = tmpfs / "new" / "deeper"
+    assert lines(ResultsFolder(target, MEMBERS, option="--report").open) == [
+        f"--report: {target}: cannot create the folder: the file system is read-only; "
+        f"choose a folder you can write to"]
+    assert _everything_below(tmpfs) == []
+
+
+def test_a_file_system_without_room_for_a_folder_is_refused_as_full_and_keeps_the_folders_made(tmpfs):
+    (tmpfs / "a").mkdir()
+    _remount(tmpfs, "nr_inodes=2")  # the root and a: no inode for another folder
+    target = tmpfs / "a" / "b" / "c"
+    assert lines(ResultsFolder(target, MEMBERS).open) == [
+        f"--out: {target}: cannot create the folder: the disk is full; choose a folder you can write to"]
+    assert _everything_below(tmpfs) == ["a"]
+
+
+def _failing(call, errno_or_text, where):
+    """``call`` (an ``os`` function) that fails as the kernel does for ``where``: ``OSError(errno, strerror)``,
+    or an ``OSError`` with only a text (no errno, as some libraries raise); any other path is served."""
+    def failing(path, *args, **kwargs):
+        if os.fspath(path) != os.fspath(where):
+            return call(path, *args, **kwargs)
+        if isinstance(errno_or_text, str):
+            raise OSError(errno_or_text)
+        raise OSError(errno_or_text, os.strerror(errno_or_text), os.fspath(path))
+    return failing
+
+
+OS_REASONS = [
+    (errno.ENOSPC, "the disk is full"), (errno.EDQUOT, "the disk quota is exceeded"),
+    (errno.EROFS, "the file system is read-only"), (errno.EACCES, "permission denied"),
+    (errno.EPERM, "permission denied"), (errno.ENOTDIR, "a part of the path is a file"),
+    (errno.EIO, "Input/output error"),  # any other errno: the system's own words
+    ("the device went away", "the device went away"),  # no errno: the error's text
+]
+
+
+@pytest.mark.parametrize("error, reason", OS_REASONS)
+def test_a_folder_that_cannot_be_made_is_refused_with_the_reason_and_nothing_is_left(tmp_path, monkeypatch,
+                                                                                      error, reason):
+    target = tmp_path / "a" / "b"
+    monkeypatch.setattr(os, "mkdir", _failing(os.mkdir, error, target))
+    assert lines(ResultsFolder(target, MEMBERS, option="--report").open) == [
+        f"--report: {target}: cannot create the folder: {reason}; choose a folder you can write to"]
+    assert os.listdir(tmp_path) == []  # a, made before b failed, removed again
+
+
+@pytest.mark.parametrize("error, reason", OS_REASONS)
+def test_a_folder_that_cannot_be_read_is_refused_with_the_reason(tmp_path, monkeypatch, error, reason):
+    monkeypatch.setattr(os, "scandir", _failing(os.scandir, error, tmp_path))
+    expected = [f"--report: {tmp_path}: cannot read the folder: {reason}; choose a folder you can write to"]
+    folder = ResultsFolder(tmp_path, MEMBERS, option="--report")
+    assert lines(folder.check) == expected and lines(folder.open) == expected
+
+
+def _between_check_and_lock(monkeypatch, folder, act):
+    """Run ``act`` when ``folder``'s :meth:`~ResultsFolder.open` opens the descriptor it locks, after
+    :meth:`~ResultsFolder.check` has passed: as another process that takes the folder just then would."""
+    real_open = os.open
+    opened = []
+
+    def open_then_act(path, *args, **kwargs):
+        if os.fspath(path) == os.fspath(folder):
+            opened.append(path)
+            if len(opened) == 2:  # 1: check's probe of the lock; 2: the descriptor open locks
+                act()
+        return real_open(path, *args, **kwargs)
+    monkeypatch.setattr(os, "open", open_then_act)
+
+
+def test_a_folder_another_writer_locks_after_the_check_is_refused_and_left_to_it(tmp_path, monkeypatch):
+    rivals = []
+
+    def rival_takes_it():
+        rivals.append(ResultsFolder(tmp_path, MEMBERS).open())
+        rivals[0].write_record({"status": "running", "pid": 777})
+    _between_check_and_lock(monkeypatch, tmp_path, rival_takes_it)
+    assert lines(ResultsFolder(tmp_path, MEMBERS).open) == [
+        f"--out: {tmp_path}: is being written by another process (pid 777); "
+        f"wait for it to end or choose another folder"]
+    assert os.listdir(tmp_path) == ["run.json"]  # the rival's record, untouched
+    rivals[0].close()
+
+
+def test_files_written_after_the_check_are_found_again_under_the_lock(tmp_path, monkeypatch):
+    _between_check_and_lock(monkeypatch, tmp_path, lambda: (tmp_path / "results.csv").write_text("theirs"))
+    assert lines(ResultsFolder(tmp_path, MEMBERS).open) == [
+        f"--out: {tmp_path}: holds the results of an earlier run (results.csv); "
+        f"give --overwrite to replace them, or choose another folder"]
+    assert (tmp_path / "results.csv").read_text() == "theirs"
+    monkeypatch.undo()
+    ResultsFolder(tmp_path, MEMBERS, overwrite=True).open().close()  # the refused open released its lock
+    assert os.listdir(tmp_path) == []
