@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from orchestrator.seavis.metrics import (FLAT_SLOPE, LEDGE_SLOPE_DEG, MIN_SEGMENT_LENGTH, actuation,
-                                         altitude_error, compute_metrics, find_segments)
+                                         altitude_error, compute_metrics, feature_shape, find_segments, is_short,
+                                         slope_labels)
 
 
 def profile(*pieces, dx=0.05):
@@ -68,6 +69,28 @@ def test_the_ledge_threshold_is_the_steepest_angle(degrees, shape):
     (feature,) = [s for s in find_segments(x, depth) if s["kind"] != "flat"]
     assert feature["kind"] == f"{shape} down"
     assert feature["steepest_deg"] == pytest.approx(degrees, abs=0.01)
+
+
+def beside(value):
+    """The float below ``value``, ``value`` itself and the float above it."""
+    return [math.nextafter(value, -math.inf), value, math.nextafter(value, math.inf)]
+
+
+def test_a_gradient_of_exactly_the_flat_slope_is_a_slope_and_the_float_below_it_flat():
+    below, on, above = beside(FLAT_SLOPE)
+    slopes = np.array([below, on, above, -below, -on, -above, 0.0])
+    assert slope_labels(slopes).tolist() == [0, 1, 1, 0, -1, -1, 0]
+    assert slope_labels(slopes).dtype.kind == "i"
+
+
+def test_a_steepest_angle_of_exactly_the_ledge_angle_is_a_ledge_and_the_float_below_it_a_slope():
+    below, on, above = beside(LEDGE_SLOPE_DEG)
+    assert [feature_shape(d) for d in (below, on, above)] == ["slope", "ledge", "ledge"]
+
+
+def test_a_stretch_of_exactly_a_metre_is_kept_and_the_float_below_it_is_short():
+    below, on, above = beside(MIN_SEGMENT_LENGTH)
+    assert [is_short(length) for length in (below, on, above)] == [True, False, False]
 
 
 def test_a_feature_shorter_than_a_metre_joins_the_segment_before_it():

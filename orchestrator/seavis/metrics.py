@@ -64,7 +64,7 @@ def find_segments(x, seabed_depth):
     order = np.argsort(x, kind="stable")
     depth = np.interp(grid, x[order], seabed_depth[order])
     slope = np.gradient(depth, grid) if len(grid) > 2 else np.zeros_like(grid)
-    labels = np.where(np.abs(slope) < FLAT_SLOPE, 0, np.sign(slope)).astype(int)
+    labels = slope_labels(slope)
     runs = _runs(labels)
     runs = _merge_short(runs, grid)
     segments = []
@@ -74,8 +74,7 @@ def find_segments(x, seabed_depth):
         if label == 0:
             kind = "flat"
         else:
-            shape = "ledge" if steepest >= LEDGE_SLOPE_DEG else "slope"
-            kind = f"{shape} {'up' if label < 0 else 'down'}"
+            kind = f"{feature_shape(steepest)} {'up' if label < 0 else 'down'}"
         counts[kind] = counts.get(kind, 0) + 1
         segments.append({"kind": kind, "x_start": float(grid[start]), "x_end": float(grid[stop]),
                          "steepest_deg": round(steepest, 2)})
@@ -86,6 +85,31 @@ def find_segments(x, seabed_depth):
         segment["name"] = f"{kind} {seen[kind]}" if counts[kind] > 1 else kind
     segments[-1]["x_end"] = float(x[-1])
     return segments
+
+
+def slope_labels(slope):
+    """0 where the seabed is flat (|slope| below :data:`FLAT_SLOPE`), else the slope's sign (+1 deeper ahead).
+
+    Parameters
+    ----------
+    slope : ndarray
+        Seabed gradient d(depth)/dx on the grid [m/m].
+
+    Returns
+    -------
+    ndarray of int
+    """
+    return np.where(np.abs(slope) < FLAT_SLOPE, 0, np.sign(slope)).astype(int)
+
+
+def feature_shape(steepest_deg):
+    """``"ledge"`` for a feature whose steepest angle reaches :data:`LEDGE_SLOPE_DEG` [deg], else ``"slope"``."""
+    return "ledge" if steepest_deg >= LEDGE_SLOPE_DEG else "slope"
+
+
+def is_short(length):
+    """Whether a stretch of ``length`` [m] is shorter than :data:`MIN_SEGMENT_LENGTH` (merged into a neighbour)."""
+    return length < MIN_SEGMENT_LENGTH
 
 
 def _runs(labels):
@@ -104,7 +128,7 @@ def _merge_short(runs, grid):
         merged = False
         lengths = [grid[stop] - grid[start] for _, start, stop in runs]
         shortest = int(np.argmin(lengths))
-        if lengths[shortest] < MIN_SEGMENT_LENGTH:
+        if is_short(lengths[shortest]):
             label, start, stop = runs.pop(shortest)
             if shortest > 0:
                 runs[shortest - 1][2] = stop
