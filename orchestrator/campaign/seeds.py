@@ -18,6 +18,7 @@ it is part of every derived seed, so an application keeps its own for good.
 """
 
 import hashlib
+import struct
 
 #: Name of the parameters varied per replicate when none are named.
 SEED_PARAMETER = "seed"
@@ -41,8 +42,9 @@ def derive_seed(namespace, base_seed, replicate, target):
     int
         In ``[0, 2**32)``.
     """
-    text = f"{namespace}/{int(base_seed)}/{int(replicate)}/{target}".encode("utf-8")
-    return int.from_bytes(hashlib.sha256(text).digest()[:4], "big")
+    text = f"{namespace}/{int(base_seed)}/{int(replicate)}/{target}".encode()  # str.encode: always UTF-8
+    (seed,) = struct.unpack(">I", hashlib.sha256(text).digest()[:4])  # 4 bytes, big-endian, unsigned
+    return seed
 
 
 def seed_derivation(namespace):
