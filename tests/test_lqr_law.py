@@ -127,6 +127,60 @@ def test_a_table_file_of_another_format_is_refused(tmp_path):
     assert load_gain_table(path)["k_i"] == [0.2, 0.4]
 
 
+# -- the two limits of the reference's rate, and a low flap saturation's halt of ξ, by hand ------------------------
+def plain_table(pitch_rate_limit=0.5, flap_reference_rate=0.8):
+    """One set of gains at both speeds (interpolation returns them exactly): no state feedback, each flap fed back
+    its own angle only (K_servo the identity), n_u = (0.3, 0.35, −0.4), n_θ = −0.5, k_p = 0.3, k_i = 0.2."""
+    zeros, identity = [[0.0] * 6] * 3, [[1.0 if r == c else 0.0 for c in range(3)] for r in range(3)]
+    return {"speeds": [0.5, 5.0], "K": [zeros] * 2, "K_servo": [identity] * 2, "K_delay": [[[0.0] * 3] * 3] * 2,
+            "n_u": [[0.3, 0.35, -0.4]] * 2, "n_theta": [-0.5] * 2, "k_p": [0.3] * 2, "k_i": [0.2] * 2,
+            "pitch_rate_limit": [pitch_rate_limit] * 2, "pitch_reference_limit": 0.1,
+            "flap_reference_rate": flap_reference_rate, "servo_time_constant": 0.4, "prefilter_bandwidth": 3.0,
+            "seabed_filter_time": 0.5}
+
+
+def first_step(table_values, altitude, deltas=(0.0, 0.0, 0.0), U=2.0, dt=0.02):
+    """A controller after its first active step at rest (z_dot, angles and rates 0), altitude reference 1 m."""
+    core = LQRController(table_values, LQRParameters(flap_angle_source="sensors"))
+    core.update(1.0, dt, altitude, 0.0, 0.0, 0.0, 0.0, 0.0, U, 1.0, *deltas)
+    return core
+
+
+@pytest.mark.parametrize("pitch_rate_limit, flap_reference_rate, limited_rate", [
+    (0.01, 0.02, 0.01 * 2.0 / 0.5),   # the pitch rate's limit θ̇_max U/|n_θ| = 0.04 binds; the flaps' would be 0.1
+    (0.01, 0.005, 0.005 * 2.0 / 0.4),  # the flaps' limit ω_u U/max|n_u| = 0.025 binds; the pitch rate's is 0.04
+])
+def test_the_reference_s_rate_is_held_to_the_lower_of_its_two_limits(pitch_rate_limit, flap_reference_rate,
+                                                                      limited_rate):
+    """ż̈_max = min(θ̇_max U/|n_θ|, ω_u U/max|n_u|). At U = 2 m/s, 1.5 m too high, ż_c is on its limit
+    θ_max U/|n_θ| = 0.4 m/s and the prefilter's first rate dt·ω_r²·ż_c = 0.072 m/s² is above both limits."""
+    core = first_step(plain_table(pitch_rate_limit, flap_reference_rate), altitude=2.5)
+    assert core.z_dot_command == pytest.approx(0.1 * 2.0 / 0.5, rel=1e-15)
+    assert core.z_dot_reference_rate == pytest.approx(limited_rate, rel=1e-15)
+    assert core.z_dot_reference == pytest.approx(0.02 * limited_rate, rel=1e-15)
+    assert core.pitch_reference == pytest.approx(-0.5 / 2.0 * 0.02 * limited_rate, rel=1e-15)
+
+
+@pytest.mark.parametrize("port_angle, altitude, halted", [
+    (1.0, 1.05, False),   # port saturated low, ξ's push on it +0.003 (away from the limit): ξ integrates
+    (1.0, 0.95, True),    # port saturated low, push −0.003 (into the limit): ξ halts
+    (-1.0, 1.05, True),   # port saturated high, push +0.003 (into the limit): ξ halts
+    (-1.0, 0.95, False),  # port saturated high, push −0.003: ξ integrates
+])
+def test_a_saturated_flap_halts_the_altitude_integral_only_when_its_push_is_into_the_limit(port_angle, altitude,
+                                                                                          halted):
+    """The port flap measured 1 rad off its reference saturates (v ≈ −angle, |v| > 20°); the others and ż_c do
+    not, and the ζ row of K is 0 (no inner push). ξ's push on port is n_u,port·(−k_i e) = 0.3·(−0.2 e), e = 1 − h:
+    ±0.003, small beside 1. ξ halts only when that push drives port further into its limit."""
+    core = first_step(plain_table(), altitude, deltas=(port_angle, 0.0, 0.0))
+    limit = LQRParameters().flap_limit
+    assert core.command[0] == (-limit if port_angle > 0 else limit)
+    assert all(abs(v) < limit for v in core.unsaturated[1:]) and abs(core.z_dot_command) < 0.4
+    assert core.integrating is not halted and core.tracking_integrating is True
+    assert core.integral == (0.0 if halted else (1.0 - altitude) * 0.02)
+    # ζ integrates ż − ż_r = −dt·(dt·ω_r²·ż_c), ż_c = −k_p e, ṡ̂ = 0 on the first step: ζ's halt is not ξ's
+    assert core.tracking_integral == pytest.approx(-0.02 * 0.02 * 0.02 * 9.0 * 0.3 * (altitude - 1.0), rel=1e-12)
+
 if __name__ == "__main__":  # regenerate the pinned states (a deliberate change of the law only)
     PINNED.write_text(json.dumps({variant: run(**params) for variant, params in RUNS.items()}, indent=1) + "\n")
     sys.exit(0)
