@@ -7,7 +7,8 @@ import sys
 import pytest
 
 from orchestrator.errors import InputError
-from orchestrator.model.experiment import MAX_BASE_STEPS, base_steps, run_times, time_problems
+from orchestrator.model.experiment import (MAX_BASE_STEPS, WHOLE_STEPS_TOLERANCE, base_steps,
+                                           is_whole_number_of_steps, run_times, time_problems)
 from orchestrator.model.system import System
 
 ADVANCE = ("does not advance time at t = {at} s (t + h == t in double precision, or below the 1e-12 s resolution "
@@ -154,3 +155,14 @@ def test_base_steps_names_the_stop_value_by_default():
 def test_run_times_name_the_systems_base_step_for_a_start_time_too(system):
     (line,) = refusal(run_times, system, start_time=-1e8)
     assert line.startswith("--start-time: baseStepSize of s: ")
+
+
+def test_a_distance_to_a_whole_number_of_steps_equal_to_the_tolerance_is_whole_and_the_float_above_it_is_not():
+    # below one step the tolerance is absolute: 1e-9 steps from 0 is exactly on it
+    on = WHOLE_STEPS_TOLERANCE
+    assert is_whole_number_of_steps(on)
+    assert not is_whole_number_of_steps(math.nextafter(on, math.inf))
+    assert is_whole_number_of_steps(math.nextafter(on, 0.0))
+    assert is_whole_number_of_steps(0.0) and is_whole_number_of_steps(3.0)
+    # above one step it is relative: 0.5 steps off 1e9 + 0.5 is within 1e-9 · (1e9 + 0.5) ≈ 1 step
+    assert is_whole_number_of_steps(1e9 + 0.5) and not is_whole_number_of_steps(2.5)

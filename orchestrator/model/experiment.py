@@ -43,6 +43,22 @@ def _finite(value):
     return abs(value) <= sys.float_info.max if isinstance(value, int) else math.isfinite(value)
 
 
+def is_whole_number_of_steps(steps):
+    """Whether ``steps`` is a whole number, within :data:`WHOLE_STEPS_TOLERANCE` (relative; absolute below 1).
+
+    Parameters
+    ----------
+    steps : float
+        A run's length divided by its base step.
+
+    Returns
+    -------
+    bool
+        True when ``|steps − round(steps)| ≤ WHOLE_STEPS_TOLERANCE · max(1, steps)``.
+    """
+    return abs(steps - round(steps)) <= WHOLE_STEPS_TOLERANCE * max(1.0, steps)
+
+
 def time_problems(start, stop, base_step, file, stop_element, step_element, chosen="stop"):
     """Every problem of a start time, stop time and base step (empty if they make a run).
 
@@ -89,13 +105,13 @@ def time_problems(start, stop, base_step, file, stop_element, step_element, chos
     if whole < 1:  # e.g. a 1e308 s base step over a 1 s run: zero steps would round to a run of nothing
         return [Problem(file, step_element, f"base step {base_step!r} s is longer than the run from {start!r} s "
                         f"to {stop!r} s ({steps:.3g} base steps)", "give a base step no longer than the run")]
-    if abs(steps - whole) > WHOLE_STEPS_TOLERANCE * max(1.0, steps) and chosen == "start":
+    if not is_whole_number_of_steps(steps) and chosen == "start":
         earlier = stop - math.ceil(steps) * base_step
         later = stop - math.floor(steps) * base_step
         problems.append(Problem(file, stop_element, f"start time {start!r} s is {steps:.6g} base steps of "
                                 f"{base_step!r} s before the stop time {stop!r} s, not a whole number (it is not "
                                 f"rounded)", f"give {earlier:.12g} or {later:.12g}"))
-    elif abs(steps - whole) > WHOLE_STEPS_TOLERANCE * max(1.0, steps):
+    elif not is_whole_number_of_steps(steps):
         below = start + math.floor(steps) * base_step
         above = start + math.ceil(steps) * base_step
         problems.append(Problem(file, stop_element, f"stop time {stop!r} s is {steps:.6g} base steps of "
