@@ -41,7 +41,7 @@ import shutil
 import stat
 import zipfile
 import zlib
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path, PurePosixPath
 from typing import List
 
@@ -279,40 +279,63 @@ def extract_archive(path, dest, display=None, limits=DEFAULT_LIMITS) -> Path:
         budget = _Budget(shown, limits)
         try:
             for info in archive.infolist():
-                parts = [part for part in PurePosixPath(info.filename).parts if part not in ("", ".")]
-                if not parts:
-                    continue
-                target = root.joinpath(*parts)
-                if root not in target.parents:  # defence in depth; names were checked above
-                    raise InputError.single(shown, _entry(info), "would be written outside the work folder",
-                                            "the archive is refused")
-                if info.is_dir():
-                    target.mkdir(parents=True, exist_ok=True)
-                    continue
-                target.parent.mkdir(parents=True, exist_ok=True)
-                if target.parent.resolve() != target.parent:
-                    raise InputError.single(shown, _entry(info), "would be written through a link",
-                                            "the archive is refused")
-                flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_BINARY", 0)
-                try:
-                    descriptor = os.open(target, flags, 0o644)
-                except FileExistsError:
-                    raise InputError.single(shown, _entry(info), "clashes with another entry of the archive",
-                                            "the archive is refused")
-                with os.fdopen(descriptor, "wb") as out:
-                    for chunk in budget.stream(archive, info):
-                        out.write(chunk)
+                _write_entry(archive, info, root, shown, budget)
         except BaseException:
-            if created:
-                shutil.rmtree(dest, ignore_errors=True)
-            else:
-                for child in dest.iterdir():
-                    if child.is_dir() and not child.is_symlink():
-                        shutil.rmtree(child, ignore_errors=True)
-                    else:
-                        child.unlink(missing_ok=True)
+            _remove_partial_extraction(dest, created)
             raise
     return dest
+
+
+def _write_entry(archive, info, root, shown, budget):
+    """Write the entry ``info`` of ``archive`` below the work folder ``root`` (resolved).
+
+    Checks again where it lands, although the header check refused every name that could escape: no ``..``
+    part, nothing outside ``root``, no folder reached through a link, no existing file or link overwritten
+    or followed (``O_CREAT | O_EXCL``).
+    """
+    parts = PurePosixPath(info.filename).parts
+    if not parts:
+        return
+    target = root.joinpath(*parts)
+    if ".." in parts or root not in target.parents:
+        raise InputError.single(shown, _entry(info), "would be written outside the work folder",
+                                "the archive is refused")
+    if info.is_dir():
+        target.mkdir(parents=True, exist_ok=True)
+        return
+    target.parent.mkdir(parents=True, exist_ok=True)
+    if target.parent.resolve() != target.parent:
+        raise InputError.single(shown, _entry(info), "would be written through a link",
+                                "the archive is refused")
+    flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_BINARY", 0)
+    try:
+        descriptor = os.open(target, flags, 0o644)
+    except FileExistsError:
+        raise InputError.single(shown, _entry(info), "clashes with another entry of the archive",
+                                "the archive is refused")
+    with os.fdopen(descriptor, "wb") as out:
+        for chunk in budget.stream(archive, info):
+            out.write(chunk)
+
+
+def _remove_partial_extraction(dest, created):
+    """Remove what a failed extraction wrote: the folder ``dest`` if it ``created`` it, else everything in it.
+
+    What cannot be removed is left, so that the error that stopped the extraction is the one reported.
+    """
+    if created:
+        shutil.rmtree(dest, ignore_errors=True)
+        return
+    for child in dest.iterdir():
+        _remove_quietly(child)
+
+
+def _remove_quietly(path):
+    """Remove a file, a link (never what it points to) or a folder tree; nothing if it is already gone."""
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path, ignore_errors=True)
+    else:
+        path.unlink(missing_ok=True)
 
 
 def read_member(path, name, display=None, limits=DEFAULT_LIMITS, max_size=None) -> bytes:
@@ -335,9 +358,7 @@ def read_member(path, name, display=None, limits=DEFAULT_LIMITS, max_size=None) 
             raise InputError.single(shown, _entry(info),
                                     f"is {info.file_size} bytes, more than the limit of {max_size}",
                                     "this is not a file of this project")
-        bounded = Limits(max_entries=limits.max_entries, max_entry_size=min(max_size, limits.max_entry_size),
-                         max_total_size=limits.max_total_size, max_ratio=limits.max_ratio,
-                         ratio_floor=limits.ratio_floor, max_xml_size=limits.max_xml_size)
+        bounded = replace(limits, max_entry_size=min(max_size, limits.max_entry_size))
         return b"".join(_Budget(shown, bounded).stream(archive, info))
 
 
@@ -395,9 +416,22 @@ def _check_fmu_archive(path, display, limits):
 
 # -- XML ------------------------------------------------------------------------
 
+class _NothingExternal(etree.Resolver):
+    """Resolves every external DTD or entity the parser asks for to nothing: none is read from a file or the network.
+
+    ``load_dtd=False`` alone does not keep libxml2 (before 2.15) from loading a document's external DTD subset:
+    lxml's ``collect_ids=False`` sets libxml2's ``loadsubset`` to skip the IDs, which loads the subset too.
+    """
+
+    def resolve(self, url, public_id, context):
+        return self.resolve_string("", context)
+
+
 def _parser():
-    return etree.XMLParser(resolve_entities=False, no_network=True, load_dtd=False, dtd_validation=False,
-                           huge_tree=False, remove_blank_text=False, collect_ids=False)
+    parser = etree.XMLParser(resolve_entities=False, no_network=True, load_dtd=False, dtd_validation=False,
+                             huge_tree=False, remove_blank_text=False, collect_ids=False)
+    parser.resolvers.add(_NothingExternal())
+    return parser
 
 
 def parse_xml(data: bytes, display: str, limits=DEFAULT_LIMITS, what="XML document") -> etree._Element:
@@ -409,12 +443,25 @@ def parse_xml(data: bytes, display: str, limits=DEFAULT_LIMITS, what="XML docume
     if len(data) > limits.max_xml_size:
         raise InputError.single(display, what, f"is {len(data)} bytes, more than the limit of {limits.max_xml_size}",
                                 "this is not a file of this project")
-    hint = "SSP and FMI files never need a DOCTYPE; remove it (entity declarations are refused for safety)"
     if any(marker.encode(encoding) in data for marker in ("<!DOCTYPE", "<!ENTITY")
            for encoding in ("utf-8", "utf-16-le", "utf-16-be", "utf-32-le", "utf-32-be")):
-        raise InputError.single(display, what, "has a DOCTYPE or entity declaration", hint)
+        raise _declaration_refused(display, what, "has a DOCTYPE or entity declaration")
+    root = _parse(data, display, what)
+    _refuse_dtd(root, display, what)
+    _refuse_entity_references(root, display, what)
+    return root
+
+
+def _declaration_refused(display, where, reason):
+    return InputError.single(display, where, reason,
+                             "SSP and FMI files never need a DOCTYPE; remove it (entity declarations are refused "
+                             "for safety)")
+
+
+def _parse(data, display, what):
+    """The root element of ``data`` parsed by :func:`_parser`, or an :class:`InputError` naming the line."""
     try:
-        root = etree.fromstring(data, _parser())
+        return etree.fromstring(data, _parser())
     except etree.XMLSyntaxError as error:
         line = getattr(error, "lineno", None)
         where = f"{what} (line {line})" if line else what
@@ -422,13 +469,20 @@ def parse_xml(data: bytes, display: str, limits=DEFAULT_LIMITS, what="XML docume
                                 "fix the XML syntax")
     except (ValueError, TypeError, UnicodeError) as error:
         raise InputError.single(display, what, f"cannot be parsed as XML: {error}", "fix the XML syntax")
-    tree = root.getroottree()
-    if tree.docinfo.doctype or tree.docinfo.internalDTD is not None or tree.docinfo.externalDTD is not None:
-        raise InputError.single(display, what, "has a DOCTYPE or entity declaration", hint)
+
+
+def _refuse_dtd(root, display, what):
+    """Refuse a parsed document with a DOCTYPE (a second check behind the byte search of :func:`parse_xml`)."""
+    docinfo = root.getroottree().docinfo
+    if docinfo.doctype or docinfo.internalDTD is not None or docinfo.externalDTD is not None:
+        raise _declaration_refused(display, what, "has a DOCTYPE or entity declaration")
+
+
+def _refuse_entity_references(root, display, what):
+    """Refuse a parsed document holding an entity reference, naming its line."""
     for node in root.iter(etree.Entity):
-        raise InputError.single(display, f"{what} (line {node.sourceline})",
-                                f"uses the entity reference {node.text}", hint)
-    return root
+        raise _declaration_refused(display, f"{what} (line {node.sourceline})",
+                                   f"uses the entity reference {node.text}")
 
 
 def read_file_bounded(path, display=None, limits=DEFAULT_LIMITS) -> bytes:

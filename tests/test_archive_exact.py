@@ -1,15 +1,24 @@
 """orchestrator/archive.py: the display name through every entry point, the read errors, what the decompression
 counts, the FMU check and its cache, the extraction's modes and clean-up, the XML parser's options (issue 25, the
 survivors of its mutation run; the refusals themselves are in tests/test_archive_refusals.py).
+
+The checks repeated behind the header check (the byte counts while decompressing, where an extracted entry lands,
+the parsed document's DOCTYPE and entity references) are tested by calling the step that holds them directly,
+with what the header check or the DOCTYPE byte search would have refused first.
 """
 
+import io
 import os
 import zipfile
 
 import pytest
 from test_archive_refusals import MODEL, REFUSED, _lie, _patch, lines, make_zip
 
-from orchestrator.archive import (Limits, check_fmu_archive, extract_archive, inspect_archive, parse_xml,
+from lxml import etree
+
+from orchestrator.archive import (DEFAULT_LIMITS, Limits, _Budget, _parse, _parser, _refuse_dtd,
+                                  _refuse_entity_references, _remove_partial_extraction, _remove_quietly,
+                                  _write_entry, check_fmu_archive, extract_archive, inspect_archive, parse_xml,
                                   parse_xml_file, read_file_bounded, read_member)
 from orchestrator.errors import InputError
 
@@ -219,3 +228,234 @@ def test_a_plain_file_larger_than_its_size_says_is_refused_after_the_limit():
     assert os.stat("/proc/self/status").st_size == 0
     assert lines(read_file_bounded, "/proc/self/status", display="status.xml", limits=Limits(max_xml_size=10)) == [
         "status.xml: file: is larger than the limit of 10 bytes; this is not a file of this project"]
+
+
+# -- the byte counts while decompressing, behind the header check ------------------------------------------------
+class _OverProducing:
+    """An archive whose entry decompresses to ``data``, whatever its header says (zipfile stops at the header's
+    size, so only a broken or hostile decompressor gets here)."""
+
+    def __init__(self, data):
+        self.data = data
+
+    def open(self, info):
+        return io.BytesIO(self.data)
+
+
+def _announcing(name, size):
+    info = zipfile.ZipInfo(name)
+    info.file_size = size
+    return info
+
+
+def test_an_entry_that_decompresses_to_more_than_its_header_announces_is_refused_before_any_byte_is_given():
+    budget = _Budget("shown.ssp", DEFAULT_LIMITS)
+    chunks = []
+    with pytest.raises(InputError) as caught:
+        for chunk in budget.stream(_OverProducing(bytes(101)), _announcing("a.bin", 100)):
+            chunks.append(chunk)
+    assert caught.value.lines() == [
+        f"shown.ssp: zip entry 'a.bin': expands beyond the 100 bytes its header announces; {REFUSED}"]
+    assert chunks == []
+
+
+def test_an_entry_that_decompresses_to_exactly_its_header_size_is_given_whole():
+    budget = _Budget("shown.ssp", DEFAULT_LIMITS)
+    assert b"".join(budget.stream(_OverProducing(bytes(100)), _announcing("a.bin", 100))) == bytes(100)
+    assert budget.total == 100
+
+
+def test_the_entry_limit_is_enforced_on_the_bytes_decompressed(tmp_path):
+    ssp = make_zip(tmp_path / "big.ssp", [("a.bin", bytes(101)), ("b.bin", bytes(100))])
+    with zipfile.ZipFile(ssp) as archive:
+        budget = _Budget("shown.ssp", Limits(max_entry_size=100))
+        assert problems(lambda: list(budget.stream(archive, archive.getinfo("a.bin")))) == [
+            f"shown.ssp: zip entry 'a.bin': expands beyond the limit of 100 bytes; {REFUSED}"]
+        assert b"".join(_Budget("shown.ssp", Limits(max_entry_size=100)).stream(
+            archive, archive.getinfo("b.bin"))) == bytes(100)
+
+
+def test_the_total_limit_is_enforced_on_the_bytes_decompressed_by_all_entries(tmp_path):
+    ssp = make_zip(tmp_path / "sum.ssp", [("a.bin", bytes(60)), ("b.bin", bytes(41)), ("c.bin", bytes(40))])
+    with zipfile.ZipFile(ssp) as archive:
+        budget = _Budget("shown.ssp", Limits(max_total_size=100))
+        assert list(budget.stream(archive, archive.getinfo("a.bin"))) == [bytes(60)]
+        assert list(budget.stream(archive, archive.getinfo("c.bin"))) == [bytes(40)]  # 100 in all: the limit
+        assert budget.total == 100
+        budget = _Budget("shown.ssp", Limits(max_total_size=100))
+        list(budget.stream(archive, archive.getinfo("a.bin")))
+        assert problems(lambda: list(budget.stream(archive, archive.getinfo("b.bin")))) == [
+            f"shown.ssp: zip entry 'b.bin': the entries expand beyond the limit of 100 bytes in all; {REFUSED}"]
+
+
+def test_the_decompression_holds_at_most_64_kib_of_an_entry_at_a_time(tmp_path):
+    fmu = make_zip(tmp_path / "M.fmu", [("big.bin", bytes(BIG))])
+    with zipfile.ZipFile(fmu) as archive:
+        sizes = [len(chunk) for chunk in _Budget("M.fmu", DEFAULT_LIMITS).stream(archive, archive.getinfo("big.bin"))]
+    assert sizes == [65536, 65536, 65536, BIG - 3 * 65536]
+
+
+# -- where an extracted entry lands, behind the header check -------------------------------------------------------
+LANDING = "the archive is refused"
+
+
+def write_entry(tmp_path, name, data=b"new"):
+    """``_write_entry`` of one entry ``name`` into the work folder ``tmp_path/work`` (made if missing)."""
+    ssp = make_zip(tmp_path / "one.ssp", [(name, data)])
+    root = (tmp_path / "work").resolve()
+    root.mkdir(exist_ok=True)
+    with zipfile.ZipFile(ssp) as archive:
+        (info,) = archive.infolist()
+        _write_entry(archive, info, root, "shown.ssp", _Budget("shown.ssp", DEFAULT_LIMITS))
+    return root
+
+
+def test_an_entry_is_written_below_the_work_folder(tmp_path):
+    root = write_entry(tmp_path, "d/e/a.txt", b"abc")
+    assert (root / "d" / "e" / "a.txt").read_bytes() == b"abc"
+
+
+def test_an_absolute_entry_name_would_be_written_outside_the_work_folder(tmp_path):
+    name = f"{tmp_path}/outside.txt"  # absolute: below tmp_path, beside the work folder
+    with pytest.raises(InputError) as caught:
+        write_entry(tmp_path, name)
+    assert caught.value.lines() == [
+        f"shown.ssp: zip entry '{name}': would be written outside the work folder; {LANDING}"]
+    assert not (tmp_path / "outside.txt").exists()
+
+
+def test_a_dot_dot_entry_name_would_be_written_outside_the_work_folder(tmp_path):
+    with pytest.raises(InputError) as caught:
+        write_entry(tmp_path, "../outside.txt")
+    assert caught.value.lines() == [
+        f"shown.ssp: zip entry '../outside.txt': would be written outside the work folder; {LANDING}"]
+    assert not (tmp_path / "outside.txt").exists()
+
+
+def test_an_entry_below_a_link_in_the_work_folder_would_be_written_through_it(tmp_path):
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    (tmp_path / "work").mkdir()
+    (tmp_path / "work" / "link").symlink_to(elsewhere, target_is_directory=True)
+    with pytest.raises(InputError) as caught:
+        write_entry(tmp_path, "link/a.txt")
+    assert caught.value.lines() == [f"shown.ssp: zip entry 'link/a.txt': would be written through a link; {LANDING}"]
+    assert list(elsewhere.iterdir()) == []
+
+
+def test_an_entry_onto_an_existing_file_clashes_and_leaves_the_file(tmp_path):
+    (tmp_path / "work").mkdir()
+    (tmp_path / "work" / "a.txt").write_bytes(b"old")
+    with pytest.raises(InputError) as caught:
+        write_entry(tmp_path, "a.txt")
+    assert caught.value.lines() == [
+        f"shown.ssp: zip entry 'a.txt': clashes with another entry of the archive; {LANDING}"]
+    assert (tmp_path / "work" / "a.txt").read_bytes() == b"old"
+
+
+@pytest.mark.parametrize("victim_exists", [True, False])
+def test_an_entry_onto_a_link_clashes_and_neither_follows_nor_replaces_it(tmp_path, victim_exists):
+    victim = tmp_path / "victim.txt"
+    if victim_exists:
+        victim.write_bytes(b"old")
+    (tmp_path / "work").mkdir()
+    (tmp_path / "work" / "a.txt").symlink_to(victim)
+    with pytest.raises(InputError) as caught:
+        write_entry(tmp_path, "a.txt")
+    assert caught.value.lines() == [
+        f"shown.ssp: zip entry 'a.txt': clashes with another entry of the archive; {LANDING}"]
+    assert (tmp_path / "work" / "a.txt").is_symlink()
+    assert (victim.read_bytes() if victim_exists else victim.exists()) == (b"old" if victim_exists else False)
+
+
+# -- the clean-up of a failed extraction ------------------------------------------------------------------------
+def test_the_clean_up_of_a_work_folder_already_gone_does_not_raise(tmp_path):
+    _remove_partial_extraction(tmp_path / "gone", created=True)
+    _remove_quietly(tmp_path / "gone")
+    assert not (tmp_path / "gone").exists()
+
+
+def test_the_clean_up_removes_a_folder_it_created_whole(tmp_path):
+    work = tmp_path / "work"
+    (work / "d").mkdir(parents=True)
+    (work / "d" / "a.txt").write_bytes(b"a")
+    _remove_partial_extraction(work, created=True)
+    assert not work.exists()
+
+
+def test_the_clean_up_of_an_existing_folder_removes_links_not_what_they_point_to(tmp_path):
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    (elsewhere / "keep.txt").write_bytes(b"keep")
+    work = tmp_path / "work"
+    (work / "d" / "e").mkdir(parents=True)
+    (work / "d" / "e" / "a.txt").write_bytes(b"a")
+    (work / "b.txt").write_bytes(b"b")
+    (work / "folder_link").symlink_to(elsewhere, target_is_directory=True)
+    (work / "file_link").symlink_to(elsewhere / "keep.txt")
+    _remove_partial_extraction(work, created=False)
+    assert list(work.iterdir()) == []
+    assert (elsewhere / "keep.txt").read_bytes() == b"keep"
+
+
+# -- the XML parser and the checks behind the DOCTYPE byte search ------------------------------------------------
+INTERNAL_ENTITY = b'<!DOCTYPE a [<!ENTITY e "x">]>\n<a>\n&e;</a>'
+DECLARATION_HINT = "SSP and FMI files never need a DOCTYPE; remove it (entity declarations are refused for safety)"
+
+
+def test_the_parser_does_not_resolve_a_declared_entity():
+    for root in (etree.fromstring(INTERNAL_ENTITY, _parser()), _parse(INTERNAL_ENTITY, "f.xml", "SSD")):
+        assert root.text == "\n"
+        assert [(node.text, node.sourceline) for node in root] == [("&e;", 3)]
+
+
+@pytest.mark.parametrize("content", [b'<!ENTITY e "x">', b"<!ENTITY broken"])
+def test_the_parser_reads_no_external_dtd(tmp_path, content):
+    dtd = tmp_path / "d.dtd"
+    dtd.write_bytes(content)
+    document = f'<!DOCTYPE a SYSTEM "{dtd}"><a>&e;</a>'.encode()
+    for root in (etree.fromstring(document, _parser()), _parse(document, "f.xml", "SSD")):
+        external = root.getroottree().docinfo.externalDTD
+        assert external is None or [entity.name for entity in external.entities()] == []
+        assert (root.text, [node.text for node in root]) == (None, ["&e;"])
+
+
+@pytest.mark.skipif(etree.LIBXML_VERSION >= (2, 15), reason="lxml skips the IDs without loading the subset")
+def test_without_its_resolver_the_parsers_options_would_read_an_external_dtd(tmp_path):
+    """Why ``_parser`` has a resolver: lxml's collect_ids=False makes libxml2 load the subset despite load_dtd=False."""
+    dtd = tmp_path / "d.dtd"
+    dtd.write_bytes(b"<!ENTITY broken")
+    with pytest.raises(etree.XMLSyntaxError, match="Space required after the entity name"):
+        etree.fromstring(f'<!DOCTYPE a SYSTEM "{dtd}"><a/>'.encode(),
+                         etree.XMLParser(resolve_entities=False, load_dtd=False, collect_ids=False))
+
+
+def test_the_parser_builds_no_id_table_so_a_repeated_xml_id_is_not_a_syntax_error():
+    root = parse_xml(b'<a><b xml:id="x"/><c xml:id="x"/></a>', "f.xml")
+    assert [child.tag for child in root] == ["b", "c"]
+    assert root.xpath("id('x')") == []
+
+
+def test_text_that_lxml_cannot_take_cannot_be_parsed_as_xml():
+    assert problems(lambda: _parse('<?xml version="1.0" encoding="utf-8"?><a/>', "f.xml", "SSD")) == [
+        "f.xml: SSD: cannot be parsed as XML: Unicode strings with encoding declaration are not supported. "
+        "Please use bytes input or XML fragments without declaration.; fix the XML syntax"]
+
+
+@pytest.mark.parametrize("document", [b"<!DOCTYPE a><a/>", b'<!DOCTYPE a SYSTEM "x.dtd"><a/>', INTERNAL_ENTITY])
+def test_a_parsed_document_with_a_doctype_is_refused(document):
+    root = etree.fromstring(document, _parser())
+    assert problems(lambda: _refuse_dtd(root, "f.xml", "SSD")) == [
+        f"f.xml: SSD: has a DOCTYPE or entity declaration; {DECLARATION_HINT}"]
+
+
+def test_a_parsed_document_without_a_doctype_or_entity_passes():
+    root = etree.fromstring(b"<a>&lt;<b/></a>", _parser())
+    assert _refuse_dtd(root, "f.xml", "SSD") is None
+    assert _refuse_entity_references(root, "f.xml", "SSD") is None
+
+
+def test_a_parsed_entity_reference_is_refused_with_its_line():
+    root = etree.fromstring(INTERNAL_ENTITY, _parser())
+    assert problems(lambda: _refuse_entity_references(root, "f.xml", "SSD")) == [
+        f"f.xml: SSD (line 3): uses the entity reference &e;; {DECLARATION_HINT}"]
