@@ -16,7 +16,8 @@ import pytest
 from pythonfmu.builder import FmuBuilder
 
 from orchestrator.algorithm import native_loop
-from orchestrator.algorithm.fixed_step import MULTIPLE_TOLERANCE, _pack_buffers, decimation_factor
+from orchestrator.algorithm.fixed_step import _pack_buffers, decimation_factor
+from orchestrator.model.experiment import WHOLE_STEPS_TOLERANCE
 from orchestrator.errors import InputError
 from orchestrator.model.system import Component, Connection, System
 from orchestrator.run.execution import Execution
@@ -190,8 +191,8 @@ def test_the_refusal_without_a_file_or_an_element_names_neither():
 def test_between_one_and_two_base_steps_the_tolerance_is_relative_to_the_ratio():
     """1.5 tolerances over one base step is refused (the bound is the tolerance times max(1, ratio))."""
     with pytest.raises(InputError):
-        decimation_factor(BASE_STEP * (1 + 1.5 * MULTIPLE_TOLERANCE), BASE_STEP)
-    assert decimation_factor(BASE_STEP * (1 + 0.5 * MULTIPLE_TOLERANCE), BASE_STEP) == 1
+        decimation_factor(BASE_STEP * (1 + 1.5 * WHOLE_STEPS_TOLERANCE), BASE_STEP)
+    assert decimation_factor(BASE_STEP * (1 + 0.5 * WHOLE_STEPS_TOLERANCE), BASE_STEP) == 1
 
 
 def test_a_system_without_outputs_advances_rows_of_times_only():
@@ -203,3 +204,16 @@ def test_a_system_without_outputs_advances_rows_of_times_only():
     rows = np.full((3, 1), -1.0)
     assert algorithm.advance(3, rows) == (3, None) and algorithm.tick == 3
     assert rows[:, 0].tolist() == [1.505, 1.51, 1.515]
+
+
+@needs_c_loop
+def test_a_block_the_c_loop_refuses_is_returned_with_no_tick_done_and_the_tick_kept(prepared):
+    """An exception of the C loop's call itself (here: rows too short for the block) is returned, not raised,
+    and counts no tick, also after a block that did some."""
+    algorithm = prepared("native").algorithm
+    rows = np.zeros((3, 1 + len(algorithm.outputs)))
+    assert algorithm.advance(3, rows) == (3, None) and algorithm.tick == 3
+    done, failure = algorithm.advance(4, np.zeros((3, 1 + len(algorithm.outputs))))
+    assert (done, type(failure), str(failure)) == (0, ValueError, "rows must hold ticks rows of 1 + outputs values")
+    assert algorithm.tick == 3
+    assert algorithm.advance(1, rows) == (1, None) and algorithm.tick == 4 and rows[0, 0] == 0.02

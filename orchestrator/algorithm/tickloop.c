@@ -233,6 +233,7 @@ static inline int timed_call_end(long long *total) {
  * slaves and exchanges outputs after every tick (lockstep_exchange); failed call CALL_PARTNER (failed
  * slave -1, status the wait status, or -1 if unknown) says that another process ended. */
 static PyObject *StepLoop_run(StepLoop *self, PyObject *args) {
+    self->ticks_done = 0; /* also what a call refused below has done */
     long long first_tick;
     Py_ssize_t ticks;
     Py_buffer times, rows;
