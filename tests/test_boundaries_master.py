@@ -1,12 +1,13 @@
 """The master's step arithmetic on and either side of its limits (issue 25): a component's decimation (its step
-as a whole number of base steps, within MULTIPLE_TOLERANCE), the exact decimal tick times (at most TIME_DECIMALS
+as a whole number of base steps, within WHOLE_STEPS_TOLERANCE), the exact decimal tick times (at most TIME_DECIMALS
 decimals) and the rounded ones beyond (orchestrator/algorithm/fixed_step.py)."""
 
 import math
 
 import pytest
 
-from orchestrator.algorithm.fixed_step import MULTIPLE_TOLERANCE, decimation_factor
+from orchestrator.algorithm.fixed_step import decimation_factor
+from orchestrator.model.experiment import WHOLE_STEPS_TOLERANCE
 from orchestrator.algorithm.reference import decimal_ticks, tick_time
 from orchestrator.model.experiment import TIME_DECIMALS
 from orchestrator.errors import InputError
@@ -30,14 +31,14 @@ def test_a_step_that_is_not_a_whole_multiple_is_refused_naming_one(step, suggest
 
 def test_the_multiple_tolerance_on_either_side():
     """4 base steps off by half the tolerance is 4; off by twice the tolerance is refused."""
-    assert decimation_factor(0.02 * (1 + 0.5 * MULTIPLE_TOLERANCE), 0.005) == 4
-    assert decimation_factor(0.02 * (1 - 0.5 * MULTIPLE_TOLERANCE), 0.005) == 4
+    assert decimation_factor(0.02 * (1 + 0.5 * WHOLE_STEPS_TOLERANCE), 0.005) == 4
+    assert decimation_factor(0.02 * (1 - 0.5 * WHOLE_STEPS_TOLERANCE), 0.005) == 4
     with pytest.raises(InputError):
-        decimation_factor(0.02 * (1 + 2 * MULTIPLE_TOLERANCE), 0.005)
+        decimation_factor(0.02 * (1 + 2 * WHOLE_STEPS_TOLERANCE), 0.005)
     with pytest.raises(InputError):
-        decimation_factor(0.02 * (1 - 2 * MULTIPLE_TOLERANCE), 0.005)
+        decimation_factor(0.02 * (1 - 2 * WHOLE_STEPS_TOLERANCE), 0.005)
     # below one base step the tolerance is absolute (max(1, ratio)): half a tolerance under 1 is still 1
-    assert decimation_factor(0.005 * (1 - 0.5 * MULTIPLE_TOLERANCE), 0.005) == 1
+    assert decimation_factor(0.005 * (1 - 0.5 * WHOLE_STEPS_TOLERANCE), 0.005) == 1
 
 
 def test_decimal_ticks_of_times_written_with_up_to_12_decimals():

@@ -84,8 +84,8 @@ MUTANTS = [
            ("tests/test_controller_parameters.py::test_an_operating_range_of_one_speed_is_accepted",)),
     # -- the master: step arithmetic, input checks ------------------------------------------------------------
     Mutant("a step shorter than the base step taken as one", "orchestrator/algorithm/fixed_step.py",
-           "if factor < 1 or abs(ratio - factor) > MULTIPLE_TOLERANCE * max(1.0, ratio):",
-           "if factor < 0 or abs(ratio - factor) > MULTIPLE_TOLERANCE * max(1.0, ratio):",
+           "if factor < 1 or not is_whole_number_of_steps(ratio):",
+           "if factor < 0 or not is_whole_number_of_steps(ratio):",
            ("tests/test_boundaries_master.py::test_a_step_far_below_the_base_step_is_refused_not_taken_as_zero_steps",)),
     Mutant("tick times one tick late", "orchestrator/algorithm/reference.py",
            "return (n0 + tick * d) / p", "return (n0 + (tick + 1) * d) / p",
@@ -117,9 +117,9 @@ MUTANTS = [
            'self._count_at)',
            ("tests/test_result_formats.py::test_a_long_table_of_any_format_is_read_column_by_column_bit_for_bit[mat]",)),
     # -- the campaign: seeds and resume -----------------------------------------------------------------------
-    Mutant("replicate seeds of 5 bytes", "orchestrator/campaign/seeds.py",
-           'return int.from_bytes(hashlib.sha256(text).digest()[:4], "big")',
-           'return int.from_bytes(hashlib.sha256(text).digest()[:5], "big")',
+    Mutant("replicate seeds read little-endian", "orchestrator/campaign/seeds.py",
+           '(seed,) = struct.unpack(">I", hashlib.sha256(text).digest()[:4])',
+           '(seed,) = struct.unpack("<I", hashlib.sha256(text).digest()[:4])',
            ("tests/test_campaign.py::test_seeds_derive_from_base_replicate_and_parameter_only",)),
     Mutant("resume cuts the last complete line's newline", "orchestrator/campaign/line_table.py",
            "keep = start + newline + 1", "keep = start + newline",

@@ -42,9 +42,7 @@ import ctypes
 from . import native_loop
 from .reference import ReferenceAlgorithm
 from ..errors import InputError, Problem
-
-#: Relative tolerance when checking that a step size is a multiple of the base step.
-MULTIPLE_TOLERANCE = 1e-9
+from ..model.experiment import is_whole_number_of_steps
 
 
 def decimation_factor(step_size, base_step, where="", element=""):
@@ -53,7 +51,7 @@ def decimation_factor(step_size, base_step, where="", element=""):
         return 1
     ratio = step_size / base_step
     factor = round(ratio)
-    if factor < 1 or abs(ratio - factor) > MULTIPLE_TOLERANCE * max(1.0, ratio):
+    if factor < 1 or not is_whole_number_of_steps(ratio):
         raise InputError([Problem(where, element,
                                   f"step size {step_size!r} s is not a whole multiple of the base step "
                                   f"{base_step!r} s; use a multiple such as {max(1, factor) * base_step:g}")])
