@@ -217,3 +217,24 @@ def test_a_block_the_c_loop_refuses_is_returned_with_no_tick_done_and_the_tick_k
     assert (done, type(failure), str(failure)) == (0, ValueError, "rows must hold ticks rows of 1 + outputs values")
     assert algorithm.tick == 3
     assert algorithm.advance(1, rows) == (1, None) and algorithm.tick == 4 and rows[0, 0] == 0.02
+
+
+def test_a_step_loop_of_another_name_is_refused_not_taken_as_the_python_loop(stamp_fmu):
+    with pytest.raises(ValueError) as caught:
+        Execution(ring(stamp_fmu), step_loop="c")
+    assert str(caught.value) == "step_loop 'c' is neither 'native' nor 'python'"
+
+
+@pytest.mark.parametrize("value", ["pyhton", "Python", " python", "0"])
+def test_a_loop_variable_of_another_value_is_one_line_naming_it(monkeypatch, value):
+    monkeypatch.setenv(native_loop.LOOP_VARIABLE, value)
+    with pytest.raises(InputError) as caught:
+        native_loop.available()
+    assert caught.value.lines() == [f"environment: ORCHESTRATOR_STEP_LOOP: {value!r} is neither 'native' nor "
+                                    f"'python'; unset it, or set it to 'python' for the Python loop"]
+
+
+@pytest.mark.parametrize("value, on", [("", True), ("native", True), ("python", False)])
+def test_the_loop_variable_unset_empty_native_or_python(monkeypatch, value, on):
+    monkeypatch.setenv(native_loop.LOOP_VARIABLE, value)
+    assert native_loop.available() is (on and native_loop.tickloop is not None)

@@ -104,7 +104,7 @@ class FixedStepAlgorithm(ReferenceAlgorithm):
         As for :class:`~orchestrator.algorithm.reference.ReferenceAlgorithm`.
     step_loop : {None, "native", "python"}
         The C loop (``"native"``, the default where it is built) or the reference
-        loop's plain Python step (``"python"``); the same results.
+        loop's plain Python step (``"python"``); the same results. Any other value is a ValueError.
     processes : int
         How many processes step the slaves in :meth:`advance` (the C loop only;
         :mod:`orchestrator.algorithm.process_split`). :meth:`step` always steps them here.
@@ -129,6 +129,10 @@ class FixedStepAlgorithm(ReferenceAlgorithm):
         if step_loop is None:
             step_loop = native_loop.NATIVE if native_loop.available() and c_loop_can_step(slaves) \
                 else native_loop.PYTHON
+        elif step_loop not in (native_loop.NATIVE, native_loop.PYTHON):
+            raise ValueError(f"step_loop {step_loop!r} is neither {native_loop.NATIVE!r} nor {native_loop.PYTHON!r}")
+        elif step_loop == native_loop.NATIVE and native_loop.tickloop is None:
+            raise ValueError("the C tick loop (orchestrator.algorithm.tickloop) is not built: pip install -e .")
         elif step_loop == native_loop.NATIVE and not c_loop_can_step(slaves):
             raise ValueError("the C tick loop steps FMI 2.0 instances only, and "
                              f"{', '.join(s.name for s in slaves if s.calls.fmi_version != '2.0')} are FMI 3.0: "

@@ -29,7 +29,7 @@ import os
 from array import array
 
 from . import process_split
-from ..errors import RunError
+from ..errors import InputError, Problem, RunError
 
 try:
     from . import tickloop
@@ -47,8 +47,18 @@ TIMED_SLICES = 4
 
 
 def available():
-    """Whether the C loop is built and not switched off by :data:`LOOP_VARIABLE`."""
-    return tickloop is not None and os.environ.get(LOOP_VARIABLE, NATIVE) != PYTHON
+    """Whether the C loop is built and not switched off by :data:`LOOP_VARIABLE`.
+
+    Raises
+    ------
+    InputError
+        :data:`LOOP_VARIABLE` is set to something other than ``native`` or ``python``.
+    """
+    chosen = os.environ.get(LOOP_VARIABLE, "")
+    if chosen not in ("", NATIVE, PYTHON):
+        raise InputError([Problem("environment", LOOP_VARIABLE, f"{chosen!r} is neither {NATIVE!r} nor {PYTHON!r}",
+                                  f"unset it, or set it to {PYTHON!r} for the Python loop")])
+    return tickloop is not None and chosen != PYTHON
 
 
 def _address(function):
