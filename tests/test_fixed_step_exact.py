@@ -238,3 +238,16 @@ def test_a_loop_variable_of_another_value_is_one_line_naming_it(monkeypatch, val
 def test_the_loop_variable_unset_empty_native_or_python(monkeypatch, value, on):
     monkeypatch.setenv(native_loop.LOOP_VARIABLE, value)
     assert native_loop.available() is (on and native_loop.tickloop is not None)
+
+
+def test_the_c_loop_asked_for_where_it_is_not_built_is_refused(stamp_fmu, monkeypatch):
+    monkeypatch.setattr(native_loop, "tickloop", None)  # as in a source tree without `pip install -e .`
+    assert not native_loop.available()
+    with pytest.raises(ValueError) as caught:
+        Execution(ring(stamp_fmu), step_loop="native")
+    assert str(caught.value) == "the C tick loop (orchestrator.algorithm.tickloop) is not built: pip install -e ."
+    execution = Execution(ring(stamp_fmu))
+    try:
+        assert execution.algorithm.step_loop == "python" and execution.algorithm.advance(2) == (2, None)
+    finally:
+        execution.close()
