@@ -6,6 +6,7 @@ shorter and longer than the 64 KiB block it searches backwards by.
 """
 
 import hashlib
+import os
 
 import pytest
 
@@ -52,6 +53,24 @@ def test_the_cut_keeps_every_complete_line_and_nothing_after(tmp_path, content, 
     path.write_bytes(content)
     assert cut_torn_tail(path) == len(content) - len(kept)
     assert path.read_bytes() == kept
+
+
+@pytest.mark.parametrize("content", [b"a\n", b"a\nb\n", b"x" * 70_000 + b"\n"])
+def test_a_table_that_ends_in_a_newline_is_not_written(tmp_path, content):
+    """Not even truncated to its own size: Linux's ftruncate sets the modification time whatever the size."""
+    path = tmp_path / "cases.jsonl"
+    path.write_bytes(content)
+    os.utime(path, ns=(1_000_000_000, 1_000_000_000))
+    assert cut_torn_tail(path) == 0
+    assert path.stat().st_mtime_ns == 1_000_000_000 and path.read_bytes() == content
+
+
+def test_a_torn_table_is_written(tmp_path):
+    path = tmp_path / "cases.jsonl"
+    path.write_bytes(b"a\nto")
+    os.utime(path, ns=(1_000_000_000, 1_000_000_000))
+    assert cut_torn_tail(path) == 2
+    assert path.stat().st_mtime_ns != 1_000_000_000
 
 
 def test_a_missing_table_is_left_missing(tmp_path):

@@ -9,6 +9,9 @@ before anything is appended.
 
 import os
 
+#: Bytes read at a time while searching backwards for the last newline (any size gives the same cut).
+SEARCH_BLOCK = 1 << 16
+
 
 def cut_torn_tail(path):
     """Cut ``path`` back to the end of its last complete line; return the number of bytes removed (0: none).
@@ -23,9 +26,8 @@ def cut_torn_tail(path):
         return 0
     with open(path, "r+b") as handle:
         keep = size
-        step = 1 << 16
         while keep > 0:  # search backwards for the last newline
-            start = max(0, keep - step)
+            start = max(0, keep - SEARCH_BLOCK)
             handle.seek(start)
             block = handle.read(keep - start)
             if keep == size and block.endswith(b"\n"):
