@@ -65,9 +65,16 @@ MODULES = {
                                                 "tests/test_fast_paths.py::test_vehicle_scalar_rk4_is_bit_identical_"
                                                 "to_vector_rk4", "tests/test_fast_paths.py::test_vehicle_variant_"
                                                 "overriding_force_terms_is_what_steps_and_outputs_use"]),
-    # its FMU tests build an FMU in a module fixture: left out ("-k", applied to the module's tests)
+    # its FMU tests build an FMU in a module fixture: left out ("-k", applied to the module's tests); the
+    # stationary plant's two tests live with the gain-scheduling study
     "reference_plant": ("src/seavis_core/reference_plant.py", ["tests/test_reference_plant.py",
-                                                                "tests/test_mutation_survivors.py", "-k", "not fmu"]),
+                                                                "tests/test_reference_plant_exact.py",
+                                                                "tests/test_mutation_survivors.py",
+                                                                "tests/test_reference_gain_schedule.py::test_a_"
+                                                                "stationary_plant_keeps_its_x_and_integrates_the_"
+                                                                "rest_as_the_moving_one",
+                                                                "tests/test_reference_gain_schedule.py::test_"
+                                                                "stationary_must_be_a_boolean", "-k", "not fmu"]),
     "metrics": ("orchestrator/seavis/metrics.py", ["tests/test_segments.py", "tests/test_metrics_exact.py"]),
     "archive": ("orchestrator/archive.py", ["tests/test_archive_refusals.py", "tests/test_archive_exact.py"]),
     # test_hardening_inputs.py builds FMUs from scripts that import components/slaves (src/slaves in the copy)
