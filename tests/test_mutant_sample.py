@@ -124,7 +124,21 @@ MUTANTS = [
     Mutant("resume cuts the last complete line's newline", "orchestrator/campaign/line_table.py",
            "keep = start + newline + 1", "keep = start + newline",
            ("tests/test_hardening_campaign.py::test_cut_torn_tail",)),
+    # -- the C extensions (mutmut mutates Python only): compiled in the copy -----------------------------------
+    Mutant("the C loop's row stamped with its start time", "orchestrator/algorithm/tickloop.c",
+           "row[0] = time[done + 1];", "row[0] = time[done];",
+           ("tests/test_fixed_step_exact.py::test_the_python_and_c_loops_give_the_same_rows_tick_and_outputs",)),
+    Mutant("a refused C run counts the previous block's ticks", "orchestrator/algorithm/tickloop.c",
+           "self->ticks_done = 0; /* also what a call refused below has done */", "/* not reset */",
+           ("tests/test_fixed_step_exact.py::"
+            "test_a_block_the_c_loop_refuses_is_returned_with_no_tick_done_and_the_tick_kept",)),
+    Mutant("the CSV text's last column ends in a comma", "orchestrator/observer/csv_text.c",
+           "out[at++] = c + 1 < width ? ',' : '\\n';", "out[at++] = c + 1 <= width ? ',' : '\\n';",
+           ("tests/test_float_text.py::test_c_csv_text_is_the_python_csv_text_of_every_block",)),
 ]
+
+#: What a C mutant's copy is built with: the extensions of setup.py, compiled in place in the copy.
+C_SUFFIXES = (".c", ".h")
 
 
 def _copy_with(tmp_path, mutant):
@@ -137,7 +151,19 @@ def _copy_with(tmp_path, mutant):
     assert found == 1, (f"{mutant.file}: the line of mutant '{mutant.name}' is there {found} times, not once: "
                         f"update MUTANTS in tests/test_mutant_sample.py to the code ({mutant.line!r})")
     target.write_text(source.replace(mutant.line, mutant.mutated))
+    if target.suffix in C_SUFFIXES:
+        _compile(tmp_path)
     return tmp_path
+
+
+def _compile(copy):
+    """Build setup.py's extensions in place in ``copy`` (over the work tree's .so files copied with it)."""
+    for name in ("setup.py", "pyproject.toml"):
+        shutil.copy2(ROOT / name, copy / name)
+    done = subprocess.run([sys.executable, "setup.py", "-q", "build_ext", "--inplace", "--force",
+                           "--build-temp", str(copy / "build-temp")], cwd=copy, capture_output=True, text=True,
+                          timeout=300)
+    assert done.returncode == 0, f"the mutated C sources of {copy} do not compile:\n{done.stdout}{done.stderr}"
 
 
 def _pytest(copy, *arguments):
