@@ -95,6 +95,7 @@ MODULES = {
                                                           "test_safe_name_keeps_one_path_component"]),
     # the other tests of test_result_formats.py write their files through the command line (a child process)
     "result_formats": ("orchestrator/observer/result_formats.py", [
+        "tests/test_result_formats_exact.py",
         "tests/test_result_formats.py::test_a_long_table_of_any_format_is_read_column_by_column_bit_for_bit"]),
     # the campaigns of test_campaign*.py run cases for seconds: their unit tests only
     "campaign_seeds": ("orchestrator/campaign/seeds.py", ["tests/test_campaign_exact.py",
