@@ -41,7 +41,7 @@ import shutil
 import stat
 import zipfile
 import zlib
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
 from typing import List
 
@@ -279,15 +279,15 @@ def extract_archive(path, dest, display=None, limits=DEFAULT_LIMITS) -> Path:
         budget = _Budget(shown, limits)
         try:
             for info in archive.infolist():
-                _write_entry(archive, info, root, shown, budget)
+                _write_entry(archive, info, root, budget)
         except BaseException:
             _remove_partial_extraction(dest, created)
             raise
     return dest
 
 
-def _write_entry(archive, info, root, shown, budget):
-    """Write the entry ``info`` of ``archive`` below the work folder ``root`` (resolved).
+def _write_entry(archive, info, root, budget):
+    """Write the entry ``info`` of ``archive`` below the work folder ``root`` (resolved), counted by ``budget``.
 
     Checks again where it lands, although the header check refused every name that could escape: no ``..``
     part, nothing outside ``root``, no folder reached through a link, no existing file or link overwritten
@@ -298,20 +298,20 @@ def _write_entry(archive, info, root, shown, budget):
         return
     target = root.joinpath(*parts)
     if ".." in parts or root not in target.parents:
-        raise InputError.single(shown, _entry(info), "would be written outside the work folder",
+        raise InputError.single(budget.shown, _entry(info), "would be written outside the work folder",
                                 "the archive is refused")
     if info.is_dir():
         target.mkdir(parents=True, exist_ok=True)
         return
     target.parent.mkdir(parents=True, exist_ok=True)
     if target.parent.resolve() != target.parent:
-        raise InputError.single(shown, _entry(info), "would be written through a link",
+        raise InputError.single(budget.shown, _entry(info), "would be written through a link",
                                 "the archive is refused")
     flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_BINARY", 0)
     try:
         descriptor = os.open(target, flags, 0o644)
     except FileExistsError:
-        raise InputError.single(shown, _entry(info), "clashes with another entry of the archive",
+        raise InputError.single(budget.shown, _entry(info), "clashes with another entry of the archive",
                                 "the archive is refused")
     with os.fdopen(descriptor, "wb") as out:
         for chunk in budget.stream(archive, info):
@@ -358,8 +358,8 @@ def read_member(path, name, display=None, limits=DEFAULT_LIMITS, max_size=None) 
             raise InputError.single(shown, _entry(info),
                                     f"is {info.file_size} bytes, more than the limit of {max_size}",
                                     "this is not a file of this project")
-        bounded = replace(limits, max_entry_size=min(max_size, limits.max_entry_size))
-        return b"".join(_Budget(shown, bounded).stream(archive, info))
+        # the budget refuses more bytes than the header announced, so no more than max_size reach memory
+        return b"".join(_Budget(shown, limits).stream(archive, info))
 
 
 def file_identity(path):
@@ -446,10 +446,7 @@ def parse_xml(data: bytes, display: str, limits=DEFAULT_LIMITS, what="XML docume
     if any(marker.encode(encoding) in data for marker in ("<!DOCTYPE", "<!ENTITY")
            for encoding in ("utf-8", "utf-16-le", "utf-16-be", "utf-32-le", "utf-32-be")):
         raise _declaration_refused(display, what, "has a DOCTYPE or entity declaration")
-    root = _parse(data, display, what)
-    _refuse_dtd(root, display, what)
-    _refuse_entity_references(root, display, what)
-    return root
+    return _parse_untrusted(data, display, what)
 
 
 def _declaration_refused(display, where, reason):
@@ -458,10 +455,14 @@ def _declaration_refused(display, where, reason):
                              "for safety)")
 
 
-def _parse(data, display, what):
-    """The root element of ``data`` parsed by :func:`_parser`, or an :class:`InputError` naming the line."""
+def _parse_untrusted(data, display, what):
+    """The root element of ``data`` parsed by :func:`_parser`, or an :class:`InputError`.
+
+    Refuses malformed XML (naming the line), then, behind the byte search of :func:`parse_xml`, an entity
+    reference (naming its line) and a DOCTYPE found in the parsed document.
+    """
     try:
-        return etree.fromstring(data, _parser())
+        root = etree.fromstring(data, _parser())
     except etree.XMLSyntaxError as error:
         line = getattr(error, "lineno", None)
         where = f"{what} (line {line})" if line else what
@@ -469,20 +470,13 @@ def _parse(data, display, what):
                                 "fix the XML syntax")
     except (ValueError, TypeError, UnicodeError) as error:
         raise InputError.single(display, what, f"cannot be parsed as XML: {error}", "fix the XML syntax")
-
-
-def _refuse_dtd(root, display, what):
-    """Refuse a parsed document with a DOCTYPE (a second check behind the byte search of :func:`parse_xml`)."""
-    docinfo = root.getroottree().docinfo
-    if docinfo.doctype or docinfo.internalDTD is not None or docinfo.externalDTD is not None:
-        raise _declaration_refused(display, what, "has a DOCTYPE or entity declaration")
-
-
-def _refuse_entity_references(root, display, what):
-    """Refuse a parsed document holding an entity reference, naming its line."""
     for node in root.iter(etree.Entity):
         raise _declaration_refused(display, f"{what} (line {node.sourceline})",
                                    f"uses the entity reference {node.text}")
+    docinfo = root.getroottree().docinfo
+    if docinfo.doctype or docinfo.internalDTD is not None or docinfo.externalDTD is not None:
+        raise _declaration_refused(display, what, "has a DOCTYPE or entity declaration")
+    return root
 
 
 def read_file_bounded(path, display=None, limits=DEFAULT_LIMITS) -> bytes:

@@ -16,10 +16,10 @@ from test_archive_refusals import MODEL, REFUSED, _lie, _patch, lines, make_zip
 
 from lxml import etree
 
-from orchestrator.archive import (DEFAULT_LIMITS, Limits, _Budget, _parse, _parser, _refuse_dtd,
-                                  _refuse_entity_references, _remove_partial_extraction, _remove_quietly,
-                                  _write_entry, check_fmu_archive, extract_archive, inspect_archive, parse_xml,
-                                  parse_xml_file, read_file_bounded, read_member)
+from orchestrator.archive import (DEFAULT_LIMITS, Limits, _Budget, _parse_untrusted, _parser,
+                                  _remove_partial_extraction, _remove_quietly, _write_entry, check_fmu_archive,
+                                  extract_archive, inspect_archive, parse_xml, parse_xml_file, read_file_bounded,
+                                  read_member)
 from orchestrator.errors import InputError
 
 DOT_DOT = "has '..' in its path (it would be written outside the extraction folder)"
@@ -306,7 +306,7 @@ def write_entry(tmp_path, name, data=b"new"):
     root.mkdir(exist_ok=True)
     with zipfile.ZipFile(ssp) as archive:
         (info,) = archive.infolist()
-        _write_entry(archive, info, root, "shown.ssp", _Budget("shown.ssp", DEFAULT_LIMITS))
+        _write_entry(archive, info, root, _Budget("shown.ssp", DEFAULT_LIMITS))
     return root
 
 
@@ -404,9 +404,9 @@ DECLARATION_HINT = "SSP and FMI files never need a DOCTYPE; remove it (entity de
 
 
 def test_the_parser_does_not_resolve_a_declared_entity():
-    for root in (etree.fromstring(INTERNAL_ENTITY, _parser()), _parse(INTERNAL_ENTITY, "f.xml", "SSD")):
-        assert root.text == "\n"
-        assert [(node.text, node.sourceline) for node in root] == [("&e;", 3)]
+    root = etree.fromstring(INTERNAL_ENTITY, _parser())
+    assert root.text == "\n"
+    assert [(node.text, node.sourceline) for node in root] == [("&e;", 3)]
 
 
 @pytest.mark.parametrize("content", [b'<!ENTITY e "x">', b"<!ENTITY broken"])
@@ -414,10 +414,10 @@ def test_the_parser_reads_no_external_dtd(tmp_path, content):
     dtd = tmp_path / "d.dtd"
     dtd.write_bytes(content)
     document = f'<!DOCTYPE a SYSTEM "{dtd}"><a>&e;</a>'.encode()
-    for root in (etree.fromstring(document, _parser()), _parse(document, "f.xml", "SSD")):
-        external = root.getroottree().docinfo.externalDTD
-        assert external is None or [entity.name for entity in external.entities()] == []
-        assert (root.text, [node.text for node in root]) == (None, ["&e;"])
+    root = etree.fromstring(document, _parser())
+    external = root.getroottree().docinfo.externalDTD
+    assert external is None or [entity.name for entity in external.entities()] == []
+    assert (root.text, [node.text for node in root]) == (None, ["&e;"])
 
 
 @pytest.mark.skipif(etree.LIBXML_VERSION >= (2, 15), reason="lxml skips the IDs without loading the subset")
@@ -437,25 +437,23 @@ def test_the_parser_builds_no_id_table_so_a_repeated_xml_id_is_not_a_syntax_erro
 
 
 def test_text_that_lxml_cannot_take_cannot_be_parsed_as_xml():
-    assert problems(lambda: _parse('<?xml version="1.0" encoding="utf-8"?><a/>', "f.xml", "SSD")) == [
+    assert problems(lambda: _parse_untrusted('<?xml version="1.0" encoding="utf-8"?><a/>', "f.xml", "SSD")) == [
         "f.xml: SSD: cannot be parsed as XML: Unicode strings with encoding declaration are not supported. "
         "Please use bytes input or XML fragments without declaration.; fix the XML syntax"]
 
 
-@pytest.mark.parametrize("document", [b"<!DOCTYPE a><a/>", b'<!DOCTYPE a SYSTEM "x.dtd"><a/>', INTERNAL_ENTITY])
+@pytest.mark.parametrize("document", [b"<!DOCTYPE a><a/>", b'<!DOCTYPE a SYSTEM "x.dtd"><a/>',
+                                      b'<!DOCTYPE a [<!ENTITY e "x">]><a/>'])
 def test_a_parsed_document_with_a_doctype_is_refused(document):
-    root = etree.fromstring(document, _parser())
-    assert problems(lambda: _refuse_dtd(root, "f.xml", "SSD")) == [
+    assert problems(lambda: _parse_untrusted(document, "f.xml", "SSD")) == [
         f"f.xml: SSD: has a DOCTYPE or entity declaration; {DECLARATION_HINT}"]
 
 
-def test_a_parsed_document_without_a_doctype_or_entity_passes():
-    root = etree.fromstring(b"<a>&lt;<b/></a>", _parser())
-    assert _refuse_dtd(root, "f.xml", "SSD") is None
-    assert _refuse_entity_references(root, "f.xml", "SSD") is None
-
-
 def test_a_parsed_entity_reference_is_refused_with_its_line():
-    root = etree.fromstring(INTERNAL_ENTITY, _parser())
-    assert problems(lambda: _refuse_entity_references(root, "f.xml", "SSD")) == [
+    assert problems(lambda: _parse_untrusted(INTERNAL_ENTITY, "f.xml", "SSD")) == [
         f"f.xml: SSD (line 3): uses the entity reference &e;; {DECLARATION_HINT}"]
+
+
+def test_a_document_without_a_doctype_or_entity_reference_is_parsed():
+    root = _parse_untrusted(b"<a>&lt;&#65;<b/></a>", "f.xml", "SSD")
+    assert (root.text, [child.tag for child in root]) == ("<A", ["b"])
