@@ -47,7 +47,8 @@ def find_segments(x, seabed_depth):
     Parameters
     ----------
     x, seabed_depth : ndarray
-        Along-track position and seabed depth under the vehicle [m].
+        Along-track position and seabed depth under the vehicle [m] (the environment's seabed at ``x``,
+        so rows at the same ``x`` have the same depth).
 
     Returns
     -------
