@@ -300,3 +300,60 @@ def test_files_written_after_the_check_are_found_again_under_the_lock(tmp_path, 
     monkeypatch.undo()
     ResultsFolder(tmp_path, MEMBERS, overwrite=True).open().close()  # the refused open released its lock
     assert os.listdir(tmp_path) == []
+
+
+def test_a_record_exactly_as_long_as_its_room_is_kept_indented(tmp_path):
+    folder = ResultsFolder(tmp_path / "run", MEMBERS).open()
+    folder.write_record({"status": "running"})
+    room = len(json.dumps({"status": "running"}, indent=2) + "\n") + RECORD_RESERVE
+    filler = room - len(json.dumps({"status": "done", "note": ""}, indent=2) + "\n")
+    exact = {"status": "done", "note": "x" * filler}
+    assert len(json.dumps(exact, indent=2) + "\n") == room
+    folder.write_record(exact)
+    assert (tmp_path / "run" / "run.json").read_text() == json.dumps(exact, indent=2) + "\n"
+    folder.close()
+
+
+def test_a_record_is_written_whole_by_writes_the_kernel_shortens(tmp_path, monkeypatch):
+    """``pwrite`` may write fewer bytes than asked (POSIX): the rest follows from where it stopped."""
+    folder = ResultsFolder(tmp_path / "run", MEMBERS).open()
+    folder.write_record({"status": "running"})
+    real_pwrite = os.pwrite
+    offsets = []
+
+    def at_most_100_bytes(fd, data, offset):
+        assert offset not in offsets, "the same bytes written twice"
+        offsets.append(offset)
+        return real_pwrite(fd, data[:100], offset)
+    monkeypatch.setattr(os, "pwrite", at_most_100_bytes)
+    record = {"status": "done", "values": list(range(100))}
+    folder.write_record(record)
+    expected = json.dumps(record, indent=2) + "\n"
+    assert (tmp_path / "run" / "run.json").read_text() == expected
+    assert offsets == list(range(0, len(expected.encode()), 100))
+    folder.close()
+
+
+def test_a_parent_another_process_makes_meanwhile_is_used_and_not_removed(tmp_path, monkeypatch):
+    real_mkdir = os.mkdir
+
+    def rival_first(path, *args, **kwargs):
+        if os.fspath(path) == os.fspath(tmp_path / "a"):
+            real_mkdir(path)  # the rival's, just before ours
+        return real_mkdir(path, *args, **kwargs)
+    monkeypatch.setattr(os, "mkdir", rival_first)
+    folder = ResultsFolder(tmp_path / "a" / "b" / "c", MEMBERS).open()
+    assert (tmp_path / "a" / "b" / "c").is_dir()
+    folder.close()
+    folder.abandon()
+    assert os.listdir(tmp_path) == ["a"] and os.listdir(tmp_path / "a") == []  # b and c ours, a the rival's
+
+
+def test_abandon_forgets_the_folders_it_had_to_keep(tmp_path):
+    folder = ResultsFolder(tmp_path / "a" / "b", MEMBERS).open()
+    (tmp_path / "a" / "b" / "kept").write_text("")
+    folder.close()
+    folder.abandon()  # b holds a file: b and a kept
+    (tmp_path / "a" / "b" / "kept").unlink()
+    folder.abandon()  # the folders are no longer this command's to remove
+    assert (tmp_path / "a" / "b").is_dir()
