@@ -128,21 +128,27 @@ def test_a_table_file_of_another_format_is_refused(tmp_path):
 
 
 # -- the two limits of the reference's rate, and a low flap saturation's halt of ξ, by hand ------------------------
-def plain_table(pitch_rate_limit=0.5, flap_reference_rate=0.8):
-    """One set of gains at both speeds (interpolation returns them exactly): no state feedback, each flap fed back
-    its own angle only (K_servo the identity), n_u = (0.3, 0.35, −0.4), n_θ = −0.5, k_p = 0.3, k_i = 0.2."""
-    zeros, identity = [[0.0] * 6] * 3, [[1.0 if r == c else 0.0 for c in range(3)] for r in range(3)]
-    return {"speeds": [0.5, 5.0], "K": [zeros] * 2, "K_servo": [identity] * 2, "K_delay": [[[0.0] * 3] * 3] * 2,
-            "n_u": [[0.3, 0.35, -0.4]] * 2, "n_theta": [-0.5] * 2, "k_p": [0.3] * 2, "k_i": [0.2] * 2,
-            "pitch_rate_limit": [pitch_rate_limit] * 2, "pitch_reference_limit": 0.1,
-            "flap_reference_rate": flap_reference_rate, "servo_time_constant": 0.4, "prefilter_bandwidth": 3.0,
-            "seabed_filter_time": 0.5}
+PER_SPEED = ("n_u", "n_theta", "k_p", "k_i", "pitch_rate_limit")
 
 
-def first_step(table_values, altitude, deltas=(0.0, 0.0, 0.0), U=2.0, dt=0.02):
-    """A controller after its first active step at rest (z_dot, angles and rates 0), altitude reference 1 m."""
-    core = LQRController(table_values, LQRParameters(flap_angle_source="sensors"))
-    core.update(1.0, dt, altitude, 0.0, 0.0, 0.0, 0.0, 0.0, U, 1.0, *deltas)
+def plain_table(zeta_gain=0.0, **changes):
+    """One set of gains at both speeds (interpolation returns them exactly): no state feedback but the ζ column
+    (``zeta_gain``, 0 by default), each flap fed back its own angle only (K_servo the identity), n_u = (0.3, 0.35,
+    −0.4), n_θ = −0.5, k_p = 0.3, k_i = 0.2, θ̇_max = 0.5, θ_max = 0.1, ω_u = 0.8, ω_r = 3; ``changes`` replace
+    those (one value, used at both speeds)."""
+    values = {"n_u": [0.3, 0.35, -0.4], "n_theta": -0.5, "k_p": 0.3, "k_i": 0.2, "pitch_rate_limit": 0.5,
+              "pitch_reference_limit": 0.1, "flap_reference_rate": 0.8, "servo_time_constant": 0.4,
+              "prefilter_bandwidth": 3.0, "seabed_filter_time": 0.5, **changes}
+    K = [[zeta_gain, 0.0, 0.0, 0.0, 0.0, 0.0] for _ in range(3)]
+    identity = [[1.0 if r == c else 0.0 for c in range(3)] for r in range(3)]
+    return {"speeds": [0.5, 5.0], "K": [K] * 2, "K_servo": [identity] * 2, "K_delay": [[[0.0] * 3] * 3] * 2,
+            **{key: [value] * 2 if key in PER_SPEED else value for key, value in values.items()}}
+
+
+def first_step(table_values, altitude, deltas=(0.0, 0.0, 0.0), U=2.0, dt=0.02, altitude_ref=1.0, **params):
+    """A controller after its first active step at rest (z_dot, angles and rates 0)."""
+    core = LQRController(table_values, LQRParameters(flap_angle_source="sensors", **params))
+    core.update(1.0, dt, altitude, 0.0, 0.0, 0.0, 0.0, 0.0, U, altitude_ref, *deltas)
     return core
 
 
@@ -154,7 +160,8 @@ def test_the_reference_s_rate_is_held_to_the_lower_of_its_two_limits(pitch_rate_
                                                                       limited_rate):
     """ż̈_max = min(θ̇_max U/|n_θ|, ω_u U/max|n_u|). At U = 2 m/s, 1.5 m too high, ż_c is on its limit
     θ_max U/|n_θ| = 0.4 m/s and the prefilter's first rate dt·ω_r²·ż_c = 0.072 m/s² is above both limits."""
-    core = first_step(plain_table(pitch_rate_limit, flap_reference_rate), altitude=2.5)
+    core = first_step(plain_table(pitch_rate_limit=pitch_rate_limit, flap_reference_rate=flap_reference_rate),
+                      altitude=2.5)
     assert core.z_dot_command == pytest.approx(0.1 * 2.0 / 0.5, rel=1e-15)
     assert core.z_dot_reference_rate == pytest.approx(limited_rate, rel=1e-15)
     assert core.z_dot_reference == pytest.approx(0.02 * limited_rate, rel=1e-15)
@@ -180,6 +187,68 @@ def test_a_saturated_flap_halts_the_altitude_integral_only_when_its_push_is_into
     assert core.integral == (0.0 if halted else (1.0 - altitude) * 0.02)
     # ζ integrates ż − ż_r = −dt·(dt·ω_r²·ż_c), ż_c = −k_p e, ṡ̂ = 0 on the first step: ζ's halt is not ξ's
     assert core.tracking_integral == pytest.approx(-0.02 * 0.02 * 0.02 * 9.0 * 0.3 * (altitude - 1.0), rel=1e-12)
+
+
+def test_when_the_two_limits_of_the_reference_s_rate_tie_the_pitch_rate_s_is_kept():
+    """θ̇_max U/|n_θ| = 4·θ̇_max here, and ω_u U = 4·θ̇_max·max|n_u| in floating point (ω_u chosen so): the tie keeps
+    the pitch rate's limit, to the bit (ω_u U/max|n_u| is one ulp below it for this θ̇_max)."""
+    pitch_rate_limit = 0.010000004
+    flap_reference_rate = pitch_rate_limit * 4.0 * 0.4 / 2.0
+    assert flap_reference_rate * 2.0 == pitch_rate_limit * 4.0 * 0.4
+    assert flap_reference_rate * 2.0 / 0.4 != pitch_rate_limit * 4.0  # the two quotients differ
+    core = first_step(plain_table(pitch_rate_limit=pitch_rate_limit, flap_reference_rate=flap_reference_rate),
+                      altitude=2.5)
+    assert core.z_dot_reference_rate == pitch_rate_limit * 4.0
+
+
+# Powers of two: the first rate dt·ω_r²·ż_c = 0.0625·4·(−k_p e) = 0.25·0.5·0.5 is exactly on the limit
+# θ̇_max U/|n_θ| = 0.015625·2/0.5, and ż_c = 0.25 inside its limit θ_max U/|n_θ| = 0.5.
+ON_THE_RATE_LIMIT = {"k_p": 0.5, "prefilter_bandwidth": 2.0, "pitch_rate_limit": 0.015625,
+                     "pitch_reference_limit": 0.125}
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+@pytest.mark.parametrize("beyond, halted", [(-2.0 ** -20, False), (0.0, False), (2.0 ** -20, True)])
+def test_the_reference_s_rate_on_its_limit_does_not_halt_the_altitude_integral(sign, beyond, halted):
+    """ξ halts while the prefilter's rate is cut to ±ż̈_max and ξ's action −k_i e pushes the same way: a rate
+    exactly on the limit is not cut (it integrates), one just beyond it is (it halts)."""
+    error = -sign * (0.5 + beyond)
+    core = first_step(plain_table(**ON_THE_RATE_LIMIT), altitude=1.0 - error, dt=0.0625, seabed_feedforward=False)
+    assert abs(core.z_dot_command) < 0.5
+    assert core.z_dot_reference_rate == sign * min(0.0625 * 4.0 * 0.5 * (0.5 + beyond), 0.0625)
+    assert core.integrating is not halted
+    assert core.integral == (0.0 if halted else (1.0 - (1.0 - error)) * 0.0625)
+
+
+@pytest.mark.parametrize("port_angle", [1.0, -1.0])
+def test_a_saturated_flap_at_zero_depth_rate_error_halts_nothing(port_angle):
+    """At the altitude reference and at rest, without the seabed estimate, ż_c = ż_r = 0, so ż − ż_r is exactly 0:
+    the port flap, saturated by its measured angle, is pushed neither by ζ (gain 1.5) nor by ξ."""
+    core = first_step(plain_table(zeta_gain=1.5), altitude=1.0, deltas=(port_angle, 0.0, 0.0),
+                      seabed_feedforward=False)
+    assert abs(core.command[0]) == LQRParameters().flap_limit and core.z_dot_reference == 0.0
+    assert (core.integrating, core.tracking_integrating) == (True, True)
+    assert (core.integral, core.tracking_integral) == (0.0, 0.0)
+
+
+@pytest.mark.parametrize("port_angle", [1.0, -1.0])
+def test_a_saturated_flap_that_the_altitude_integral_does_not_act_on_does_not_halt_it(port_angle):
+    """n_u,port = 0: ξ's push on the port flap is 0 whatever the error, so its saturation (either way) leaves ξ
+    integrating e·dt."""
+    core = first_step(plain_table(n_u=[0.0, 0.35, -0.4]), altitude=1.05, deltas=(port_angle, 0.0, 0.0))
+    assert abs(core.command[0]) == LQRParameters().flap_limit
+    assert all(abs(v) < LQRParameters().flap_limit for v in core.unsaturated[1:])
+    assert core.integrating is True and core.integral == (1.0 - 1.05) * 0.02
+
+
+@pytest.mark.parametrize("altitude", [0.5, 3.5])
+def test_without_an_integral_gain_the_limited_depth_rate_command_does_not_halt_the_integral(altitude):
+    """k_i = 0: ξ's action −k_i e is 0, so ż_c on its limit (1.5 m off a 2 m reference: |k_p e| = 0.45 > 0.4)
+    does not halt ξ, which still integrates e·dt (reported, not used)."""
+    core = first_step(plain_table(k_i=0.0), altitude=altitude, altitude_ref=2.0)
+    assert abs(core.z_dot_command) == 0.1 * 2.0 / 0.5
+    assert core.integrating is True and core.integral == (2.0 - altitude) * 0.02
+
 
 if __name__ == "__main__":  # regenerate the pinned states (a deliberate change of the law only)
     PINNED.write_text(json.dumps({variant: run(**params) for variant, params in RUNS.items()}, indent=1) + "\n")
