@@ -9,6 +9,8 @@ with what the header check or the DOCTYPE byte search would have refused first.
 
 import io
 import os
+import shutil
+import subprocess
 import zipfile
 
 import pytest
@@ -373,6 +375,27 @@ def test_the_clean_up_of_a_work_folder_already_gone_does_not_raise(tmp_path):
     _remove_partial_extraction(tmp_path / "gone", created=True)
     _remove_quietly(tmp_path / "gone")
     assert not (tmp_path / "gone").exists()
+
+
+def immutable_file(path):
+    """``path`` made a file that not even root can remove (``chattr +i``), or skip the test where that fails."""
+    path.write_bytes(b"stays")
+    if shutil.which("chattr") is None or subprocess.run(["chattr", "+i", str(path)], capture_output=True).returncode:
+        pytest.skip("chattr +i is not available here")
+    return path
+
+
+def test_a_folder_that_cannot_be_removed_stays_and_the_clean_up_does_not_raise(tmp_path):
+    folder = tmp_path / "work" / "d"
+    folder.mkdir(parents=True)
+    stuck = immutable_file(folder / "stuck.bin")
+    try:
+        _remove_quietly(folder)
+        _remove_partial_extraction(tmp_path / "work", created=False)
+        _remove_partial_extraction(tmp_path / "work", created=True)
+        assert stuck.read_bytes() == b"stays"
+    finally:
+        subprocess.run(["chattr", "-i", str(stuck)], check=True)
 
 
 def test_the_clean_up_removes_a_folder_it_created_whole(tmp_path):
