@@ -83,6 +83,17 @@ def test_each_format_has_its_file_and_observer(tmp_path):
     assert str(caught.value) == "unknown results format 'xls'; one of csv, parquet, mat"
 
 
+@pytest.mark.parametrize("kind", ["mat", "parquet"])
+def test_a_results_file_has_not_failed_before_during_or_after_a_run_that_writes_it(tmp_path, kind):
+    observer = results_observer(kind, tmp_path / RESULT_FILES[kind], COLUMNS, "s", 0.0)
+    assert observer.failed is False  # a bool (ResultsObserver.failed), read by the runner at any time
+    observer.start(NAMES, [], KINDS)
+    assert observer.failed is False
+    observer.observe_rows(table(3))
+    observer.finish()
+    assert observer.failed is False
+
+
 @pytest.mark.parametrize("kind", [MatObserver, ParquetObserver])
 def test_column_descriptions_that_do_not_match_the_columns_are_refused(tmp_path, kind):
     extra = (0.0,) if kind is MatObserver else ({},)
@@ -123,13 +134,15 @@ def test_a_mat_file_is_complete_after_each_block(tmp_path):
     assert path.read_bytes() == mat_bytes(data[:9], 0.0) and observer.file.kept_time == 1.0
 
 
-def test_a_mat_file_is_made_readable_and_writable_by_all_under_the_umask(tmp_path):
+@pytest.mark.parametrize("kind", ["mat", "parquet"])
+def test_a_results_file_is_made_readable_and_writable_by_all_under_the_umask(tmp_path, kind):
+    path = tmp_path / RESULT_FILES[kind]
     umask = os.umask(0o002)
     try:
-        write(MatObserver(tmp_path / "results.mat", COLUMNS, 0.0), table(2))
+        write(results_observer(kind, path, COLUMNS, "s", 0.0), table(2))
     finally:
         os.umask(umask)
-    assert (tmp_path / "results.mat").stat().st_mode & 0o777 == 0o664
+    assert path.stat().st_mode & 0o777 == 0o664
 
 
 def test_a_mat_file_replaces_an_older_longer_file(tmp_path):
@@ -207,6 +220,19 @@ def _failing_nth(call, times, code):
             raise OSError(code, os.strerror(code))
         return call(*args)
     return failing
+
+
+def test_a_first_mat_block_whose_count_cannot_be_written_leaves_the_header_of_no_rows(tmp_path, monkeypatch):
+    path = tmp_path / "results.mat"
+    observer = MatObserver(path, COLUMNS, 0.5, block_rows=4)
+    observer.start(NAMES, [], KINDS)
+    monkeypatch.setattr(os, "pwrite", _failing_nth(os.pwrite, 1, errno.EIO))
+    with pytest.raises(RecordingError) as caught:
+        observer.observe_rows(table(4))
+    assert str(caught.value) == f"cannot write {path}: Input/output error; it holds no rows"
+    monkeypatch.undo()
+    observer.finish()
+    assert path.read_bytes() == mat_bytes(table(0), 0.5)  # data_1's last time still the start time
 
 
 @pytest.mark.parametrize("which", [1, 2])  # the count, the last time
@@ -292,6 +318,17 @@ def test_a_parquet_file_holds_one_row_group_a_block_typed_columns_and_their_meta
     assert got.column("switch.on").to_pylist() == [bool(v != 0.0) for v in data[:, 3]]
     assert path.read_bytes()[-4:] == b"PAR1" and path.stat().st_size == observer._sink.position
     assert observer._fd is None and not observer.failed
+
+
+def test_a_block_longer_than_pyarrows_default_row_group_is_still_one_row_group(tmp_path):
+    rows = 2 ** 20 + 1  # pyarrow's default row group holds 2**20 rows
+    path = tmp_path / "results.parquet"
+    observer = ParquetObserver(path, COLUMNS[:1], {}, block_rows=rows)
+    observer.start(["time"], [])
+    observer.observe_rows(np.arange(rows, dtype=np.float64)[:, None])
+    observer.finish()
+    parquet = pq.ParquetFile(path)
+    assert parquet.num_row_groups == 1 and parquet.metadata.row_group(0).num_rows == rows
 
 
 def test_parquet_columns_are_double_without_kinds(tmp_path):
