@@ -7,6 +7,11 @@ speed and the restart after it. ``tests/data/lqr_law.json`` holds what this code
 written (tests/test_lqr.py shows that law, on the designed table, holds the vehicle); a change of any term of the
 law changes some of those numbers. A deliberate change of the law regenerates the file with
 ``PYTHONPATH=components python tests/test_lqr_law.py`` and says why in its commit.
+
+The states that sequence does not reach are checked on a plainer table (``plain_table``: one set of gains at both
+speeds, no state feedback but the ζ column), one first step each, with the values written from the law: which of
+the reference rate's two limits binds (and their tie), a rate exactly on its limit and either side, and when a
+saturated flap, the depth-rate command's limit or a zero push halts ξ and ζ.
 """
 
 import json
