@@ -214,7 +214,7 @@ def test_a_read_only_file_system_is_refused_with_its_reason_and_leaves_no_folder
     assert _everything_below(tmpfs) == []
 
 
-def test_a_file_system_without_room_for_a_folder_is_refused_as_full_and_keeps_the_folders_made(tmpfs):
+def test_a_file_system_without_room_for_a_folder_is_refused_as_full_and_keeps_what_was_there(tmpfs):
     (tmpfs / "a").mkdir()
     _remount(tmpfs, "nr_inodes=2")  # the root and a: no inode for another folder
     target = tmpfs / "a" / "b" / "c"
