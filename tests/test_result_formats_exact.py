@@ -417,22 +417,18 @@ def _parquet_write_failing_with_eio(tmp_path, monkeypatch):
     return observer, path, caught.value
 
 
-def test_a_parquet_write_that_fails_names_the_sinks_error(tmp_path, monkeypatch):
+def test_a_parquet_write_that_fails_half_way_says_no_row_can_be_read_and_claims_none(tmp_path, monkeypatch):
     observer, path, error = _parquet_write_failing_with_eio(tmp_path, monkeypatch)
-    assert str(error) == f"cannot write {path}: I/O; it holds every row up to t = 0.375 s"
-    assert error.kept_time == 0.375 and observer.failed and observer._groups == 1
+    assert str(error) == (f"cannot write {path}: I/O; a row group failed half-way, after which the Parquet file "
+                          f"gets no footer: none of its rows can be read (CSV and MAT keep the rows before a failed "
+                          f"write)")
+    assert error.kept_time is None and observer.failed and observer._groups == 1
+    assert observer.rows_written == 0  # the run's record claims no rows
     observer.finish()  # the failed block is not written again
-    assert observer._groups == 1
+    assert observer._groups == 1 and observer.rows_written == 0
     assert observer._fd is None
-
-
-@pytest.mark.xfail(strict=True, reason="a bug found by this test: after a write that fails inside a row group "
-                                       "pyarrow's writer closes without a footer, so the file cannot be read, "
-                                       "though the error says it holds every row up to the last group")
-def test_a_parquet_write_that_fails_leaves_the_groups_before_readable(tmp_path, monkeypatch):
-    observer, path, _ = _parquet_write_failing_with_eio(tmp_path, monkeypatch)
-    observer.finish()
-    assert pq.read_table(path).num_rows == 4
+    with pytest.raises(pa.ArrowInvalid):  # what the message says: pyarrow wrote no footer
+        pq.read_table(path)
 
 
 def test_a_parquet_writer_failure_without_a_sink_error_says_the_writer_failed(tmp_path, monkeypatch):
@@ -445,7 +441,9 @@ def test_a_parquet_writer_failure_without_a_sink_error_says_the_writer_failed(tm
     monkeypatch.setattr(observer._writer, "write_table", refuse)
     with pytest.raises(RecordingError) as caught:
         observer.observe_rows(table(4))
-    assert str(caught.value) == f"cannot write {path}: the Parquet writer failed; it holds no rows"
+    assert str(caught.value) == (f"cannot write {path}: the Parquet writer failed; a row group failed half-way, "
+                                 f"after which the Parquet file gets no footer: none of its rows can be read (CSV "
+                                 f"and MAT keep the rows before a failed write)")
     assert caught.value.kept_time is None
 
 

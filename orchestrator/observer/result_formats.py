@@ -293,13 +293,21 @@ class ParquetObserver(BlockObserver):
             self._writer.write_table(table, row_group_size=len(rows))
         except Exception:  # noqa: BLE001 - pyarrow wraps the sink's OSError in its own error
             self.failed = True
-            raise self._failure(self._sink.error or OSError("the Parquet writer failed")) from None
+            raise self._lost(self._sink.error or OSError("the Parquet writer failed")) from None
         self._groups += 1
         self._kept_time = float(rows[-1, 0])
 
     def _failure(self, error):
         kept = "no rows" if self._kept_time is None else f"every row up to t = {self._kept_time!r} s"
         return RecordingError(f"cannot write {self.path}: {os_reason(error)}; it holds {kept}", self._kept_time)
+
+    def _lost(self, error):
+        """A row group failed half-way: pyarrow then closes the file without a footer, so no row can be read."""
+        self._kept_time = None
+        self.rows_written = 0  # what the run's record may claim the file holds
+        return RecordingError(f"cannot write {self.path}: {os_reason(error)}; a row group failed half-way, after "
+                              f"which the Parquet file gets no footer: none of its rows can be read (CSV and MAT "
+                              f"keep the rows before a failed write)")
 
     def finish(self):
         try:
