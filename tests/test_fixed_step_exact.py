@@ -255,16 +255,17 @@ def test_the_c_loop_asked_for_where_it_is_not_built_is_refused(stamp_fmu, monkey
 
 
 def mixed(stamp_fmu, fmu3_dir):
-    """A Stamp FMU (FMI 2.0) beside the Environment's FMI 3.0 build, unconnected."""
-    components = [Component("s0", stamp_fmu), Component("sea", fmu3_dir / "Environment.fmu")]
+    """A Stamp FMU (FMI 2.0) beside two instances of the Environment's FMI 3.0 build, unconnected."""
+    components = [Component("s0", stamp_fmu), Component("sea", fmu3_dir / "Environment.fmu"),
+                  Component("tide", fmu3_dir / "Environment.fmu")]
     return System("mixed", components, [], base_step=BASE_STEP, start_time=0.0, stop_time=1.0)
 
 
 def test_the_c_loop_asked_for_an_fmi3_instance_is_refused_naming_it(stamp_fmu, fmu3_dir):
     with pytest.raises(ValueError) as caught:
         Execution(mixed(stamp_fmu, fmu3_dir), step_loop="native")
-    assert str(caught.value) == ("the C tick loop steps FMI 2.0 instances only, and sea are FMI 3.0: run it with "
-                                 "the python loop")
+    assert str(caught.value) == ("the C tick loop steps FMI 2.0 instances only, and sea, tide are FMI 3.0: run it "
+                                 "with the python loop")
 
 
 @pytest.mark.parametrize("step_loop", [None, "python"])
@@ -283,4 +284,4 @@ def test_several_processes_for_an_fmi3_instance_are_refused_naming_it(stamp_fmu,
         Execution(mixed(stamp_fmu, fmu3_dir), processes=2)
     assert caught.value.lines() == ["system 'mixed': processes = 2: stepping in 2 processes needs the C tick loop "
                                     "(orchestrator.algorithm.tickloop), not the python loop; the C loop steps FMI "
-                                    "2.0 instances only, and sea are FMI 3.0; run it in one process"]
+                                    "2.0 instances only, and sea, tide are FMI 3.0; run it in one process"]
