@@ -509,3 +509,19 @@ def test_the_sink_keeps_the_write_error_for_the_message(tmp_path, monkeypatch):
         assert caught.value is failure and sink.error is failure and sink.tell() == 0
     finally:
         os.close(fd)
+
+
+def test_a_first_parquet_group_without_room_on_disk_holds_no_rows_and_the_file_is_read_empty(tmp_path, monkeypatch):
+    """The room of a group is allocated before pyarrow writes any of it, so a disk without it leaves the file
+    whole: its footer goes into the room allocated at the start."""
+    path = tmp_path / "results.parquet"
+    observer = ParquetObserver(path, COLUMNS, {}, block_rows=4)
+    observer.start(NAMES, [], KINDS)
+    monkeypatch.setattr(os, "posix_fallocate", lambda *args: (_ for _ in ()).throw(OSError(errno.ENOSPC, "full")))
+    with pytest.raises(RecordingError) as caught:
+        observer.observe_rows(table(4))
+    monkeypatch.undo()
+    assert str(caught.value) == f"cannot write {path}: the disk is full; it holds no rows"
+    assert caught.value.kept_time is None and observer.rows_written == 0
+    observer.finish()
+    assert pq.read_table(path).num_rows == 0

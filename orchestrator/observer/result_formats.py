@@ -303,7 +303,6 @@ class ParquetObserver(BlockObserver):
 
     def _lost(self, error):
         """A row group failed half-way: pyarrow then closes the file without a footer, so no row can be read."""
-        self._kept_time = None
         self.rows_written = 0  # what the run's record may claim the file holds
         return RecordingError(f"cannot write {self.path}: {os_reason(error)}; a row group failed half-way, after "
                               f"which the Parquet file gets no footer: none of its rows can be read (CSV and MAT "
