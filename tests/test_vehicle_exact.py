@@ -59,3 +59,22 @@ def test_substeps_that_are_not_a_whole_number_of_at_least_one_are_refused(subste
         VehicleModel(substeps=substeps)
     assert caught.value.name == "substeps"
     assert str(caught.value) == f"parameter 'substeps': must be a whole number >= 1, got {substeps!r}"
+
+
+def test_a_variant_s_force_terms_get_the_roll_angle_of_the_state_in_the_forces_and_the_step():
+    """The base terms do not use φ, but a variant's may (a roll-restoring cable, say): each caller passes it."""
+    seen = []
+
+    class RollProbe(VehicleModel):
+        def force_terms(self, w, phi, p, theta, q, U, delta_port, delta_stbd, delta_tail):
+            seen.append(phi)
+            return super().force_terms(w, phi, p, theta, q, U, delta_port, delta_stbd, delta_tail)
+
+    model = RollProbe()
+    state, inputs = [0.0, 3.0, 0.1, 0.25, -0.1, 0.2, 0.05], [5.0, 0.01, -0.02, 0.03, 0.0, 0.0, 0.0]
+    model.generalised_forces(*state[2:], *inputs)
+    assert seen == [0.25]
+    model.state, model.inputs = list(state), list(inputs)
+    seen.clear()
+    model.step(0.005)
+    assert seen and seen[0] == 0.25 and all(isinstance(phi, float) for phi in seen)
