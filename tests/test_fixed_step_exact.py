@@ -230,7 +230,7 @@ def test_a_loop_variable_of_another_value_is_one_line_naming_it(monkeypatch, val
     monkeypatch.setenv(native_loop.LOOP_VARIABLE, value)
     with pytest.raises(InputError) as caught:
         native_loop.available()
-    assert caught.value.lines() == [f"environment: ORCHESTRATOR_STEP_LOOP: {value!r} is neither 'native' nor "
+    assert caught.value.lines() == [f"os.environ: ORCHESTRATOR_STEP_LOOP: {value!r} is neither 'native' nor "
                                     f"'python'; unset it, or set it to 'python' for the Python loop"]
 
 

@@ -56,7 +56,7 @@ def available():
     """
     chosen = os.environ.get(LOOP_VARIABLE, "")
     if chosen not in ("", NATIVE, PYTHON):
-        raise InputError([Problem("environment", LOOP_VARIABLE, f"{chosen!r} is neither {NATIVE!r} nor {PYTHON!r}",
+        raise InputError([Problem("os.environ", LOOP_VARIABLE, f"{chosen!r} is neither {NATIVE!r} nor {PYTHON!r}",
                                   f"unset it, or set it to {PYTHON!r} for the Python loop")])
     return tickloop is not None and chosen != PYTHON
 
