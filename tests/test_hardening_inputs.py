@@ -259,3 +259,12 @@ def test_csv_header_quoting_round_trips_with_the_csv_module():
     names = ["time", "a,b", 'q"q', "x\ny", "plain", "ü"]
     assert next(csv.reader(io.StringIO(csv_header(names)))) == names
     assert csv_header(["time", "a.b", "c_d"]) == "time,a.b,c_d\n"  # plain names: as before, byte for byte
+
+
+def test_a_step_loop_variable_of_another_value_is_refused_in_one_line_before_anything_is_written(
+        lags, tmp_path, monkeypatch):
+    monkeypatch.setenv("ORCHESTRATOR_STEP_LOOP", "pyhton")
+    line = refused(cli("run", lags, "--out", tmp_path / "out", cwd=tmp_path), "ORCHESTRATOR_STEP_LOOP", "'pyhton'")
+    assert line == ("os.environ: ORCHESTRATOR_STEP_LOOP: 'pyhton' is neither 'native' nor 'python'; unset it, or set "
+                    "it to 'python' for the Python loop")
+    assert not (tmp_path / "out").exists()
