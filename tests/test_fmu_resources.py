@@ -186,10 +186,15 @@ def test_imported_cores_reads_every_import_form(tmp_path):
 def test_core_modules_follow_the_cores_own_imports():
     # the PID script imports the controller connectors, parameters and .pid; the parameters need flap_angles,
     # which needs servo; pid needs the gain schedule, the table reader and reference_pid (the reference's own
-    # PID); not the LQR
+    # PID), which needs the controller steps; not the LQR
     assert build_fmus.core_modules("seavis_pid_fmu.py") == [
-        "__init__.py", "controller_connectors.py", "controller_parameters.py", "errors.py", "flap_angles.py",
-        "gain_schedule.py", "gain_tables.py", "parameters.py", "pid.py", "reference_pid.py", "servo.py", "units.py"]
+        "__init__.py", "controller_connectors.py", "controller_parameters.py", "controller_steps.py", "errors.py",
+        "flap_angles.py", "gain_schedule.py", "gain_tables.py", "parameters.py", "pid.py", "reference_pid.py",
+        "servo.py", "units.py"]
+    # the LQR FMU runs the paper's LQR too, which shares the controller steps with the reference's PID, not the PID
+    lqr_modules = build_fmus.core_modules("seavis_lqr_fmu.py")
+    assert "paper_lqr.py" in lqr_modules and "controller_steps.py" in lqr_modules
+    assert "reference_pid.py" not in lqr_modules and "pid.py" not in lqr_modules
     assert build_fmus.core_modules("seavis_rotv_fmu.py") == [
         "__init__.py", "errors.py", "parameters.py", "units.py", "vehicle.py", "vehicle_connectors.py"]
 

@@ -13,8 +13,9 @@ import pytest
 from seavis_core.environment import EnvironmentModel, EnvironmentParameters
 from seavis_core.errors import ParameterError
 from seavis_core.controller_parameters import LQRParameters, PIDParameters
+from seavis_core.controller_steps import speed_bin
 from seavis_core.paper_lqr import PaperLQRController
-from seavis_core.reference_pid import ReferencePIDController, speed_bin
+from seavis_core.reference_pid import ReferencePIDController
 from seavis_core.reference_plant import reference_matrices
 from seavis_core.units import DEG
 from seavis_design.paper_lqr_design import paper_gain_table

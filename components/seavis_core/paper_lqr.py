@@ -22,9 +22,9 @@ converted with :mod:`seavis_core.units` at the input and the output, nowhere els
 
 
 from .controller_parameters import LQRParameters
+from .controller_steps import saturate_into, speed_bin, switched_on
 from .gain_schedule import GainSchedule, check_speed_range
 from .gain_tables import read_table
-from .reference_pid import saturate_into, speed_bin, switched_on
 from .units import DEG, RAD_TO_DEG
 
 #: Identifier of the table format written by :mod:`seavis_design.paper_lqr_design`.
@@ -78,14 +78,8 @@ class PaperLQRController:
     def update(self, time, dt, altitude, z_dot, phi, theta, p, q, U, altitude_ref,
                delta_port=0.0, delta_stbd=0.0, delta_tail=0.0):
         """Commanded deflections [rad] for the step ``[time, time + dt)`` (arguments as the cascaded LQR's)."""
-        P = self.params
-        command = self.command
-        if time < P.start_time - 1e-9 or U < P.enable_speed:
-            self.active = False
-            for j in range(3):
-                command[j] = self.unsaturated[j] = 0.0
-            return command
-        self.active = True
+        if not switched_on(self, time, U):
+            return self.command
         if self.binned is None:
             K = self.schedule.interpolate(U)
         else:

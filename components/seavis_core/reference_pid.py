@@ -24,8 +24,7 @@ output, nowhere else. No flap angle is fed back (the Hall-sensor inputs are
 unused), and there is no other anti-windup.
 """
 
-from bisect import bisect_right
-
+from .controller_steps import saturate_into, speed_bin, switched_on
 from .gain_tables import read_table
 from .units import DEG, RAD_TO_DEG
 
@@ -38,31 +37,6 @@ TABLE_FILE = "pid_gains_reference_script.json"
 def load_reference_pid_table(path):
     """Read a table of :func:`seavis_design.reference_script.reference_pid_table` (JSON dict)."""
     return read_table(path, TABLE_FORMAT)
-
-
-def speed_bin(edges, U):
-    """Index of the speed bin holding ``U`` [m/s]: bin k is ``[edges[k-1], edges[k])`` (bin 0 from −∞)."""
-    return bisect_right(edges, U)
-
-
-def switched_on(core, time, U):
-    """Whether ``core`` controls the step at ``time`` (from ``start_time``, at or above ``enable_speed``).
-
-    Sets ``core.active``; a core that is off commands 0 (``command`` and ``unsaturated`` zeroed).
-    """
-    P = core.params
-    core.active = not (time < P.start_time - 1e-9 or U < P.enable_speed)
-    if not core.active:
-        for j in range(3):
-            core.command[j] = core.unsaturated[j] = 0.0
-    return core.active
-
-
-def saturate_into(core, j, u):
-    """Flap ``j``'s command ``u`` [rad] into ``core.unsaturated`` and, clamped at ±``flap_limit``, ``core.command``."""
-    limit = core.params.flap_limit
-    core.unsaturated[j] = u
-    core.command[j] = limit if u > limit else (-limit if u < -limit else u)
 
 
 class ReferencePIDController:
