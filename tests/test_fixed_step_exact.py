@@ -237,7 +237,7 @@ def test_a_loop_variable_of_another_value_is_one_line_naming_it(monkeypatch, val
 @pytest.mark.parametrize("value, on", [("", True), ("native", True), ("python", False)])
 def test_the_loop_variable_unset_empty_native_or_python(monkeypatch, value, on):
     monkeypatch.setenv(native_loop.LOOP_VARIABLE, value)
-    assert native_loop.available() is (on and native_loop.tickloop is not None)
+    assert native_loop.available() is (on and native_loop.built())
 
 
 def test_the_c_loop_asked_for_where_it_is_not_built_is_refused(stamp_fmu, monkeypatch):

@@ -131,7 +131,7 @@ class FixedStepAlgorithm(ReferenceAlgorithm):
                 else native_loop.PYTHON
         elif step_loop not in (native_loop.NATIVE, native_loop.PYTHON):
             raise ValueError(f"step_loop {step_loop!r} is neither {native_loop.NATIVE!r} nor {native_loop.PYTHON!r}")
-        elif step_loop == native_loop.NATIVE and native_loop.tickloop is None:
+        elif step_loop == native_loop.NATIVE and not native_loop.built():
             raise ValueError("the C tick loop (orchestrator.algorithm.tickloop) is not built: pip install -e .")
         elif step_loop == native_loop.NATIVE and not c_loop_can_step(slaves):
             raise ValueError("the C tick loop steps FMI 2.0 instances only, and "

@@ -46,6 +46,11 @@ NATIVE, PYTHON = "native", "python"
 TIMED_SLICES = 4
 
 
+def built():
+    """Whether the extension ``orchestrator.algorithm.tickloop`` is compiled (``pip install -e .``)."""
+    return tickloop is not None
+
+
 def available():
     """Whether the C loop is built and not switched off by :data:`LOOP_VARIABLE`.
 
@@ -58,7 +63,7 @@ def available():
     if chosen not in ("", NATIVE, PYTHON):
         raise InputError([Problem("os.environ", LOOP_VARIABLE, f"{chosen!r} is neither {NATIVE!r} nor {PYTHON!r}",
                                   f"unset it, or set it to {PYTHON!r} for the Python loop")])
-    return tickloop is not None and chosen != PYTHON
+    return built() and chosen != PYTHON
 
 
 def _address(function):

@@ -105,13 +105,14 @@ def time_problems(start, stop, base_step, file, stop_element, step_element, chos
     if whole < 1:  # e.g. a 1e308 s base step over a 1 s run: zero steps would round to a run of nothing
         return [Problem(file, step_element, f"base step {base_step!r} s is longer than the run from {start!r} s "
                         f"to {stop!r} s ({steps:.3g} base steps)", "give a base step no longer than the run")]
-    if not is_whole_number_of_steps(steps) and chosen == "start":
+    off_the_grid = not is_whole_number_of_steps(steps)
+    if off_the_grid and chosen == "start":
         earlier = stop - math.ceil(steps) * base_step
         later = stop - math.floor(steps) * base_step
         problems.append(Problem(file, stop_element, f"start time {start!r} s is {steps:.6g} base steps of "
                                 f"{base_step!r} s before the stop time {stop!r} s, not a whole number (it is not "
                                 f"rounded)", f"give {earlier:.12g} or {later:.12g}"))
-    elif not is_whole_number_of_steps(steps):
+    elif off_the_grid:
         below = start + math.floor(steps) * base_step
         above = start + math.ceil(steps) * base_step
         problems.append(Problem(file, stop_element, f"stop time {stop!r} s is {steps:.6g} base steps of "

@@ -293,6 +293,7 @@ class ParquetObserver(BlockObserver):
             self._writer.write_table(table, row_group_size=len(rows))
         except Exception:  # noqa: BLE001 - pyarrow wraps the sink's OSError in its own error
             self.failed = True
+            self.rows_written = 0  # pyarrow closes a file whose row group failed half-way without a footer
             raise self._lost(self._sink.error or OSError("the Parquet writer failed")) from None
         self._groups += 1
         self._kept_time = float(rows[-1, 0])
@@ -302,8 +303,7 @@ class ParquetObserver(BlockObserver):
         return RecordingError(f"cannot write {self.path}: {os_reason(error)}; it holds {kept}", self._kept_time)
 
     def _lost(self, error):
-        """A row group failed half-way: pyarrow then closes the file without a footer, so no row can be read."""
-        self.rows_written = 0  # what the run's record may claim the file holds
+        """The error of a row group that failed half-way: the file gets no footer, so no row can be read."""
         return RecordingError(f"cannot write {self.path}: {os_reason(error)}; a row group failed half-way, after "
                               f"which the Parquet file gets no footer: none of its rows can be read (CSV and MAT "
                               f"keep the rows before a failed write)")
