@@ -86,7 +86,8 @@ def test_fmus(tmp_path_factory):
     paths = {}
     for script, name in (("seavis_test_lag.py", "Lag"), ("seavis_test_faulty.py", "Faulty")):
         paths[name] = Path(FmuBuilder.build_FMU(TEST_FMU_SOURCES / script, dest=dest / f"{name}.fmu"))
-    kit = [ROOT / "components" / "seavis_core", ROOT / "components" / "slaves" / "seavis_slavekit.py"]
+    kit = [ROOT / "components" / "seavis_core", ROOT / "components" / "slaves" / "seavis_slavekit.py",
+           ROOT / "components" / "slaves" / "seavis_resources.py"]
     if str(ROOT / "components" / "slaves") not in sys.path:  # pythonfmu imports the script to describe it
         sys.path.insert(0, str(ROOT / "components" / "slaves"))
     paths["KitFault"] = Path(FmuBuilder.build_FMU(TEST_FMU_SOURCES / "seavis_test_kitfault.py",

@@ -5,7 +5,11 @@ message (the kit catches it and returns fmi2Error instead of pythonfmu's
 message-less fmi2Fatal).
 """
 
-from seavis_slavekit import SeaVisSlave
+from seavis_resources import use_own_copy
+
+use_own_copy(__file__)  # the kit's import header (components/slaves/seavis_resources.py), as every slave script
+
+from seavis_slavekit import SeaVisSlave  # noqa: E402
 
 
 class KitFault(SeaVisSlave):
